@@ -24,6 +24,38 @@ modes at once:
    upstream edge x_i, weighted by h_m(x_i, Y_j) (Eq. 26); the apparent mass uses
    -2 dphi(0) (Eq. 25).
 5. The steady limit K(inf) is solved directly with semi-infinite wake strips.
+
+Pressure schemes (``PRESSURES``; the potentials and the wake are the same in both):
+
+``"stark"`` (default): Eqs. 24-26 as above; C(0) = K(inf) - K(t_1) and the fit of T on t_k - t_1
+(the first step taken as t = 0). This reproduces Tables 1-3 (docs/validation.md section 1).
+
+``"continuous"``: the time-domain counterpart of the "continuous" formulation of
+``aero.oscillating``, Delta p = -2 (d/dx + d/dt) Delta phi on the same elements. Between steps the
+semi-discrete potentials are constant (the wake is a delay line of steps 2dx), so with
+
+    Q_k = -(1/dx) (g - g_up)^T dphi_k        (the d/dx part: Eq. 24 without time change)
+    J_k = -2 g_c^T (dphi_k - dphi_{k-1})     (the d/dt part: an impulse at t_k; dphi_{-1} = 0)
+
+(g_c: element averages of h_m, the trailing-edge element up to its collocation point,
+``aero.oscillating.element_average_weights``) the step response is Q_k on [t_k, t_{k+1}) plus the
+impulses J_k. Each J_k (k >= 1) is spread over the step centred on t_k (transform error
+(p dx)^2/6), which gives second-order samples at the true times t_k = 2k dx:
+
+    K(t_k) = (Q_{k-1} + Q_k)/2 + J_k/(2dx),  k = 1..n.
+
+C(0) and T are then fitted together, C(t_k) = C(0) phi(t_k) by least squares with no shift of the
+time origin (T per pair, T_mean over the same pairs as "stark", C(0) re-fitted at T_mean), and the
+first step, which the time grid cannot resolve (the starting vortex leaves the trailing-edge grid
+line), enters the apparent mass so that the impulse delivered in [0, t_1] is exact:
+
+    D = J_0 + int_0^{t_1} [K_h(t) - K(inf) + C(0) phi(t)] dt
+      = J_0 + 2dx Q_0 + J_1/2 - 2dx K(inf) + C(0) int_0^{t_1} phi dt,
+
+K_h = Q_0 on [0, dx) and Q_0 + J_1/(2dx) on [dx, t_1). On the paper's cropped delta the phi model
+(Eq. 34) of these coefficients reproduces the continuous oscillating solver's A(i omega),
+omega <= 2, within 2.8 % of max|A_mn| for all 36 pairs (Stark's pressure: up to 47 %), and it is as
+close to the dx -> 0 limit as that solver (docs/validation.md section 6).
 """
 from __future__ import annotations
 
@@ -38,6 +70,14 @@ from .modes import evaluate
 FIT_CONVENTION = ("least squares in T of phi(t) = 1/(1 + t/T)^k to C(t_j)/C(t_1), j = 1..n_steps, "
                   "with the first step taken as t = 0 (t = t_j - t_1); T_mean is the mean over the pairs "
                   "(r, m, n) listed in T_pairs_used")
+#: Pressure schemes of ``solve_indicial`` (module docstring) and their fitting conventions.
+PRESSURES = {
+    "stark": FIT_CONVENTION,
+    "continuous": ("least squares in C(0) and T of C(t_j) = C(0) phi(t_j), phi(t) = 1/(1 + t/T)^k, "
+                   "j = 1..n_steps at the true times t_j = 2 j dx; T_mean is the mean of the per-pair T over "
+                   "the pairs (r, m, n) listed in T_pairs_used, C(0) the least-squares amplitude at T_mean; "
+                   "D carries the impulse of the first step not carried by C(0) phi(t)"),
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +110,14 @@ class IndicialResult:
         Pairs included in T_mean.
     residuals : dict
         Relative residuals ||W x - b|| / (||W|| ||x||) of the t = 0 and steady solves.
+    pressure : str
+        Pressure scheme (a key of ``PRESSURES``).
+    C0_fit : ndarray, shape (2, nm, nm), optional
+        C^r_mn(0) of the "continuous" scheme (least-squares amplitude of phi); None for "stark",
+        whose C(0) is K(inf) - K(t_1).
+    D_initial : ndarray, shape (2, nm, nm), optional
+        "continuous": the impulse of the initial potential, -2 g_c^T dphi(0), before the first-step
+        correction that gives ``D``; None for "stark" (where D is Eq. 25 itself).
     """
 
     grid: object
@@ -83,11 +131,15 @@ class IndicialResult:
     T_pairs: np.ndarray
     T_used: np.ndarray
     residuals: dict = field(default_factory=dict)
+    pressure: str = "stark"
+    C0_fit: np.ndarray | None = None
+    D_initial: np.ndarray | None = None
 
     @property
     def C0(self) -> np.ndarray:
-        """C^r_mn(0) = K(inf) - K(t_1), shape (2, nm, nm) (METHOD.md section 5)."""
-        return self.K_inf - self.K[..., 0]
+        """C^r_mn(0), shape (2, nm, nm): K(inf) - K(t_1) for "stark" (METHOD.md section 5), the
+        fitted amplitude of phi for "continuous"."""
+        return self.K_inf - self.K[..., 0] if self.C0_fit is None else self.C0_fit
 
     @property
     def deficiency(self) -> np.ndarray:
@@ -96,15 +148,16 @@ class IndicialResult:
 
     @property
     def normalized_deficiency(self) -> np.ndarray:
-        """C(t_k)/C(t_1), NaN where C(0) vanishes, shape (2, nm, nm, n_steps)."""
+        """C(t_k)/C(0), NaN where C(0) vanishes, shape (2, nm, nm, n_steps)."""
         c0 = self.C0
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(_significant(c0)[..., None], self.deficiency / c0[..., None], np.nan)
 
     @property
     def fit_time(self) -> np.ndarray:
-        """Time axis of the fit, t_k - t_1 [L/U], shape (n_steps,)."""
-        return self.t - self.t[0]
+        """Time axis of the fit [L/U], shape (n_steps,): t_k - t_1 for "stark" (the first step as
+        t = 0), t_k for "continuous"."""
+        return self.t - self.t[0] if self.pressure == "stark" else self.t.copy()
 
     @property
     def T_mean(self) -> float:
@@ -148,7 +201,8 @@ class IndicialResult:
             "T_mean": self.T_mean,
             "T_semispan": self.T_semispan,
             "phi_exponent": self.exponent,
-            "fitting_convention": FIT_CONVENTION,
+            "pressure": self.pressure,
+            "fitting_convention": PRESSURES[self.pressure],
             "grid": {"i_s": self.grid.i_s, "j_s": self.grid.j_s, "steps": int(self.t.size),
                      "elements": self.grid.n_elements, "dx": self.grid.dx, "dy": self.grid.dy,
                      "rule": self.grid.rule},
@@ -229,7 +283,7 @@ def _march(P_T, w, H, e_idx, j_idx, j_s, n_steps, progress=None):
 
 
 def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent: int = 3,
-                   progress=None) -> IndicialResult:
+                   progress=None, pressure: str = "stark") -> IndicialResult:
     """Indicial coefficients K^r_mn(t), their steady limits and apparent masses for all modes.
 
     Parameters
@@ -244,6 +298,10 @@ def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent:
         k of phi(t) = (1 + t/T)^-k for the fit of T (3 for finite wings).
     progress : callable(k, n_steps), optional
         Called after every step.
+    pressure : {"stark", "continuous"}
+        Pressure scheme (``PRESSURES``, module docstring): Stark's Eqs. 24-26 (reproduces his
+        tables) or the second-order scheme consistent with ``aero.oscillating``'s "continuous"
+        formulation.
 
     Returns
     -------
@@ -251,39 +309,63 @@ def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent:
     """
     modes = tuple(modes)
     _check_inputs(modes, n_steps, exponent)
+    if pressure not in PRESSURES:
+        raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {pressure!r}")
     names = tuple(m.name for m in modes)
     nm, j_s, dx = len(modes), grid.j_s, grid.dx
     w, g, g_up = mode_arrays(grid, modes)
+    if pressure == "stark":
+        weights = np.hstack([g, g_up])
+    else:
+        from .oscillating import element_average_weights
+        weights = np.hstack([g - g_up, element_average_weights(grid, modes)])
 
     W = kernel.wing_matrix(grid, symmetry)
     lu = lu_factor(W)
     te = grid.trailing_edge
     select = np.zeros((grid.n_elements, j_s))
     select[te, np.arange(j_s)] = 1.0
-    P_T = lu_solve(lu, np.hstack([select, g, g_up]), trans=1).T
+    P_T = lu_solve(lu, np.hstack([select, weights]), trans=1).T
 
     e_idx = grid.n_cols - 1 - grid.col
     H = kernel.wake_kernels(grid, int(e_idx.max()) + n_steps + 1, symmetry)
     out = _march(P_T, w, H, e_idx, grid.strip, j_s, n_steps, progress)
-    G, G_up = out[:, j_s:j_s + nm], out[:, j_s + nm:]
-
-    K_t = -(G[1:] - G_up[:-1]) / dx                      # (n_steps, nm, 2nm), Eq. 24 and 26
-    D = -2.0 * G[0]                                       # Eq. 25
+    G_a, G_b = out[:, j_s:j_s + nm], out[:, j_s + nm:]    # (n_steps + 1, nm, 2nm) each
     K_inf, steady_residual = _steady(grid, W, w, g - g_up, symmetry)
-    to_r = lambda a: np.stack([a[..., :nm], a[..., nm:]])  # noqa: E731 (split r = 1, 2)
-
     t = 2.0 * dx * np.arange(1, n_steps + 1)
-    K = np.moveaxis(to_r(K_t), 1, -1)                    # (2, nm, nm, n_steps)
-    K_inf, D = to_r(K_inf), to_r(D)
-    c0 = K_inf - K[..., 0]
-    sig = _significant(c0)
-    norm = np.where(sig[..., None], (K_inf[..., None] - K) / np.where(sig, c0, 1.0)[..., None], 1.0)
-    T = np.where(sig, fit_characteristic_time(t - t[0], norm, exponent), np.nan)
+    to_r = lambda a: np.stack([a[..., :nm], a[..., nm:]])  # noqa: E731 (split r = 1, 2)
+    K_inf = to_r(K_inf)
     dphi0 = lu_solve(lu, w)
     residuals = {"initial_solve": _relative_residual(W, dphi0, w), "steady_solve": steady_residual}
-    return IndicialResult(grid=grid, modes=names, symmetry=symmetry, t=t, K=K, K_inf=K_inf, D=D,
-                          exponent=exponent, T_pairs=T, T_used=_pairs_for_mean(c0, sig),
-                          residuals=residuals)
+    common = dict(grid=grid, modes=names, symmetry=symmetry, t=t, K_inf=K_inf, exponent=exponent,
+                  residuals=residuals, pressure=pressure)
+
+    if pressure == "stark":
+        K = np.moveaxis(to_r(-(G_a[1:] - G_b[:-1]) / dx), 1, -1)   # Eqs. 24 and 26, (2, nm, nm, n)
+        D = to_r(-2.0 * G_a[0])                                    # Eq. 25
+        c0 = K_inf - K[..., 0]
+        sig = _significant(c0)
+        norm = np.where(sig[..., None], (K_inf[..., None] - K) / np.where(sig, c0, 1.0)[..., None], 1.0)
+        T = np.where(sig, fit_characteristic_time(t - t[0], norm, exponent), np.nan)
+        return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), **common)
+
+    Q = np.moveaxis(to_r(-G_a / dx), 1, -1)                         # (2, nm, nm, n + 1)
+    J = -2.0 * np.diff(np.moveaxis(to_r(G_b), 1, -1), axis=-1, prepend=0.0)
+    K = 0.5 * (Q[..., :-1] + Q[..., 1:]) + J[..., 1:] / (2.0 * dx)
+    C = K_inf[..., None] - K
+    sig = _significant(C[..., 0])
+    _, T_pair = fit_amplitude_and_time(t, C, exponent)
+    T = np.where(sig, T_pair, np.nan)
+    used = _pairs_for_mean(C[..., 0], sig)
+    T_mean = float(np.mean(T[used]))
+    phi = (1.0 + t / T_mean) ** -float(exponent)
+    C0 = C @ phi / (phi @ phi)
+    t1 = t[0]
+    phi_int = (T_mean * np.log1p(t1 / T_mean) if exponent == 1 else
+               T_mean / (exponent - 1.0) * (1.0 - (1.0 + t1 / T_mean) ** (1.0 - exponent)))
+    D0 = J[..., 0]
+    D = D0 + t1 * Q[..., 0] + 0.5 * J[..., 1] - t1 * K_inf + C0 * phi_int
+    return IndicialResult(K=K, D=D, T_pairs=T, T_used=used, C0_fit=C0, D_initial=D0, **common)
 
 
 def _check_inputs(modes, n_steps, exponent):
@@ -370,6 +452,89 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
         if np.all(np.abs(step) < tol ** 0.5 * 1e-3):
             return np.exp(u)
     raise RuntimeError(f"fit of T did not converge in {max_iter} iterations (last step {np.max(np.abs(step)):.2e})")
+
+
+def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter: int = 200):
+    """Least-squares amplitude a and time T of y(t) ~ a phi(t), phi = 1/(1 + t/T)^k, per curve.
+
+    Variable projection: for a given T the best a is (phi . y)/(phi . phi), and the residual
+    |y|^2 - (phi . y)^2/(phi . phi) is minimized in log T, first on 97 values of T from
+    min(t)/100 to 100 max(t), then by golden-section search between the neighbours of the best one
+    (to about 1e-8, the square root of round-off), and polished by three Gauss-Newton steps in
+    (a, log T).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times [L/U], t > 0 at least at one sample.
+    y : ndarray, shape (..., n)
+        Deficiency values.
+    exponent : int
+        k.
+
+    Returns
+    -------
+    (a, T) : ndarrays, shape (...)
+        Amplitude [units of y] and T [L/U].
+
+    Raises
+    ------
+    RuntimeError
+        If the best T lies at an end of the searched range (no interior minimum) or the search has
+        not converged in ``max_iter`` iterations.
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    kappa = float(exponent)
+    positive = t[t > 0]
+    lo, hi = np.log(positive.min() / 100.0), np.log(t.max() * 100.0)
+
+    def cost(u):
+        phi = (1.0 + t / np.exp(u)[..., None]) ** -kappa
+        return -np.sum(phi * y, axis=-1) ** 2 / np.sum(phi * phi, axis=-1)
+
+    grid = np.linspace(lo, hi, 97)
+    costs = np.stack([cost(np.full(y.shape[:-1], u)) for u in grid])
+    best = np.argmin(costs, axis=0)
+    flat = np.all(costs == costs[:1], axis=0)                     # y = 0: any T, amplitude 0
+    if np.any(((best == 0) | (best == grid.size - 1)) & ~flat):
+        raise RuntimeError("fit of C(0) and T has no interior minimum in "
+                           f"T = {np.exp(lo):.3g} ... {np.exp(hi):.3g} L/U")
+    a, b = grid[np.clip(best - 1, 0, None)], grid[np.clip(best + 1, None, grid.size - 1)]
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = cost(c), cost(d)
+    for _ in range(max_iter):
+        if np.all(b - a < tol):
+            break
+        left = fc < fd                                            # the minimum is in [a, d]
+        a, b = np.where(left, a, c), np.where(left, d, b)
+        c, d = np.where(left, b - ratio * (b - a), d), np.where(left, c, a + ratio * (b - a))
+        fc, fd = cost(c), cost(d)
+    else:
+        raise RuntimeError(f"fit of C(0) and T did not converge in {max_iter} iterations")
+    u = 0.5 * (a + b)
+    amp = _projected_amplitude(t, y, u, kappa)
+    for _ in range(3):                                            # Gauss-Newton polish in (a, log T)
+        T = np.exp(u)[..., None]
+        base = 1.0 + t / T
+        phi = base ** -kappa
+        J_a, J_u = phi, amp[..., None] * kappa * base ** (-kappa - 1.0) * t / T
+        r = amp[..., None] * phi - y
+        m11, m12, m22 = (J_a * J_a).sum(-1), (J_a * J_u).sum(-1), (J_u * J_u).sum(-1)
+        g1, g2 = (J_a * r).sum(-1), (J_u * r).sum(-1)
+        det = m11 * m22 - m12 ** 2
+        ok = det > 1e-14 * np.maximum(m11 * m22, 1e-300)
+        det = np.where(ok, det, 1.0)
+        amp = amp - np.where(ok, (m22 * g1 - m12 * g2) / det, 0.0)
+        u = u - np.where(ok, (m11 * g2 - m12 * g1) / det, 0.0)
+    return amp, np.exp(u)
+
+
+def _projected_amplitude(t, y, u, kappa):
+    """Best amplitude (phi . y)/(phi . phi) for T = exp(u)."""
+    phi = (1.0 + t / np.exp(u)[..., None]) ** -kappa
+    return np.sum(phi * y, axis=-1) / np.sum(phi * phi, axis=-1)
 
 
 def _initial_T(t, y, exponent):

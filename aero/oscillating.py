@@ -925,6 +925,9 @@ def indicial_discrete_transfer(result, p, tail_exponent=None, tail_T=None, tail_
     ndarray, shape (n_p, nm, nm), complex
     """
     p = _check_p(p)
+    if result.pressure != "stark":
+        raise ValueError("`indicial_discrete_transfer` is the z-transform of Stark's marching pressure; "
+                         f"got a result of pressure={result.pressure!r} (use indicial_laplace_transfer)")
     dx = result.grid.dx
     z = np.exp(-2.0 * p * dx)
     n = result.t.size
@@ -953,7 +956,7 @@ def _tail_model(result, k, T):
     return int(k), float(T)
 
 
-def indicial_laplace_transfer(result, p, origin: str = "first_step", tail_exponent=None, tail_T=None):
+def indicial_laplace_transfer(result, p, origin: str | None = None, tail_exponent=None, tail_T=None):
     """Stark's Eq. 30 with the computed deficiency functions (continuous Laplace transform).
 
         A(p) = K1(inf) + [K2(inf) + D1] p + D2 p^2 - [p L{C1} + p^2 L{C2}],
@@ -968,10 +971,12 @@ def indicial_laplace_transfer(result, p, origin: str = "first_step", tail_expone
     result : aero.indicial.IndicialResult
     p : array_like, shape (n_p,)
         Re p >= 0.
-    origin : {"first_step", "step"}
+    origin : {"first_step", "step", "true_time"}, optional
         Time of the samples: "first_step" puts C(t_k) at tau = t_k - t_1 (C(0) = K(inf) - K(t_1),
         the convention of the tables and of the fit of T); "step" puts them at t_k with C constant
-        = C(t_1) on [0, t_1].
+        = C(t_1) on [0, t_1]; "true_time" puts them at t_k and the result's C(0) at tau = 0 (the
+        convention of ``pressure="continuous"``). Default: "first_step" for results of
+        ``pressure="stark"``, "true_time" for "continuous".
     tail_exponent : int, optional
         k of the tail (>= 2); default ``result.exponent``.
     tail_T : float, optional
@@ -983,12 +988,15 @@ def indicial_laplace_transfer(result, p, origin: str = "first_step", tail_expone
     """
     p = _check_p(p)
     C = result.deficiency                                             # (2, nm, nm, n)
+    if origin is None:
+        origin = "first_step" if result.pressure == "stark" else "true_time"
     if origin == "first_step":
         tau, Cs = result.t - result.t[0], C
-    elif origin == "step":
-        tau, Cs = np.concatenate([[0.0], result.t]), np.concatenate([C[..., :1], C], axis=-1)
+    elif origin in ("step", "true_time"):
+        start = C[..., :1] if origin == "step" else result.C0[..., None]
+        tau, Cs = np.concatenate([[0.0], result.t]), np.concatenate([start, C], axis=-1)
     else:
-        raise ValueError(f"`origin` must be 'first_step' or 'step', got {origin!r}")
+        raise ValueError(f"`origin` must be 'first_step', 'step' or 'true_time', got {origin!r}")
     k, T = _tail_model(result, tail_exponent, tail_T)
     LC = np.einsum("pj,rmnj->prmn", _linear_laplace_weights(tau, p), Cs)
     Tt = T + tau[-1]
