@@ -118,6 +118,9 @@ class IndicialResult:
     D_initial : ndarray, shape (2, nm, nm), optional
         "continuous": the impulse of the initial potential, -2 g_c^T dphi(0), before the first-step
         correction that gives ``D``; None for "stark" (where D is Eq. 25 itself).
+    T_failed : ndarray of bool, shape (2, nm, nm), optional
+        "continuous": pairs with a significant deficiency that does not decay like phi (no interior
+        least-squares T; they are left out of T_mean and their T_pairs is NaN). None for "stark".
     """
 
     grid: object
@@ -134,6 +137,7 @@ class IndicialResult:
     pressure: str = "stark"
     C0_fit: np.ndarray | None = None
     D_initial: np.ndarray | None = None
+    T_failed: np.ndarray | None = None
 
     @property
     def C0(self) -> np.ndarray:
@@ -185,11 +189,16 @@ class IndicialResult:
     def to_dict(self) -> dict:
         """JSON-ready dictionary (matrices as lists of rows m, columns n)."""
         used = [[int(r + 1), self.modes[m], self.modes[n]] for r, m, n in zip(*np.nonzero(self.T_used))]
+        initial = {} if self.D_initial is None else {"D1_initial": self.D_initial[0].tolist(),
+                                                      "D2_initial": self.D_initial[1].tolist()}
+        if self.T_failed is not None:
+            initial["T_pairs_not_phi_like"] = [[int(r + 1), self.modes[m], self.modes[n]]
+                                               for r, m, n in zip(*np.nonzero(self.T_failed))]
         return {
             "modes": list(self.modes),
             "symmetry": self.symmetry,
             "t": self.t.tolist(),
-            "D1": self.D[0].tolist(), "D2": self.D[1].tolist(),
+            "D1": self.D[0].tolist(), "D2": self.D[1].tolist(), **initial,
             "C1_0": self.C0[0].tolist(), "C2_0": self.C0[1].tolist(),
             "K1_inf": self.K_inf[0].tolist(), "K2_inf": self.K_inf[1].tolist(),
             "normalized_deficiency": {
@@ -307,56 +316,87 @@ def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent:
     -------
     IndicialResult
     """
+    return solve_indicial_schemes(grid, modes, n_steps, symmetry, exponent, progress, (pressure,))[pressure]
+
+
+def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent: int = 3,
+                           progress=None, pressures=tuple(PRESSURES)) -> dict:
+    """``solve_indicial`` for several pressure schemes from one march (the potentials are shared).
+
+    Parameters are those of ``solve_indicial``; ``pressures`` is a sequence of keys of ``PRESSURES``.
+
+    Returns
+    -------
+    dict
+        Pressure scheme -> IndicialResult.
+    """
     modes = tuple(modes)
     _check_inputs(modes, n_steps, exponent)
-    if pressure not in PRESSURES:
-        raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {pressure!r}")
+    pressures = tuple(dict.fromkeys(pressures))
+    bad = [p for p in pressures if p not in PRESSURES]
+    if bad or not pressures:
+        raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {bad[0] if bad else pressures!r}")
     names = tuple(m.name for m in modes)
     nm, j_s, dx = len(modes), grid.j_s, grid.dx
     w, g, g_up = mode_arrays(grid, modes)
-    if pressure == "stark":
-        weights = np.hstack([g, g_up])
-    else:
+    weights = [g, g_up]
+    if "continuous" in pressures:
         from .oscillating import element_average_weights
-        weights = np.hstack([g - g_up, element_average_weights(grid, modes)])
+        weights.append(element_average_weights(grid, modes))
 
     W = kernel.wing_matrix(grid, symmetry)
     lu = lu_factor(W)
     te = grid.trailing_edge
     select = np.zeros((grid.n_elements, j_s))
     select[te, np.arange(j_s)] = 1.0
-    P_T = lu_solve(lu, np.hstack([select, weights]), trans=1).T
+    P_T = lu_solve(lu, np.hstack([select, *weights]), trans=1).T
 
     e_idx = grid.n_cols - 1 - grid.col
     H = kernel.wake_kernels(grid, int(e_idx.max()) + n_steps + 1, symmetry)
     out = _march(P_T, w, H, e_idx, grid.strip, j_s, n_steps, progress)
-    G_a, G_b = out[:, j_s:j_s + nm], out[:, j_s + nm:]    # (n_steps + 1, nm, 2nm) each
-    K_inf, steady_residual = _steady(grid, W, w, g - g_up, symmetry)
-    t = 2.0 * dx * np.arange(1, n_steps + 1)
     to_r = lambda a: np.stack([a[..., :nm], a[..., nm:]])  # noqa: E731 (split r = 1, 2)
-    K_inf = to_r(K_inf)
+    # weighted sums of dphi(t_k), k = 0..n, as (2, nm, nm, n + 1): [r - 1, m, n, k]
+    G, G_up, *G_c = (np.moveaxis(to_r(out[:, j_s + i * nm:j_s + (i + 1) * nm]), 1, -1) for i in range(len(weights)))
+    K_inf, steady_residual = _steady(grid, W, w, g - g_up, symmetry)
     dphi0 = lu_solve(lu, w)
-    residuals = {"initial_solve": _relative_residual(W, dphi0, w), "steady_solve": steady_residual}
-    common = dict(grid=grid, modes=names, symmetry=symmetry, t=t, K_inf=K_inf, exponent=exponent,
-                  residuals=residuals, pressure=pressure)
+    common = dict(grid=grid, modes=names, symmetry=symmetry, t=2.0 * dx * np.arange(1, n_steps + 1),
+                  K_inf=to_r(K_inf), exponent=exponent,
+                  residuals={"initial_solve": _relative_residual(W, dphi0, w), "steady_solve": steady_residual})
+    results = {}
+    if "stark" in pressures:
+        results["stark"] = _stark_result(G, G_up, dx, common)
+    if "continuous" in pressures:
+        results["continuous"] = _continuous_result(G - G_up, G_c[0], dx, common)
+    return {p: results[p] for p in pressures}
 
-    if pressure == "stark":
-        K = np.moveaxis(to_r(-(G_a[1:] - G_b[:-1]) / dx), 1, -1)   # Eqs. 24 and 26, (2, nm, nm, n)
-        D = to_r(-2.0 * G_a[0])                                    # Eq. 25
-        c0 = K_inf - K[..., 0]
-        sig = _significant(c0)
-        norm = np.where(sig[..., None], (K_inf[..., None] - K) / np.where(sig, c0, 1.0)[..., None], 1.0)
-        T = np.where(sig, fit_characteristic_time(t - t[0], norm, exponent), np.nan)
-        return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), **common)
 
-    Q = np.moveaxis(to_r(-G_a / dx), 1, -1)                         # (2, nm, nm, n + 1)
-    J = -2.0 * np.diff(np.moveaxis(to_r(G_b), 1, -1), axis=-1, prepend=0.0)
+def _stark_result(G, G_up, dx, common) -> IndicialResult:
+    """Eqs. 24-26 on the upstream edge, Eq. 25, C(0) = K(inf) - K(t_1), fit on t_k - t_1."""
+    t, K_inf, exponent = common["t"], common["K_inf"], common["exponent"]
+    K = -(G[..., 1:] - G_up[..., :-1]) / dx                      # (2, nm, nm, n)
+    D = -2.0 * G[..., 0]
+    c0 = K_inf - K[..., 0]
+    sig = _significant(c0)
+    norm = np.where(sig[..., None], (K_inf[..., None] - K) / np.where(sig, c0, 1.0)[..., None], 1.0)
+    T = np.where(sig, fit_characteristic_time(t - t[0], norm, exponent), np.nan)
+    return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), pressure="stark", **common)
+
+
+def _continuous_result(G_net, G_c, dx, common) -> IndicialResult:
+    """The "continuous" scheme (module docstring): Q_k, J_k, samples at t_k, joint fit, first step in D."""
+    t, K_inf, exponent = common["t"], common["K_inf"], common["exponent"]
+    Q = -G_net / dx                                               # (2, nm, nm, n + 1)
+    J = -2.0 * np.diff(G_c, axis=-1, prepend=0.0)
     K = 0.5 * (Q[..., :-1] + Q[..., 1:]) + J[..., 1:] / (2.0 * dx)
     C = K_inf[..., None] - K
     sig = _significant(C[..., 0])
-    _, T_pair = fit_amplitude_and_time(t, C, exponent)
+    _, T_pair = fit_amplitude_and_time(t, C, exponent, on_failure="nan")
     T = np.where(sig, T_pair, np.nan)
-    used = _pairs_for_mean(C[..., 0], sig)
+    failed = sig & np.isnan(T_pair)
+    used = _pairs_for_mean(C[..., 0], sig) & ~failed
+    if not used.any():
+        raise RuntimeError("no deficiency function of this grid decays like phi(t) = 1/(1 + t/T)^k: "
+                           "the characteristic time cannot be fitted (refine the grid or run more steps)")
     T_mean = float(np.mean(T[used]))
     phi = (1.0 + t / T_mean) ** -float(exponent)
     C0 = C @ phi / (phi @ phi)
@@ -365,7 +405,8 @@ def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent:
                T_mean / (exponent - 1.0) * (1.0 - (1.0 + t1 / T_mean) ** (1.0 - exponent)))
     D0 = J[..., 0]
     D = D0 + t1 * Q[..., 0] + 0.5 * J[..., 1] - t1 * K_inf + C0 * phi_int
-    return IndicialResult(K=K, D=D, T_pairs=T, T_used=used, C0_fit=C0, D_initial=D0, **common)
+    return IndicialResult(K=K, D=D, T_pairs=T, T_used=used, C0_fit=C0, D_initial=D0, pressure="continuous",
+                          T_failed=failed, **common)
 
 
 def _check_inputs(modes, n_steps, exponent):
@@ -454,14 +495,15 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
     raise RuntimeError(f"fit of T did not converge in {max_iter} iterations (last step {np.max(np.abs(step)):.2e})")
 
 
-def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter: int = 200):
+def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-6, max_iter: int = 200,
+                           on_failure: str = "raise"):
     """Least-squares amplitude a and time T of y(t) ~ a phi(t), phi = 1/(1 + t/T)^k, per curve.
 
     Variable projection: for a given T the best a is (phi . y)/(phi . phi), and the residual
-    |y|^2 - (phi . y)^2/(phi . phi) is minimized in log T, first on 97 values of T from
+    |y|^2 - (phi . y)^2/(phi . phi) is minimized in log T, first on 49 values of T from
     min(t)/100 to 100 max(t), then by golden-section search between the neighbours of the best one
-    (to about 1e-8, the square root of round-off), and polished by three Gauss-Newton steps in
-    (a, log T).
+    (to ``tol`` in log T), and polished by Gauss-Newton steps in (a, log T) that lower the residual
+    (``_gauss_newton_polish``).
 
     Parameters
     ----------
@@ -471,6 +513,10 @@ def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter
         Deficiency values.
     exponent : int
         k.
+    on_failure : {"raise", "nan"}
+        What a curve whose best T lies at an end of the searched range (no interior minimum: the
+        curve does not decay like phi, e.g. it rises or changes sign) does: raise, or give NaN for
+        its a and T while the other curves are fitted.
 
     Returns
     -------
@@ -480,9 +526,11 @@ def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter
     Raises
     ------
     RuntimeError
-        If the best T lies at an end of the searched range (no interior minimum) or the search has
-        not converged in ``max_iter`` iterations.
+        If a curve has no interior minimum (with ``on_failure="raise"``) or the search has not
+        converged in ``max_iter`` iterations.
     """
+    if on_failure not in ("raise", "nan"):
+        raise ValueError(f"`on_failure` must be 'raise' or 'nan', got {on_failure!r}")
     t = np.asarray(t, float)
     y = np.asarray(y, float)
     kappa = float(exponent)
@@ -493,13 +541,15 @@ def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter
         phi = (1.0 + t / np.exp(u)[..., None]) ** -kappa
         return -np.sum(phi * y, axis=-1) ** 2 / np.sum(phi * phi, axis=-1)
 
-    grid = np.linspace(lo, hi, 97)
+    grid = np.linspace(lo, hi, 49)
     costs = np.stack([cost(np.full(y.shape[:-1], u)) for u in grid])
     best = np.argmin(costs, axis=0)
     flat = np.all(costs == costs[:1], axis=0)                     # y = 0: any T, amplitude 0
-    if np.any(((best == 0) | (best == grid.size - 1)) & ~flat):
+    failed = ((best == 0) | (best == grid.size - 1)) & ~flat
+    if on_failure == "raise" and np.any(failed):
         raise RuntimeError("fit of C(0) and T has no interior minimum in "
                            f"T = {np.exp(lo):.3g} ... {np.exp(hi):.3g} L/U")
+    best = np.where(failed, grid.size // 2, best)                 # fitted, then set to NaN
     a, b = grid[np.clip(best - 1, 0, None)], grid[np.clip(best + 1, None, grid.size - 1)]
     ratio = (np.sqrt(5.0) - 1.0) / 2.0
     c, d = b - ratio * (b - a), a + ratio * (b - a)
@@ -513,9 +563,24 @@ def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter
         fc, fd = cost(c), cost(d)
     else:
         raise RuntimeError(f"fit of C(0) and T did not converge in {max_iter} iterations")
-    u = 0.5 * (a + b)
+    u = np.where(failed, 0.0, 0.5 * (a + b))
     amp = _projected_amplitude(t, y, u, kappa)
-    for _ in range(3):                                            # Gauss-Newton polish in (a, log T)
+    amp, u = _gauss_newton_polish(t, y, amp, u, kappa, active=~failed & ~flat)
+    return np.where(failed, np.nan, amp), np.where(failed, np.nan, np.exp(u))
+
+
+def _gauss_newton_polish(t, y, amp, u, kappa, active, max_iter: int = 50):
+    """Gauss-Newton steps in (a, log T) from the golden-section result, each kept only where it
+    lowers the residual; a curve stops when its step in log T is below 1e-12 or is refused (large
+    residuals make Gauss-Newton slow: the golden-section value, good to ``tol``, is then kept)."""
+    def residual(amp, u):
+        return np.sum((amp[..., None] * (1.0 + t / np.exp(u)[..., None]) ** -kappa - y) ** 2, axis=-1)
+
+    active = active.copy()
+    cost = residual(amp, u)
+    for _ in range(max_iter):
+        if not active.any():
+            break
         T = np.exp(u)[..., None]
         base = 1.0 + t / T
         phi = base ** -kappa
@@ -524,11 +589,16 @@ def fit_amplitude_and_time(t, y, exponent: int = 3, tol: float = 1e-12, max_iter
         m11, m12, m22 = (J_a * J_a).sum(-1), (J_a * J_u).sum(-1), (J_u * J_u).sum(-1)
         g1, g2 = (J_a * r).sum(-1), (J_u * r).sum(-1)
         det = m11 * m22 - m12 ** 2
-        ok = det > 1e-14 * np.maximum(m11 * m22, 1e-300)
+        ok = active & (det > 1e-14 * np.maximum(m11 * m22, 1e-300))
         det = np.where(ok, det, 1.0)
-        amp = amp - np.where(ok, (m22 * g1 - m12 * g2) / det, 0.0)
-        u = u - np.where(ok, (m11 * g2 - m12 * g1) / det, 0.0)
-    return amp, np.exp(u)
+        du = np.where(ok, (m11 * g2 - m12 * g1) / det, 0.0)
+        da = np.where(ok, (m22 * g1 - m12 * g2) / det, 0.0)
+        trial_amp, trial_u = amp - da, u - du
+        trial = residual(trial_amp, trial_u)
+        keep = ok & (trial <= cost)
+        amp, u, cost = np.where(keep, trial_amp, amp), np.where(keep, trial_u, u), np.where(keep, trial, cost)
+        active = keep & (np.abs(du) >= 1e-12)
+    return amp, u
 
 
 def _projected_amplitude(t, y, u, kappa):

@@ -26,7 +26,8 @@ def plot_deficiency(result, ax=None, r: int = 2, weighting=None):
 
     Without ``ax``: one panel per motion mode n, as in the paper, each with the computed values
     for every weighting mode m (markers) and phi(t) = 1/(1 + t/T_mean)^k (line). With ``ax``: all
-    pairs on that one axes. Time is t - t_1 [L/U], the time origin of the fit.
+    pairs on that one axes. Time is that of the fit (``result.fit_time`` [L/U]): t - t_1 for Stark's
+    pressure scheme, t for the "continuous" scheme.
 
     Parameters
     ----------
@@ -73,7 +74,7 @@ def plot_deficiency(result, ax=None, r: int = 2, weighting=None):
         panel.grid(True, alpha=0.3)
     panels[0].legend(fontsize=6)
     for panel in panels:
-        panel.set_xlabel("t - t_1  [L/U]", fontsize=8)
+        panel.set_xlabel(("t - t_1" if result.pressure == "stark" else "t") + "  [L/U]", fontsize=8)
     panels[0].set_ylabel(f"C^{r}_mn(t) / C^{r}_mn(0)", fontsize=8)
     fig.suptitle(f"Normalized deficiency functions and phi = 1/(1 + t/T)^{result.exponent} (Stark Fig. 2)",
                  fontsize=10)
@@ -243,7 +244,8 @@ def plot_oscillating(result, ax=None, m=0, n=0):
     return fig, ax
 
 
-def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "oscillating solver"), ax=None):
+def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "oscillating solver"), ax=None,
+                             extra=()):
     """Re and Im of one transfer function A_mn(i omega) from two sources (Stark Fig. 4).
 
     Fig. 4 of the paper is m = plunge (lift), n = flap_rotation: the phi model of Eq. 34 against an
@@ -260,6 +262,8 @@ def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "
     labels : (str, str)
         Legend names of the model and of the reference.
     ax : matplotlib Axes, optional
+    extra : sequence of (str, array_like of shape (n_w, nm, nm))
+        Further models, drawn as dashed lines with their legend names.
 
     Returns
     -------
@@ -273,11 +277,17 @@ def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "
     if a_mod.shape != omega.shape or a_ref.shape != omega.shape:
         raise ValueError(f"`A_model` and `A_ref` must hold one matrix per omega ({omega.size}), "
                          f"got {np.shape(A_model)} and {np.shape(A_ref)}")
+    others = [(label, np.asarray(A)[:, m, n]) for label, A in extra]
+    if any(a.shape != omega.shape for _, a in others):
+        raise ValueError(f"every model in `extra` must hold one matrix per omega ({omega.size})")
     order = np.argsort(omega)
     w = omega[order]
     fig, ax = _axes(ax)
     ax.plot(w, a_mod[order].real, "-", color="tab:blue", label=f"Re, {labels[0]}")
     ax.plot(w, a_mod[order].imag, "-", color="tab:red", label=f"Im, {labels[0]}")
+    for (label, a), style in zip(others, ("--", ":", "-.") * len(others)):
+        ax.plot(w, a[order].real, style, color="tab:cyan", label=f"Re, {label}")
+        ax.plot(w, a[order].imag, style, color="tab:orange", label=f"Im, {label}")
     ax.plot(w, a_ref[order].real, "o", markersize=4, mfc="none", color="tab:blue", label=f"Re, {labels[1]}")
     ax.plot(w, a_ref[order].imag, "s", markersize=4, mfc="none", color="tab:red", label=f"Im, {labels[1]}")
     ax.axhline(0.0, color="k", lw=0.5)

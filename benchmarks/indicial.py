@@ -2,6 +2,7 @@
 
 1. The paper case: cropped delta, 24 x 20 grid (290 elements), six modes, r = 1 and 2 (12
    right-hand sides), 100 steps and the steady limit; the best of several runs.
+   The same with pressure="continuous", and both schemes from one march.
 2. The bare linear algebra of the same size in the same run: one LU of the wing matrix plus
    100 back-substitutions with the same 12 right-hand sides, and the ratio.
 3. A fine grid (i_s = 96, j_s = 80, 4520 elements, 400 steps) in a child process, for its time
@@ -22,7 +23,7 @@ from scipy.linalg import lu_factor, lu_solve
 
 from aero import kernel
 from aero.grid import ControlSurface, Planform, make_grid
-from aero.indicial import mode_arrays, solve_indicial
+from aero.indicial import mode_arrays, solve_indicial, solve_indicial_schemes
 from aero.modes import stark_modes
 
 
@@ -78,6 +79,10 @@ def main():
     print(f"  solver                         {1e3 * t_solver:8.2f} ms   (target < 100 ms)")
     print(f"  bare LU + 100 back-substitutions {1e3 * t_bare:6.2f} ms")
     print(f"  ratio solver / bare            {t_solver / t_bare:8.2f}     (target <= 3)")
+    t_cont = best_of(lambda: solve_indicial(g, modes, 100, pressure="continuous"), 7)
+    t_both = best_of(lambda: solve_indicial_schemes(g, modes, 100), 7)
+    print(f"  pressure='continuous'          {1e3 * t_cont:8.2f} ms   (joint fit of C(0) and T per pair)")
+    print(f"  both schemes from one march    {1e3 * t_both:8.2f} ms   (solve_indicial_schemes)")
 
     print("scaling (6 modes, r = 1 and 2): time [s] by elements N and steps n")
     for i_s, j_s in ((24, 20), (48, 40), (96, 80)):

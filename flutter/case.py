@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from aero.grid import GRID_RULES, ControlSurface, GridError, Planform, make_grid
+from aero.indicial import PRESSURES
 from aero.modes import ModeError, PolynomialMode, TabulatedMode
 
 from .validate import CaseError, Table
@@ -40,12 +41,16 @@ class AeroOptions:
     model : one of AERO_MODELS.
     T : characteristic time [L/U] overriding the indicial fit (None: the fit; 4 for
         ``typical_section_phi`` unless given).
+    pressure : pressure scheme of the indicial solver, a key of ``aero.indicial.PRESSURES``
+        ("stark": Eqs. 24-26, reproduces Stark's tables; "continuous": second order in time,
+        consistent with the oscillating solver).
     """
 
     symmetry: int = 1
     phi_exponent: int = 3
     model: str = "indicial"
     T: float | None = None
+    pressure: str = "stark"
 
 
 @dataclass(frozen=True)
@@ -209,9 +214,12 @@ def _aero(t: Table) -> AeroOptions:
     for key in ("T", "phi_exponent"):
         if model == "typical_section_theodorsen" and t.has(key):
             raise t.error(key, "is not used by `aero.model` = 'typical_section_theodorsen'")
+    if model in TWO_D_MODELS and t.has("pressure"):
+        raise t.error("pressure", f"is a setting of the 3-D indicial solver, not of `aero.model` = {model!r}")
     T = t.number("T", 4.0 if model == "typical_section_phi" else None, low=0, low_open=True)
     k = t.integer("phi_exponent", 1 if model in TWO_D_MODELS else 3, low=1)
-    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T)
+    pressure = t.string("pressure", "stark", choices=tuple(PRESSURES))
+    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure)
     t.finish()
     return opts
 

@@ -25,7 +25,18 @@ def indicial(case, progress=None):
     """Indicial coefficients of all modes of a case (Stark Eqs. 14-26) -> IndicialResult."""
     return solve_indicial(case.make_grid(), aero_modes(case), n_steps=case.grid.steps,
                           symmetry=case.aero.symmetry, exponent=case.aero.phi_exponent,
-                          progress=progress)
+                          progress=progress, pressure=case.aero.pressure)
+
+
+def indicial_schemes(case, progress=None) -> dict:
+    """The case's indicial coefficients under every pressure scheme, from one march
+    (``aero.indicial.solve_indicial_schemes``); the case's own scheme first."""
+    from aero.indicial import PRESSURES, solve_indicial_schemes
+
+    order = (case.aero.pressure, *(p for p in PRESSURES if p != case.aero.pressure))
+    return solve_indicial_schemes(case.make_grid(), aero_modes(case), n_steps=case.grid.steps,
+                                  symmetry=case.aero.symmetry, exponent=case.aero.phi_exponent,
+                                  progress=progress, pressures=order)
 
 
 def header(case, command: str, options: dict | None = None) -> dict:
@@ -44,6 +55,7 @@ def header(case, command: str, options: dict | None = None) -> dict:
             "phi_exponent": case.aero.phi_exponent,
             "aero_model": case.aero.model,
             "T": case.aero.T,
+            "pressure": case.aero.pressure,
             **(options or {}),
         },
     }

@@ -22,13 +22,14 @@ def run_all(case, folder: Path, Progress) -> list:
     results = pipeline.header(case, "run")
     indicial = None
     if case.aero.model not in TWO_D_MODELS:
-        indicial = pipeline.indicial(case, Progress("indicial steps"))
+        schemes = pipeline.indicial_schemes(case, Progress("indicial steps"))
+        indicial = schemes[case.aero.pressure]
         fig, _ = indicial.plot()
         files.append(save_figure(fig, folder / "fig2_deficiency.png").name)
         results["indicial"] = indicial.to_dict()
         sections.append(_indicial_section(case, indicial))
         files.append(_theodorsen_figure(case, indicial, folder))
-        comparison = _transfer_figure(case, indicial, folder)
+        comparison = _transfer_figure(case, schemes, folder)
         files.append(comparison.pop("figure"))
         results["transfer_check"] = comparison
         sections.append(_transfer_section(comparison))
@@ -57,36 +58,56 @@ def _theodorsen_figure(case, indicial, folder: Path) -> str:
     return save_figure(fig, folder / "fig3_generalized_theodorsen.png").name
 
 
-def _transfer_figure(case, indicial, folder: Path) -> dict:
+def _transfer_figure(case, schemes, folder: Path) -> dict:
     """Stark's Fig. 4: A_{1,n}(i omega) of the phi model (Eq. 34) against the oscillating solver on
-    the same grid, n = the case's last mode (the flap rotation of the paper's case), omega in [0, 2].
+    the same grid, n = the case's last mode (the flap rotation of the paper's case), omega in [0, 2];
+    the phi models of every pressure scheme (``schemes``, the case's own first), with the largest
+    deviation of each pair.
     """
     import numpy as np
 
     from aero.oscillating import oscillating_transfer
     from aero.plots import plot_transfer_comparison
+    from aero.transfer import AeroModel
 
     omega = np.linspace(0.0, 2.0, 21)
-    model = pipeline.aero_model(case, indicial)
-    A_phi = model.A(1j * omega)
+    own = case.aero.pressure
+    indicial = schemes[own]
+    A_phi = {own: pipeline.aero_model(case, indicial).A(1j * omega)}
+    for name, result in schemes.items():
+        if name != own:
+            A_phi[name] = AeroModel.from_indicial(result).A(1j * omega)
     A_osc = oscillating_transfer(indicial.grid, pipeline.aero_modes(case), 1j * omega, case.aero.symmetry).A
     m, n = 0, len(indicial.modes) - 1
-    fig, _ = plot_transfer_comparison(omega, A_phi, A_osc, m, n)
+    label = lambda name: f"phi model, {name} pressure"  # noqa: E731
+    fig, _ = plot_transfer_comparison(omega, A_phi[own], A_osc, m, n, labels=(label(own), "oscillating solver"),
+                                      extra=[(label(k), A) for k, A in A_phi.items() if k != own])
     scale = np.max(np.abs(A_osc), axis=0)
-    deviation = np.max(np.abs(A_phi - A_osc), axis=0) / np.where(scale > 0, scale, 1.0)
+    scale = np.where(scale > 0, scale, 1.0)
+    deviation = {k: np.max(np.abs(A - A_osc), axis=0) / scale for k, A in A_phi.items()}
     return {"figure": save_figure(fig, folder / "fig4_transfer.png").name, "omega": omega,
-            "pair": [indicial.modes[m], indicial.modes[n]], "A_phi": A_phi[:, m, n], "A_oscillating": A_osc[:, m, n],
-            "max_deviation_over_max_abs": deviation, "modes": list(indicial.modes)}
+            "pair": [indicial.modes[m], indicial.modes[n]], "pressure": own,
+            "A_phi": A_phi[own][:, m, n], "A_oscillating": A_osc[:, m, n],
+            "max_deviation_over_max_abs": deviation[own],
+            "by_pressure": {k: {"A_phi": A[:, m, n], "max_deviation_over_max_abs": deviation[k],
+                                "T": float(schemes[k].T_mean)} for k, A in A_phi.items()},
+            "modes": list(indicial.modes)}
 
 
 def _transfer_section(check) -> str:
     m, n = check["pair"]
-    d = check["max_deviation_over_max_abs"]
     i, j = check["modes"].index(m), check["modes"].index(n)
+    lines = []
+    for name, entry in check["by_pressure"].items():
+        d = entry["max_deviation_over_max_abs"]
+        own = " (this case's)" if name == check["pressure"] else ""
+        lines.append(f"- {name} pressure scheme{own}, T = {entry['T']:.4f} L/U: {100 * d[i, j]:.2f} %; "
+                     f"over all pairs {100 * d.min():.2f} ... {100 * d.max():.2f} %")
     return ("## Transfer functions: phi model against the oscillating solver (Stark Fig. 4)\n\n"
-            f"A_{{{m}, {n}}}(i omega), omega in [0, 2]: max |A_phi - A_osc| / max |A_osc| = {100 * d[i, j]:.2f} %; "
-            f"over all pairs {100 * d.min():.2f} ... {100 * d.max():.2f} %. The difference is first order in the "
-            "element size (docs/validation.md).\n\n![Transfer function](fig4_transfer.png)\n")
+            f"A_{{{m}, {n}}}(i omega), omega in [0, 2], max |A_phi - A_osc| / max |A_osc|:\n\n" + "\n".join(lines) +
+            "\n\nStark's pressure (Eqs. 24-26) differs from the oscillating solver at first order in the element "
+            "size; the continuous scheme is second order in time and consistent with it (docs/validation.md "
+            "section 6, docs/oscillating.md).\n\n![Transfer function](fig4_transfer.png)\n")
 
 
 def _modes_section(modal) -> str:
@@ -107,7 +128,8 @@ def _indicial_section(case, res) -> str:
     return (
         "## Indicial aerodynamics (Stark Eqs. 14-26)\n\n"
         f"Grid i_s = {g.i_s}, j_s = {g.j_s}: {g.n_elements} elements on the half wing, dx = {g.dx:.6f}, "
-        f"dy = {g.dy:.6f}; {res.t.size} steps of 2dx to t = {res.t[-1]:.3f} L/U; symmetry s = {res.symmetry}.\n\n"
+        f"dy = {g.dy:.6f}; {res.t.size} steps of 2dx to t = {res.t[-1]:.3f} L/U; symmetry s = {res.symmetry}; "
+        f"pressure scheme '{res.pressure}' (aero.indicial.PRESSURES).\n\n"
         f"Characteristic time of phi = 1/(1 + t/T)^{res.exponent}: T = {res.T_mean:.4f} L/U = "
         f"{res.T_semispan:.4f} semispans (mean over {int(res.T_used.sum())} pairs).\n\n"
         "![Normalized deficiency functions](fig2_deficiency.png)\n\n"

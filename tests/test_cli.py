@@ -43,6 +43,7 @@ BAD_CASES = [
     ("i_s = 24", 'i_s = "24"', r"`grid.i_s` must be an integer, got '24'"),
     ("symmetry = 1 ", "symmetry = 2 ", r"`aero.symmetry` must be 1 \(symmetric\) or -1"),
     ('region = "flap"\nterms = [[0, 0, 1.0]]', 'region = "slat"\nterms = [[0, 0, 1.0]]', r"`modes\[4\].region` must be one of"),
+    ("phi_exponent = 3", 'phi_exponent = 3\npressure = "midpoint"', r"`aero.pressure` must be one of 'stark', 'continuous'"),
 ]
 
 
@@ -78,5 +79,41 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     names = {p.name for p in out.iterdir()}
     assert {"results.json", "report.md", "report.html", "fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png",
             "flutter_vg.png", "flutter_vf.png", "flutter_locus.png"} <= names
-    assert json.loads((out / "results.json").read_text())["indicial"]["grid"]["i_s"] == 12
+    results = json.loads((out / "results.json").read_text())
+    assert results["indicial"]["grid"]["i_s"] == 12
+    # Fig. 4 carries the phi models of both pressure schemes; the continuous one is the closer to the
+    # oscillating solver (on the paper grid 0.84 % against 7.81 %, tests/test_phi_vs_oscillating.py)
+    check = results["transfer_check"]
+    assert set(check["by_pressure"]) == {"stark", "continuous"} and check["pressure"] == "stark"
+    i, j = check["modes"].index(check["pair"][0]), check["modes"].index(check["pair"][1])
+    dev = {k: np.array(v["max_deviation_over_max_abs"])[i, j] for k, v in check["by_pressure"].items()}
+    assert dev["continuous"] < dev["stark"]
+    assert "continuous pressure scheme" in (out / "report.md").read_text()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
+
+
+def test_pressure_scheme_reaches_the_indicial_json(tmp_path, capsys):
+    """`[aero] pressure = "continuous"` selects the second-order scheme (aero.indicial.PRESSURES):
+    recorded in the options and the result; its T differs from Stark's scheme (2.5451 against 2.5995
+    L/U on the paper grid, measured 2026-12-14) while K(inf), the same steady solve, does not."""
+    stark, cont = tmp_path / "stark.json", tmp_path / "cont.json"
+    code, _, err = run_cli(["indicial", ROOT / "cases" / "cropped_delta.toml", "--json", stark], capsys)
+    assert code == 0, err
+    path = write_case(tmp_path, BASE.replace("phi_exponent = 3", 'phi_exponent = 3\npressure = "continuous"', 1))
+    code, _, err = run_cli(["indicial", path, "--json", cont], capsys)
+    assert code == 0, err
+    a, b = json.loads(stark.read_text()), json.loads(cont.read_text())
+    assert a["options"]["pressure"] == a["pressure"] == "stark"
+    assert b["options"]["pressure"] == b["pressure"] == "continuous"
+    assert "true times" in b["fitting_convention"]
+    assert b["T_mean"] == pytest.approx(2.5451, abs=1e-4) and a["T_mean"] == pytest.approx(2.5995, abs=1e-4)
+    np.testing.assert_allclose(b["K2_inf"], a["K2_inf"], rtol=1e-12)
+
+
+def test_pressure_is_refused_for_the_two_dimensional_models(tmp_path, capsys):
+    text = (ROOT / "cases" / "typical_section.toml").read_text()
+    path = write_case(tmp_path, text.replace("T = 4.0 ", 'pressure = "continuous"\nT = 4.0 ', 1))
+    code, _, err = run_cli(["flutter", path, "--json", tmp_path / "f.json"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "`aero.pressure` is a setting of the 3-D indicial solver" in err and str(path) in err
+    assert not (tmp_path / "f.json").exists()

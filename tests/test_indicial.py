@@ -1,9 +1,11 @@
 """Indicial solver: Stark's Tables 1-3 and T, invariants, convergence and symmetry."""
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aero.grid import Planform, make_grid
-from aero.indicial import fit_characteristic_time, solve_indicial
+from aero.indicial import FIT_CONVENTION, PRESSURES, fit_amplitude_and_time, fit_characteristic_time, solve_indicial
 from aero.modes import stark_modes
 
 PRINTED_ROWS = [0, 1, 2, 3, 5]   # printed row 5 = hinge-moment weight h_6 (METHOD.md 5)
@@ -178,3 +180,287 @@ def test_plot_draws_one_panel_per_motion_mode_with_phi(cropped_delta_indicial):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------------
+# fit_amplitude_and_time and the "continuous" pressure scheme (aero/indicial.py, "Pressure schemes")
+
+T_FIT = 0.08 * np.arange(1, 101)          # t_k = 2 k dx-like samples (t > 0), 100 steps, t_100 = 8
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_fit_amplitude_and_time_recovers_a_and_T(k):
+    """Synthetic y = a (1 + t/T)^-k, six curves of shape (2, 3, n) at once (signs, 1e-3 amplitude,
+    T from 0.5 to 17): a and T to 1e-10 (the data are exact, so the least-squares minimum is them)."""
+    a = np.array([[1.0, -2.5, 0.3], [4.0, 1e-3, -0.7]])
+    T = np.array([[2.0, 2.55, 0.5], [4.0, 10.0, 17.0]])
+    amp, T_fit = fit_amplitude_and_time(T_FIT, a[..., None] * (1 + T_FIT / T[..., None]) ** -k, k)
+    assert amp.shape == T_fit.shape == (2, 3)
+    np.testing.assert_allclose(amp, a, rtol=1e-10)
+    np.testing.assert_allclose(T_fit, T, rtol=1e-10)
+
+
+def test_fit_amplitude_and_time_is_the_least_squares_minimum_of_noisy_data():
+    """Not only exact data: on a perturbed curve (t starting at 0) the result is the two-parameter
+    least-squares minimum found independently by scipy.optimize.least_squares."""
+    from scipy.optimize import least_squares
+
+    t = np.linspace(0.0, 8.0, 100)
+    y = 1.7 * (1 + t / 2.3) ** -3 + 0.02 * np.sin(3 * t) * np.exp(-t / 4)
+    amp, T = fit_amplitude_and_time(t, y, 3)
+    ref = least_squares(lambda x: x[0] * (1 + t / x[1]) ** -3 - y, [1.0, 1.0], xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+    assert abs(amp / 1.7 - 1) > 1e-4 and abs(T / 2.3 - 1) > 1e-4      # the perturbation moves the fit
+    np.testing.assert_allclose([amp, T], ref, rtol=1e-8)
+
+
+def test_fit_amplitude_and_time_zero_curves_have_zero_amplitude():
+    """y = 0 has no defined T (documented: any T, amplitude 0); it must not disturb the other curves."""
+    y = np.zeros((2, 3, T_FIT.size))
+    y[0, 0] = 3.0 * (1 + T_FIT / 2.0) ** -3
+    amp, T = fit_amplitude_and_time(T_FIT, y, 3)
+    assert np.all(amp.ravel()[1:] == 0.0)
+    assert np.all(np.isfinite(T))
+    assert amp[0, 0] == pytest.approx(3.0, rel=1e-10) and T[0, 0] == pytest.approx(2.0, rel=1e-10)
+
+
+@pytest.mark.parametrize("y", [1 + T_FIT, np.ones(T_FIT.size), -2.0 * np.ones(T_FIT.size), T_FIT],
+                         ids=["rising", "constant", "negative_constant", "proportional_to_t"])
+def test_fit_amplitude_and_time_without_interior_minimum_raises(y):
+    """A rising or constant curve is best fitted by T -> infinity, the end of the searched range."""
+    with pytest.raises(RuntimeError, match="no interior minimum"):
+        fit_amplitude_and_time(T_FIT, y, 3)
+    good = 2.0 * (1 + T_FIT / 3.0) ** -3
+    with pytest.raises(RuntimeError, match="no interior minimum"):   # one bad curve in a batch
+        fit_amplitude_and_time(T_FIT, np.stack([good, y]), 3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=st.floats(0.05, 5.0), negative=st.booleans(), T=st.floats(0.2, 20.0), k=st.sampled_from([1, 2, 3]))
+def test_fit_amplitude_and_time_property(a, negative, T, k):
+    """|a| in [0.05, 5] with either sign, T in [0.2, 20] L/U, k = 1..3: T recovered to 1e-8."""
+    a = -a if negative else a
+    amp, T_fit = fit_amplitude_and_time(T_FIT, a * (1 + T_FIT / T) ** -k, k)
+    assert T_fit == pytest.approx(T, rel=1e-8)
+    assert amp == pytest.approx(a, rel=1e-8)
+
+
+@pytest.fixture(scope="module")
+def continuous(cropped_delta_case):
+    """The paper's run (24 x 20, 100 steps, six modes, symmetric, k = 3) with pressure="continuous"."""
+    from flutter import pipeline
+
+    case = cropped_delta_case
+    return solve_indicial(case.make_grid(), pipeline.aero_modes(case), n_steps=case.grid.steps,
+                          symmetry=case.aero.symmetry, exponent=case.aero.phi_exponent, pressure="continuous")
+
+
+def test_continuous_plunge_weighting_row_equals_stark(continuous, cropped_delta_indicial):
+    """Exact identity: for the plunge weighting row (h = 1 on the whole wing) g - g_up and g_c - g_up
+    are nonzero only on the trailing-edge elements and the schemes' samples coincide (measured 2e-14
+    against max 4.7); C(0), D and the fit of that row differ (C(0) by about 12 %)."""
+    c, s = continuous, cropped_delta_indicial
+    m = c.index("plunge")
+    scale = np.max(np.abs(s.K[:, m]))
+    assert np.max(np.abs(c.K[:, m] - s.K[:, m])) < 1e-12 * scale
+    # ... and only that row: the plunge column (motion) differs
+    assert np.max(np.abs(c.K[:, :, m] - s.K[:, :, m])) > 1e-3 * scale
+    assert np.min(np.abs(c.C0[1, m] / s.C0[1, m] - 1)) > 0.05
+    assert np.min(np.abs(c.D[1, m] / s.D[1, m] - 1)) > 0.03
+
+
+def test_continuous_steady_limit_is_stark(continuous, cropped_delta_indicial):
+    """Same steady solve: K(inf) identical; same pairs averaged into T_mean."""
+    np.testing.assert_array_equal(continuous.K_inf, cropped_delta_indicial.K_inf)
+    np.testing.assert_array_equal(continuous.T_used, cropped_delta_indicial.T_used)
+
+
+def test_continuous_C0_is_the_least_squares_amplitude_at_T_mean(continuous):
+    """C(0) re-fitted at T_mean: recomputed pair by pair with numpy.linalg.lstsq on the deficiency at
+    the true times t_k; it is not K(inf) - K(t_1) (Stark's C(0))."""
+    r = continuous
+    phi = (1 + r.t / r.T_mean) ** -3
+    C = r.deficiency
+    ref = np.empty(C.shape[:-1])
+    for idx in np.ndindex(ref.shape):
+        ref[idx] = np.linalg.lstsq(phi[:, None], C[idx], rcond=None)[0][0]
+    scale = np.max(np.abs(ref), axis=(-2, -1), keepdims=True)
+    assert np.max(np.abs(r.C0 - ref) / scale) < 1e-12
+    assert r.C0_fit is r.C0 or np.array_equal(r.C0_fit, r.C0)
+    assert np.max(np.abs(r.C0 - C[..., 0]) / scale) > 0.01
+
+
+def test_continuous_T_pairs_are_the_joint_least_squares_fits(continuous):
+    """T of used pairs against scipy.optimize.least_squares of C(t_k) = a (1 + t_k/T)^-3 (no shift of
+    the time origin): the same T (to 1e-5; the hinge-moment pair's minimum is flat, the rest agree to
+    1e-9) and a residual no larger than scipy's; the Eq. 29 zero pairs are NaN."""
+    from scipy.optimize import least_squares
+
+    r = continuous
+    t = r.fit_time
+    np.testing.assert_array_equal(t, r.t)
+
+    def cost(T, y):
+        phi = (1 + t / T) ** -3
+        return np.sum((phi @ y / (phi @ phi) * phi - y) ** 2)
+
+    for idx in [(1, 0, 0), (1, 0, 5), (1, 5, 5), (0, 2, 3)]:
+        y = r.deficiency[idx]
+        x = least_squares(lambda x, y=y: x[0] * (1 + t / x[1]) ** -3 - y, [y[0], 3.0], bounds=([-np.inf, 0.1], np.inf),
+                          xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+        assert r.T_pairs[idx] == pytest.approx(x[1], rel=1e-5), idx
+        assert cost(r.T_pairs[idx], y) <= cost(x[1], y) * (1 + 1e-12), idx
+    assert np.all(np.isfinite(r.T_pairs[r.T_used]))
+    assert np.all(np.isnan(r.T_pairs[0][:, [0, 1, 4]]))          # Eq. 29: K1 of these columns is 0
+
+
+def test_fit_time_depends_on_the_scheme(continuous, cropped_delta_indicial):
+    """fit_time: t_k for "continuous", t_k - t_1 for "stark" (the first step taken as t = 0)."""
+    s = cropped_delta_indicial
+    np.testing.assert_array_equal(continuous.fit_time, continuous.t)
+    np.testing.assert_array_equal(s.fit_time, s.t - s.t[0])
+    assert s.fit_time[0] == 0.0 and continuous.fit_time[0] == pytest.approx(2 * s.grid.dx, rel=1e-14)
+
+
+def test_continuous_characteristic_time(continuous, cropped_delta_indicial, stark_tables):
+    """Within issue 2's 3 % of Stark's T = 2.55 root semichords (1.82 semispans) like Stark's scheme;
+    regression pin: T_mean = 2.545124 L/U = 1.8128 semispans (measured 2026-12-14 on the paper grid;
+    Stark's scheme 2.5995)."""
+    r = continuous
+    assert r.T_mean == pytest.approx(stark_tables["T_characteristic_time_root_semichords"], rel=0.03)
+    assert r.T_semispan == pytest.approx(stark_tables["T_characteristic_time_semispans"], rel=0.03)
+    assert r.T_mean == pytest.approx(2.545124, rel=1e-6)
+    assert r.T_semispan == pytest.approx(1.8128, rel=1e-4)
+    assert cropped_delta_indicial.T_mean == pytest.approx(2.5995, rel=1e-4)
+
+
+def _direct_march(grid, modes, n_steps):
+    """dphi(t_k), k = 0..n, shape (n + 1, N, 2 nm), by re-summing the whole wake at every step (not the
+    recursion of ``aero.indicial._march``): wake element m steps old carries dphi_TE(t_{k - m})."""
+    from scipy.linalg import lu_factor, lu_solve
+
+    from aero import indicial, kernel
+
+    w, _, _ = indicial.mode_arrays(grid, modes)
+    lu = lu_factor(kernel.wing_matrix(grid, 1))
+    e, j, te = grid.n_cols - 1 - grid.col, grid.strip, grid.trailing_edge
+    H = kernel.wake_kernels(grid, int(e.max()) + n_steps + 1, 1)
+    phis = [lu_solve(lu, w)]
+    for k in range(1, n_steps + 1):
+        phis.append(lu_solve(lu, w - sum(H[e + m, j] @ phis[k - m][te] for m in range(1, k + 1))))
+    return np.array(phis)
+
+
+def test_continuous_samples_and_apparent_mass_from_the_potentials():
+    """The module docstring's formulas recomputed from directly marched potentials (12 x 10 cropped
+    delta with flap, 40 steps): Q_k = -(1/dx)(g - g_up)^T dphi_k, J_k = -2 g_c^T (dphi_k - dphi_{k-1}),
+    K(t_k) = (Q_{k-1} + Q_k)/2 + J_k/(2dx), D_initial = J_0 and
+    D = J_0 + t_1 Q_0 + J_1/2 - t_1 K(inf) + C(0) int_0^t1 phi dt (phi integrated by quadrature):
+    the impulse of [0, t_1] that C(0) phi does not carry enters D."""
+    from scipy.integrate import quad
+
+    from aero import indicial
+    from aero.grid import ControlSurface
+    from aero.oscillating import element_average_weights
+
+    grid = make_grid(Planform.from_aspect_ratio(2.4, 0.17, "cropped_delta"), 12, 10,
+                     [ControlSurface("flap", 20 / 81, 52 / 81, 1.75)])
+    modes, n = stark_modes(), 40
+    r = solve_indicial(grid, modes, n_steps=n, pressure="continuous")
+    phis = _direct_march(grid, modes, n)
+    _, g, g_up = indicial.mode_arrays(grid, modes)
+    g_c = element_average_weights(grid, modes)
+    nm, dx = len(modes), grid.dx
+
+    def split(a):                                    # (k, nm, 2 nm) -> (k, 2, nm, nm): r = 1, 2
+        return np.stack([a[..., :nm], a[..., nm:]], axis=-3)
+
+    Q = split(-np.einsum("im,kir->kmr", g - g_up, phis) / dx)
+    Gc = split(np.einsum("im,kir->kmr", g_c, phis))
+    J = -2.0 * np.diff(Gc, axis=0, prepend=0.0 * Gc[:1])
+    K = np.moveaxis(0.5 * (Q[:-1] + Q[1:]) + J[1:] / (2 * dx), 0, -1)
+    assert np.max(np.abs(K - r.K)) < 1e-12 * np.max(np.abs(K))
+    np.testing.assert_allclose(r.D_initial, J[0], rtol=0, atol=1e-13 * np.max(np.abs(J[0])))
+    t1 = r.t[0]
+    phi_int = quad(lambda s: (1 + s / r.T_mean) ** -3, 0, t1, epsabs=0, epsrel=1e-13)[0]
+    D = J[0] + t1 * Q[0] + 0.5 * J[1] - t1 * r.K_inf + r.C0 * phi_int
+    assert np.max(np.abs(D - r.D)) < 1e-12 * np.max(np.abs(D))
+    assert np.max(np.abs(r.D - r.D_initial)) > 1e-3 * np.max(np.abs(D))   # the first-step term matters
+
+
+def test_pressure_is_validated():
+    g = make_grid(Planform.from_aspect_ratio(3.0, 1.0), 4, 3)
+    with pytest.raises(ValueError, match=r"`pressure` must be one of stark, continuous, got 'upstream'"):
+        solve_indicial(g, stark_modes()[:2], n_steps=4, pressure="upstream")
+    assert tuple(PRESSURES) == ("stark", "continuous") and PRESSURES["stark"] == FIT_CONVENTION
+
+
+def test_to_dict_carries_the_pressure_and_its_fitting_convention(continuous, cropped_delta_indicial):
+    import json
+
+    d = continuous.to_dict()
+    assert d["pressure"] == "continuous"
+    assert d["fitting_convention"] == PRESSURES["continuous"]
+    assert "C(0) and T" in d["fitting_convention"] and "true times" in d["fitting_convention"]
+    assert d["C2_0"] == continuous.C0_fit[1].tolist() and d["T_mean"] == continuous.T_mean
+    json.dumps(d)
+    s = cropped_delta_indicial.to_dict()
+    assert s["pressure"] == "stark" and s["fitting_convention"] == FIT_CONVENTION
+    assert cropped_delta_indicial.C0_fit is None and cropped_delta_indicial.D_initial is None
+
+
+def test_fit_amplitude_and_time_nan_for_curves_that_do_not_decay():
+    """on_failure="nan": a rising curve in a batch gets NaN, the good one is still fitted exactly."""
+    good = 2.0 * (1 + T_FIT / 3.0) ** -3
+    amp, T = fit_amplitude_and_time(T_FIT, np.stack([good, 1 + T_FIT]), 3, on_failure="nan")
+    assert np.isnan(amp[1]) and np.isnan(T[1])
+    assert amp[0] == pytest.approx(2.0, rel=1e-10) and T[0] == pytest.approx(3.0, rel=1e-10)
+    with pytest.raises(ValueError, match="`on_failure` must be 'raise' or 'nan'"):
+        fit_amplitude_and_time(T_FIT, good, 3, on_failure="skip")
+
+
+def test_continuous_scheme_on_a_coarse_grid_leaves_out_pairs_that_are_not_phi_like():
+    """8 x 6 cropped delta with flap, 200 steps: on this grid some hinge-moment deficiencies (weighting
+    flap_rotation) change sign and have no least-squares T. They are listed, left out of T_mean and
+    their T is NaN; every other pair is fitted. The phi model of this scheme still follows the
+    oscillating solver closely for Stark's Fig. 4 pair (measured 1.44 % of max|A|), where Stark's
+    pressure is far off on so coarse a grid (22.7 %)."""
+    from aero.grid import ControlSurface
+    from aero.oscillating import oscillating_transfer
+    from aero.transfer import AeroModel
+
+    grid = make_grid(Planform.from_aspect_ratio(2.4, 0.17, "cropped_delta"), 8, 6,
+                     [ControlSurface("flap", 20 / 81, 52 / 81, 1.75)])
+    modes = stark_modes()
+    r = solve_indicial(grid, modes, n_steps=200, pressure="continuous")
+    failed = r.T_failed
+    assert failed.any() and np.all(np.argwhere(failed)[:, 1] == r.index("flap_rotation"))
+    assert np.all(np.isnan(r.T_pairs[failed])) and not np.any(r.T_used & failed)
+    assert np.all(np.isfinite(r.T_pairs[r.T_used])) and np.isfinite(r.T_mean)
+    listed = r.to_dict()["T_pairs_not_phi_like"]
+    assert len(listed) == int(failed.sum()) and all(row[1] == "flap_rotation" for row in listed)
+    p = 1j * np.linspace(0.0, 2.0, 21)
+    osc = oscillating_transfer(grid, modes, p).A
+    m, n = r.index("plunge"), r.index("flap_rotation")
+
+    def dev(model):
+        return np.max(np.abs(model.A(p)[:, m, n] - osc[:, m, n])) / np.max(np.abs(osc[:, m, n]))
+
+    stark = solve_indicial(grid, modes, n_steps=200)
+    assert dev(AeroModel.from_indicial(r)) < 0.02 < 0.2 < dev(AeroModel.from_indicial(stark))
+
+
+def test_both_schemes_from_one_march_equal_separate_solves(cropped_delta_case, continuous, cropped_delta_indicial):
+    """solve_indicial_schemes shares the march; its results are those of separate solve_indicial calls."""
+    from aero.indicial import solve_indicial_schemes
+    from flutter import pipeline
+
+    case = cropped_delta_case
+    both = solve_indicial_schemes(case.make_grid(), pipeline.aero_modes(case), n_steps=case.grid.steps,
+                                  pressures=("continuous", "stark"))
+    assert list(both) == ["continuous", "stark"]
+    for name, single in (("stark", cropped_delta_indicial), ("continuous", continuous)):
+        np.testing.assert_array_equal(both[name].K, single.K)
+        np.testing.assert_array_equal(both[name].D, single.D)
+        assert both[name].T_mean == single.T_mean and both[name].pressure == name
+    with pytest.raises(ValueError, match="`pressure` must be one of"):
+        solve_indicial_schemes(case.make_grid(), pipeline.aero_modes(case), n_steps=4, pressures=("stark", "x"))

@@ -532,3 +532,46 @@ def test_bad_arguments_are_rejected(coarse, sweep):
     real_only = oscillating_transfer(grid, modes, [0.5])
     with pytest.raises(ValueError, match=r"no imaginary p"):
         real_only.plot()
+
+
+# ---------------------------------------------------------------------------------------------
+# results of pressure="continuous" (aero/indicial.py, "Pressure schemes")
+
+
+@pytest.fixture(scope="module")
+def delta_continuous(delta):
+    grid, modes, _ = delta
+    return solve_indicial(grid, modes, n_steps=delta[2].t.size, pressure="continuous")
+
+
+def test_true_time_origin_on_a_stark_result_is_the_step_origin(delta):
+    """For Stark's scheme C(0) = K(inf) - K(t_1) = C(t_1), so "true_time" (C(0) at tau = 0, samples at
+    t_k) is "step" (C(t_1) held on [0, t_1]) exactly; "first_step" (samples shifted by t_1) is not."""
+    _, _, ind = delta
+    assert ind.pressure == "stark"
+    p = 1j * np.array([0.0, 0.1, 1.0, 2.0])
+    true_time = indicial_laplace_transfer(ind, p, origin="true_time")
+    np.testing.assert_array_equal(true_time, indicial_laplace_transfer(ind, p, origin="step"))
+    first_step = indicial_laplace_transfer(ind, p, origin="first_step")
+    np.testing.assert_array_equal(indicial_laplace_transfer(ind, p), first_step)    # Stark's default
+    assert np.max(np.abs(true_time - first_step)) > 1e-3
+
+
+def test_default_origin_of_a_continuous_result_is_true_time(delta_continuous):
+    """Default origin for pressure="continuous": "true_time", which uses the fitted C(0) (not C(t_1))."""
+    r = delta_continuous
+    p = 1j * np.array([0.1, 1.0, 2.0])
+    default = indicial_laplace_transfer(r, p)
+    np.testing.assert_array_equal(default, indicial_laplace_transfer(r, p, origin="true_time"))
+    assert np.max(np.abs(default - indicial_laplace_transfer(r, p, origin="step"))) > 1e-4 * np.max(np.abs(default))
+
+
+def test_bad_origin_names_the_three_origins(delta_continuous):
+    with pytest.raises(ValueError, match=r"`origin` must be 'first_step', 'step' or 'true_time', got 'true'"):
+        indicial_laplace_transfer(delta_continuous, 0.1j, origin="true")
+
+
+def test_discrete_transfer_rejects_a_continuous_result(delta_continuous):
+    """The z-transform is that of Stark's marching pressure only."""
+    with pytest.raises(ValueError, match=r"pressure='continuous'.*indicial_laplace_transfer"):
+        indicial_discrete_transfer(delta_continuous, 0.1j)

@@ -8,13 +8,18 @@ What is measured (benchmarks/phi_vs_oscillating.py prints the tables, docs/valid
 * the phi approximation itself, against Eq. 30 with the computed deficiency functions on the same
   grid: below 0.7 % for all pairs;
 * against the default "continuous" formulation of ``aero.oscillating`` (continuous time on the same
-  elements; second order against Theodorsen in 2-D): lift due to flap rotation 7.7 % on the paper
-  grid, so the acceptance's 5 % is NOT reached there; it is pinned below as a regression value.
-  Why: the phi model is built from the time-marching solution (time step 2dx), whose transfer
-  function differs from the continuous-time one of the same elements by O(dx): Eq. 30 with the
-  computed C(t) deviates by 7.8 %, the phi fit adds 0.65 %. The deviation halves with dx (3.9 % on
-  48 x 40, asserted < 5 %) and the dx -> 0 extrapolations agree within 0.9 % (all pairs 1.3 %);
-* against the "discrete" formulation (the time-marching scheme's own transfer function): 14.9 %.
+  elements; second order against Theodorsen in 2-D): lift due to flap rotation 7.81 % on the paper
+  grid with Stark's pressure, pinned below as a regression value. Why: that phi model is built from
+  the time-marching pressure (time step 2dx), whose transfer function differs from the continuous-time
+  one of the same elements by O(dx): Eq. 30 with the computed C(t) deviates by 7.90 %, the phi fit
+  adds 0.65 %. The deviation halves with dx (3.86 % on 48 x 40, asserted < 5 %) and the dx -> 0
+  extrapolations agree within 0.92 % (all pairs 3.74 %);
+* against the "discrete" formulation (the time-marching scheme's own transfer function): 15.09 %.
+
+All of the above is for Stark's pressure (``solve_indicial(..., pressure="stark")``, the default). With
+``pressure="continuous"`` (the same pressure as the continuous formulation, second order in time) the
+phi model meets the acceptance on the paper grid: lift due to flap rotation 0.84 %, all pairs < 3 %,
+also 0.84 % on 48 x 40 (tests at the end of this file).
 """
 from __future__ import annotations
 
@@ -125,3 +130,71 @@ def test_phi_vs_continuous_converge_together(paper, fine):
     _print_table("phi model vs oscillating solver (continuous), both extrapolated to dx -> 0", dev, model.names)
     assert dev[mn] < 0.015
     assert dev.max() < 0.04
+
+
+# ---------------------------------------------------------------------------------------------
+# pressure="continuous" (aero/indicial.py, "Pressure schemes"): the indicial coefficients built with
+# the same pressure as the continuous oscillating formulation reach issue 3's acceptance on the paper
+# grid, and the deviation does not grow with refinement (unlike Stark's, 7.81 % -> 3.86 %).
+
+
+def _continuous_result(case):
+    return solve_indicial(case.make_grid(), case.modes, n_steps=case.grid.steps, symmetry=case.aero.symmetry,
+                          exponent=case.aero.phi_exponent, pressure="continuous")
+
+
+@pytest.fixture(scope="module")
+def paper_continuous(cropped_delta_case, paper):
+    """(phi model, osc "continuous" A, Eq. 30 with the continuous samples) on the paper grid; the
+    oscillating transfer is the one of ``paper`` (same grid)."""
+    result = _continuous_result(cropped_delta_case)
+    p = 1j * OMEGA
+    return AeroModel.from_indicial(result), paper[1]["continuous"], indicial_laplace_transfer(result, p), result
+
+
+def test_continuous_phi_model_meets_the_acceptance_on_the_paper_grid(paper_continuous):
+    """Issue 3 acceptance: lift due to flap rotation within 5 % of the oscillating solver on the paper
+    grid. Regression pin (measured 2026-12-14 with this implementation, 24 x 20, 100 steps, k = 3):
+    0.842 % (Stark's pressure: 7.81 %, test_phi_vs_continuous_paper_grid); all 36 pairs <= 2.77 %."""
+    model, A, _, result = paper_continuous
+    assert result.pressure == "continuous"
+    dev = relative(model.A(1j * OMEGA), A)
+    _print_table("phi model (pressure='continuous') vs oscillating solver (continuous), 24 x 20", dev,
+                 model.names)
+    mn = _lift_flap(model)
+    assert dev[mn] < 0.05
+    assert dev[mn] == pytest.approx(0.00842, abs=1e-4)
+    assert dev.max() < 0.03
+    # at omega = 0 both are the steady solution of the same discretization
+    assert np.allclose(model.A(0.0), A[0].real, rtol=1e-9, atol=1e-9 * np.abs(A[0]).max())
+
+
+def test_continuous_eq30_without_the_phi_fit(paper_continuous):
+    """Eq. 30 with the continuous scheme's samples (origin "true_time", the default for such results;
+    no phi fit) against the oscillating solver: rows 1-4 within 0.8 % (measured <= 0.67 %), lift due to
+    flap rotation 0.40 % (regression pin, measured 2026-12-14), all pairs within 3 % (2.62 %)."""
+    model, A, A_lap, result = paper_continuous
+    dev = relative(A_lap, A)
+    _print_table("Eq. 30 with pressure='continuous' samples vs oscillating solver (continuous), 24 x 20", dev,
+                 model.names)
+    assert dev[:4].max() < 0.008
+    assert dev[_lift_flap(model)] == pytest.approx(0.0040, abs=3e-4)
+    assert dev.max() < 0.03
+    np.testing.assert_array_equal(A_lap, indicial_laplace_transfer(result, 1j * OMEGA, origin="true_time"))
+
+
+def test_continuous_phi_model_does_not_grow_with_refinement(cropped_delta_case, paper_continuous, fine):
+    """48 x 40 grid, 200 steps: the lift due to flap rotation stays within 1.5 % (measured 0.84 % on
+    both grids, 2026-12-14), where Stark's pressure goes from 7.81 % to 3.86 %."""
+    case = dataclasses.replace(cropped_delta_case,
+                               grid=dataclasses.replace(cropped_delta_case.grid, i_s=48, j_s=40, steps=200))
+    result = _continuous_result(case)
+    model = AeroModel.from_indicial(result)
+    A = fine[1]["continuous"]
+    assert A.shape == (OMEGA.size, 6, 6) and result.grid.i_s == 48
+    dev = relative(model.A(1j * OMEGA), A)
+    _print_table("phi model (pressure='continuous') vs oscillating solver (continuous), 48 x 40", dev, model.names)
+    mn = _lift_flap(model)
+    assert dev[mn] < 0.015
+    coarse_model, coarse_A, _, _ = paper_continuous
+    assert abs(dev[mn] - relative(coarse_model.A(1j * OMEGA), coarse_A)[mn]) < 0.002

@@ -7,7 +7,8 @@
    roots against the nonlinear solver's, per branch, on every bundled case.
 3. Goland wing: flutter speed and frequency against the aerodynamic grid and the number of
    structural (natural beam) modes.
-4. Cropped delta: the same against the grid and the number of Ritz modes (Eq. 27 subsets).
+4. Cropped delta: the same against the grid and the number of Ritz modes (Eq. 27 subsets), and
+   with the phi models of both pressure schemes of the indicial solver.
 5. Count checks and residuals of every bundled case.
 
 Run: python docs/scripts/validation_flutter.py [--quick]
@@ -215,6 +216,28 @@ def cropped_delta(quick):
     print("\n(grid rows: the case's [flutter] coordinates; mode rows: Stark's grid 24 x 20, 100 steps.)")
 
 
+def pressure_schemes(quick):
+    """Cropped delta: flutter with the phi models of both pressure schemes of the indicial solver."""
+    print("\n## cropped_delta: flutter with Stark's and the continuous pressure scheme\n")
+    print("| i_s x j_s (steps) | T stark / continuous [L/U] | U_F stark [m/s], f_F [Hz] | "
+          "U_F continuous [m/s], f_F [Hz] | difference |")
+    print("|---|---|---|---|---|")
+    for i_s, j_s, steps in [(24, 20, 100), (48, 40, 200), (96, 80, 400)][: 2 if quick else None]:
+        cells, Ts, speeds = [], [], []
+        for pressure in ("stark", "continuous"):
+            def edit(d, pressure=pressure):
+                d["grid"] = {**d.get("grid", {}), "i_s": i_s, "j_s": j_s, "steps": steps}
+                d["aero"] = {**d.get("aero", {}), "pressure": pressure}
+            case = load("cropped_delta", edit)
+            aero = pipeline.aero_model(case)
+            U, f, br = first(pipeline.flutter(case, aero=aero), 1.225)
+            Ts.append(aero.T)
+            speeds.append(U)
+            cells.append(f"{U:.3f}, {f:.3f} ({br})")
+        print(f"| {i_s} x {j_s} ({steps}) | {Ts[0]:.4f} / {Ts[1]:.4f} | {cells[0]} | {cells[1]} | "
+              f"{100 * (speeds[1] / speeds[0] - 1):+.2f} % |")
+
+
 # ----------------------------------------------------------------------------- 5
 
 
@@ -250,6 +273,7 @@ def main(argv=None):
     pk_table(results)
     goland(args.quick)
     cropped_delta(args.quick)
+    pressure_schemes(args.quick)
     sys.stdout.flush()
 
 
