@@ -23,7 +23,7 @@ Prints markdown (merged into docs/validation.md by way of docs/validation.md §6
    96 x 80), each source against the dx -> 0 limit (Richardson, first order, from the two finest
    grids of the self-similar family 24/48(/96)), and the table of all pairs after extrapolation.
 
-Run: python benchmarks/phi_vs_oscillating.py [--fine] [--sheet] [--figure fig4.png]
+Run: python benchmarks/phi_vs_oscillating.py [--fine] [--sheet] [--cases] [--figure fig4.png]
 
 """
 from __future__ import annotations
@@ -148,12 +148,37 @@ def half_step_transfer(Q, J, K_inf, dx, p):
     return Ar[:, 0] + p[:, None, None] * Ar[:, 1]
 
 
+def bundled_cases():
+    """Both pressure schemes on every bundled 3-D case and both symmetries, each on its own grid:
+    the phi model against the oscillating solver (largest and median deviation over all pairs)."""
+    from aero.indicial import solve_indicial_schemes
+    from flutter import pipeline
+
+    print("\n### Both pressure schemes on the bundled 3-D cases (each case's grid, omega in [0, 2])\n")
+    print("| case | symmetry | T stark / continuous [L/U] | φ (stark) vs osc.: largest, median | "
+          "φ (continuous) vs osc.: largest, median | pairs not φ-like (continuous) |")
+    print("|---|---|---|---|---|---|")
+    for name in ("cropped_delta", "rectangular_ar3", "goland"):
+        case = load_case(ROOT / "cases" / f"{name}.toml")
+        modes = pipeline.aero_modes(case)
+        grid = case.make_grid()
+        for sym in (1, -1):
+            res = solve_indicial_schemes(grid, modes, case.grid.steps, symmetry=sym, exponent=case.aero.phi_exponent)
+            osc = oscillating_transfer(grid, modes, 1j * OMEGA, symmetry=sym).A
+            dev = {k: 100 * relative(AeroModel.from_indicial(r).A(1j * OMEGA), osc) for k, r in res.items()}
+            cells = [f"{np.nanmax(d):.2f}, {np.nanmedian(d):.2f} %" for d in (dev["stark"], dev["continuous"])]
+            print(f"| {name} ({grid.i_s} × {grid.j_s}, {case.grid.steps} steps) | {sym:+d} | "
+                  f"{res['stark'].T_mean:.3f} / {res['continuous'].T_mean:.3f} | {cells[0]} | {cells[1]} | "
+                  f"{int(res['continuous'].T_failed.sum())} |")
+
+
 def main():
     t_start = time.perf_counter()
     parser = argparse.ArgumentParser()
     parser.add_argument("--fine", action="store_true", help="add the 96 x 80 grid (about 30 s more)")
     parser.add_argument("--sheet", action="store_true", help="also the 'sheet' formulation")
     parser.add_argument("--figure", help="write Stark's Fig. 4 (paper grid) to this PNG")
+    parser.add_argument("--cases", action="store_true", help="also both schemes on every bundled 3-D case")
     args = parser.parse_args()
     case = load_case(ROOT / "cases" / "cropped_delta.toml")
     forms = ["continuous", "discrete", WHOLE_TE] + (["sheet"] if args.sheet else [])
@@ -315,6 +340,8 @@ def main():
           f"({'met' if dev_c[m, n] < 0.05 else 'NOT met'}; rows 1–4 up to {100 * dev_c[:4].max():.2f} %, all pairs "
           f"up to {100 * dev_c.max():.2f} %), φ model of Stark's pressure scheme {100 * dev_s[m, n]:.2f} % "
           f"({'met' if dev_s[m, n] < 0.05 else 'NOT met'}; all pairs up to {100 * dev_s.max():.2f} %).")
+    if args.cases:
+        bundled_cases()
     print(f"\nTotal run time {time.perf_counter() - t_start:.1f} s (grids: {', '.join(f'{g[0]} × {g[1]}' for g in grids)}"
           f"{'; with sheet' if args.sheet else ''}).")
 

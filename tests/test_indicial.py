@@ -88,8 +88,13 @@ def test_characteristic_time_of_the_rectangular_wing(stark_tables):
     from flutter.case import load_case
     from tests.conftest import ROOT
 
-    r = pipeline.indicial(load_case(ROOT / "cases" / "rectangular_ar3.toml"))
+    case = load_case(ROOT / "cases" / "rectangular_ar3.toml")
+    r = pipeline.indicial(case)
     assert r.T_semispan == pytest.approx(stark_tables["rectangular_AR3_T_semispans"], rel=0.05)
+    # the continuous pressure scheme (samples at the true times): 1.808 semispans, measured 2026-12-14
+    c = solve_indicial(case.make_grid(), case.modes, n_steps=case.grid.steps, pressure="continuous")
+    assert c.T_semispan == pytest.approx(stark_tables["rectangular_AR3_T_semispans"], rel=0.05)
+    assert c.T_semispan == pytest.approx(1.808, abs=5e-4) and not c.T_failed.any()
 
 
 def test_eq29_identities(cropped_delta_indicial):
