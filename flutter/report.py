@@ -147,9 +147,15 @@ def _markdown(case, sections) -> str:
 
 
 def _html(case, markdown_text: str) -> str:
-    """A plain HTML rendering of the report (headings, tables, images, paragraphs)."""
-    out, table = [], []
+    """A plain HTML rendering of the report (headings, tables, images, lists, paragraphs)."""
+    out, table, items = [], [], []
     for line in markdown_text.splitlines() + [""]:
+        if line.startswith("- "):
+            items.append(f"<li>{html.escape(line[2:])}</li>")
+            continue
+        if items:
+            out.append("<ul>" + "".join(items) + "</ul>")
+            items = []
         if line.startswith("|"):
             cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
             if not set("".join(cells)) <= set("-"):

@@ -89,6 +89,8 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     dev = {k: np.array(v["max_deviation_over_max_abs"])[i, j] for k, v in check["by_pressure"].items()}
     assert dev["continuous"] < dev["stark"]
     assert "continuous pressure scheme" in (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    assert page.count("<li>") == 2 and "<ul><li>stark pressure scheme" in page   # the two schemes, as a list
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
 
 
