@@ -5,7 +5,7 @@ the root chord runs from the leading edge x = 0 to the trailing edge x = 2, the 
 covers 0 <= y <= b, and the leading edge is straight from (0, 0) to the tip.
 
 The element grid follows Stark's Eqs. 12-13 and the three placement rules of the paper
-(METHOD.md section 2):
+(docs/methods.md §2):
 
 * the trailing-edge grid line lies ``dx/2`` downstream of the trailing edge ``x = 2``;
 * the tip grid line lies ``dy/2`` inboard of the tip ``y = b``;
@@ -159,6 +159,11 @@ class ControlSurface:
                             f"got {self.eta_inner}, {self.eta_outer}")
         if not (np.isfinite(self.x_hinge) and self.x_hinge < 2):
             raise GridError(f"`{label}.x_hinge` must be < 2 (the trailing edge), got {self.x_hinge}")
+
+    def contains(self, x, eta) -> np.ndarray:
+        """True where (x [L], eta) lies on the surface: x > x_hinge, eta_inner < eta < eta_outer."""
+        x, eta = np.broadcast_arrays(np.asarray(x, float), np.asarray(eta, float))
+        return (x > self.x_hinge) & (eta > self.eta_inner) & (eta < self.eta_outer)
 
     def check_inside(self, planform: Planform) -> None:
         """Raise GridError unless the hinge lies behind the leading edge over the whole span."""

@@ -38,7 +38,7 @@ semi-discrete potentials are constant (the wake is a delay line of steps 2dx), s
     J_k = -2 g_c^T (dphi_k - dphi_{k-1})     (the d/dt part: an impulse at t_k; dphi_{-1} = 0)
 
 (g_c: element averages of h_m, the trailing-edge element up to its collocation point,
-``aero.oscillating.element_average_weights``) the step response is Q_k on [t_k, t_{k+1}) plus the
+``aero.modes.element_average_weights``) the step response is Q_k on [t_k, t_{k+1}) plus the
 impulses J_k. Each J_k (k >= 1) is spread over the step centred on t_k (transform error
 (p dx)^2/6), which gives second-order samples at the true times t_k = 2k dx:
 
@@ -65,7 +65,7 @@ import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
 from . import kernel
-from .modes import evaluate
+from .modes import element_average_weights, evaluate, mode_arrays  # noqa: F401  (mode_arrays: public here too)
 
 FIT_CONVENTION = ("least squares in T of phi(t) = 1/(1 + t/T)^k to C(t_j)/C(t_1), j = 1..n_steps, "
                   "with the first step taken as t = 0 (t = t_j - t_1); T_mean is the mean over the pairs "
@@ -141,7 +141,7 @@ class IndicialResult:
 
     @property
     def C0(self) -> np.ndarray:
-        """C^r_mn(0), shape (2, nm, nm): K(inf) - K(t_1) for "stark" (METHOD.md section 5), the
+        """C^r_mn(0), shape (2, nm, nm): K(inf) - K(t_1) for "stark" (docs/validation.md §1), the
         fitted amplitude of phi for "continuous"."""
         return self.K_inf - self.K[..., 0] if self.C0_fit is None else self.C0_fit
 
@@ -229,27 +229,6 @@ def _significant(c0, rel: float = 1e-9):
     scale = np.max(np.abs(c0), axis=(-2, -1), keepdims=True)
     return np.abs(c0) > rel * np.where(scale > 0, scale, 1.0)
 
-
-def mode_arrays(grid, modes):
-    """Right-hand sides and pressure weights of the modes on a grid.
-
-    Returns
-    -------
-    w : ndarray, shape (N, 2 nm)
-        Normal velocity at the element centres: columns [dh_n/dx for all n (r = 1),
-        h_n for all n (r = 2)] (Eq. 15).
-    g : ndarray, shape (N, nm)
-        (Delta S / S) h_m(x_i, Y_j) (Eq. 26).
-    g_up : ndarray, shape (N, nm)
-        The weight of each element's downstream neighbour (zero at the trailing edge), so that
-        g_up^T dphi = sum_ij g_ij dphi_{i-1,j} (Eq. 24).
-    """
-    slope = np.column_stack([evaluate(m, grid, "centre", derivative=True) for m in modes])
-    value = np.column_stack([evaluate(m, grid, "centre") for m in modes])
-    g = np.column_stack([evaluate(m, grid, "upstream") for m in modes]) * (grid.element_area / grid.area)
-    down = grid.downstream
-    g_up = np.where((down >= 0)[:, None], g[np.maximum(down, 0)], 0.0)
-    return np.hstack([slope, value]), g, g_up
 
 
 def _relative_residual(A, x, b):
@@ -341,7 +320,6 @@ def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, e
     w, g, g_up = mode_arrays(grid, modes)
     weights = [g, g_up]
     if "continuous" in pressures:
-        from .oscillating import element_average_weights
         weights.append(element_average_weights(grid, modes))
 
     W = kernel.wing_matrix(grid, symmetry)

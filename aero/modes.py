@@ -176,3 +176,63 @@ def stark_modes(x_hinge: float = 1.75, flap: str = "flap") -> tuple:
         PolynomialMode("flap_plunge", ((0, 0, 1.0),), region=flap),
         PolynomialMode("flap_rotation", ((1, 0, 1.0),), region=flap, x_shift=x_hinge),
     )
+
+
+# ----------------------------------------------------------------------------- modes on a grid
+
+_GAUSS2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+
+def mode_arrays(grid, modes):
+    """Right-hand sides and pressure weights of the modes on a grid.
+
+    Returns
+    -------
+    w : ndarray, shape (N, 2 nm)
+        Normal velocity at the element centres: columns [dh_n/dx for all n (r = 1),
+        h_n for all n (r = 2)] (Eq. 15).
+    g : ndarray, shape (N, nm)
+        (Delta S / S) h_m(x_i, Y_j) (Eq. 26).
+    g_up : ndarray, shape (N, nm)
+        The weight of each element's downstream neighbour (zero at the trailing edge), so that
+        g_up^T dphi = sum_ij g_ij dphi_{i-1,j} (Eq. 24).
+    """
+    slope = np.column_stack([evaluate(m, grid, "centre", derivative=True) for m in modes])
+    value = np.column_stack([evaluate(m, grid, "centre") for m in modes])
+    g = np.column_stack([evaluate(m, grid, "upstream") for m in modes]) * (grid.element_area / grid.area)
+    down = grid.downstream
+    g_up = np.where((down >= 0)[:, None], g[np.maximum(down, 0)], 0.0)
+    return np.hstack([slope, value]), g, g_up
+
+def element_average_weights(grid, modes, trailing_edge: str = "collocation") -> np.ndarray:
+    """Weights of the p dphi pressure term: (Delta S / S) (l_e / 2dx) times the average of h_m over
+    the streamwise interval [x_i, x_i + l_e] of each element, at the strip centre Y_j.
+
+    l_e = 2dx for every element except the trailing-edge elements, where
+
+    * ``trailing_edge="collocation"`` (the "continuous" formulation): l_e = dx, the interval ends at
+      the collocation point X_TE = x_w - dx, the effective shedding point of the element-wise wake
+      (the impulse of the wake lattice, sum_m x_m p dphi_TE (z^(m-1) - z^m) = dphi_TE
+      + p (x_w - dx) dphi_TE + O(p^2 dx^2), docs/oscillating.md);
+    * ``trailing_edge="element"`` (the "sheet" formulation): l_e = 2dx, the whole element.
+
+    The average is a two-point Gauss rule in x (exact for modes of degree <= 3 in x; for Stark's
+    modes, degree <= 1, it is h_m at the interval's centre). In y the strip centre Y_j is used, as in
+    Eq. 26 (midpoint rule, O(dy^2)). Zero off the mode's region (membership by element centre, as
+    ``aero.modes.evaluate``).
+
+    Returns
+    -------
+    ndarray, shape (N, nm)
+    """
+    if trailing_edge not in ("collocation", "element"):
+        raise ValueError(f"`trailing_edge` must be 'collocation' or 'element', got {trailing_edge!r}")
+    length = np.full(grid.n_elements, 2.0 * grid.dx)
+    if trailing_edge == "collocation":
+        length[grid.trailing_edge] = grid.dx
+    mid = grid.x_upstream + 0.5 * length
+    eta = grid.Y / grid.planform.semispan
+    cols = []
+    for mode in modes:
+        avg = 0.5 * sum(mode.value(mid + 0.5 * g * length, eta) for g in _GAUSS2)
+        cols.append(np.where(grid.surface(mode.region), avg * length / (2.0 * grid.dx), 0.0))
+    return np.column_stack(cols) * (grid.element_area / grid.area)

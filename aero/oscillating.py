@@ -75,7 +75,7 @@ from scipy.linalg import lu_factor, lu_solve
 from scipy.special import exp1
 
 from . import kernel
-from .indicial import mode_arrays
+from .modes import element_average_weights, mode_arrays  # noqa: F401  (public here too)
 
 #: Default truncation target of the far-field expansion of the wake tail (see ``wake_series``).
 WAKE_TOL = 1e-13
@@ -502,7 +502,7 @@ def _F_vec(k, z, max_iter: int = 2000):
     |z| < 1: scipy exp1 and the upward recurrence F_k = (1 - z F_{k-1})/(k - 1) (stable there);
     F_k(0) = 1/(k - 1). |z| >= 1: the continued fraction
     e^z E_k(z) = 1/(z + k - 1 k/(z + k + 2 - 2(k + 1)/(z + k + 4 - ...))) by modified Lentz
-    (METHOD.md section 6). Used for the wake tail and the tail of the indicial transform only;
+    (docs/theodorsen.md). Used for the wake tail and the tail of the indicial transform only;
     the project's reference implementation is ``aero.theodorsen.F``.
     """
     k, z = np.broadcast_arrays(np.asarray(k), np.asarray(z, complex))
@@ -560,40 +560,6 @@ class _System:
     strip: np.ndarray       # (N,)
     dx: float
 
-
-def element_average_weights(grid, modes, trailing_edge: str = "collocation") -> np.ndarray:
-    """Weights of the p dphi pressure term: (Delta S / S) (l_e / 2dx) times the average of h_m over
-    the streamwise interval [x_i, x_i + l_e] of each element, at the strip centre Y_j.
-
-    l_e = 2dx for every element except the trailing-edge elements, where
-
-    * ``trailing_edge="collocation"`` (the "continuous" formulation): l_e = dx, the interval ends at
-      the collocation point X_TE = x_w - dx, the effective shedding point of the element-wise wake
-      (the impulse of the wake lattice, sum_m x_m p dphi_TE (z^(m-1) - z^m) = dphi_TE
-      + p (x_w - dx) dphi_TE + O(p^2 dx^2), docs/oscillating.md);
-    * ``trailing_edge="element"`` (the "sheet" formulation): l_e = 2dx, the whole element.
-
-    The average is a two-point Gauss rule in x (exact for modes of degree <= 3 in x; for Stark's
-    modes, degree <= 1, it is h_m at the interval's centre). In y the strip centre Y_j is used, as in
-    Eq. 26 (midpoint rule, O(dy^2)). Zero off the mode's region (membership by element centre, as
-    ``aero.modes.evaluate``).
-
-    Returns
-    -------
-    ndarray, shape (N, nm)
-    """
-    if trailing_edge not in ("collocation", "element"):
-        raise ValueError(f"`trailing_edge` must be 'collocation' or 'element', got {trailing_edge!r}")
-    length = np.full(grid.n_elements, 2.0 * grid.dx)
-    if trailing_edge == "collocation":
-        length[grid.trailing_edge] = grid.dx
-    mid = grid.x_upstream + 0.5 * length
-    eta = grid.Y / grid.planform.semispan
-    cols = []
-    for mode in modes:
-        avg = 0.5 * sum(mode.value(mid + 0.5 * g * length, eta) for g in _GAUSS2)
-        cols.append(np.where(grid.surface(mode.region), avg * length / (2.0 * grid.dx), 0.0))
-    return np.column_stack(cols) * (grid.element_area / grid.area)
 
 
 def _system(grid, modes, symmetry) -> _System:
@@ -802,7 +768,7 @@ def section_transfer(n_elements: int, p, x_axis: float = 1.0, x_hinge=None, form
 
     The chord 0 <= x <= 2 [b] carries n elements of length 2dx, dx = 1/n, with edges
     x_i = (2i - 3/2) dx, i = 1..n + 1 (leading edge dx/2 ahead of the first edge, trailing edge dx/2
-    ahead of x_w = x_{n+1}: the rules of the 3-D grid, METHOD.md section 2) and collocation at the
+    ahead of x_w = x_{n+1}: the rules of the 3-D grid, docs/methods.md §2) and collocation at the
     centres. The kernels are the infinite-span limit of ``kernel.rectangle_influence``: an element
     [a1, a2] induces (1/2 pi)(1/a1 - 1/a2), a semi-infinite strip (1/2 pi)/a1. Wake and pressure are
     those of the formulation (the element-wise wake sum_m z^m H_m, by summation by parts and the Lerch

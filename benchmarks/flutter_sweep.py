@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flutter import pipeline
-from flutter.case import load_case
+from flutter.app import pipeline
+from flutter.casefile import load_case
 from flutter.options import FlutterOptions
 from flutter.tracking import METHODS
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from aero.oscillating import FORMULATIONS, oscillating_transfer, section_transfer
 from aero.transfer import typical_section_model
-from flutter.case import load_case
+from flutter.casefile import load_case
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "cropped_delta.toml"
 

@@ -41,7 +41,7 @@ from aero import kernel
 from aero.indicial import _march, mode_arrays, solve_indicial
 from aero.oscillating import deviation_table, indicial_laplace_transfer, oscillating_transfer
 from aero.transfer import AeroModel
-from flutter.case import load_case
+from flutter.casefile import load_case
 
 ROOT = Path(__file__).resolve().parents[1]
 OMEGA = np.linspace(0.0, 2.0, 21)
@@ -152,7 +152,7 @@ def bundled_cases():
     """Both pressure schemes on every bundled 3-D case and both symmetries, each on its own grid:
     the phi model against the oscillating solver (largest and median deviation over all pairs)."""
     from aero.indicial import solve_indicial_schemes
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     print("\n### Both pressure schemes on the bundled 3-D cases (each case's grid, omega in [0, 2])\n")
     print("| case | symmetry | T stark / continuous [L/U] | φ (stark) vs osc.: largest, median | "

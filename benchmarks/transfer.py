@@ -18,7 +18,7 @@ import numpy as np
 from aero import theodorsen as th
 from aero.indicial import solve_indicial
 from aero.transfer import AeroModel, typical_section_model
-from flutter.case import load_case
+from flutter.casefile import load_case
 
 ROOT = Path(__file__).resolve().parents[1]
 N_P = 10_000

@@ -1,6 +1,6 @@
 """``python -m flutter`` runs the command-line interface."""
 import sys
 
-from .cli import main
+from flutter.app.cli import main
 
 sys.exit(main())

@@ -1,4 +1,4 @@
-"""The flutter equation T(s; U, rho) as a nonlinear eigenvalue problem (METHOD.md section 7).
+"""The flutter equation T(s; U, rho) as a nonlinear eigenvalue problem (docs/flutter.md §1).
 
     T(s) = M s^2 + C s + K + q_dyn S L A(p),     p = s L / U,   q_dyn = rho U^2 / 2
 

@@ -249,7 +249,7 @@ class FlutterResult:
 
     # ------------------------------------------------------------------ output
     def to_dict(self) -> dict:
-        """JSON-ready dictionary (complex numbers as [re, im], NaN as None via flutter.output)."""
+        """JSON-ready dictionary (complex numbers as [re, im], NaN as None via flutter.app.output)."""
         return {
             "method": self.method,
             "methods": self.methods,
@@ -281,10 +281,13 @@ class FlutterResult:
         return out.getvalue()
 
     def to_csv(self, path):
-        """Write ``csv_text()`` atomically to ``path``; returns the path."""
-        from .output import write_text
+        """Write ``csv_text()`` to ``path``; returns the path (the CLI writes through
+        ``flutter.app.output``, atomically)."""
+        from pathlib import Path
 
-        return write_text(path, self.csv_text())
+        path = Path(path)
+        path.write_text(self.csv_text())
+        return path
 
     def plot(self, kind: str = "vg", ax=None, **kwargs):
         """V-g (``"vg"``), V-f (``"vf"``) or root locus (``"locus"``) figure; returns (fig, ax)."""

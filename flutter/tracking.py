@@ -1,4 +1,4 @@
-"""Roots of the flutter equation tracked against airspeed (METHOD.md section 7, docs/flutter.md).
+"""Roots of the flutter equation tracked against airspeed (docs/flutter.md §1, docs/flutter.md).
 
 For each density:
 

@@ -6,5 +6,14 @@
 * ``structures.beam``: cantilever bending-torsion beam elements and their modes as aero shapes;
 * ``structures.plots``: mode-shape figures.
 
-See docs/structures.md for the equations and sign conventions.
+See docs/structures.md for the equations and sign conventions. ``structures`` uses
+``aero.grid`` and ``aero.modes`` for the planform and the shapes it integrates, nothing else of
+``aero``, and never imports ``flutter``.
 """
+from .beam import Beam, BeamWing
+from .modal import ModalModel, StructureError
+from .plate import HingeSpring, Plate, Support
+from .typical_section import Flap, TypicalSection
+
+__all__ = ["ModalModel", "StructureError", "TypicalSection", "Flap", "Plate", "Support", "HingeSpring",
+           "Beam", "BeamWing"]

@@ -8,7 +8,7 @@ to ``aero`` and q_n dimensionless. Then
     K_mn                                      [N m]
     C_mn                                      [N m s]
 
-and the flutter equation (METHOD.md section 7) is [M s^2 + C s + K + q_dyn S L A(p)] q = 0.
+and the flutter equation (docs/flutter.md §1) is [M s^2 + C s + K + q_dyn S L A(p)] q = 0.
 
 Damping is given either as viscous matrices or built from structural damping g or damping
 ratios zeta through one of the ``DAMPING_BASES`` (``with_damping``).

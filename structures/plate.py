@@ -254,7 +254,7 @@ def region_mask(region: str, x, eta, control_surfaces) -> np.ndarray:
         return np.ones(x.shape, dtype=bool)
     for cs in control_surfaces:
         if cs.name == region:
-            return (x > cs.x_hinge) & (eta > cs.eta_inner) & (eta < cs.eta_outer)
+            return cs.contains(x, eta)
     valid = ", ".join(["wing", *(cs.name for cs in control_surfaces)])
     raise StructureError(f"`modes.region` {region!r} is not defined; valid regions: {valid}")
 

@@ -60,10 +60,9 @@ def plot_mode_shapes(model, ax=None, x=(0.0, 2.0), control_surfaces=()):
 
 def _mask(mode, x, eta, control_surfaces):
     """Region mask where the region is known (a given control surface), else all True."""
-    from .plate import region_mask
-
-    if any(cs.name == mode.region for cs in control_surfaces):
-        return region_mask(mode.region, x, eta, control_surfaces)
+    for cs in control_surfaces:
+        if cs.name == mode.region:
+            return cs.contains(x, eta)
     return np.ones(np.shape(x), dtype=bool)
 
 

@@ -19,7 +19,7 @@ def stark_tables():
 
 @pytest.fixture(scope="session")
 def cropped_delta_case():
-    from flutter.case import load_case
+    from flutter.casefile import load_case
 
     return load_case(ROOT / "cases" / "cropped_delta.toml")
 
@@ -27,7 +27,7 @@ def cropped_delta_case():
 @pytest.fixture(scope="session")
 def cropped_delta_indicial(cropped_delta_case):
     """The paper's run: 24 x 20 grid, 100 steps, six modes of Eq. 27, symmetric."""
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     return pipeline.indicial(cropped_delta_case)
 
@@ -41,7 +41,7 @@ def write_case(tmp_path, text, name="case.toml"):
 
 def run_cli(args, capsys):
     """Run the CLI in-process: (exit code, stdout, stderr)."""
-    from flutter.cli import main
+    from flutter.app.cli import main
 
     code = main([str(a) for a in args])
     out = capsys.readouterr()

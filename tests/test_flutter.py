@@ -124,8 +124,8 @@ def test_pk_flutter_speed_matches_nonlinear_within_its_tolerance():
 def test_hodges_pierce_example_flutter_speed():
     """Hodges & Pierce, Introduction to Structural Dynamics and Aeroelasticity, sec. 5.6 example
     (mu = 20, a = -1/5, x_theta = 0.1, r^2 = 6/25, sigma = 2/5), Theodorsen aerodynamics:
-    flutter at V/(b w_theta) ~ 2.17 as quoted in the project brief (value not re-read from the
-    book here). Measured: 2.1839 (k-method and nonlinear), w/w_theta = 0.6490. Tolerance 3 %."""
+    flutter at V/(b w_theta) ~ 2.17 (the value as commonly quoted from that example, not re-read
+    from the book here). Measured: 2.1839 (k-method and nonlinear), w/w_theta = 0.6490. Tolerance 3 %."""
     f = solved("theodorsen", "nonlinear").first_flutter()
     assert abs(f.speed_m_s / (B * W_THETA) - 2.17) <= 0.03 * 2.17
     assert 0.55 < 2 * np.pi * f.frequency_hz / W_THETA < 0.75  # between plunge (0.4) and pitch (1)
@@ -233,7 +233,7 @@ def test_divergence_moves_with_the_elastic_axis():
 def test_every_method_follows_the_result_contract(method, tmp_path):
     import json
 
-    from flutter.output import to_jsonable
+    from flutter.app.output import to_jsonable
 
     r = solved("theodorsen", method)
     assert isinstance(r, FlutterResult) and r.method == method

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from flutter.case import parse_case
-from flutter.validate import CaseError
+from flutter.casefile import parse_case
+from flutter.casefile import CaseError
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTION = (ROOT / "cases" / "typical_section.toml").read_text()
@@ -98,7 +98,7 @@ def test_flutter_table_defaults_and_values():
 def test_mode_subset_runs_a_smaller_problem():
     import tomllib
 
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     case = parse_case(tomllib.loads(SECTION.replace("n_speeds = 80", "n_speeds = 10")
                                     + '\n[flutter]\nmodes = ["pitch"]\n'), "x.toml")

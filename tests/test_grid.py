@@ -10,7 +10,7 @@ def cropped_delta():
 
 
 def test_cropped_delta_grid_matches_the_paper():
-    # Stark: A = 2.4, tau = 0.17 -> b = 1.404; i_s = 24, j_s = 20; 290 elements (METHOD.md 2).
+    # Stark: A = 2.4, tau = 0.17 -> b = 1.404; i_s = 24, j_s = 20; 290 elements (docs/methods.md §2).
     pf = cropped_delta()
     assert pf.semispan == pytest.approx(1.404, rel=1e-12)
     g = make_grid(pf, 24, 20)
@@ -36,7 +36,7 @@ def test_placement_rules_hold_for_swept_and_unswept_planforms():
 
 
 def test_rectangular_grid_has_dx_one_over_is():
-    # METHOD.md 2: unswept leading edge at x = 0 gives dx = 1/i_s and x_i = (2i - 3/2) dx.
+    # docs/methods.md §2: unswept leading edge at x = 0 gives dx = 1/i_s and x_i = (2i - 3/2) dx.
     g = make_grid(Planform.from_aspect_ratio(3.0, 1.0), 12, 6)
     assert g.dx == pytest.approx(1 / 12, rel=1e-13)
     i = np.arange(1, 14)

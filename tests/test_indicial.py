@@ -8,7 +8,7 @@ from aero.grid import Planform, make_grid
 from aero.indicial import FIT_CONVENTION, PRESSURES, fit_amplitude_and_time, fit_characteristic_time, solve_indicial
 from aero.modes import stark_modes
 
-PRINTED_ROWS = [0, 1, 2, 3, 5]   # printed row 5 = hinge-moment weight h_6 (METHOD.md 5)
+PRINTED_ROWS = [0, 1, 2, 3, 5]   # printed row 5 = hinge-moment weight h_6 (docs/validation.md §1)
 
 
 def deviation(ours, paper):
@@ -26,15 +26,15 @@ def print_deviation_table(r, stark_tables):
 
 @pytest.mark.parametrize("key, core", [("K2_steady", 0.02), ("C2_initial", 0.02), ("D2_apparent_mass", 0.03)])
 def test_stark_tables_rows_1_to_4_columns_1_to_5(cropped_delta_indicial, stark_tables, key, core):
-    # Source: Stark, Tables 1-3 (tests/data); issue 2: K2(inf), C2(0) within 2 %, D2 within 3 %.
+    # Source: Stark, Tables 1-3 (tests/data); acceptance: K2(inf), C2(0) within 2 %, D2 within 3 %.
     ours = print_deviation_table(cropped_delta_indicial, stark_tables)
     assert np.max(deviation(ours[key], stark_tables[key])[:4, :5]) < core
 
 
 @pytest.mark.parametrize("key", ["K2_steady", "C2_initial", "D2_apparent_mass"])
 def test_stark_tables_printed_row_5_is_the_hinge_moment(cropped_delta_indicial, stark_tables, key):
-    # Printed row 5 against our m = 6 (h = x - x_h on the flap), issue 2 tolerance 12 %; h_5 would be
-    # about ten times too large (METHOD.md 5).
+    # Printed row 5 against our m = 6 (h = x - x_h on the flap), acceptance tolerance 12 %; h_5 would be
+    # about ten times too large (docs/validation.md §1).
     r = cropped_delta_indicial
     ours = {"K2_steady": r.K_inf[1], "C2_initial": r.C0[1], "D2_apparent_mass": r.D[1]}[key]
     paper = np.asarray(stark_tables[key])
@@ -44,7 +44,7 @@ def test_stark_tables_printed_row_5_is_the_hinge_moment(cropped_delta_indicial, 
 
 @pytest.mark.parametrize("key", ["K2_steady", "C2_initial", "D2_apparent_mass"])
 def test_stark_tables_column_6(cropped_delta_indicial, stark_tables, key):
-    # Column 6 (flap rotation, three elements on the flap chord), rows 1-4: issue 2 asks for 6 %.
+    # Column 6 (flap rotation, three elements on the flap chord), rows 1-4: acceptance tolerance 6 %.
     # On Stark's leading-edge grid (cases/cropped_delta.toml) it is within 0.8 % (docs/validation.md).
     r = cropped_delta_indicial
     ours = {"K2_steady": r.K_inf[1], "C2_initial": r.C0[1], "D2_apparent_mass": r.D[1]}[key]
@@ -57,7 +57,7 @@ def test_leading_edge_grid_is_what_reproduces_the_tables(cropped_delta_case, sta
     # grid rule, not the flow model, is what separates the two (docs/validation.md section 1).
     import dataclasses
 
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     other = dataclasses.replace(cropped_delta_case, grid=dataclasses.replace(cropped_delta_case.grid,
                                                                              rule="trailing_edge"))
@@ -67,7 +67,7 @@ def test_leading_edge_grid_is_what_reproduces_the_tables(cropped_delta_case, sta
 
 
 def test_core_of_tables_within_half_a_percent(cropped_delta_indicial, stark_tables):
-    # METHOD.md 5 measured: K within 1 %, C(0) within 0.7 %, D within 1.5 % (rows 1-4 x columns 1-4);
+    # docs/validation.md §1 measured: K within 1 %, C(0) within 0.7 %, D within 1.5 % (rows 1-4 x columns 1-4);
     # on Stark's leading-edge grid all three are within 0.4 %.
     r = cropped_delta_indicial
     for key, arr in (("K2_steady", r.K_inf[1]), ("C2_initial", r.C0[1]), ("D2_apparent_mass", r.D[1])):
@@ -75,7 +75,7 @@ def test_core_of_tables_within_half_a_percent(cropped_delta_indicial, stark_tabl
 
 
 def test_characteristic_time_of_the_cropped_delta(cropped_delta_indicial, stark_tables):
-    # Stark: T = 2.55 root semichords = 1.82 semispans; issue 2 tolerance 3 %.
+    # Stark: T = 2.55 root semichords = 1.82 semispans; acceptance tolerance 3 %.
     r = cropped_delta_indicial
     assert r.T_mean == pytest.approx(stark_tables["T_characteristic_time_root_semichords"], rel=0.03)
     assert r.T_semispan == pytest.approx(stark_tables["T_characteristic_time_semispans"], rel=0.03)
@@ -84,8 +84,8 @@ def test_characteristic_time_of_the_cropped_delta(cropped_delta_indicial, stark_
 
 def test_characteristic_time_of_the_rectangular_wing(stark_tables):
     # Stark (earlier work, quoted): AR 3 rectangular wing, T = 1.83 semispans; tolerance 5 %.
-    from flutter import pipeline
-    from flutter.case import load_case
+    from flutter.app import pipeline
+    from flutter.casefile import load_case
     from tests.conftest import ROOT
 
     case = load_case(ROOT / "cases" / "rectangular_ar3.toml")
@@ -109,7 +109,7 @@ def test_eq29_identities(cropped_delta_indicial):
 
 
 def test_table1_asymmetry_comes_from_the_upstream_edge_weighting(cropped_delta_indicial):
-    # METHOD.md 4: D_13 - D_31 = dx D_11 exactly for this discretization (W symmetric).
+    # docs/methods.md §4: D_13 - D_31 = dx D_11 exactly for this discretization (W symmetric).
     r = cropped_delta_indicial
     D = r.D[1]
     assert D[0, 2] - D[2, 0] == pytest.approx(r.grid.dx * D[0, 0], rel=1e-10)
@@ -252,7 +252,7 @@ def test_fit_amplitude_and_time_property(a, negative, T, k):
 @pytest.fixture(scope="module")
 def continuous(cropped_delta_case):
     """The paper's run (24 x 20, 100 steps, six modes, symmetric, k = 3) with pressure="continuous"."""
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     case = cropped_delta_case
     return solve_indicial(case.make_grid(), pipeline.aero_modes(case), n_steps=case.grid.steps,
@@ -327,7 +327,7 @@ def test_fit_time_depends_on_the_scheme(continuous, cropped_delta_indicial):
 
 
 def test_continuous_characteristic_time(continuous, cropped_delta_indicial, stark_tables):
-    """Within issue 2's 3 % of Stark's T = 2.55 root semichords (1.82 semispans) like Stark's scheme;
+    """Within 3 % of Stark's T = 2.55 root semichords (1.82 semispans) like Stark's scheme;
     regression pin: T_mean = 2.545124 L/U = 1.8128 semispans (measured 2026-12-14 on the paper grid;
     Stark's scheme 2.5995)."""
     r = continuous
@@ -457,7 +457,7 @@ def test_continuous_scheme_on_a_coarse_grid_leaves_out_pairs_that_are_not_phi_li
 def test_both_schemes_from_one_march_equal_separate_solves(cropped_delta_case, continuous, cropped_delta_indicial):
     """solve_indicial_schemes shares the march; its results are those of separate solve_indicial calls."""
     from aero.indicial import solve_indicial_schemes
-    from flutter import pipeline
+    from flutter.app import pipeline
 
     case = cropped_delta_case
     both = solve_indicial_schemes(case.make_grid(), pipeline.aero_modes(case), n_steps=case.grid.steps,

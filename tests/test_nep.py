@@ -1,4 +1,4 @@
-"""Tests of the generic nonlinear-eigenvalue solvers (flutter.nep, METHOD.md §7).
+"""Tests of the generic nonlinear-eigenvalue solvers (flutter.nep, docs/flutter.md §1).
 
 Tier (b) invariants: eigenvalues against companion linearization + scipy.linalg.eig,
 residuals, argument-principle counts, left vectors, analytic vs finite-difference
@@ -388,7 +388,7 @@ def test_bad_arguments_are_rejected(make, match):
 
 
 def test_sweep_speed_six_modes():
-    # 200 solves of a 6 x 6 quadratic with N = 64 nodes and counts: budget 2 s (brief).
+    # 200 solves of a 6 x 6 quadratic with N = 64 nodes and counts: budget 2 s.
     problem = quadratic(6, 3)
     contour = Circle(2j, 2.5)
     solve(problem, contour)

@@ -27,7 +27,7 @@ from aero.modes import stark_modes
 from aero.oscillating import (FORMULATIONS, deviation_table, element_average_weights, indicial_discrete_transfer,
                               indicial_laplace_transfer, oscillating_transfer, section_transfer, wake_series)
 from aero.transfer import typical_section_model
-from flutter.case import load_case
+from flutter.casefile import load_case
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "cropped_delta.toml"
 ALL = tuple(FORMULATIONS)                       # continuous, sheet, discrete
@@ -292,7 +292,7 @@ def test_sweep_conjugate_symmetry_and_damping(sweep, delta):
     omega = sweep.p.imag
     mirrored = oscillating_transfer(grid, modes, -1j * omega[1::5], formulation=sweep.formulation)
     assert np.max(np.abs(mirrored.A - np.conj(sweep.A[1::5]))) < 1e-12
-    # plunge: positive aerodynamic damping, Im A_11(i omega) > 0 (METHOD.md section 7)
+    # plunge: positive aerodynamic damping, Im A_11(i omega) > 0 (docs/flutter.md §1)
     assert np.all(sweep.A[1:, 0, 0].imag > 0)
     # lift due to flap rotation (Fig. 4): Re A_15(0) = K1_15(inf) > 0, smooth in omega
     a = sweep.A[:, 0, 5]

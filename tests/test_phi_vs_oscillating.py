@@ -134,7 +134,7 @@ def test_phi_vs_continuous_converge_together(paper, fine):
 
 # ---------------------------------------------------------------------------------------------
 # pressure="continuous" (aero/indicial.py, "Pressure schemes"): the indicial coefficients built with
-# the same pressure as the continuous oscillating formulation reach issue 3's acceptance on the paper
+# the same pressure as the continuous oscillating formulation reach the 5 % acceptance on the paper
 # grid, and the deviation does not grow with refinement (unlike Stark's, 7.81 % -> 3.86 %).
 
 
@@ -153,7 +153,7 @@ def paper_continuous(cropped_delta_case, paper):
 
 
 def test_continuous_phi_model_meets_the_acceptance_on_the_paper_grid(paper_continuous):
-    """Issue 3 acceptance: lift due to flap rotation within 5 % of the oscillating solver on the paper
+    """Acceptance: lift due to flap rotation within 5 % of the oscillating solver on the paper
     grid. Regression pin (measured 2026-12-14 with this implementation, 24 x 20, 100 steps, k = 3):
     0.842 % (Stark's pressure: 7.81 %, test_phi_vs_continuous_paper_grid); all 36 pairs <= 2.77 %."""
     model, A, _, result = paper_continuous

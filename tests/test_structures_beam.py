@@ -8,7 +8,7 @@ from aero.indicial import solve_indicial
 from structures.beam import Beam, BeamWing, closed_form_frequencies, element_matrices
 from structures.modal import StructureError
 
-# Goland wing (Goland 1945; SI values of issue 4): semispan 6.096 m, chord 1.8288 m, elastic axis
+# Goland wing (Goland 1945, in SI units): semispan 6.096 m, chord 1.8288 m, elastic axis
 # at 33 % chord, centre of gravity at 43 % chord.
 CHORD = 1.8288
 GOLAND = dict(length_m=6.096, mass_per_length_kg_m=35.71, inertia_kg_m=8.64, bending_stiffness_n_m2=9.77e6,

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from aero.modes import TabulatedMode
-from flutter import pipeline
-from flutter.case import load_case, parse_case
-from flutter.case_structure import FlightConditions
-from flutter.validate import CaseError
+from flutter.app import pipeline
+from flutter.casefile import load_case, parse_case
+from flutter.casefile import FlightConditions
+from flutter.casefile import CaseError
 from tests.conftest import ROOT, run_cli, write_case as write
 
 CASES = ROOT / "cases"

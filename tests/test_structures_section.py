@@ -7,7 +7,7 @@ import pytest
 from structures.modal import StructureError
 from structures.typical_section import Flap, TypicalSection
 
-# The parameter set of cases/typical_section.toml (issue 4).
+# The parameter set of cases/typical_section.toml (Hodges & Pierce, ch. 5).
 CLASSICAL = dict(mass_ratio=20.0, elastic_axis=-0.2, cg_offset=0.1, radius_of_gyration_squared=0.24,
                  frequency_ratio=0.4, pitch_frequency_rad_s=100.0, semichord_m=1.0, density_kg_m3=1.225)
 

@@ -1,6 +1,6 @@
 """Tests of aero.theodorsen: F_k, generalized Theodorsen function, C(k), Wagner, Garrick, Jones.
 
-Tiers (DESIGN.md): (a) literature values, (b) identities and independent references,
+Tiers: (a) literature values, (b) identities and independent references,
 (c) regression pins of measured numbers (marked), (d) error paths.
 References are computed here with mpmath (no network, no stored data).
 """
@@ -152,7 +152,7 @@ def test_garrick_identity():
 
 @pytest.mark.parametrize("k", range(1, N_MAX + 1))
 def test_jump_across_cut(k):
-    """(b) F_k(-x + i0) - F_k(-x - i0) = -2πi x^(k-1) e^(-x)/(k-1)! (METHOD.md §6)."""
+    """(b) F_k(-x + i0) - F_k(-x - i0) = -2πi x^(k-1) e^(-x)/(k-1)! (docs/theodorsen.md)."""
     x = np.geomspace(1e-4, 300, 60)
     jump = th.F(k, -x, side="above") - th.F(k, -x, side="below")
     expected = -2j * np.pi * x ** (k - 1) * np.exp(-x) / math.factorial(k - 1)

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from aero.transfer import AeroModel
-from flutter import pipeline
-from flutter.case import parse_case
+from flutter.app import pipeline
+from flutter.casefile import parse_case
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = ROOT / "cases"

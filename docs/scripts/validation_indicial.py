@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flutter import pipeline
-from flutter.case import load_case
+from flutter.app import pipeline
+from flutter.casefile import load_case
 
 ROOT = Path(__file__).resolve().parents[2]
 ROWS = [0, 1, 2, 3, 5]   # printed row 5 = our m = 6 (hinge-moment weight)

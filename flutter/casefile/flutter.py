@@ -21,14 +21,14 @@ Every key is optional::
     pk_tol = 1e-11              # p-k convergence on k
     pk_maxit = 60
 
-Registered in ``flutter.case.SECTION_PARSERS`` after ``[structure]``, whose mode names the
-``modes`` subset is checked against (``flutter.modes`` names the field in the error).
+Parsed by the loader after ``[structure]``, whose mode names the ``modes`` subset is checked
+against (``flutter.modes`` names the field in the error).
 """
 from __future__ import annotations
 
-from .case import SECTION_PARSERS
-from .options import FlutterOptions
+from flutter.options import FlutterOptions
 from .validate import CaseError, Table
+
 
 METHOD_NAMES = ("nonlinear", "k", "pk")
 
@@ -90,7 +90,7 @@ def structural_mode_names(partial):
 
 
 def _check_region(t: Table, opts: FlutterOptions):
-    from .region import region_for
+    from flutter.region import region_for
 
     try:
         region_for(1.0, 10.0, opts.g_min, opts.stretch)
@@ -107,6 +107,3 @@ def check_modes(case, names):
     if unknown:
         raise CaseError(case.path, f"`flutter.modes` names unknown mode(s) {', '.join(map(repr, unknown))}; "
                                    f"valid: {', '.join(names)}")
-
-
-SECTION_PARSERS["flutter"] = parse_flutter

@@ -1,6 +1,6 @@
 """The flutter part of ``run``: figures, the results.json entry and a report.md section.
 
-``flutter_outputs(case, folder, ...)`` is what ``flutter.report.run_all`` calls after the
+``flutter_outputs(case, folder, ...)`` is what ``flutter.app.report.run_all`` calls after the
 indicial step (it reuses the indicial result): V-g, V-f and root-locus figures in ``folder``, the
 ``FlutterResult``, its JSON dictionary and a short markdown section.
 """

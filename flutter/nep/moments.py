@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .nep_contour import ContourError
+from .contours import ContourError
 
 __all__ = ["BeynCandidates", "probe_block", "resolvent_probes", "moments", "hankel",
            "numerical_rank", "reduced_eigenpairs", "beyn_candidates"]

@@ -1,4 +1,4 @@
-"""The ``[structure]`` and ``[flight]`` tables of a case file (docs/cases.md).
+"""The ``[structure]`` table of a case file (docs/cases.md).
 
 ``[structure]`` describes where the generalized mass, stiffness and damping come from; its
 ``kind`` picks one of ``STRUCTURE_KINDS``:
@@ -8,8 +8,6 @@
 * ``beam``: cantilever beam finite elements whose natural modes are the aero shapes;
 * ``matrices``: M, K (and C) given for the case's ``[[modes]]``.
 
-``[flight]`` holds the flight conditions (densities and the speed range) as a
-``FlightConditions``. Both register themselves in ``flutter.case.SECTION_PARSERS``.
 """
 from __future__ import annotations
 
@@ -22,34 +20,12 @@ from structures.modal import DAMPING_BASES, ModalModel, StructureError
 from structures.plate import HingeSpring, Plate, Support
 from structures.typical_section import Flap, TypicalSection
 
-from .case import SECTION_PARSERS, TWO_D_MODELS
+from .aero import TWO_D_MODELS
+from .flight import FlightConditions, parse_flight  # noqa: F401  (re-exported for the deprecated flutter.case_structure)
 from .validate import CaseError, Table
 
+
 STRUCTURE_KINDS = ("typical_section", "plate", "beam", "matrices")
-
-
-@dataclass(frozen=True)
-class FlightConditions:
-    """Densities and the speed range of a flutter analysis.
-
-    Attributes
-    ----------
-    densities_kg_m3 : tuple of float
-        Air densities [kg/m^3], each > 0.
-    speed_range_m_s : (float, float)
-        First and last airspeed [m/s], 0 < start < stop (U = 0 has no reduced frequency).
-    n_speeds : int
-        Number of equally spaced speeds, >= 2.
-    """
-
-    densities_kg_m3: tuple
-    speed_range_m_s: tuple
-    n_speeds: int = 50
-
-    @property
-    def speeds_m_s(self) -> np.ndarray:
-        """Equally spaced airspeeds [m/s], shape (n_speeds,)."""
-        return np.linspace(self.speed_range_m_s[0], self.speed_range_m_s[1], self.n_speeds)
 
 
 @dataclass(frozen=True)
@@ -116,20 +92,6 @@ class StructureSection:
             return self.damping.apply(model) if self.damping else model
         except StructureError as exc:
             raise CaseError(self.file, str(exc)) from None
-
-
-# ---------------------------------------------------------------------------------- [flight]
-
-
-def parse_flight(t: Table, partial: dict) -> FlightConditions:
-    """``[flight]``: densities_kg_m3 (list, > 0), speed_range_m_s = [start, stop] (0 < start < stop), n_speeds."""
-    densities = t.numbers("densities_kg_m3", low=0, low_open=True)
-    speeds = t.numbers("speed_range_m_s", min_len=2, low=0, low_open=True)
-    if len(speeds) != 2 or not speeds[1] > speeds[0]:
-        raise t.error("speed_range_m_s", f"must be [start, stop] with 0 < start < stop, got {speeds}")
-    n = t.integer("n_speeds", 50, low=2)
-    t.finish()
-    return FlightConditions(densities_kg_m3=tuple(densities), speed_range_m_s=tuple(speeds), n_speeds=n)
 
 
 # ---------------------------------------------------------------------------------- [structure]
@@ -275,7 +237,3 @@ def _matrices(t: Table, partial, damping) -> ModalModel:
     return ModalModel(M=t.matrix("mass_matrix"), K=t.matrix("stiffness_matrix"), C=C,
                       names=tuple(m.name for m in modes), shapes=modes,
                       reference_length_m=partial["reference_length_m"] or 1.0)
-
-
-SECTION_PARSERS["structure"] = parse_structure
-SECTION_PARSERS["flight"] = parse_flight

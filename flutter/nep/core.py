@@ -1,4 +1,4 @@
-"""Generic nonlinear eigenvalue problems T(s) v = 0 inside a contour (METHOD.md §7).
+"""Solvers of nonlinear eigenvalue problems T(s) v = 0 inside a contour (docs/nep.md).
 
 Independent of aerodynamics.  A *problem* is any object with
 
@@ -18,9 +18,9 @@ from typing import Callable
 import numpy as np
 import scipy.linalg
 
-from .nep_beyn import beyn_candidates, probe_block
-from .nep_contour import Circle, ContourError, Ellipse, WindingCount, winding_number
-from .nep_newton import (NewtonBatch, NewtonResult, eigenvalue_derivative, left_vectors,
+from .moments import beyn_candidates, probe_block
+from .contours import Circle, ContourError, Ellipse, WindingCount, winding_number
+from .bordered import (NewtonBatch, NewtonResult, eigenvalue_derivative, left_vectors,
                          newton, newton_many, relative_residual)
 
 __all__ = ["MatrixFunctionProblem", "PolynomialProblem", "NEPResult", "SOLVERS", "solve",
@@ -201,7 +201,7 @@ class NEPResult:
 
     def plot(self, ax=None):
         """Eigenvalues and contour in the complex plane; returns (fig, ax)."""
-        from .nep_plots import plot_nep_result
+        from .plots import plot_nep_result
 
         return plot_nep_result(self, ax=ax)
 
@@ -284,7 +284,7 @@ def beyn(problem, contour, *, n_nodes: int = 64, probe_width: int | None = None,
     rng : int or numpy.random.Generator
         Seed/generator of the probe block (default 0: reproducible).
     rank_tol : float
-        Relative singular-value threshold σ_i > rank_tol σ_1 (1e-8: METHOD.md §7).
+        Relative singular-value threshold σ_i > rank_tol σ_1 (1e-8: docs/flutter.md §1).
     null_tol : float
         Absolute floor relative to the integrand size (no eigenvalue inside).
     max_moments : int, optional

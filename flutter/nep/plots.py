@@ -3,12 +3,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from aero.plots import axes
-
-
 def _axes(ax=None, figsize=(5.6, 5.0)):
-    return axes(ax, figsize)
+    """``(fig, ax)``: the given axes and its figure, or a new figure (Agg unless a backend is set)."""
+    if ax is not None:
+        return ax.figure, ax
+    import matplotlib
 
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=figsize)
 
 def plot_nep_result(result, ax=None):
     """Eigenvalues (converged: dots, unconverged: crosses) and the contour; returns (fig, ax)."""

@@ -261,7 +261,7 @@ def newton(problem, s0, v0=None, *, tol: float = 1e-12, maxit: int = 20) -> Newt
 
 
 def eigenvalue_derivative(w, v, dTdparam, dTds):
-    """First-order sensitivity of a simple eigenvalue to a parameter U (METHOD.md §7).
+    """First-order sensitivity of a simple eigenvalue to a parameter U (docs/flutter.md §1).
 
         dλ/dU = - wᴴ (∂T/∂U) v / (wᴴ T'(λ) v)
 

@@ -15,7 +15,7 @@ def run_all(case, folder: Path, Progress) -> list:
     Steps: indicial coefficients (3-D cases) -> A(p) -> structure -> flutter (cases with a
     ``[flight]`` table), each with its figures, one results.json and report.md/report.html.
     """
-    from .case import TWO_D_MODELS
+    from flutter.casefile import TWO_D_MODELS
     from .report_flutter import flutter_outputs
 
     files, sections = [], []

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from aero.indicial import solve_indicial
 
-from .validate import CaseError
+from flutter.casefile import CaseError
 
 
 def modal_model(case):
@@ -84,9 +84,9 @@ def aero_model(case, indicial_result=None):
 def flutter_problem(case, aero=None, indicial_result=None):
     """FlutterProblem of a case (structure + A(p) + the first flight condition), for the
     ``[flutter]`` mode subset. Raises CaseError for missing tables or unknown mode names."""
-    from .case_flutter import check_modes
-    from .options import FlutterOptions
-    from .problem import problem_from_models, reference_area_m2
+    from flutter.casefile.flutter import check_modes
+    from flutter.options import FlutterOptions
+    from flutter.problem import problem_from_models, reference_area_m2
 
     flight = case.sections.get("flight")
     if flight is None:
@@ -107,8 +107,8 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     (``method`` overrides ``flutter.method``) -> flutter.result.FlutterResult."""
     from dataclasses import replace
 
-    from .options import FlutterOptions
-    from .tracking import analyze
+    from flutter.options import FlutterOptions
+    from flutter.tracking import analyze
 
     options = case.sections.get("flutter") or FlutterOptions()
     if method is not None:

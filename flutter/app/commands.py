@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import pipeline
-from .case import load_case
+from flutter.casefile import load_case
 from .output import staged_directory, write_json, write_text
 
 

@@ -12,7 +12,7 @@ import time
 from aero import __version__
 
 from . import commands
-from .validate import CaseError
+from flutter.casefile import CaseError
 
 
 class Progress:

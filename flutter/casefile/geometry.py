@@ -1,0 +1,94 @@
+"""The geometry tables of a case file: ``[planform]``, ``[[control_surfaces]]``, ``[grid]`` and
+``[[modes]]`` (docs/cases.md)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from aero.grid import GRID_RULES, ControlSurface, GridError, Planform
+from aero.modes import ModeError, PolynomialMode, TabulatedMode
+
+from .validate import CaseError, Table
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Element grid and time steps (Stark Eqs. 12-13, t_k = k 2dx)."""
+
+    i_s: int = 24
+    j_s: int = 20
+    steps: int = 100
+    rule: str = "trailing_edge"
+
+
+def parse_grid(t: Table) -> GridSpec:
+    spec = GridSpec(i_s=t.integer("i_s", 24, low=2), j_s=t.integer("j_s", 20, low=1),
+                    steps=t.integer("steps", 100, low=2),
+                    rule=t.string("rule", "trailing_edge", choices=GRID_RULES))
+    t.finish()
+    return spec
+
+
+def parse_planform(t: Table, file: str):
+    kind = t.string("kind", "tapered", choices=("rectangular", "tapered", "cropped_delta", "delta"))
+    L = t.number("reference_length_m", 1.0, low=0, low_open=True)
+    by_ratio = t.has("aspect_ratio") or t.has("taper")
+    by_chords = t.has("semispan_m") or t.has("root_chord_m") or t.has("tip_chord_m")
+    if by_ratio == by_chords:
+        raise t.error("aspect_ratio", "or `semispan_m`/`root_chord_m`/`tip_chord_m` must be given (one way, not both)")
+    try:
+        if by_ratio:
+            ar = t.number("aspect_ratio")
+            if ar <= 0:
+                raise t.error("aspect_ratio", f"must be > 0, got {ar}")
+            default_taper = {"rectangular": 1.0, "delta": 0.0}.get(kind)
+            taper = t.number("taper", default_taper) if default_taper is not None else t.number("taper")
+            if kind != "delta" and not (0 < taper <= 1):
+                raise t.error("taper", f"must be in (0, 1], got {taper}")
+            planform = Planform.from_aspect_ratio(ar, taper, kind)
+        else:
+            if t.has("reference_length_m"):
+                raise t.error("reference_length_m", "is the root semichord and follows from `root_chord_m`; "
+                                                    "do not give both")
+            default_tip = 0.0 if kind == "delta" else None
+            semispan = t.number("semispan_m", low=0, low_open=True)
+            root = t.number("root_chord_m", low=0, low_open=True)
+            tip = t.number("tip_chord_m", default_tip) if default_tip is not None else t.number("tip_chord_m")
+            if kind != "delta" and not (0 < tip <= root):
+                raise t.error("tip_chord_m", f"must be in (0, root_chord_m] (taper in (0, 1]), got {tip}")
+            planform, L = Planform.from_chords(semispan, root, tip, kind)
+    except GridError as exc:
+        raise CaseError(file, str(exc)) from None
+    t.finish()
+    return planform, L
+
+
+def parse_control_surface(t: Table, planform: Planform, file: str) -> ControlSurface:
+    name = t.string("name")
+    try:
+        cs = ControlSurface(name=name, eta_inner=t.number("eta_inner"), eta_outer=t.number("eta_outer"),
+                            x_hinge=t.number("x_hinge"))
+        cs.check_inside(planform)
+    except GridError as exc:
+        raise CaseError(file, str(exc)) from None
+    t.finish()
+    return cs
+
+
+def parse_mode(t: Table, surfaces, file: str):
+    name = t.string("name")
+    kind = t.string("type", "polynomial", choices=("polynomial", "tabulated"))
+    regions = ("wing", *(cs.name for cs in surfaces))
+    region = t.string("region", "wing", choices=regions)
+    try:
+        if kind == "polynomial":
+            terms = t.raw("terms")
+            if not isinstance(terms, list) or not all(isinstance(x, list) and len(x) == 3 for x in terms):
+                raise t.error("terms", "must be a list of [x_power, eta_power, coefficient]")
+            mode = PolynomialMode(name, tuple(tuple(x) for x in terms), region, t.number("x_shift", 0.0))
+        else:
+            mode = TabulatedMode(name, t.numbers("x", min_len=2), t.numbers("eta", min_len=2),
+                                 t.matrix("values"), region)
+    except ModeError as exc:
+        raise CaseError(file, str(exc)) from None
+    t.finish()
+    return mode
