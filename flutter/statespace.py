@@ -1,0 +1,504 @@
+"""Aeroelastic state-space models of a flutter problem with rational aerodynamics (docs/statespace.md).
+
+With A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p (``aero.rfa.RationalModel``), p = s L/U and
+q_dyn = rho U^2/2 the flutter equation T(s) q = f (flutter.problem) is exactly
+
+    Mb q'' + Cb q' + Kb q + Dl x = f,        x' = (U/L) R x + E q',
+
+    Mb = M + (rho S L^3/2) A2,   Cb = C + (rho U S L^2/2) A1,   Kb = K + q_dyn S L A0,
+    Dl = q_dyn S L D,
+
+the lag states x [-] being the Laplace inverse of (p I - R)^-1 E p q. With the state
+z = (q, q', x) this is z' = A z + B u, y = C z + D u (outputs q and q'), a real system of order
+2n + m whose eigenvalues are the zeros of det T(s): det(sI - A) = det T(s) det(sI - (U/L) R)/det Mb.
+The lag part is reduced to a minimal realization first (``flutter.realization``: per pole as
+many states as the rank of its residue), so every eigenvalue is a root of the flutter equation;
+those beyond the 2n structural ones are the aerodynamic-lag roots (near s = (U/L) p_j).
+
+Inputs: the generalized forces f [N m] on the free coordinates and, when a coordinate ``flap`` is
+prescribed, its motion delta, delta', delta'' (entering through the p, p^2 terms of A and the
+structural coupling column M_qf, C_qf, K_qf, and driving the lag states through E_f delta'), or,
+with ``actuator=(omega_a, zeta_a)``, the command delta_c of the actuator
+delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a delta' (delta, delta' then states).
+
+The state matrix is A(U) = S0 + U S1 + U^2 S2 at fixed rho with Mb independent of U, so a sweep
+over speeds is one stacked eigendecomposition; roots are followed from speed to speed by the
+rules of the nonlinear method (flutter.tracking): predicted eigenvalue (dlambda/dU = l^H A'(U) r)
+distance plus (1 - MAC) of the coordinate part of the eigenvectors, optimal assignment
+(``linear_sum_assignment``), the interval halved when the assignment is ambiguous. Each root is
+labelled "structural" or "lag" by its lag participation sum_{k in lag} conj(l_k) r_k at the first
+speed (left and right eigenvectors with l^H r = 1): above 1/2 it is a lag root.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .nep import left_vectors
+from .options import FlutterOptions
+from .realization import is_rational, lag_realization
+from .result import Branch, FlutterResult, unstable_at_start
+from .roots import check_densities, check_speeds, divergence_crossings, find_humps, mac_matrix, name_roots
+from .tracking import refine_crossing
+
+__all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
+           "aeroelastic_state_space", "state_space_roots", "state_matrix_stack", "state_space_sweep",
+           "signal_names", "default_flap", "root_kind", "STATE_SPACE_METHODS", "LAG_PREFIX"]
+
+LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
+LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
+REAL_TOL = 1e-9
+
+STATE_SPACE_METHODS = {
+    "eigensolver": "all 2n + m eigenvalues of the real state matrix (LAPACK geev on the stacked speeds), "
+                   "minimal realization of the lag part (one state per unit of residue rank)",
+    "tracking": "predicted eigenvalue (dlambda/dU = l^H dA/dU r) distance + (1 - MAC) of the coordinate part, "
+                "scipy linear_sum_assignment, speed interval halved when ambiguous",
+    "labels": "lag participation sum_lag conj(l_k) r_k > 1/2 at the first speed: aerodynamic-lag root",
+    "flutter_points": "Newton on Re lambda(U) = 0 with dlambda/dU on T(s) of the rational model (bracketed)",
+    "divergence": "generalized eigenproblem det(K + q S L A(0)) = 0 in q",
+}
+
+
+class StateSpaceMatrices(NamedTuple):
+    """z' = A z + B u, y = C z + D u; ``state_names`` of z (q_i, dq_i, x_k[, delta, ddelta])."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple
+
+
+class StateSpaceRoots(NamedTuple):
+    """Eigenvalues of the free system at one speed (all 2n + m, in LAPACK's order).
+
+    s : (ns,) complex [rad/s]
+    right : (ns, ns) complex, unit right eigenvectors (columns); right[:n] is T(s)'s right vector
+    left : (ns, ns) complex, left eigenvectors with left^H right = I
+    kinds : tuple of "structural" | "lag"
+    lag_participation : (ns,) float, Re sum_{k in lag} conj(l_k) r_k
+    residues : (ns, n, n) complex, Res_{s = lambda} T(s)^-1 = r_q l_dq^H Mb^-1
+    """
+
+    s: np.ndarray
+    right: np.ndarray
+    left: np.ndarray
+    kinds: tuple
+    lag_participation: np.ndarray
+    residues: np.ndarray
+
+
+class RationalParts(NamedTuple):
+    """A0, A1, A2 (n, n) of the kept coordinates and the minimal lag realization (D, R, E)."""
+
+    A0: np.ndarray
+    A1: np.ndarray
+    A2: np.ndarray
+    D: np.ndarray
+    R: np.ndarray
+    E: np.ndarray
+    poles: np.ndarray
+    ranks: np.ndarray
+
+
+def rational_parts(problem) -> RationalParts:
+    """The rational form of ``problem.aero`` on the problem's coordinates, lag part minimal.
+
+    Raises
+    ------
+    ValueError
+        The aerodynamic model is not rational (no A0, A1, A2, D, R, E): a model with a branch
+        cut (phi, Theodorsen, the oscillating solver) has no finite state space.
+    """
+    aero = problem.aero
+    if not is_rational(aero):
+        raise ValueError(f"`aero` must be a rational model (A0, A1, A2, D, R, E) for a state space, "
+                         f"got {type(aero).__name__}: fit it first (aero.rfa)")
+    idx = np.arange(np.asarray(aero.A0).shape[0]) if problem.index is None else np.asarray(problem.index)
+    sub = np.ix_(idx, idx)
+    lag = lag_realization(aero.D, aero.R, aero.E, idx)
+    return RationalParts(np.asarray(aero.A0, float)[sub], np.asarray(aero.A1, float)[sub],
+                         np.asarray(aero.A2, float)[sub], lag.D, lag.R, lag.E, lag.poles, lag.ranks)
+
+
+def default_flap(names):
+    """The control-surface coordinate of a problem ("flap" or "flap_rotation"), or None."""
+    for cand in ("flap", "flap_rotation"):
+        if cand in names:
+            return cand
+    return None
+
+
+def root_kind(name: str) -> str:
+    """"lag" for an aerodynamic-lag branch name, else "structural"."""
+    return "lag" if name.startswith(LAG_PREFIX) else "structural"
+
+
+# ----------------------------------------------------------------------------- matrices
+
+
+def _split(problem, flap):
+    names = problem.names
+    if flap is None:
+        return np.arange(problem.n), np.zeros(0, int)
+    if flap not in names:
+        raise ValueError(f"`flap` must name a coordinate of the problem {list(names)}, got {flap!r}")
+    f = names.index(flap)
+    return np.array([i for i in range(problem.n) if i != f]), np.array([f])
+
+
+def _coefficients(problem, parts=None):
+    """U-independent pieces at the problem's density: Mb, C, K, c0 A0 (x U^2), c1 A1 (x U), c0 D."""
+    parts = parts or rational_parts(problem)
+    rho, S, L = problem.rho, problem.S, problem.L
+    Mb = problem.M + 0.5 * rho * S * L**3 * parts.A2
+    return dict(Mb=Mb, C=np.asarray(problem.C, float), K=np.asarray(problem.K, float),
+                K2=0.5 * rho * S * L * parts.A0, C1=0.5 * rho * S * L**2 * parts.A1,
+                D2=0.5 * rho * S * L * parts.D, R1=parts.R / L, E=parts.E, parts=parts)
+
+
+def _check_actuator(actuator):
+    if actuator is None:
+        return None
+    try:
+        w, z = (float(v) for v in actuator)
+    except (TypeError, ValueError):
+        raise ValueError(f"`actuator` must be (omega_rad_s, zeta), got {actuator!r}") from None
+    if not (np.isfinite(w) and w > 0 and np.isfinite(z) and z >= 0):
+        raise ValueError(f"`actuator` needs omega_rad_s > 0 and zeta >= 0, got {actuator!r}")
+    return w, z
+
+
+def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrices:
+    """Real state-space matrices of the aeroelastic system at the problem's U and rho.
+
+    Parameters
+    ----------
+    problem : FlutterProblem
+        With a rational ``aero`` (A0, A1, A2, D, R, E).
+    flap : str, optional
+        Coordinate whose motion is prescribed (an input, not a state); default none (all free).
+    actuator : (omega_a [rad/s], zeta_a), optional
+        With ``flap``: the flap follows delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a
+        delta' and the input is delta_c [rad or -] (delta, delta' become states).
+
+    Returns
+    -------
+    StateSpaceMatrices
+        A (ns, ns), B (ns, ni), C (2 nq, ns), D (2 nq, ni) and the state names. Inputs in
+        order: forces f on the free coordinates [N m], then (delta, delta', delta'') or delta_c;
+        outputs q then q' of the free coordinates (``signal_names``).
+    """
+    act = _check_actuator(actuator)
+    if act is not None and flap is None:
+        raise ValueError("`actuator` needs `flap` (the coordinate it moves)")
+    co = _coefficients(problem)
+    U = problem.U
+    Q, F = _split(problem, flap)
+    nq, m = Q.size, co["R1"].shape[0]
+    Mi = np.linalg.inv(co["Mb"][np.ix_(Q, Q)])
+    Kb = co["K"] + U**2 * co["K2"]
+    Cb = co["C"] + U * co["C1"]
+    Mb = co["Mb"]
+    Dl = U**2 * co["D2"]
+    I = np.eye(nq)
+    A = np.zeros((2 * nq + m, 2 * nq + m))
+    A[:nq, nq:2 * nq] = I
+    A[nq:2 * nq, :nq] = -Mi @ Kb[np.ix_(Q, Q)]
+    A[nq:2 * nq, nq:2 * nq] = -Mi @ Cb[np.ix_(Q, Q)]
+    A[nq:2 * nq, 2 * nq:] = -Mi @ Dl[Q, :]
+    A[2 * nq:, nq:2 * nq] = co["E"][:, Q]
+    A[2 * nq:, 2 * nq:] = U * co["R1"]
+    Bf = np.zeros((2 * nq + m, nq))
+    Bf[nq:2 * nq] = Mi
+    names = tuple([f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
+                  + [f"x:{k + 1}" for k in range(m)])
+    if F.size == 0:
+        B = Bf
+    else:
+        cK = -Mi @ Kb[np.ix_(Q, F)]
+        cC = -Mi @ Cb[np.ix_(Q, F)]
+        cM = -Mi @ Mb[np.ix_(Q, F)]
+        Bd = np.zeros((2 * nq + m, 3))
+        Bd[nq:2 * nq, 0:1], Bd[nq:2 * nq, 1:2], Bd[nq:2 * nq, 2:3] = cK, cC, cM
+        Bd[2 * nq:, 1:2] = co["E"][:, F]
+        if act is None:
+            B = np.hstack([Bf, Bd])
+        else:
+            w, z = act
+            # delta'' = w^2 (delta_c - delta) - 2 z w delta': columns of (delta, delta') into A, delta_c into B
+            nz = 2 * nq + m
+            Aa = np.zeros((nz + 2, nz + 2))
+            Aa[:nz, :nz] = A
+            Aa[:nz, nz] = Bd[:, 0] - w * w * Bd[:, 2]
+            Aa[:nz, nz + 1] = Bd[:, 1] - 2 * z * w * Bd[:, 2]
+            Aa[nz, nz + 1] = 1.0
+            Aa[nz + 1, nz] = -w * w
+            Aa[nz + 1, nz + 1] = -2 * z * w
+            B = np.zeros((nz + 2, nq + 1))
+            B[:nz, :nq] = Bf
+            B[:nz, nq] = w * w * Bd[:, 2]
+            B[nz + 1, nq] = w * w
+            A = Aa
+            fl = problem.names[F[0]]
+            names = names + (f"q:{fl}", f"dq:{fl}")
+    C = np.zeros((2 * nq, A.shape[0]))
+    C[:, :2 * nq] = np.eye(2 * nq)
+    return StateSpaceMatrices(A, B, C, np.zeros((2 * nq, B.shape[1])), names)
+
+
+def signal_names(problem, flap=None, actuator=None):
+    """(input names, output names) of ``state_space_matrices`` with the same arguments."""
+    Q, F = _split(problem, flap)
+    fq = [f"f:{problem.names[i]}" for i in Q]
+    if F.size:
+        fl = problem.names[F[0]]
+        fq += [f"{fl}_command"] if actuator is not None else [fl, f"d{fl}", f"dd{fl}"]
+    out = [f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
+    return tuple(fq), tuple(out)
+
+
+def aeroelastic_state_space(problem, flap=None, actuator=None):
+    """``control.StateSpace`` of ``state_space_matrices`` with named states, inputs and outputs."""
+    import control
+
+    A, B, C, D, states = state_space_matrices(problem, flap, actuator)
+    inputs, outputs = signal_names(problem, flap, actuator)
+    return control.ss(A, B, C, D, states=list(states), inputs=list(inputs), outputs=list(outputs),
+                      name="aeroelastic")
+
+
+# ----------------------------------------------------------------------------- eigenvalues
+
+
+def _speed_parts(problem, co=None):
+    """S0, S1, S2 with A(U) = S0 + U S1 + U^2 S2 (free system) at the problem's density."""
+    co = co or _coefficients(problem)
+    n, m = problem.n, co["R1"].shape[0]
+    Mi = np.linalg.inv(co["Mb"])
+    ns = 2 * n + m
+    S0, S1, S2 = np.zeros((ns, ns)), np.zeros((ns, ns)), np.zeros((ns, ns))
+    S0[:n, n:2 * n] = np.eye(n)
+    S0[n:2 * n, :n] = -Mi @ co["K"]
+    S0[n:2 * n, n:2 * n] = -Mi @ co["C"]
+    S0[2 * n:, n:2 * n] = co["E"]
+    S1[n:2 * n, n:2 * n] = -Mi @ co["C1"]
+    S1[2 * n:, 2 * n:] = co["R1"]
+    S2[n:2 * n, :n] = -Mi @ co["K2"]
+    S2[n:2 * n, 2 * n:] = -Mi @ co["D2"]
+    return S0, S1, S2, Mi
+
+
+def state_matrix_stack(problem, speeds_m_s):
+    """State matrices A(U) of the free system at many speeds, (N, ns, ns), and dA/dU (N, ns, ns)."""
+    S0, S1, S2, _ = _speed_parts(problem)
+    U = np.asarray(speeds_m_s, dtype=float)[:, None, None]
+    return S0 + U * S1 + (U * U) * S2, S1 + (2.0 * U) * S2
+
+
+def _lag_share(W, V, n):
+    """Re sum_{k in lag} conj(l_k) r_k per eigenvector; W = V^-1 (rows l^H), V (.., ns, ns)."""
+    return np.einsum("...jk,...kj->...j", W[..., :, 2 * n:], V[..., 2 * n:, :]).real
+
+
+def state_space_roots(problem) -> StateSpaceRoots:
+    """All eigenvalues of the free aeroelastic system at the problem's U and rho, labelled.
+
+    Returns
+    -------
+    StateSpaceRoots
+        Eigenvalues s [rad/s] (the zeros of det T(s) of the rational model), right and left
+        eigenvectors (left^H right = I), kinds ("lag" when the lag participation exceeds 1/2),
+        and the residues of T(s)^-1 at each eigenvalue (for Laplace inversion by residues).
+    """
+    S0, S1, S2, Mi = _speed_parts(problem)
+    U = problem.U
+    lam, V = np.linalg.eig(S0 + U * S1 + U * U * S2)
+    Wh = np.linalg.inv(V)
+    n = problem.n
+    share = _lag_share(Wh, V, n)
+    kinds = tuple("lag" if x > LAG_SHARE else "structural" for x in share)
+    res = np.einsum("ij,jk->jik", V[:n, :], Wh[:, n:2 * n] @ Mi)
+    return StateSpaceRoots(lam, V, Wh.conj().T, kinds, share, res)
+
+
+# ----------------------------------------------------------------------------- sweep
+
+
+def _eig_batch(S, speeds):
+    S0, S1, S2 = S
+    U = np.asarray(speeds, dtype=float)[:, None, None]
+    A = S0 + U * S1 + (U * U) * S2
+    lam, V = np.linalg.eig(A)
+    W = np.linalg.inv(V)
+    dA = S1 + (2.0 * U) * S2
+    dlam = np.einsum("nij,njk,nki->ni", W, dA, V)
+    return lam, V, W, dlam
+
+
+def _assign(lam0, V0, d0, lam1, V1, h, n, mac_min):
+    """Assignment of the eigenvalues lam1 to the tracked lam0 (module docstring); (perm, good (m,), mac)."""
+    pred = lam0 + h * d0
+    Dst = np.abs(lam1[None, :] - pred[:, None])
+    scale = np.maximum(np.abs(lam0), 1e-12 * max(np.max(np.abs(lam0)), 1e-300))
+    MAC = mac_matrix(V0[:n], V1[:n])
+    cost = Dst / scale[:, None] + (1.0 - MAC)
+    _, col = linear_sum_assignment(cost)
+    own = Dst[np.arange(lam0.size), col]
+    other = Dst.copy()
+    other[np.arange(lam0.size), col] = np.inf
+    sep = own <= 0.5 * np.min(other, axis=1) if lam0.size > 1 else np.ones(1, bool)
+    mac = MAC[np.arange(lam0.size), col]
+    return col, sep & (mac >= mac_min), mac
+
+
+def _follow(S, speeds, n, options, flags):
+    """Eigenvalues of all speeds in tracked order: lam (N, ns), V, W (N, ns, ns), dlam, min MAC (N, ns)."""
+    lam, V, W, dlam = _eig_batch(S, speeds)
+    N, ns = lam.shape
+    mac_out = np.full((N, ns), np.nan)
+    for i in range(1, N):
+        perm, good, mac, ok = _interval(S, speeds[i - 1], speeds[i], (lam[i - 1], V[i - 1], dlam[i - 1]),
+                                        (lam[i], V[i], W[i], dlam[i]), n, options, 0)
+        lam[i], V[i], W[i], dlam[i] = lam[i][perm], V[i][:, perm], W[i][perm], dlam[i][perm]
+        mac_out[i] = mac
+        if not ok:
+            flags.append(f"U = {speeds[i]:.6g} m/s: ambiguous assignment accepted at the smallest step "
+                         f"(min MAC {np.min(mac):.3f})")
+    return lam, V, W, dlam, mac_out
+
+
+def _interval(S, Ua, Ub, a, b, n, options, depth):
+    """Permutation taking the eigenvalues at Ub (b) to the tracked order at Ua (a), halving when ambiguous."""
+    lam0, V0, d0 = a
+    lam1, V1, W1, d1 = b
+    col, good, mac = _assign(lam0, V0, d0, lam1, V1, Ub - Ua, n, options.mac_min)
+    if np.all(good) or depth >= options.max_halvings:
+        return col, good, mac, bool(np.all(good))
+    Um = 0.5 * (Ua + Ub)
+    lm, Vm, Wm, dm = (x[0] for x in _eig_batch(S, [Um]))
+    p1, _, mac1, ok1 = _interval(S, Ua, Um, a, (lm, Vm, Wm, dm), n, options, depth + 1)
+    lm, Vm, dm = lm[p1], Vm[:, p1], dm[p1]
+    p2, _, mac2, ok2 = _interval(S, Um, Ub, (lm, Vm, dm), b, n, options, depth + 1)
+    return p2, None, np.minimum(mac1, mac2), ok1 and ok2
+
+
+def _residuals(problem, U, lam, v):
+    """||T(s) v|| / (||T||_F ||v||) with T of the aerodynamic model itself; U, lam (K,), v (K, n)."""
+    p = lam * (problem.L / U)
+    A = problem.A(p)
+    s = lam[:, None, None]
+    qSL = ((0.5 * problem.rho * problem.S * problem.L) * U * U)[:, None, None]
+    T = (problem.M * s + problem.C) * s + problem.K + qSL * A
+    r = np.linalg.norm(np.einsum("kij,kj->ki", T, v), axis=-1)
+    return r / (np.linalg.norm(T, axis=(-2, -1)) * np.linalg.norm(v, axis=-1))
+
+
+def _names(lam, V, share, n, M, names):
+    """Branch names and kinds from the first speed at which each track is kept."""
+    N, ns = lam.shape
+    keep = _kept(lam)
+    first = np.array([np.argmax(keep[:, j]) if keep[:, j].any() else -1 for j in range(ns)])
+    tracks = [j for j in range(ns) if first[j] >= 0]
+    lag = [j for j in tracks if share[first[j], j] > LAG_SHARE]
+    struct = [j for j in tracks if j not in lag]
+    out = {}
+    lag.sort(key=lambda j: abs(lam[first[j], j]))
+    for k, j in enumerate(lag):
+        out[j] = f"{LAG_PREFIX}{k + 1}"
+    if struct:
+        Vs = np.stack([V[first[j], :n, j] for j in struct], axis=1)
+        real = np.array([lam[first[j], j].imag == 0 for j in struct])
+        nm = name_roots(Vs, M, names, (), real)
+        for j, name in zip(struct, nm):
+            out[j] = name
+    order = sorted(struct, key=lambda j: abs(lam[first[j], j])) + lag
+    return [(j, out[j]) for j in order]
+
+
+def _kept(lam):
+    """Upper half plane and real axis (conjugates are implied)."""
+    return np.isfinite(lam) & (lam.imag >= -REAL_TOL * np.abs(lam)) & ((lam.imag > REAL_TOL * np.abs(lam))
+                                                                     | (lam.imag == 0))
+
+
+def _crossings(problem, j, name, speeds, lam, Vq, Wq, dlam, rho, flags):
+    """Flutter points of track j between grid speeds with Re s changing sign (Im s > 0)."""
+    out = []
+    from .result import Crossing
+
+    s = lam[:, j]
+    for i in range(speeds.size - 1):
+        a, b = s[i], s[i + 1]
+        if not (np.isfinite(a) and np.isfinite(b)) or a.imag <= 0 or b.imag <= 0 or (a.real < 0) == (b.real < 0):
+            continue
+        pa = (speeds[i], a, Vq[i, :, j], Wq[i, :, j], dlam[i, j])
+        pb = (speeds[i + 1], b, Vq[i + 1, :, j], Wq[i + 1, :, j], dlam[i + 1, j])
+        U, lf, v, res, done = refine_crossing(problem, pa, pb)
+        if not done:
+            flags.append(f"{name}: flutter point near U = {U:.6g} m/s did not converge")
+        out.append(Crossing(kind="flutter", speed_m_s=U, frequency_hz=abs(lf.imag) / (2 * np.pi), branch=name,
+                            density_kg_m3=float(rho), s=complex(0.0, lf.imag), onset=bool(b.real > a.real),
+                            dynamic_pressure_pa=0.5 * rho * U**2, residual=res))
+    return out
+
+
+def _sweep_density(problem, speeds, rho, options, flags):
+    P = problem.at(rho=rho)
+    S0, S1, S2, Mi = _speed_parts(P)
+    n = P.n
+    lam, V, W, dlam, mac = _follow((S0, S1, S2), speeds, n, options, flags)
+    share = _lag_share(W, V, n)
+    keep = _kept(lam)
+    lam_k = np.where(keep, lam, np.nan + 1j * np.nan)
+    Vq = V[:, :n, :]
+    Vq = Vq / np.maximum(np.linalg.norm(Vq, axis=1, keepdims=True), 1e-300)
+    res = np.full(lam.shape, np.nan)
+    rows, cols = np.nonzero(keep)
+    if rows.size:
+        res[rows, cols] = _residuals(P, speeds[rows], lam[rows, cols], Vq[rows, :, cols])
+    Wl = np.einsum("ij,nkj->nik", Mi.conj().T, W[:, :, n:2 * n].conj())  # (N, n, ns): w = Mb^-H l_dq
+    Wl = Wl / np.maximum(np.linalg.norm(Wl, axis=1, keepdims=True), 1e-300)
+    branches, flutter = [], []
+    for j, name in _names(lam, V, share, n, P.M, P.names):
+        branches.append(Branch(name=name, density_kg_m3=float(rho), speeds_m_s=speeds, s=lam_k[:, j],
+                               residuals=np.where(keep[:, j], res[:, j], np.nan),
+                               mac=np.where(keep[:, j], mac[:, j], np.nan),
+                               vectors=np.where(keep[None, :, j], Vq[:, :, j].T, np.nan)))
+        flutter.extend(_crossings(P, j, name, speeds, lam_k, Vq, Wl, dlam, rho, flags))
+    return branches, flutter, divergence_crossings(P, rho, speeds)
+
+
+def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | None = None,
+                      progress=None) -> FlutterResult:
+    """Roots of the rational model's flutter equation against speed from its state space.
+
+    The contract of ``flutter.tracking.METHODS``: (problem, speeds, densities, options,
+    progress) -> FlutterResult with method "state_space". Lag roots are the branches whose names
+    start with ``LAG_PREFIX`` (``root_kind``). No winding-number count is needed: the dense
+    eigendecomposition returns all 2n + m roots; residuals ||T(s) v||/(||T||_F ||v||) are those
+    of A(p) itself.
+    """
+    options = options or FlutterOptions()
+    speeds = check_speeds(speeds_m_s)
+    dens = check_densities(densities_kg_m3)
+    rational_parts(problem)
+    branches, flutter, divergence, humps, flags = [], [], [], [], []
+    for d, rho in enumerate(dens):
+        br, fl, dv = _sweep_density(problem, speeds, rho, options, flags)
+        branches.extend(br)
+        flutter.extend(fl)
+        divergence.extend(dv)
+        for b in br:
+            humps.extend(find_humps(b, options.hump_g))
+        if progress is not None:
+            progress(d + 1, len(dens))
+    flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
+    return FlutterResult(method="state_space", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
+                         branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
+                         humps=tuple(humps), count_checks=(), modes=problem.names,
+                         methods=dict(STATE_SPACE_METHODS), options=options.to_dict(), flags=tuple(flags),
+                         region=None, unstable_at_start=unstable_at_start(branches, speeds))
