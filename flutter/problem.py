@@ -194,6 +194,31 @@ class FlutterProblem:
         dU = (self.rho * self.U * self.S * self.L) * (A - 0.5 * p[..., None, None] * dA)
         return T, dT, dU
 
+    # ------------------------------------------------------------------ poles of a rational A
+    def aero_poles(self):
+        """Poles of T(s) [rad/s] and the rank of each residue, for rational aerodynamics.
+
+        A rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rfa``) has poles
+        s_j = p_j U/L at the eigenvalues p_j of R; the rank of T's residue there is that of the
+        lag term's residue restricted to the problem's coordinates (``flutter.realization``).
+        Complex poles are listed with their conjugates. Models with a branch cut (phi,
+        Theodorsen, the oscillating solver) have no poles: empty arrays.
+
+        Returns
+        -------
+        s : (J,) complex [rad/s], ranks : (J,) int
+        """
+        from .realization import is_rational, lag_realization
+
+        if not is_rational(self.aero):
+            return np.zeros(0, complex), np.zeros(0, int)
+        lag = lag_realization(self.aero.D, self.aero.R, self.aero.E, self.index)
+        p, r = np.asarray(lag.poles, complex), np.asarray(lag.ranks, int)
+        cplx = p.imag != 0
+        p, r = np.concatenate([p, p[cplx].conj()]), np.concatenate([r, r[cplx]])
+        keep = r > 0
+        return p[keep] * (self.U / self.L), r[keep]
+
     # ------------------------------------------------------------------ statics
     def static_aero_stiffness(self):
         """S L A(0) [m^3]: the static aerodynamic stiffness per unit dynamic pressure (real)."""

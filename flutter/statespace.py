@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .nep import left_vectors
+from .nep import beyn, winding_number
 from .options import FlutterOptions
 from .realization import is_rational, lag_realization
 from .result import Branch, FlutterResult, unstable_at_start
@@ -45,7 +45,7 @@ from .tracking import refine_crossing
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
            "aeroelastic_state_space", "state_space_roots", "state_matrix_stack", "state_space_sweep",
-           "signal_names", "default_flap", "root_kind", "STATE_SPACE_METHODS", "LAG_PREFIX"]
+           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS", "LAG_PREFIX"]
 
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
 LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
@@ -502,3 +502,44 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
                          humps=tuple(humps), count_checks=(), modes=problem.names,
                          methods=dict(STATE_SPACE_METHODS), options=options.to_dict(), flags=tuple(flags),
                          region=None, unstable_at_start=unstable_at_start(branches, speeds))
+
+
+# ----------------------------------------------------------------------------- NEP consistency
+
+
+class ContourCheck(NamedTuple):
+    """The NEP solver on T(s) of a rational model inside an s-plane contour, with its count.
+
+    roots : flutter.nep.NEPResult (Beyn + Newton, all zeros of det T inside)
+    winding : int, winding number of det T along the contour
+    resolved : bool, the winding count met its phase-step limit
+    poles : (J,) complex [rad/s], poles of T inside; ranks : (J,) int, ranks of their residues
+    zeros_certified : int, winding + sum(ranks): the number of zeros inside by the argument principle
+    certified : bool, resolved and the solver found exactly ``zeros_certified`` converged zeros
+    """
+
+    roots: object
+    winding: int
+    resolved: bool
+    poles: np.ndarray
+    ranks: np.ndarray
+    zeros_certified: int
+    certified: bool
+
+
+def contour_check(problem, contour, n_nodes: int = 128, **beyn_options) -> ContourCheck:
+    """Zeros of det T(s) inside ``contour`` (s-plane Circle or Ellipse) and their certified count.
+
+    T(s) of a rational model is meromorphic: by the argument principle the winding number of
+    det T is (zeros inside) - (poles inside, each counted with the rank of its residue), e.g.
+    -rank on a circle around a pole alone, 0 around a pole and the lag root beside it. Beyn's
+    method integrates T(s)^-1, analytic at the poles, so it sees the zeros only; its moment growth
+    is left to the rank test (``count=False``) and the count is checked here.
+    """
+    res = beyn(problem, contour, n_nodes=n_nodes, count=False, **beyn_options)
+    wc = winding_number(problem, contour, n_nodes)
+    s, r = problem.aero_poles()
+    inside = contour.contains(s) if s.size else np.zeros(0, bool)
+    zeros = int(wc.count + np.sum(r[inside]))
+    return ContourCheck(res, int(wc.count), bool(wc.resolved), s[inside], r[inside], zeros,
+                        bool(wc.resolved and res.n_inside == zeros and np.all(res.converged)))

@@ -41,7 +41,7 @@ from .roots import (check_densities, check_speeds, divergence_crossings, find_hu
                     natural_frequencies)
 
 __all__ = ["METHODS", "analyze", "nonlinear", "default_region", "contour_roots", "refine_crossing",
-           "count_roots", "NONLINEAR_METHODS"]
+           "count_roots", "poles_inside", "NONLINEAR_METHODS"]
 
 REAL_TOL = 1e-9       # |Im s| <= REAL_TOL |s| (and Re s > 0): a real root
 CUT_MARGIN = 0.02     # rad: a branch this close to the negative real axis has reached the cut
@@ -52,7 +52,8 @@ NONLINEAR_METHODS = {
     "eigensolver": "Beyn's contour-integral method (higher moments, rank test 1e-8, residual filter) on an "
                    "ellipse in zeta = log(-i s/w0) covering the upper half plane and the positive real axis, "
                    "clear of the branch cut; bordered Newton refinement",
-    "count": "winding number of det T along the same contour (slogdet phase, adaptive bisection)",
+    "count": "winding number of det T along the same contour (slogdet phase, adaptive bisection), plus the "
+             "poles of a rational A inside counted with the rank of their residues",
     "tracking": "continuation in U: predictor dlambda/dU, bordered Newton corrector, eigenvalue distance + MAC "
                 "assignment (scipy linear_sum_assignment), step halving when ambiguous",
     "flutter_points": "Newton on Re lambda(U) = 0 with dlambda/dU",
@@ -94,22 +95,49 @@ def _polish_real(problem, s, V, real, options):
     return s, V, (idx, nb)
 
 
+def poles_inside(problem, region: SearchRegion) -> int:
+    """Poles of T inside the region counted with the rank of their residues (0 without poles).
+
+    For rational aerodynamics (``FlutterProblem.aero_poles``) the winding number of det T on a
+    contour is the number of zeros inside minus this count (argument principle for a
+    meromorphic T: det T has a pole of order rank(residue) at a simple pole of T whose residue
+    has that rank, docs/statespace.md).
+    """
+    poles = getattr(problem, "aero_poles", None)
+    if poles is None:
+        return 0
+    s, ranks = poles()
+    if s.size == 0:
+        return 0
+    return int(np.sum(ranks[region.contains(s)]))
+
+
 def contour_roots(problem, region: SearchRegion, options: FlutterOptions):
     """All roots in the region by Beyn + Newton, and the winding count from the same evaluations.
+
+    With poles of a rational A inside the region (``poles_inside``) the count returned is the
+    number of zeros the winding number certifies, winding + sum of the residue ranks, and Beyn's
+    moment growth is not capped by the raw winding number.
 
     Returns
     -------
     roots : dict with s (m,), V (n, m), W (n, m), residuals, converged, real (m,) bool
         Upper-half-plane and real roots only.
     count : (int, bool, float)
-        Winding number, resolved, and the contour scaling used.
+        Number of zeros inside certified by the winding count, resolved, and the contour scaling used.
     """
     last = None
     for f in REGION_RETRY:
         reg = region if f == 1.0 else region.scaled(f)
         try:
+            n_poles = poles_inside(problem, reg)
             res = beyn(reg.mapped(problem), reg.ellipse, n_nodes=options.n_nodes, tol=options.tol,
-                       maxit=options.maxit, count=True)
+                       maxit=options.maxit, count=n_poles == 0)
+            if n_poles:
+                wc = winding_number(reg.mapped(problem), reg.ellipse, options.n_nodes)
+                count, resolved = wc.count + n_poles, wc.resolved
+            else:
+                count, resolved = res.count, res.count_resolved
             break
         except ContourError as exc:  # a root on the contour: move it
             last = exc
@@ -124,17 +152,21 @@ def contour_roots(problem, region: SearchRegion, options: FlutterOptions):
         r, c = r.copy(), c.copy()
         W[:, idx], r[idx], c[idx] = nb.left, nb.residuals, nb.converged
     return (dict(s=s, V=V, W=W, residuals=r, converged=c, real=real),
-            (int(res.count), bool(res.count_resolved), f), reg)
+            (int(count), bool(resolved), f), reg)
 
 
 def count_roots(problem, region: SearchRegion, n_nodes: int):
-    """Winding number of det T on the region's contour: (count, resolved, scaling used)."""
+    """Zeros of det T in the region's contour certified by the winding number: (count, resolved, scaling).
+
+    count = winding number + ``poles_inside`` (the poles of a rational A counted with the rank
+    of their residues; 0 for models with a branch cut, whose contour keeps clear of the cut).
+    """
     last = None
     for f in REGION_RETRY:
         reg = region if f == 1.0 else region.scaled(f)
         try:
             wc = winding_number(reg.mapped(problem), reg.ellipse, n_nodes)
-            return (wc.count, wc.resolved, f), reg
+            return (wc.count + poles_inside(problem, reg), wc.resolved, f), reg
         except ContourError as exc:
             last = exc
     raise last

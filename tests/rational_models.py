@@ -88,3 +88,16 @@ def jones_section(x_axis, coefficients=RT_JONES, x_hinge=None, full_rank_states=
         E.append(Vh[:1])
         R.append(-bj)
     return HandRational(A0, A1, A2, np.hstack(D), np.diag(R), np.vstack(E), tuple(names))
+
+
+def with_complex_pole(model, pole, scale=0.05, seed=1):
+    """``model`` plus a lag term with the conjugate poles pole, conj(pole) (a minimum-state-like
+    real 2 x 2 block [[a, -b], [b, a]]) and a random residue of size ``scale``."""
+    rng = np.random.default_rng(seed)
+    n = model.n
+    a, b = pole.real, pole.imag
+    Rb = np.array([[a, -b], [b, a]])
+    D = np.hstack([model.D, scale * rng.standard_normal((n, 2))])
+    E = np.vstack([model.E, rng.standard_normal((2, n))])
+    R = np.block([[model.R, np.zeros((model.R.shape[0], 2))], [np.zeros((2, model.R.shape[0])), Rb]])
+    return HandRational(model.A0, model.A1, model.A2, D, R, E, model.names)

@@ -1,0 +1,305 @@
+"""State space of rational aerodynamics (flutter.statespace), its roots and their consistency
+with the nonlinear eigenvalue solver (docs/statespace.md).
+
+The rational models are built by hand in tests/rational_models.py (the typical section of
+cases/typical_section.toml with R. T. Jones's Wagner approximation), independent of aero.rfa.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flutter import pipeline
+from flutter.case import load_case
+from flutter.nep import Circle
+from flutter.options import FlutterOptions
+from flutter.realization import lag_realization
+from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, rational_parts, root_kind,
+                                signal_names, state_matrix_stack, state_space_matrices, state_space_roots,
+                                state_space_sweep)
+from flutter.tracking import METHODS, count_roots, default_region, found_in_region, poles_inside
+from flutter.problem import FlutterProblem
+
+from rational_models import RT_JONES, WP_JONES, jones_section, with_complex_pole
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def section():
+    case = load_case(ROOT / "cases" / "typical_section.toml")
+    problem = pipeline.flutter_problem(case)
+    x_ea = case.sections["structure"].model.x_ea
+    return problem, x_ea
+
+
+@pytest.fixture(scope="module")
+def jones(section):
+    problem, x_ea = section
+    return replace(problem, aero=jones_section(x_ea, RT_JONES)).at(U=150.0)
+
+
+def _transfer(sys_m, s):
+    A, B, C, D, _ = sys_m
+    return C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D
+
+
+# ----------------------------------------------------------------------------- realization
+
+
+def test_minimal_realization_drops_the_states_a_rank_one_residue_does_not_need(section):
+    """n states per pole (non-minimal) -> one per pole; the transfer function is unchanged."""
+    _, x_ea = section
+    full = jones_section(x_ea, RT_JONES, full_rank_states=True)
+    lag = lag_realization(full.D, full.R, full.E)
+    assert full.R.shape == (4, 4) and lag.R.shape == (2, 2) and not lag.minimal
+    np.testing.assert_allclose(np.sort(lag.poles.real), [-0.3, -0.0455], rtol=1e-12)
+    assert list(lag.ranks) == [1, 1]
+    for p in (0.3j, -0.1 + 0.7j, 2.0):
+        G_full = full.D @ np.linalg.solve(p * np.eye(4) - full.R, full.E)
+        G_min = lag.D @ np.linalg.solve(p * np.eye(2) - lag.R, lag.E)
+        np.testing.assert_allclose(G_min, G_full, rtol=1e-12, atol=1e-14)
+
+
+def test_non_minimal_model_leaves_eigenvalues_at_the_poles_the_minimal_one_does_not(section):
+    """A rank-1 residue in a 2-state-per-pole realization leaves an eigenvalue exactly at the pole
+    that is not a zero of det T (docs/statespace.md); the state space reduces it away."""
+    problem, x_ea = section
+    P = replace(problem, aero=jones_section(x_ea, RT_JONES, full_rank_states=True)).at(U=150.0)
+    A = state_space_matrices(P).A
+    assert A.shape == (6, 6)  # 2n + sum of ranks, not 2n + n * n_poles = 8
+    lag = rational_parts(P)
+    S0 = np.zeros((8, 8))
+    # the non-minimal system built by hand has the poles -beta U/L among its eigenvalues
+    n = 2
+    Mb = P.M + 0.5 * P.rho * P.S * P.L**3 * P.aero.A2
+    Mi = np.linalg.inv(Mb)
+    qSL = P.q_dyn * P.S * P.L
+    S0[:n, n:2 * n] = np.eye(n)
+    S0[n:2 * n, :n] = -Mi @ (P.K + qSL * P.aero.A0)
+    S0[n:2 * n, n:2 * n] = -Mi @ (P.C + qSL * P.L / P.U * P.aero.A1)
+    S0[n:2 * n, 2 * n:] = -Mi @ (qSL * P.aero.D)
+    S0[2 * n:, n:2 * n] = P.aero.E
+    S0[2 * n:, 2 * n:] = P.U / P.L * P.aero.R
+    ev_full = np.linalg.eigvals(S0)
+    ev_min = np.linalg.eigvals(A)
+    poles = -np.array(RT_JONES[1]) * P.U / P.L
+    for pole in poles:
+        assert np.min(np.abs(ev_full - pole)) < 1e-8 * abs(pole)
+        assert np.min(np.abs(ev_min - pole)) > 1e-3 * abs(pole)
+    assert lag.R.shape == (2, 2)
+
+
+# ----------------------------------------------------------------------------- matrices
+
+
+def test_state_space_transfer_is_the_inverse_flutter_matrix(jones):
+    """C (sI - A)^-1 B from the forces to q equals T(s)^-1 with A(p) evaluated by the model."""
+    m = state_space_matrices(jones)
+    assert m.state_names == ("q:plunge", "q:pitch", "dq:plunge", "dq:pitch", "x:1", "x:2")
+    for s in (30j, -5 + 60j, 12.0):
+        G = _transfer(m, s)
+        Tinv = np.linalg.inv(jones.T(np.array([s]))[0])
+        np.testing.assert_allclose(G[:2], Tinv, rtol=1e-11, atol=1e-16)
+        np.testing.assert_allclose(G[2:], s * Tinv, rtol=1e-11, atol=1e-16)
+
+
+def test_prescribed_flap_motion_enters_through_p_and_p2_terms_and_the_coupling_column(section):
+    """With the flap prescribed, G(s) [1, s, s^2] on (delta, delta', delta'') = -T_qq^-1 T_qf(s);
+    with an actuator, -T_qq^-1 T_qf(s) w^2/(s^2 + 2 z w s + w^2)."""
+    problem, x_ea = section
+    aero = jones_section(x_ea, RT_JONES, x_hinge=1.6)
+    n = 3
+    M = np.zeros((n, n))
+    M[:2, :2] = problem.M
+    M[2, 2] = 0.4
+    M[1, 2] = M[2, 1] = 0.3
+    M[0, 2] = M[2, 0] = 0.5
+    K = np.diag([problem.K[0, 0], problem.K[1, 1], 2.0e4])
+    C = np.diag([10.0, 5.0, 1.0])
+    P = FlutterProblem(M=M, C=C, K=K, aero=aero, L=1.0, S=2.0, rho=1.225, U=120.0, names=aero.names)
+    m = state_space_matrices(P, flap="flap")
+    ins, outs = signal_names(P, flap="flap")
+    assert ins == ("f:plunge", "f:pitch", "flap", "dflap", "ddflap") and outs[:2] == ("q:plunge", "q:pitch")
+    w, z = 150.0, 0.6
+    ma = state_space_matrices(P, flap="flap", actuator=(w, z))
+    assert ma.state_names[-2:] == ("q:flap", "dq:flap")
+    for s in (20j, -3 + 45j):
+        T = P.T(np.array([s]))[0]
+        ref = -np.linalg.solve(T[:2, :2], T[:2, 2])
+        G = _transfer(m, s)
+        np.testing.assert_allclose(G[:2, 2:] @ np.array([1, s, s * s]), ref, rtol=1e-10)
+        np.testing.assert_allclose(G[:2, :2], np.linalg.inv(T[:2, :2]), rtol=1e-10)
+        Ga = _transfer(ma, s)
+        np.testing.assert_allclose(Ga[:2, 2], ref * w * w / (s * s + 2 * z * w * s + w * w), rtol=1e-10)
+    with pytest.raises(ValueError, match="`flap` must name a coordinate"):
+        state_space_matrices(P, flap="aileron")
+    with pytest.raises(ValueError, match="`actuator` needs `flap`"):
+        state_space_matrices(P, actuator=(w, z))
+
+
+def test_control_state_space_has_the_roots_and_named_signals(jones):
+    sys = aeroelastic_state_space(jones)
+    assert list(sys.input_labels) == ["f:plunge", "f:pitch"]
+    assert list(sys.state_labels)[-2:] == ["x:1", "x:2"]
+    np.testing.assert_allclose(np.sort_complex(sys.poles()), np.sort_complex(state_space_roots(jones).s), rtol=1e-12)
+
+
+def test_state_matrix_stack_is_the_matrix_at_each_speed(jones):
+    U = np.array([40.0, 150.0, 310.0])
+    A, dA = state_matrix_stack(jones, U)
+    for k, u in enumerate(U):
+        np.testing.assert_allclose(A[k], state_space_matrices(jones.at(U=u)).A, rtol=1e-13, atol=1e-12)
+    h = 1e-4
+    fd = (state_matrix_stack(jones, [150.0 + h])[0][0] - state_matrix_stack(jones, [150.0 - h])[0][0]) / (2 * h)
+    np.testing.assert_allclose(dA[1], fd, rtol=1e-6, atol=1e-8)
+
+
+def test_a_model_with_a_branch_cut_has_no_state_space(section):
+    problem, _ = section
+    with pytest.raises(ValueError, match="must be a rational model"):
+        state_space_matrices(problem)
+
+
+# ----------------------------------------------------------------------------- roots
+
+
+def test_roots_at_150_m_s_two_lag_roots_near_the_jones_poles(jones):
+    """R. T. Jones's coefficients: 2n + 2 = 6 eigenvalues, two of them aerodynamic-lag roots.
+    Regression pin (this implementation, 2026-12): lag roots -36.7949 and -6.28714 rad/s
+    (poles -beta U/b = -45 and -6.825 rad/s)."""
+    r = state_space_roots(jones)
+    lag = np.sort(r.s[np.array(r.kinds) == "lag"].real)
+    assert len(lag) == 2
+    np.testing.assert_allclose(lag, [-36.79492558, -6.287135820], rtol=1e-8)
+    assert np.all(r.s[np.array(r.kinds) == "lag"].imag == 0)
+    assert np.all(r.lag_participation[np.array(r.kinds) == "structural"] < 0.1)
+    # every eigenvalue is a zero of T(s) of the model itself
+    for j, s in enumerate(r.s):
+        T = jones.T(np.array([s]))[0]
+        v = r.right[:2, j]
+        assert np.linalg.norm(T @ v) / (np.linalg.norm(T) * np.linalg.norm(v)) < 1e-13
+    np.testing.assert_allclose(r.left.conj().T @ r.right, np.eye(6), atol=1e-10)
+
+
+def test_residues_of_the_inverse_flutter_matrix(jones):
+    """Res_{s=lambda} T^-1 = r_q l_dq^H Mb^-1: (s - lambda) T(s)^-1 -> it as s -> lambda."""
+    r = state_space_roots(jones)
+    for j in range(r.s.size):
+        lam = r.s[j]
+        eps = 1e-6 * abs(lam)
+        approx = eps * np.linalg.inv(jones.T(np.array([lam + eps]))[0])
+        np.testing.assert_allclose(approx, r.residues[j], rtol=1e-4, atol=1e-6 * np.abs(r.residues[j]).max())
+
+
+# ----------------------------------------------------------------------------- NEP consistency
+
+
+@pytest.mark.parametrize("contour, winding", [
+    (Circle(-20.0, 120.0), 4),     # all 6 zeros and both poles: 6 - 2
+    (Circle(-45.0, 4.0), -1),      # the pole -0.3 U/b alone: -rank
+    (Circle(-6.5, 1.0), 0),        # the pole -0.0455 U/b and the lag root beside it
+    (Circle(-40.0, 6.0), 0),       # the other pole with its lag root
+    (Circle(-7.0 + 43j, 3.0), 1),  # a structural root alone
+])
+def test_nep_solver_finds_exactly_the_state_space_roots_and_the_winding_counts_poles(jones, contour, winding):
+    """Beyn + Newton on T(s) with the rational A(p) against the state-space eigenvalues
+    (relative 1e-10), on circles reaching the negative real axis; the winding number equals
+    zeros minus poles counted with the rank of their residues (rank 1 each here)."""
+    r = state_space_roots(jones)
+    cc = contour_check(jones, contour)
+    inside = r.s[contour.contains(r.s)]
+    assert cc.winding == winding
+    assert cc.certified and cc.zeros_certified == inside.size == cc.roots.n_inside
+    found = np.sort_complex(cc.roots.eigenvalues)
+    for s in inside:
+        assert np.min(np.abs(found - s)) <= 1e-10 * abs(s)
+
+
+def test_tracking_count_check_adds_the_poles_inside_the_region(section):
+    """A complex pole pair of A (minimum-state-like block) inside the default search region: the
+    winding number alone is short by the residue ranks, count_roots adds them back and matches
+    the state-space roots in the region."""
+    problem, x_ea = section
+    aero = with_complex_pole(jones_section(x_ea, RT_JONES), -0.1 + 0.4j)
+    P = replace(problem, aero=aero).at(U=150.0)
+    region = default_region(P, FlutterOptions())
+    s_pole, ranks = P.aero_poles()
+    assert np.any(region.contains(s_pole))
+    assert poles_inside(P, region) == 1  # the upper pole, rank 1 (the conjugate lies outside)
+    (count, resolved, _), reg = count_roots(P, region, 128)
+    r = state_space_roots(P)
+    upper = r.s[(r.s.imag > 0) | ((r.s.imag == 0) & (r.s.real > 0))]
+    assert resolved and count == found_in_region(reg, upper, upper.imag == 0)
+
+
+# ----------------------------------------------------------------------------- sweep
+
+
+@pytest.fixture(scope="module")
+def sweeps(section):
+    problem, x_ea = section
+    speeds = np.linspace(5.0, 400.0, 80)
+    out = {name: state_space_sweep(replace(problem, aero=jones_section(x_ea, coef)), speeds, [1.225])
+           for name, coef in (("rt_jones", RT_JONES), ("wp_jones", WP_JONES))}
+    from aero.transfer import typical_section_model
+
+    exact = METHODS["nonlinear"](replace(problem, aero=typical_section_model(x_ea, theory="theodorsen")), speeds,
+                                 [1.225])
+    return out, exact, speeds
+
+
+def test_rt_jones_flutter_speed_within_one_percent_of_exact_theodorsen(sweeps, section):
+    """Acceptance: R. T. Jones's coefficients give the exact-Theodorsen flutter speed within 1 %
+    (exact: 218.39 m/s by the nonlinear method on C(k)); the crossing is refined to 1e-6: the
+    state matrix at U_F has the eigenvalue i omega_F (|Re| <= 1e-6 |s|)."""
+    out, exact, _ = sweeps
+    problem, x_ea = section
+    fj, fe = out["rt_jones"].first_flutter(), exact.first_flutter()
+    assert fj.branch == fe.branch == "pitch"
+    assert abs(fj.speed_m_s / fe.speed_m_s - 1) < 0.01
+    assert abs(fj.frequency_hz / fe.frequency_hz - 1) < 0.01
+    P = replace(problem, aero=jones_section(x_ea, RT_JONES)).at(U=fj.speed_m_s)
+    ev = state_space_roots(P).s
+    j = np.argmin(np.abs(ev - fj.s))
+    assert abs(ev[j].real) <= 1e-6 * abs(ev[j]) and abs(ev[j].imag - fj.s.imag) <= 1e-6 * abs(ev[j])
+    # 1e-6 in speed: Re s changes sign within U_F (1 +- 1e-6)
+    lo = state_space_roots(P.at(U=fj.speed_m_s * (1 - 1e-6))).s
+    hi = state_space_roots(P.at(U=fj.speed_m_s * (1 + 1e-6))).s
+    assert lo[np.argmin(np.abs(lo - fj.s))].real < 0 < hi[np.argmin(np.abs(hi - fj.s))].real
+
+
+def test_sweep_labels_and_branch_names(sweeps):
+    res = sweeps[0]["rt_jones"]
+    names = [b.name for b in res.branches]
+    assert names[:2] == ["plunge", "pitch"] and sorted(names[2:]) == ["lag:1", "lag:2"]
+    assert [root_kind(n) for n in names] == ["structural"] * 2 + ["lag"] * 2
+    assert res.method == "state_space" and res.max_residual < 1e-10
+    # lag roots start near the poles -beta U/b at the first speed
+    lag = sorted(b.s[0].real for b in res.branches if b.name.startswith(LAG_PREFIX))
+    np.testing.assert_allclose(lag, [-0.3 * 5.0, -0.0455 * 5.0], rtol=0.05)
+
+
+def test_state_space_branches_follow_the_nonlinear_method_on_the_same_model(section, sweeps):
+    """Same identity rules: the nonlinear tracker on T(s) of the same rational model gives the
+    structural branches of the state space at every speed (relative 1e-9) and the same flutter point."""
+    problem, x_ea = section
+    speeds = sweeps[2]
+    P = replace(problem, aero=jones_section(x_ea, RT_JONES))
+    nl = METHODS["nonlinear"](P, speeds, [1.225])
+    ss = sweeps[0]["rt_jones"]
+    for name in ("plunge", "pitch"):
+        a, b = nl.branch(name).s, ss.branch(name).s
+        both = np.isfinite(a) & np.isfinite(b)
+        assert both.sum() > 0.8 * speeds.size
+        assert np.max(np.abs(a[both] - b[both]) / np.abs(b[both])) < 1e-9
+    assert abs(nl.first_flutter().speed_m_s / ss.first_flutter().speed_m_s - 1) < 1e-9
+
+
+def test_sweep_rejects_a_model_with_a_branch_cut(section):
+    problem, _ = section
+    with pytest.raises(ValueError, match="must be a rational model"):
+        state_space_sweep(problem, [10.0, 20.0], [1.225])
