@@ -50,6 +50,7 @@ __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_p
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
 LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
 REAL_TOL = 1e-9
+CLUSTER_TOL = 1e-6    # eigenvalues within this relative distance are one degenerate group in the assignment
 
 STATE_SPACE_METHODS = {
     "eigensolver": "all 2n + m eigenvalues of the real state matrix (LAPACK geev on the stacked speeds), "
@@ -300,8 +301,8 @@ def state_matrix_stack(problem, speeds_m_s):
 
 
 def _lag_share(W, V, n):
-    """Re sum_{k in lag} conj(l_k) r_k per eigenvector; W = V^-1 (rows l^H), V (.., ns, ns)."""
-    return np.einsum("...jk,...kj->...j", W[..., :, 2 * n:], V[..., 2 * n:, :]).real
+    """Re sum_{k in lag} conj(l_k) r_k per eigenvector; W = V^-1 (rows l^H), V (ns, ns)."""
+    return np.einsum("jk,kj->j", W[:, 2 * n:], V[2 * n:, :]).real
 
 
 def state_space_roots(problem) -> StateSpaceRoots:
@@ -328,147 +329,222 @@ def state_space_roots(problem) -> StateSpaceRoots:
 # ----------------------------------------------------------------------------- sweep
 
 
-def _eig_batch(S, speeds):
-    S0, S1, S2 = S
-    U = np.asarray(speeds, dtype=float)[:, None, None]
-    A = S0 + U * S1 + (U * U) * S2
-    lam, V = np.linalg.eig(A)
-    W = np.linalg.inv(V)
-    dA = S1 + (2.0 * U) * S2
-    dlam = np.einsum("nij,njk,nki->ni", W, dA, V)
-    return lam, V, W, dlam
+def _sweep_system(problem, parts):
+    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, and the lag
+    part diagonalized once (R/L = X diag(mu) X^-1) to assemble T(s) at many roots."""
+    co = _coefficients(problem, parts)
+    S0, S1, S2, Mi = _speed_parts(problem, co)
+    m = co["R1"].shape[0]
+    if m:
+        mu, X = np.linalg.eig(co["R1"])
+        DX, XE = co["D2"] @ X, np.linalg.solve(X, co["E"])
+    else:
+        mu, DX, XE = np.zeros(0), np.zeros((problem.n, 0)), np.zeros((0, problem.n))
+    rng = np.random.default_rng(12345)
+    probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
+    # Z[k, (i, j)] = DX[i, k] XE[k, j]: the lag term at many roots is one product g @ Z
+    Z = (DX.T[:, :, None] * XE[:, None, :]).reshape(mu.size, problem.n**2)
+    return dict(S=(S0, S1, S2), Mi=Mi, co=co, mu=mu, Z=Z, n=problem.n, probe=probe)
 
 
-def _assign(lam0, V0, d0, lam1, V1, h, n, mac_min):
-    """Assignment of the eigenvalues lam1 to the tracked lam0 (module docstring); (perm, good (m,), mac)."""
-    pred = lam0 + h * d0
+def _T_batch(sy, U, lam):
+    """T(lam; U) = Mb s^2 + Cb s + Kb + Dl (sI - U R/L)^-1 E s from the realization; U (N,), lam (N, k)."""
+    co = sy["co"]
+    Uc = np.asarray(U, float)[:, None, None, None]
+    L = lam[..., None, None]
+    T = co["Mb"] * (L * L) + (co["C"] + Uc * co["C1"]) * L + co["K"] + (Uc * Uc) * co["K2"]
+    if sy["mu"].size:
+        g = lam[..., None] / (lam[..., None] - np.asarray(U, float)[:, None, None] * sy["mu"])
+        n = sy["n"]
+        T = T + (Uc * Uc) * (g @ sy["Z"]).reshape(g.shape[:-1] + (n, n))
+    return T
+
+
+def _null_vectors(sy, U, lam):
+    """Coordinate part v of each eigenvector (T(lam) v = 0) by one step of inverse iteration from a
+    fixed probe, and its relative residual ||T v||/(||T||_F ||v||); U (N,), lam (N, k)."""
+    T = _T_batch(sy, U, lam)
+    b = np.broadcast_to(sy["probe"], T.shape[:-1])[..., None]
+    with np.errstate(all="ignore"):
+        try:
+            v = np.linalg.solve(T, b)[..., 0]
+        except np.linalg.LinAlgError:
+            v = np.full(T.shape[:-1], np.nan, complex)
+    bad = ~np.all(np.isfinite(v), axis=-1)
+    if np.any(bad):  # T exactly singular in floating point: its right singular vector
+        v[bad] = np.linalg.svd(T[bad])[2][..., -1, :].conj()
+    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / np.linalg.norm(T, axis=(-2, -1))
+    return np.moveaxis(v, -1, -2), r  # (N, n, k), (N, k)
+
+
+def _full(sy, U):
+    """Eigenvalues, right vectors and rows of V^-1 (left vectors l^H) of A(U)."""
+    S0, S1, S2 = sy["S"]
+    lam, V = np.linalg.eig(S0 + U * S1 + U * U * S2)
+    return lam, V, np.linalg.inv(V)
+
+
+def _assign(lam0, slope, lam1, MAC, h, mac_min):
+    """Assignment of lam1 to the tracked lam0 (module docstring); (columns, good (m,), MAC of the pairs)."""
+    pred = lam0 + h * slope
     Dst = np.abs(lam1[None, :] - pred[:, None])
     scale = np.maximum(np.abs(lam0), 1e-12 * max(np.max(np.abs(lam0)), 1e-300))
-    MAC = mac_matrix(V0[:n], V1[:n])
-    cost = Dst / scale[:, None] + (1.0 - MAC)
-    _, col = linear_sum_assignment(cost)
-    own = Dst[np.arange(lam0.size), col]
-    other = Dst.copy()
-    other[np.arange(lam0.size), col] = np.inf
+    _, col = linear_sum_assignment(Dst / scale[:, None] + (1.0 - MAC))
+    rows = np.arange(lam0.size)
+    own = Dst[rows, col]
+    # eigenvalues coinciding to CLUSTER_TOL (the lag roots of one pole of a full-rank residue at
+    # low speed) form one numerically degenerate group: no order within it can be told apart
+    new = lam1[col]
+    cluster = np.abs(lam1[None, :] - new[:, None]) <= CLUSTER_TOL * np.maximum(np.abs(new), 1e-300)[:, None]
+    other = np.where(cluster, np.inf, Dst)
     sep = own <= 0.5 * np.min(other, axis=1) if lam0.size > 1 else np.ones(1, bool)
-    mac = MAC[np.arange(lam0.size), col]
-    return col, sep & (mac >= mac_min), mac
+    mac = MAC[rows, col]
+    return col, sep & ((mac >= mac_min) | (cluster.sum(axis=1) > 1)), mac
 
 
-def _follow(S, speeds, n, options, flags):
-    """Eigenvalues of all speeds in tracked order: lam (N, ns), V, W (N, ns, ns), dlam, min MAC (N, ns)."""
-    lam, V, W, dlam = _eig_batch(S, speeds)
+def _mac(Va, Vb):
+    """MAC of unit columns, Va (n, a), Vb (n, b) -> (a, b)."""
+    return np.abs(Va.conj().T @ Vb) ** 2
+
+
+def _interval(sy, Ua, Ub, a, b, mac_ab, options, depth):
+    """Permutation of the eigenvalues at Ub (b = (lam, Vq)) into the tracked order at Ua
+    (a = (lam, Vq, slope)), halving the interval while the assignment is ambiguous."""
+    lam0, V0, d0 = a
+    lam1, V1 = b
+    col, good, mac = _assign(lam0, d0, lam1, _mac(V0, V1) if mac_ab is None else mac_ab, Ub - Ua, options.mac_min)
+    if np.all(good) or depth >= options.max_halvings:
+        return col, mac, bool(np.all(good))
+    Um = 0.5 * (Ua + Ub)
+    lm = np.linalg.eigvals(_stack(sy, [Um]))
+    Vm = _null_vectors(sy, np.array([Um]), lm)[0][0]
+    p1, mac1, ok1 = _interval(sy, Ua, Um, a, (lm, Vm), None, options, depth + 1)
+    lm, Vm = lm[p1], Vm[:, p1]
+    p2, mac2, ok2 = _interval(sy, Um, Ub, (lm, Vm, (lm - lam0) / (Um - Ua)), b, None, options, depth + 1)
+    return p2, np.minimum(mac1, mac2), ok1 and ok2
+
+
+def _stack(sy, speeds):
+    S0, S1, S2 = sy["S"]
+    U = np.asarray(speeds, dtype=float)[:, None, None]
+    return S0 + U * S1 + (U * U) * S2
+
+
+def _follow(sy, speeds, options, flags):
+    """All eigenvalues at all speeds in tracked order: lam (N, ns), Vq (N, n, ns), residuals and MAC (N, ns).
+
+    Eigenvalues by one stacked LAPACK call; the coordinate part of the eigenvectors by inverse
+    iteration on T (n x n, batched); the exact tangent dlambda/dU = l^H A'(U) r at the first speed
+    and secants after it as the predictor; MAC of consecutive speeds in one batched product.
+    """
+    lam = np.linalg.eigvals(_stack(sy, speeds))
+    l0, V0, W0 = _full(sy, speeds[0])
+    lam[0] = l0
+    Vq, res = _null_vectors(sy, speeds, lam)
+    S0, S1, S2 = sy["S"]
+    slope = np.einsum("ij,ji->i", W0, (S1 + 2.0 * speeds[0] * S2) @ V0)
+    MAC = np.abs(np.swapaxes(Vq[:-1].conj(), -1, -2) @ Vq[1:]) ** 2
     N, ns = lam.shape
     mac_out = np.full((N, ns), np.nan)
+    cum = np.arange(ns)
     for i in range(1, N):
-        perm, good, mac, ok = _interval(S, speeds[i - 1], speeds[i], (lam[i - 1], V[i - 1], dlam[i - 1]),
-                                        (lam[i], V[i], W[i], dlam[i]), n, options, 0)
-        lam[i], V[i], W[i], dlam[i] = lam[i][perm], V[i][:, perm], W[i][perm], dlam[i][perm]
+        col, mac, ok = _interval(sy, speeds[i - 1], speeds[i], (lam[i - 1], Vq[i - 1], slope), (lam[i], Vq[i]),
+                                 MAC[i - 1][cum], options, 0)
+        lam[i], Vq[i], res[i] = lam[i][col], Vq[i][:, col], res[i][col]
+        cum = col
         mac_out[i] = mac
+        slope = (lam[i] - lam[i - 1]) / (speeds[i] - speeds[i - 1])
         if not ok:
             flags.append(f"U = {speeds[i]:.6g} m/s: ambiguous assignment accepted at the smallest step "
                          f"(min MAC {np.min(mac):.3f})")
-    return lam, V, W, dlam, mac_out
-
-
-def _interval(S, Ua, Ub, a, b, n, options, depth):
-    """Permutation taking the eigenvalues at Ub (b) to the tracked order at Ua (a), halving when ambiguous."""
-    lam0, V0, d0 = a
-    lam1, V1, W1, d1 = b
-    col, good, mac = _assign(lam0, V0, d0, lam1, V1, Ub - Ua, n, options.mac_min)
-    if np.all(good) or depth >= options.max_halvings:
-        return col, good, mac, bool(np.all(good))
-    Um = 0.5 * (Ua + Ub)
-    lm, Vm, Wm, dm = (x[0] for x in _eig_batch(S, [Um]))
-    p1, _, mac1, ok1 = _interval(S, Ua, Um, a, (lm, Vm, Wm, dm), n, options, depth + 1)
-    lm, Vm, dm = lm[p1], Vm[:, p1], dm[p1]
-    p2, _, mac2, ok2 = _interval(S, Um, Ub, (lm, Vm, dm), b, n, options, depth + 1)
-    return p2, None, np.minimum(mac1, mac2), ok1 and ok2
-
-
-def _residuals(problem, U, lam, v):
-    """||T(s) v|| / (||T||_F ||v||) with T of the aerodynamic model itself; U, lam (K,), v (K, n)."""
-    p = lam * (problem.L / U)
-    A = problem.A(p)
-    s = lam[:, None, None]
-    qSL = ((0.5 * problem.rho * problem.S * problem.L) * U * U)[:, None, None]
-    T = (problem.M * s + problem.C) * s + problem.K + qSL * A
-    r = np.linalg.norm(np.einsum("kij,kj->ki", T, v), axis=-1)
-    return r / (np.linalg.norm(T, axis=(-2, -1)) * np.linalg.norm(v, axis=-1))
-
-
-def _names(lam, V, share, n, M, names):
-    """Branch names and kinds from the first speed at which each track is kept."""
-    N, ns = lam.shape
-    keep = _kept(lam)
-    first = np.array([np.argmax(keep[:, j]) if keep[:, j].any() else -1 for j in range(ns)])
-    tracks = [j for j in range(ns) if first[j] >= 0]
-    lag = [j for j in tracks if share[first[j], j] > LAG_SHARE]
-    struct = [j for j in tracks if j not in lag]
-    out = {}
-    lag.sort(key=lambda j: abs(lam[first[j], j]))
-    for k, j in enumerate(lag):
-        out[j] = f"{LAG_PREFIX}{k + 1}"
-    if struct:
-        Vs = np.stack([V[first[j], :n, j] for j in struct], axis=1)
-        real = np.array([lam[first[j], j].imag == 0 for j in struct])
-        nm = name_roots(Vs, M, names, (), real)
-        for j, name in zip(struct, nm):
-            out[j] = name
-    order = sorted(struct, key=lambda j: abs(lam[first[j], j])) + lag
-    return [(j, out[j]) for j in order]
+    return lam, Vq, res, mac_out, (l0, V0, W0)
 
 
 def _kept(lam):
     """Upper half plane and real axis (conjugates are implied)."""
-    return np.isfinite(lam) & (lam.imag >= -REAL_TOL * np.abs(lam)) & ((lam.imag > REAL_TOL * np.abs(lam))
-                                                                     | (lam.imag == 0))
+    return np.isfinite(lam) & ((lam.imag > REAL_TOL * np.abs(lam)) | (lam.imag == 0))
 
 
-def _crossings(problem, j, name, speeds, lam, Vq, Wq, dlam, rho, flags):
-    """Flutter points of track j between grid speeds with Re s changing sign (Im s > 0)."""
-    out = []
+def _shares(sy, speeds, lam, keep, first_eig):
+    """Lag participation of each track at the first speed it is kept (full eigendecomposition there)."""
+    n = sy["n"]
+    N, ns = lam.shape
+    first = np.array([np.argmax(keep[:, j]) if keep[:, j].any() else -1 for j in range(ns)])
+    share = np.zeros(ns)
+    cache = {0: first_eig}
+    for j in range(ns):
+        i = first[j]
+        if i < 0:
+            continue
+        if i not in cache:
+            cache[i] = _full(sy, speeds[i])
+        l, V, W = cache[i]
+        k = int(np.argmin(np.abs(l - lam[i, j])))
+        share[j] = np.real(W[k, 2 * n:] @ V[2 * n:, k])
+    return first, share
+
+
+def _names(lam, Vq, first, share, M, names):
+    """(track, name) in output order: structural by |s| at their first speed, then lag:1, lag:2 ..."""
+    tracks = [j for j in range(lam.shape[1]) if first[j] >= 0]
+    lag = sorted((j for j in tracks if share[j] > LAG_SHARE), key=lambda j: abs(lam[first[j], j]))
+    struct = sorted((j for j in tracks if share[j] <= LAG_SHARE), key=lambda j: abs(lam[first[j], j]))
+    out = {j: f"{LAG_PREFIX}{k + 1}" for k, j in enumerate(lag)}
+    if struct:
+        Vs = np.stack([Vq[first[j], :, j] for j in struct], axis=1)
+        real = np.array([lam[first[j], j].imag == 0 for j in struct])
+        out.update(zip(struct, name_roots(Vs, M, names, (), real)))
+    return [(j, out[j]) for j in struct + lag]
+
+
+def _triplet(sy, problem, U, target):
+    """(U, lambda, v, w, dlambda/dU) of the eigenvalue nearest ``target`` at U (for refine_crossing)."""
+    n = sy["n"]
+    l, V, W = _full(sy, U)
+    k = int(np.argmin(np.abs(l - target)))
+    S0, S1, S2 = sy["S"]
+    d = W[k] @ (S1 + 2.0 * U * S2) @ V[:, k]
+    v = V[:n, k] / np.linalg.norm(V[:n, k])
+    w = sy["Mi"].conj().T @ W[k, n:2 * n].conj()
+    return (float(U), complex(l[k]), v, w / np.linalg.norm(w), complex(d))
+
+
+def _crossings(sy, problem, s, name, speeds, rho, flags):
+    """Flutter points of one branch (s at the speeds, NaN where absent) between grid speeds."""
     from .result import Crossing
 
-    s = lam[:, j]
-    for i in range(speeds.size - 1):
-        a, b = s[i], s[i + 1]
-        if not (np.isfinite(a) and np.isfinite(b)) or a.imag <= 0 or b.imag <= 0 or (a.real < 0) == (b.real < 0):
-            continue
-        pa = (speeds[i], a, Vq[i, :, j], Wq[i, :, j], dlam[i, j])
-        pb = (speeds[i + 1], b, Vq[i + 1, :, j], Wq[i + 1, :, j], dlam[i + 1, j])
+    a_, b_ = s[:-1], s[1:]
+    ok = np.isfinite(a_) & np.isfinite(b_)
+    a0, b0 = np.where(ok, a_, 0), np.where(ok, b_, 0)
+    out = []
+    for i in np.flatnonzero(ok & (a0.imag > 0) & (b0.imag > 0) & ((a0.real < 0) != (b0.real < 0))):
+        pa = _triplet(sy, problem, speeds[i], s[i])
+        pb = _triplet(sy, problem, speeds[i + 1], s[i + 1])
         U, lf, v, res, done = refine_crossing(problem, pa, pb)
         if not done:
             flags.append(f"{name}: flutter point near U = {U:.6g} m/s did not converge")
         out.append(Crossing(kind="flutter", speed_m_s=U, frequency_hz=abs(lf.imag) / (2 * np.pi), branch=name,
-                            density_kg_m3=float(rho), s=complex(0.0, lf.imag), onset=bool(b.real > a.real),
+                            density_kg_m3=float(rho), s=complex(0.0, lf.imag), onset=bool(s[i + 1].real > s[i].real),
                             dynamic_pressure_pa=0.5 * rho * U**2, residual=res))
     return out
 
 
-def _sweep_density(problem, speeds, rho, options, flags):
+def _sweep_density(problem, speeds, rho, options, flags, parts):
     P = problem.at(rho=rho)
-    S0, S1, S2, Mi = _speed_parts(P)
-    n = P.n
-    lam, V, W, dlam, mac = _follow((S0, S1, S2), speeds, n, options, flags)
-    share = _lag_share(W, V, n)
+    sy = _sweep_system(P, parts)
+    lam, Vq, res, mac, first_eig = _follow(sy, speeds, options, flags)
     keep = _kept(lam)
-    lam_k = np.where(keep, lam, np.nan + 1j * np.nan)
-    Vq = V[:, :n, :]
-    Vq = Vq / np.maximum(np.linalg.norm(Vq, axis=1, keepdims=True), 1e-300)
-    res = np.full(lam.shape, np.nan)
-    rows, cols = np.nonzero(keep)
-    if rows.size:
-        res[rows, cols] = _residuals(P, speeds[rows], lam[rows, cols], Vq[rows, :, cols])
-    Wl = np.einsum("ij,nkj->nik", Mi.conj().T, W[:, :, n:2 * n].conj())  # (N, n, ns): w = Mb^-H l_dq
-    Wl = Wl / np.maximum(np.linalg.norm(Wl, axis=1, keepdims=True), 1e-300)
+    first, share = _shares(sy, speeds, lam, keep, first_eig)
+    nan = np.nan + 1j * np.nan
     branches, flutter = [], []
-    for j, name in _names(lam, V, share, n, P.M, P.names):
-        branches.append(Branch(name=name, density_kg_m3=float(rho), speeds_m_s=speeds, s=lam_k[:, j],
+    for j, name in _names(lam, Vq, first, share, P.M, P.names):
+        s = np.where(keep[:, j], lam[:, j], nan)
+        branches.append(Branch(name=name, density_kg_m3=float(rho), speeds_m_s=speeds, s=s,
                                residuals=np.where(keep[:, j], res[:, j], np.nan),
                                mac=np.where(keep[:, j], mac[:, j], np.nan),
-                               vectors=np.where(keep[None, :, j], Vq[:, :, j].T, np.nan)))
-        flutter.extend(_crossings(P, j, name, speeds, lam_k, Vq, Wl, dlam, rho, flags))
+                               vectors=np.where(keep[None, :, j], Vq[:, :, j].T, nan)))
+        flutter.extend(_crossings(sy, P, s, name, speeds, rho, flags))
     return branches, flutter, divergence_crossings(P, rho, speeds)
 
 
@@ -485,10 +561,10 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
     options = options or FlutterOptions()
     speeds = check_speeds(speeds_m_s)
     dens = check_densities(densities_kg_m3)
-    rational_parts(problem)
+    parts = rational_parts(problem)
     branches, flutter, divergence, humps, flags = [], [], [], [], []
     for d, rho in enumerate(dens):
-        br, fl, dv = _sweep_density(problem, speeds, rho, options, flags)
+        br, fl, dv = _sweep_density(problem, speeds, rho, options, flags, parts)
         branches.extend(br)
         flutter.extend(fl)
         divergence.extend(dv)
