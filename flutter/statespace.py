@@ -50,6 +50,7 @@ __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_p
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
 LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
 REAL_TOL = 1e-9
+NULL_SHIFT = 1e-14    # relative diagonal shift of the inverse iteration for the eigenvectors
 CLUSTER_TOL = 1e-6    # eigenvalues within this relative distance are one degenerate group in the assignment
 
 STATE_SPACE_METHODS = {
@@ -362,12 +363,37 @@ def _T_batch(sy, U, lam):
 
 def _null_vectors(sy, U, lam):
     """Coordinate part v of each eigenvector (T(lam) v = 0) by one step of inverse iteration from a
-    fixed probe, and its relative residual ||T v||/(||T||_F ||v||); U (N,), lam (N, k)."""
-    T = _T_batch(sy, U, lam)
+    fixed probe, and its relative residual ||T v||/(||T||_F ||v||); U (N,), lam (N, k).
+
+    LAPACK returns the eigenvalues of a real matrix in exact conjugate pairs, the one with
+    Im > 0 first; T(conj s) = conj T(s), so the lower member takes the conjugate vector.
+    """
+    lower = lam.imag < 0
+    pair = np.zeros(lam.shape, bool)
+    pair[:, 1:] = lower[:, 1:] & (lam[:, :-1] == lam[:, 1:].conj())
+    if np.all(pair == lower):
+        v, r = _null_vectors_direct(sy, U, lam, ~lower)
+        idx = np.nonzero(lower)
+        v[idx[0], :, idx[1]] = v[idx[0], :, idx[1] - 1].conj()
+        r[idx] = r[idx[0], idx[1] - 1]
+        return v, r
+    return _null_vectors_direct(sy, U, lam, np.ones(lam.shape, bool))
+
+
+def _null_vectors_direct(sy, U, lam, mask):
+    """_null_vectors at the roots ``mask`` (others left zero)."""
+    rows, cols = np.nonzero(mask)
+    n = sy["n"]
+    v_all = np.zeros(lam.shape + (n,), complex)
+    r_all = np.full(lam.shape, np.nan)
+    T = _T_batch(sy, np.asarray(U, float)[rows], lam[rows, cols][:, None])[:, 0]
     b = np.broadcast_to(sy["probe"], T.shape[:-1])[..., None]
+    # shifted by 1e-14 ||T||: a T singular in floating point (a real root) stays solvable, and the
+    # solution is the null vector to about 1e-14 over the gap to the next singular value
+    shift = NULL_SHIFT * np.linalg.norm(T, axis=(-2, -1))[..., None, None] * np.eye(n)
     with np.errstate(all="ignore"):
         try:
-            v = np.linalg.solve(T, b)[..., 0]
+            v = np.linalg.solve(T + shift, b)[..., 0]
         except np.linalg.LinAlgError:
             v = np.full(T.shape[:-1], np.nan, complex)
     bad = ~np.all(np.isfinite(v), axis=-1)
@@ -375,7 +401,8 @@ def _null_vectors(sy, U, lam):
         v[bad] = np.linalg.svd(T[bad])[2][..., -1, :].conj()
     v = v / np.linalg.norm(v, axis=-1, keepdims=True)
     r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / np.linalg.norm(T, axis=(-2, -1))
-    return np.moveaxis(v, -1, -2), r  # (N, n, k), (N, k)
+    v_all[rows, cols], r_all[rows, cols] = v, r
+    return np.moveaxis(v_all, -1, -2), r_all  # (N, n, k), (N, k)
 
 
 def _full(sy, U):
@@ -445,12 +472,17 @@ def _follow(sy, speeds, options, flags):
     S0, S1, S2 = sy["S"]
     slope = np.einsum("ij,ji->i", W0, (S1 + 2.0 * speeds[0] * S2) @ V0)
     MAC = np.abs(np.swapaxes(Vq[:-1].conj(), -1, -2) @ Vq[1:]) ** 2
+    fast, fast_col = _clear_steps(lam, speeds, MAC, options.mac_min)
     N, ns = lam.shape
     mac_out = np.full((N, ns), np.nan)
     cum = np.arange(ns)
     for i in range(1, N):
-        col, mac, ok = _interval(sy, speeds[i - 1], speeds[i], (lam[i - 1], Vq[i - 1], slope), (lam[i], Vq[i]),
-                                 MAC[i - 1][cum], options, 0)
+        if fast[i - 1]:
+            col = fast_col[i - 1][cum]
+            mac, ok = MAC[i - 1][cum, col], True
+        else:
+            col, mac, ok = _interval(sy, speeds[i - 1], speeds[i], (lam[i - 1], Vq[i - 1], slope),
+                                     (lam[i], Vq[i]), MAC[i - 1][cum], options, 0)
         lam[i], Vq[i], res[i] = lam[i][col], Vq[i][:, col], res[i][col]
         cum = col
         mac_out[i] = mac
@@ -459,6 +491,33 @@ def _follow(sy, speeds, options, flags):
             flags.append(f"U = {speeds[i]:.6g} m/s: ambiguous assignment accepted at the smallest step "
                          f"(min MAC {np.min(mac):.3f})")
     return lam, Vq, res, mac_out, (l0, V0, W0)
+
+
+def _clear_steps(lam, speeds, MAC, mac_min):
+    """Speed steps whose assignment is clear from a simple predictor, for all steps at once.
+
+    The prediction is the previous eigenvalue, scaled by U_b/U_a for negative real roots (lag
+    roots move like the pole s = p U/L). When every root's cheapest partner
+    (distance/|lambda| + 1 - MAC) is a different root, at no more than half the distance of any
+    other, with MAC >= mac_min, that row-wise choice is the optimal assignment and passes the
+    acceptance test of ``_assign``; the other steps go through ``_interval``.
+    Returns (clear (N-1,) bool, columns (N-1, ns) in the raw order of both speeds).
+    """
+    a, b = lam[:-1], lam[1:]
+    ratio = (speeds[1:] / speeds[:-1])[:, None]
+    pred = np.where((a.imag == 0) & (a.real < 0), a * ratio, a)
+    Dst = np.abs(b[:, None, :] - pred[:, :, None])
+    scale = np.maximum(np.abs(a), 1e-12 * np.max(np.abs(a), axis=1, keepdims=True))
+    col = np.argmin(Dst / scale[:, :, None] + (1.0 - MAC), axis=2)
+    ns = lam.shape[1]
+    perm = np.all(np.sort(col, axis=1) == np.arange(ns), axis=1)
+    own = np.take_along_axis(Dst, col[:, :, None], axis=2)[:, :, 0]
+    new = np.take_along_axis(b, col, axis=1)
+    cluster = np.abs(b[:, None, :] - new[:, :, None]) <= CLUSTER_TOL * np.abs(new)[:, :, None]
+    other = np.min(np.where(cluster, np.inf, Dst), axis=2)
+    mac = np.take_along_axis(MAC, col[:, :, None], axis=2)[:, :, 0]
+    good = (own <= 0.5 * other) & ((mac >= mac_min) | (cluster.sum(axis=2) > 1))
+    return perm & np.all(good, axis=1), col
 
 
 def _kept(lam):
