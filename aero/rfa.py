@@ -461,7 +461,7 @@ class FrequencyData:
         idx = np.searchsorted(self.k, k)
         idx = np.clip(idx, 0, self.k.size - 1)
         if not np.allclose(self.k[idx], k, rtol=1e-12, atol=1e-15):
-            raise RFAError("`k` of the fit must be among the k of the FrequencyData (give k_grid=data.k)")
+            raise RFAError("`k` of the fit must be among the k of the FrequencyData (give k_fit among data.k)")
         return self.A[idx]
 
 
@@ -880,7 +880,9 @@ class _Problem:
 
 def _prepare(source, k_min, k_max, n_k, k_fit, match_static, apparent_mass):
     src = _frequency_source(source)
-    if k_fit is None:
+    if k_fit is None and isinstance(src, FrequencyData):
+        k = src.k
+    elif k_fit is None:
         k = k_grid(k_min, k_max, n_k)
     else:
         k = np.asarray(k_fit, float).ravel()
@@ -967,7 +969,8 @@ def roger(source, *, n_lags: int = 4, lags=None, optimize: bool | None = None, k
     optimize : bool, optional
         Optimize the lags by variable projection (default: True when ``lags`` is None).
     k_min, k_max, n_k : float, float, int
-        Geometric grid of the fit [U/L] (``k_grid``), unless ``k_fit`` is given.
+        Geometric grid of the fit [U/L] (``k_grid``), unless ``k_fit`` is given (or the source is
+        ``FrequencyData``, whose k are all used by default).
     k_fit : array_like, optional
         Explicit reduced frequencies of the fit.
     match_static : bool

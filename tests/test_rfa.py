@@ -1,0 +1,339 @@
+"""Rational approximations of A(p) (aero/rfa.py, docs/rfa.md): contract, identities, acceptance.
+
+Tiers: (b) every method of ``FITS`` through the TransferModel contract, conjugate symmetry, the
+minimal realization against the unreduced sum, exactness where the fit is exact by
+construction, pole ranks, variable projection on known exponentials; (a) literature: R. T.
+Jones's Wagner approximation against Theodorsen's C(k); acceptance on the paper grid of the
+cropped delta against the oscillating solver at held-out k; (d) error paths.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aero import rfa
+from aero.transfer import AeroModel, check_transfer_model, typical_section_model
+
+# off the imaginary axis, in both half planes, away from the lag poles (real, negative)
+P_TEST = np.array([0.3 + 0.7j, -0.2 + 1.1j, 1.5 - 0.4j, -0.7 - 0.3j, 0.05 + 0.02j, 2.0 + 3.0j])
+
+
+@pytest.fixture(scope="module")
+def section():
+    """Theodorsen's section, pitch axis at 30 % chord, flap at 80 % chord (exact C(k))."""
+    return typical_section_model(0.6, 1.6, theory="theodorsen")
+
+
+@pytest.fixture(scope="module")
+def delta_source(cropped_delta_case):
+    """The oscillating solver on the paper grid of the cropped delta (six modes of Eq. 27)."""
+    case = cropped_delta_case
+    return rfa.OscillatingSource(case.make_grid(), case.modes, case.aero.symmetry)
+
+
+@pytest.fixture(scope="module")
+def delta_data(delta_source):
+    """A(ik) of the oscillating solver on k = 0 and a geometric grid of [0.01, 2] (one solve)."""
+    k = np.concatenate([[0.0], np.geomspace(0.01, 2.0, 97)])
+    return rfa.FrequencyData(k, delta_source.A(1j * k), delta_source.names, label="oscillating")
+
+
+@pytest.fixture(scope="module")
+def delta_fits(delta_data):
+    """Each frequency-domain method fitted on every 4th k of delta_data (k = 0 for A(0))."""
+    k_fit = delta_data.k[1::4]
+    return {"roger": rfa.roger(delta_data, n_lags=4, k_fit=k_fit),
+            "minimum_state": rfa.minimum_state(delta_data, n_lags=4, k_fit=k_fit),
+            "phi_frequency": rfa.phi_frequency(delta_data, k_fit=delta_data.k[1::16][[0, 1, 2, 3, 4, 6]])}
+
+
+def held_out(data, model):
+    """Per-entry error at the k of ``data`` in (0, 2] that the model was not fitted on."""
+    k_fit = model.k if isinstance(model, rfa.RationalModel) else model.k_fit
+    mask = (data.k > 0) & ~np.isin(data.k, k_fit)
+    return rfa.entry_errors(model.A(1j * data.k[mask]), data.A[mask])
+
+
+def all_fits(section, delta_fits, cropped_delta_indicial):
+    yield "jones rt_jones 2-D", rfa.jones(section, coefficients="rt_jones")
+    yield "jones wagner fit 2-D", rfa.jones(section, n_lags=3)
+    yield "roger 2-D", rfa.roger(section, n_lags=3)
+    yield "minimum_state 2-D", rfa.minimum_state(section, n_lags=3)
+    yield "phi_frequency 2-D", rfa.phi_frequency(section, k=1)
+    yield "jones indicial 3-D", rfa.jones(cropped_delta_indicial, n_lags=3)
+    for name, model in delta_fits.items():
+        yield f"{name} 3-D", model
+
+
+@pytest.fixture(scope="module")
+def fits(section, delta_fits, cropped_delta_indicial):
+    return dict(all_fits(section, delta_fits, cropped_delta_indicial))
+
+
+# ----------------------------------------------------------------------------------------------
+# (b) contract and identities, every method
+
+
+def test_every_registry_method_is_exercised(fits):
+    methods = {name.split()[0] for name in fits}
+    assert methods == set(rfa.FITS)
+
+
+def test_transfer_model_contract(fits):
+    for name, model in fits.items():
+        rep = check_transfer_model(model, P_TEST)
+        assert rep["shape_ok"], name
+        assert rep["conjugate_error"] < 1e-13, name          # A(conj p) = conj A(p)
+        assert rep["derivative_error"] < 1e-6, name          # analytic dA/dp vs central differences
+        assert model.A(0.3j).shape == (model.n, model.n)
+        assert len(model.names) == model.n
+
+
+def test_static_value_is_matched(fits, section, delta_data):
+    """Every method here keeps A(0) = K1(inf) (Jones by construction, the others by match_static)."""
+    for name, model in fits.items():
+        ref = section.K1_inf if "2-D" in name else None
+        if ref is None:
+            ref = delta_data.A_static if "indicial" not in name else model.A0
+        np.testing.assert_allclose(model.A(0.0).real, ref, rtol=0, atol=1e-12 * np.abs(ref).max(), err_msg=name)
+
+
+def test_rational_models_have_real_negative_poles_and_minimal_ranks(fits):
+    for name, model in fits.items():
+        if not isinstance(model, rfa.RationalModel):
+            assert not hasattr(model, "poles")              # phi_frequency: Stark's phi, no lag poles
+            continue
+        poles = model.poles
+        assert np.isrealobj(poles) and np.all(poles < 0), name
+        assert sum(model.pole_ranks) == model.n_lag, name     # minimal: one state per rank
+        assert model.R.shape == (model.n_lag, model.n_lag)
+        np.testing.assert_allclose(np.sort(poles), np.sort(-model.lags), rtol=1e-14)
+
+
+def test_minimal_form_reproduces_the_unreduced_sum(fits):
+    p = np.concatenate([P_TEST, 1j * np.linspace(0.0, 2.0, 9)])
+    for name, model in fits.items():
+        if isinstance(model, rfa.RationalModel):
+            A, B = model.A(p), model.unreduced_A(p)
+            assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max(), name
+
+
+def test_two_dimensional_lag_terms_have_rank_one(section):
+    """The 2-D circulatory part is R Q(p)^T: every Jones residue has rank 1, as many states as poles."""
+    for coefficients in rfa.JONES_COEFFICIENTS:
+        model = rfa.jones(section, coefficients=coefficients)
+        assert model.pole_ranks == (1, 1) and model.n_lag == 2
+    no_flap = rfa.jones(typical_section_model(1.0, theory="theodorsen"), coefficients="rt_jones")
+    assert no_flap.pole_ranks == (1, 1)
+    np.testing.assert_allclose(no_flap.poles, [-0.0455, -0.3], rtol=1e-14)
+
+
+def test_residues_are_the_limits_at_the_poles(fits):
+    model = fits["roger 3-D"]
+    for pole, res in zip(model.poles, model.residues()):
+        eps = 1e-5 * abs(pole)
+        limit = 2.0 * (eps / 2) * model.A(pole + eps / 2) - eps * model.A(pole + eps)   # Richardson
+        assert np.abs(limit - res).max() < 1e-6 * np.abs(res).max()
+        assert np.linalg.matrix_rank(res, tol=1e-9 * np.abs(res).max()) == model.pole_ranks[list(model.poles).index(pole)]
+
+
+def test_jones_is_eq30_with_the_exponential_deficiency(section):
+    """A_J(p) = K1 + (K2 + D1) p + D2 p^2 - (C1 + p C2) sum a_l p/(p + 1/t_l)  (docs/rfa.md Eq. 3)."""
+    model = rfa.jones(section, coefficients="wp_jones")
+    a, t = (np.array(v) for v in rfa.JONES_COEFFICIENTS["wp_jones"])
+    p = P_TEST[:, None, None]
+    phi = sum(al * p / (p + 1.0 / tl) for al, tl in zip(a, t))
+    m = section.matrices()
+    direct = m["K1_inf"] + (m["K2_inf"] + m["D1"]) * p + m["D2"] * p**2 - (m["C1_0"] + p * m["C2_0"]) * phi
+    np.testing.assert_allclose(model.A(P_TEST), direct, rtol=1e-13, atol=1e-13 * np.abs(direct).max())
+
+
+def test_roger_interpolates_when_unknowns_equal_equations(section):
+    """match_static, free A1, A2 and two lags: 4 real unknowns per entry from 2 complex values."""
+    model = rfa.roger(section, lags=[0.15, 0.9], k_fit=[0.3, 1.2])
+    assert model.fit_error.max() < 1e-12
+    assert not model.options["lags_optimized"]
+
+
+def test_phi_frequency_interpolates_with_two_values_of_k(section):
+    model = rfa.phi_frequency(section, k=1, T=4.0, k_fit=[0.2, 1.0])
+    assert model.fit_error.max() < 1e-12
+
+
+def test_fits_recover_a_model_of_their_own_form(fits, cropped_delta_indicial):
+    """Exact data of the fitted form is recovered: a Roger model by roger with its lags; the phi
+    model of Eq. 34 (T and all constants) by phi_frequency with T searched."""
+    target = fits["roger 3-D"]
+    again = rfa.roger(target, lags=target.lags, k_fit=target.k)
+    for name in ("A0", "A1", "A2"):
+        np.testing.assert_allclose(getattr(again, name), getattr(target, name), atol=1e-8 * np.abs(target.A2).max())
+    np.testing.assert_allclose(again.lag_matrices, target.lag_matrices, atol=1e-8 * np.abs(target.lag_matrices).max())
+    phi = AeroModel.from_indicial(cropped_delta_indicial)
+    rec = rfa.phi_frequency(phi, k=3, n_k=8)
+    assert rec.T == pytest.approx(phi.T, rel=1e-6)
+    np.testing.assert_allclose(rec.C2_0, phi.C2_0, atol=1e-5 * np.abs(phi.C2_0).max())
+    np.testing.assert_allclose(rec.K2_inf, phi.K2_inf + phi.D1, atol=1e-5 * np.abs(phi.K2_inf).max())
+
+
+def test_apparent_mass_option_keeps_the_source_matrix(section):
+    model = rfa.roger(section, n_lags=2, apparent_mass=True)
+    np.testing.assert_array_equal(model.A2, section.D2)
+    given = rfa.phi_frequency(section, k=1, apparent_mass=2.0 * section.D2)
+    np.testing.assert_array_equal(given.D2, 2.0 * section.D2)
+
+
+def test_oscillating_apparent_mass_is_the_p2_coefficient(delta_source):
+    """A(p) of the oscillating solver for large real p: the quadratic (the wake has vanished)."""
+    D2 = delta_source.apparent_mass()
+    P = 50.0 / delta_source.grid.dx
+    A = delta_source.A(np.array([P]))[0].real
+    rest = A - D2 * P**2
+    assert np.abs(rest).max() < 1e-3 * np.abs(D2 * P**2).max()
+
+
+def test_subset_matches_rows_and_columns(fits):
+    model = fits["roger 3-D"]
+    keep = ("plunge", "pitch", "flap_rotation")
+    sub = model.subset(keep)
+    idx = [model.index(s) for s in keep]
+    np.testing.assert_allclose(sub.A(P_TEST), model.A(P_TEST)[:, idx][:, :, idx], rtol=1e-12, atol=1e-14)
+    assert sub.names == keep and sum(sub.pole_ranks) == sub.n_lag <= 3 * model.lags.size
+
+
+def test_variable_projection_recovers_known_exponentials():
+    t = np.linspace(0.0, 40.0, 401)
+    y = 0.25 * np.exp(-t / 12.0) + 0.6 * np.exp(-t / 2.5) + 0.15 * np.exp(-t / 0.4)
+    res = rfa.fit_exponentials(np.tile(t, 1), np.stack([y, y]), 3)
+    np.testing.assert_allclose(res["t"], [0.4, 2.5, 12.0], rtol=1e-7)
+    np.testing.assert_allclose(res["a"], [0.15, 0.6, 0.25], rtol=1e-7)
+    assert res["max"] < 1e-10
+
+
+def test_wagner_fit_coefficients_are_the_documented_ones():
+    """JONES_COEFFICIENTS["fit"]: two terms fitted to 2 (1 - Phi_Wagner) on t = 0 ... 100 semichords."""
+    res = rfa.wagner_fit_coefficients()
+    a, t = rfa.JONES_COEFFICIENTS["fit"]
+    np.testing.assert_allclose(res["a"], a, rtol=1e-6)
+    np.testing.assert_allclose(res["t"], t, rtol=1e-6)
+    assert sum(a) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_jones_fits_the_indicial_deficiency_with_sum_one(cropped_delta_indicial):
+    """One exponential set shared by all pairs of the paper run; phi(0) = 1 is kept."""
+    model = rfa.jones(cropped_delta_indicial, n_lags=3)
+    a = np.array(model.options["amplitudes"])
+    assert a.sum() == pytest.approx(1.0, abs=1e-12)
+    assert model.options["data"] == "indicial"
+    # a regression measure, not a literature value: the shared 3-term set follows the mean of
+    # the normalized deficiencies within 2 % (measured 0.4 % rms)
+    assert model.options["time_rms"] < 0.02
+    analytic = rfa.jones(AeroModel.from_indicial(cropped_delta_indicial), n_lags=4)
+    assert analytic.options["data"] == "analytic" and analytic.options["time_max"] < 0.01
+
+
+# ----------------------------------------------------------------------------------------------
+# (a) literature and acceptance
+
+
+def test_rt_jones_against_theodorsen():
+    """In 2-D the Jones model differs from Theodorsen's by R Q(p)^T (C_J - C): the lift due to
+    plunge gives C_J(k) - C(k) = dA_11/(2 pi ik), which must be R. T. Jones's own approximation
+    (aero.theodorsen.jones_theodorsen) minus the exact C(k). Its largest deviation on k in
+    [0.001, 10] is a regression value measured here (0.01453 at k = 0.41; 2.3 % of |C|)."""
+    th = typical_section_model(1.0, theory="theodorsen")
+    model = rfa.jones(th, coefficients="rt_jones")
+    k = np.geomspace(1e-3, 10.0, 400)
+    dC = (model.A(1j * k) - th.A(1j * k))[:, 0, 0] / (2j * np.pi * k)
+    from aero.theodorsen import jones_theodorsen, theodorsen
+    np.testing.assert_allclose(dC, jones_theodorsen(1j * k) - theodorsen(k), atol=1e-12)
+    assert np.abs(dC).max() == pytest.approx(0.01453, abs=5e-5)
+
+
+def test_acceptance_roger_four_lags(delta_data, delta_fits):
+    """Cropped delta, paper grid, oscillating solver: roger with 4 lags <= 0.5 % per entry at
+    held-out k in [0.01, 2] (measured 0.017 %)."""
+    assert held_out(delta_data, delta_fits["roger"]).max() <= 0.005
+
+
+def test_acceptance_minimum_state_four_states(delta_data, delta_fits):
+    """minimum_state with 4 lag states in all <= 1 % (measured 0.06 %)."""
+    model = delta_fits["minimum_state"]
+    assert model.n_lag == 4
+    assert held_out(delta_data, model).max() <= 0.01
+
+
+def test_acceptance_phi_frequency_from_six_k(delta_data, delta_fits):
+    """phi_frequency from 6 values of k <= 1 % (measured 0.21 %, T = 2.19 root semichords)."""
+    model = delta_fits["phi_frequency"]
+    assert model.k_fit.size == 6
+    assert held_out(delta_data, model).max() <= 0.01
+
+
+def test_phi_frequency_three_values_of_k_suffice(delta_data):
+    """The fewest values with A(0) matched: 3 (4 real constants per entry) -- still < 1 % (0.5 %)."""
+    model = rfa.phi_frequency(delta_data, k_fit=delta_data.k[[1, 49, 97]])
+    assert held_out(delta_data, model).max() <= 0.01
+
+
+# ----------------------------------------------------------------------------------------------
+# (d) error paths
+
+
+def test_fit_dispatch_and_its_errors(section):
+    with pytest.raises(rfa.RFAError, match="`method` must be one of jones, roger, minimum_state, phi_frequency"):
+        rfa.fit("pade", section)
+    with pytest.raises(rfa.RFAError, match="unknown fit option"):
+        rfa.fit("roger", section, n_lag=3)
+    # options another method takes are ignored by `fit` (one option set drives several methods)
+    model = rfa.fit("phi_frequency", section, n_lags=4, k=1, coefficients=None)
+    assert isinstance(model, AeroModel)
+    assert rfa.fit("jones", section, coefficients="rt_jones", n_k=10).k.size == 10
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(lags=[0.2, -0.1]), "`lags` must be positive"),
+    (dict(lags=[]), "`lags` must be positive"),
+    (dict(n_lags=0), "`n_lags` must be an integer >= 1"),
+    (dict(k_min=2.0, k_max=1.0), "`k_min` must be < `k_max`"),
+    (dict(k_min=-0.1), "`k_min` must be a finite number >= 0"),
+    (dict(n_k=1), "`n_k` must be an integer >= 2"),
+])
+def test_frequency_fit_bad_inputs(section, kwargs, match):
+    for method in ("roger", "minimum_state"):
+        with pytest.raises(rfa.RFAError, match=match):
+            rfa.fit(method, section, **kwargs)
+
+
+def test_jones_bad_inputs(section, cropped_delta_indicial):
+    with pytest.raises(rfa.RFAError, match="`coefficients` .* 2-D only"):
+        rfa.jones(cropped_delta_indicial, coefficients="rt_jones")
+    with pytest.raises(rfa.RFAError, match="`coefficients` must be one of rt_jones, wp_jones, fit"):
+        rfa.jones(section, coefficients="garrick")
+    with pytest.raises(rfa.RFAError, match="amplitudes summing to 1"):
+        rfa.jones(section, coefficients=([0.5, 0.4], [3.0, 20.0]))
+    with pytest.raises(rfa.RFAError, match="`data` must be one of"):
+        rfa.jones(section, data="table")
+    with pytest.raises(rfa.RFAError, match="needs an IndicialResult"):
+        rfa.jones(section, data="indicial")
+    with pytest.raises(rfa.RFAError, match="the source must be"):
+        rfa.jones(rfa.FrequencyData([0.0, 1.0], np.ones((2, 1, 1))), coefficients="rt_jones")
+
+
+def test_phi_frequency_bad_inputs(section):
+    with pytest.raises(rfa.RFAError, match="`n_k` = 2 is too few"):
+        rfa.phi_frequency(section, k=1, n_k=2, match_static=False)
+    with pytest.raises(rfa.RFAError, match="`T` must be a finite number > 0"):
+        rfa.phi_frequency(section, k=1, T=-1.0)
+
+
+def test_model_and_data_bad_inputs(section):
+    n = 2
+    with pytest.raises(rfa.RFAError, match="Re < 0"):
+        rfa.RationalModel(method="roger", names=("a", "b"), A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                          D=np.ones((n, 1)), R=[[0.1]], E=np.ones((1, n)), lags=[-0.1], lag_matrices=np.ones((1, n, n)))
+    with pytest.raises(rfa.RFAError, match="`k` must be finite, >= 0 and increasing"):
+        rfa.FrequencyData([1.0, 0.5], np.ones((2, 1, 1)))
+    with pytest.raises(rfa.RFAError, match="match_static` needs A\\(0\\)"):
+        rfa.roger(rfa.FrequencyData([0.5, 1.0, 1.5], np.ones((3, 1, 1))), lags=[1.0])
+    with pytest.raises(rfa.RFAError, match="unknown mode name"):
+        rfa.roger(section, n_lags=2).subset(["plunge", "twist"])
