@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from aero.rfa import roger
-from flutter import pipeline
-from flutter.case import load_case
+from flutter.app import pipeline
+from flutter.casefile import load_case
 from flutter.options import FlutterOptions
 from flutter.statespace import rational_parts, root_kind, state_space_sweep
 from flutter.tracking import METHODS

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flutter import pipeline
-from flutter.case import load_case
+from flutter.app import pipeline
+from flutter.casefile import load_case
 from flutter.nep import Circle
 from flutter.options import FlutterOptions
 from flutter.realization import lag_realization
