@@ -446,6 +446,7 @@ def _interval(sy, Ua, Ub, a, b, mac_ab, options, depth):
     Um = 0.5 * (Ua + Ub)
     lm = np.linalg.eigvals(_stack(sy, [Um]))
     Vm = _null_vectors(sy, np.array([Um]), lm)[0][0]
+    lm = lm[0]
     p1, mac1, ok1 = _interval(sy, Ua, Um, a, (lm, Vm), None, options, depth + 1)
     lm, Vm = lm[p1], Vm[:, p1]
     p2, mac2, ok2 = _interval(sy, Um, Ub, (lm, Vm, (lm - lam0) / (Um - Ua)), b, None, options, depth + 1)

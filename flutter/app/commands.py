@@ -64,6 +64,36 @@ def _flutter_arguments(p):
                    help="override `flutter.method` of the case (default: the case's, else nonlinear)")
 
 
+def _rfa(args, Progress):
+    from .approximations import approximations, export_state_spaces, rfa_payload
+
+    if args.export is None and (args.speed is not None or args.density is not None):
+        raise InputError("--speed and --density need --export DIR")
+    if args.export is not None and args.speed is None:
+        raise InputError("--export needs --speed (the airspeed [m/s] of the exported state space)")
+    for name in ("speed", "density"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"--{name} must be > 0, got {value}")
+    case = load_case(args.case)
+    approx = approximations(case)
+    if args.export is not None:
+        rho = args.density if args.density is not None else case.sections["flight"].densities_kg_m3[0]
+        with staged_directory(Path(args.export)) as stage:
+            export_state_spaces(approx, stage, args.speed, rho)
+    write_json(args.json, rfa_payload(case, approx))
+    return 0
+
+
+def _rfa_arguments(p):
+    _json_argument(p)
+    p.add_argument("--export", metavar="DIR", help="write each rational fit's state-space matrices to DIR "
+                                                   "(.npz and MATLAB .mat)")
+    p.add_argument("--speed", type=float, metavar="U", help="airspeed [m/s] of the exported state space")
+    p.add_argument("--density", type=float, metavar="RHO",
+                   help="density [kg/m^3] of the exported state space (default: the first of [flight])")
+
+
 def _run(args, Progress):
     from . import report
 
@@ -86,4 +116,6 @@ COMMANDS = {
                      _json_argument, _modes),
     "flutter": Command("roots against speed (nonlinear eigenvalue solver, k or p-k), flutter and divergence points",
                        _flutter_arguments, _flutter),
+    "rfa": Command("rational approximations of A(p) ([approximations]): fits, state-space roots against speed "
+                   "with their aerodynamic-lag roots, flutter and divergence points", _rfa_arguments, _rfa),
 }

@@ -13,7 +13,8 @@ def run_all(case, folder: Path, Progress) -> list:
     """Run the pipeline for ``case`` and write everything into ``folder``; returns file names.
 
     Steps: indicial coefficients (3-D cases) -> A(p) -> structure -> flutter (cases with a
-    ``[flight]`` table), each with its figures, one results.json and report.md/report.html.
+    ``[flight]`` table) -> rational approximations (cases with ``[approximations]``), each with
+    its figures, one results.json and report.md/report.html.
     """
     from flutter.casefile import TWO_D_MODELS
     from .report_flutter import flutter_outputs
@@ -41,6 +42,14 @@ def run_all(case, folder: Path, Progress) -> list:
         flutter, figures, section = flutter_outputs(case, folder, indicial, progress=Progress("flutter speeds"))
         files += figures
         results["flutter"] = flutter.to_dict()
+        sections.append(section)
+    if "approximations" in case.sections:
+        from .approximations import report_outputs
+
+        payload, figures, section = report_outputs(case, folder, indicial)
+        files += figures
+        results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
+                                                              "flutter_table")}
         sections.append(section)
     files.append(write_json(folder / "results.json", results).name)
     text = _markdown(case, sections)

@@ -15,6 +15,7 @@ from pathlib import Path
 from aero.grid import GridError, Planform, make_grid
 
 from .aero import TWO_D_MODELS, AeroOptions, parse_aero
+from .approximations import parse_approximations
 from .flight import parse_flight
 from .flutter import parse_flutter
 from .geometry import GridSpec, parse_control_surface, parse_grid, parse_mode, parse_planform
@@ -25,7 +26,8 @@ from .validate import CaseError, Table
 #: The optional top-level sections after the geometry, in the order they are parsed: each
 #: parser is ``f(Table, partial) -> object`` and sees the sections parsed before it in
 #: ``partial["sections"]``.
-SECTIONS = (("structure", parse_structure), ("flight", parse_flight), ("flutter", parse_flutter))
+SECTIONS = (("structure", parse_structure), ("flight", parse_flight), ("flutter", parse_flutter),
+            ("approximations", parse_approximations))
 
 
 @dataclass(frozen=True)

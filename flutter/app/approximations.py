@@ -1,0 +1,277 @@
+"""The ``[approximations]`` part of the tool: fits, their roots against speed, JSON, export, report.
+
+``approximations(case)`` fits every method of the case's ``[approximations]`` table
+(``aero.rfa``) to its source and solves every model against speed (``flutter.comparison``:
+rational fits by their state space, phi, phi_frequency and exact Theodorsen by the nonlinear
+solver). ``rfa_payload`` is the JSON of ``flutter-analysis rfa``; ``export_state_spaces`` writes
+the state-space matrices of each rational fit at one speed and density as .npz and MATLAB .mat;
+``report_outputs`` is what ``run`` adds: the root-locus figure and a report section.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flutter.casefile import TWO_D_MODELS, CaseError
+
+from . import pipeline
+from .output import save_figure
+
+FIGURE = "rfa_root_loci.png"
+
+
+@dataclass(frozen=True, eq=False)
+class Approximations:
+    """The fitted models and the comparison of their roots.
+
+    options : ApproximationOptions
+    source_label : str, what was fitted
+    fits : dict label -> fitted model (aero.rfa.RationalModel or PhiFrequencyModel)
+    methods : dict label -> registry name
+    comparison : flutter.comparison.Comparison (fits, phi and, in 2-D, exact Theodorsen)
+    problem : FlutterProblem (the case's structure, first density and last speed)
+    """
+
+    options: object
+    source_label: str
+    fits: dict
+    methods: dict
+    comparison: object
+    problem: object
+
+
+def _section_models(case):
+    from aero.transfer import typical_section_model
+
+    section = case.sections["structure"].model
+    hinge = None if section.flap is None else 1.0 + section.flap.hinge
+    phi = typical_section_model(section.x_ea, hinge, theory="phi", T=case.aero.T or 4.0,
+                                k=case.aero.phi_exponent)
+    return phi, typical_section_model(section.x_ea, hinge, theory="theodorsen")
+
+
+def _oscillating_data(case, opts):
+    """A(ik) of the oscillating solver on k = 0 and the fit grid (one vectorized solve)."""
+    from aero.rfa import FrequencyData, OscillatingSource
+
+    src = OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
+    k = np.concatenate([[0.0], np.geomspace(opts.k_min, opts.k_max, opts.n_k)])
+    return FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
+
+
+def _phi_k(data_k, n=6):
+    k = data_k[data_k > 0]
+    return k[np.unique(np.linspace(0, k.size - 1, n).round().astype(int))]
+
+
+def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
+    """label -> fitted model for every method of ``opts`` (module docstring); and label -> method."""
+    from aero import rfa
+
+    source = {"phi": phi, "theodorsen": theodorsen}.get(opts.source)
+    data = _oscillating_data(case, opts) if opts.source == "oscillating" else None
+    lag_kw = dict(n_lags=opts.n_lags, lags=None if opts.lags is None else list(opts.lags))
+    fits, methods = {}, {}
+    for method in opts.methods:
+        if method == "jones":
+            if opts.two_dimensional:
+                base = theodorsen if opts.source in ("theodorsen", "oscillating") else phi
+                model = (rfa.jones(base, coefficients=opts.coefficients) if opts.coefficients
+                         else rfa.jones(base, n_lags=opts.n_lags))
+            else:
+                ind = indicial_result if indicial_result is not None else pipeline.indicial(case)
+                model = rfa.jones(ind, n_lags=opts.n_lags)
+            label = f"jones ({opts.coefficients})" if opts.coefficients else "jones"
+        elif method == "phi_frequency":
+            kw = dict(k=case.aero.phi_exponent)
+            model = (rfa.phi_frequency(data, k_fit=_phi_k(data.k), **kw) if data is not None else
+                     rfa.phi_frequency(source, k_min=max(opts.k_min, 0.05), k_max=opts.k_max, **kw))
+            label = method
+        else:
+            fitter = rfa.FITS[method]
+            model = (fitter(data, k_fit=data.k[1:], **lag_kw) if data is not None else
+                     fitter(source, k_min=opts.k_min, k_max=opts.k_max, n_k=opts.n_k, **lag_kw))
+            label = method
+        fits[label], methods[label] = model, method
+    label = data.label if data is not None else opts.source
+    return fits, methods, label
+
+
+def approximations(case, indicial_result=None) -> Approximations:
+    """Fit the case's ``[approximations]`` and solve every model against speed -> Approximations."""
+    from flutter.comparison import compare_models
+    from flutter.options import FlutterOptions
+
+    opts = case.sections.get("approximations")
+    if opts is None:
+        raise CaseError(case.path, "`approximations` is required for the rfa command (a [approximations] table)")
+    if "structure" not in case.sections or "flight" not in case.sections:
+        raise CaseError(case.path, "`structure` and `flight` are required for the roots of the approximations")
+    two_d = case.aero.model in TWO_D_MODELS
+    if two_d:
+        phi, theodorsen = _section_models(case)
+    else:
+        indicial_result = indicial_result if indicial_result is not None else pipeline.indicial(case)
+        phi, theodorsen = pipeline.aero_model(case, indicial_result), None
+    fits, methods, label = fit_models(case, opts, phi, theodorsen, indicial_result)
+    models = {"phi": phi, **({"theodorsen": theodorsen} if two_d else {}), **fits}
+    problem = pipeline.flutter_problem(case, aero=phi)
+    flight = case.sections["flight"]
+    options = case.sections.get("flutter") or FlutterOptions()
+    comp = compare_models(problem, models, flight.speeds_m_s, flight.densities_kg_m3, options,
+                          reference="theodorsen" if two_d else "phi", two_dimensional=two_d)
+    return Approximations(opts, label, fits, methods, comp, problem)
+
+
+# ----------------------------------------------------------------------------- JSON
+
+
+def _coefficients(model) -> dict:
+    from aero.rfa import RationalModel
+
+    if isinstance(model, RationalModel):
+        return {k: getattr(model, k) for k in ("A0", "A1", "A2", "D", "R", "E")} | {
+            "lags": model.lags, "lag_matrices": model.lag_matrices}
+    return {"A0": model.K1_inf, "A1": model.K2_inf + model.D1, "A2": model.D2, "B0": model.C1_0,
+            "B1": model.C2_0, "T": model.T, "k": model.k}
+
+
+def _roots(result):
+    """Per speed a list of {s_rad_s, kind, branch, density_kg_m3} (every density)."""
+    from flutter.statespace import root_kind
+
+    out = []
+    for i in range(result.speeds_m_s.size):
+        row = []
+        for b in result.branches:
+            s = b.s[i]
+            if np.isfinite(s):
+                row.append({"s_rad_s": s, "kind": root_kind(b.name), "branch": b.name,
+                            "density_kg_m3": b.density_kg_m3})
+        out.append(row)
+    return out
+
+
+def model_entry(label, method, model, roots) -> dict:
+    """One entry of ``fits`` (or ``models``) in the rfa JSON."""
+    entry = {"method": method, "label": label, "solver": roots.solver,
+             "poles": [complex(p) for p in getattr(model, "poles", ())],
+             "pole_ranks": list(getattr(model, "pole_ranks", ())),
+             "n_lag": int(getattr(model, "n_lag", 0)),
+             "fit_error": getattr(model, "fit_error", None),
+             "k_grid": getattr(model, "k", None) if hasattr(model, "lags") else getattr(model, "k_fit", None),
+             "source": getattr(model, "source", ""),
+             "fit_options": dict(getattr(model, "options", {}) or {}),
+             "speeds_m_s": roots.result.speeds_m_s,
+             "roots": _roots(roots.result),
+             "flutter": [c.to_dict() for c in roots.result.flutter],
+             "divergence": [c.to_dict() for c in roots.result.divergence],
+             "flags": list(roots.result.flags)}
+    if method is not None:
+        entry["coefficients"] = _coefficients(model)
+        err = getattr(model, "fit_error", None)
+        entry["fit_error_max"] = None if err is None else float(np.max(err))
+    return entry
+
+
+def rfa_payload(case, approx: Approximations) -> dict:
+    """The JSON of ``flutter-analysis rfa``: ``fits`` (one entry per method) and the reference ``models``."""
+    comp = approx.comparison
+    fits = [model_entry(label, approx.methods[label], model, comp.model(label))
+            for label, model in approx.fits.items()]
+    refs = [model_entry(m.label, None, m.model, m) for m in comp.models if m.label not in approx.fits]
+    return {**pipeline.header(case, "rfa", {"approximations": approx.options.to_dict()}),
+            "source": approx.source_label, "modes": list(approx.problem.names),
+            "fits": fits, "models": refs, "reference": comp.reference,
+            "flutter_table": comp.flutter_table()}
+
+
+# ----------------------------------------------------------------------------- export
+
+
+def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, density_kg_m3: float) -> list:
+    """Write each rational fit's state space at (U, rho) as <label>.npz and <label>.mat; file names.
+
+    The free system (inputs: generalized forces) is ``A, B, C, D``; with a flap coordinate the
+    system with the flap motion prescribed (inputs: forces, delta, delta', delta'') is
+    ``A_flap, B_flap, C_flap, D_flap``. Signal names, U, rho, L, S and the poles come along.
+    """
+    from dataclasses import replace
+
+    import scipy.io
+
+    from flutter.realization import is_rational
+    from flutter.statespace import default_flap, signal_names, state_space_matrices
+
+    files = []
+    for label, model in approx.fits.items():
+        if not is_rational(model):
+            continue
+        P = replace(approx.problem, aero=model).at(U=speed_m_s, rho=density_kg_m3)
+        A, B, C, D, states = state_space_matrices(P)
+        ins, outs = signal_names(P)
+        data = dict(A=A, B=B, C=C, D=D, state_names=np.array(states), input_names=np.array(ins),
+                    output_names=np.array(outs), speed_m_s=float(speed_m_s), density_kg_m3=float(density_kg_m3),
+                    reference_length_m=P.L, reference_area_m2=P.S,
+                    poles_U_L=np.asarray(model.poles, complex), eigenvalues_rad_s=np.linalg.eigvals(A))
+        flap = default_flap(P.names)
+        if flap is not None:
+            A2, B2, C2, D2, states2 = state_space_matrices(P, flap=flap)
+            ins2, outs2 = signal_names(P, flap=flap)
+            data.update(A_flap=A2, B_flap=B2, C_flap=C2, D_flap=D2, state_names_flap=np.array(states2),
+                        input_names_flap=np.array(ins2), output_names_flap=np.array(outs2))
+        stem = label.replace(" ", "_").replace("(", "").replace(")", "")
+        np.savez(folder / f"{stem}.npz", **data)
+        scipy.io.savemat(folder / f"{stem}.mat", data)
+        files += [f"{stem}.npz", f"{stem}.mat"]
+    return files
+
+
+# ----------------------------------------------------------------------------- run
+
+
+def report_outputs(case, folder: Path, indicial_result=None):
+    """What ``run`` adds for a case with [approximations]: (JSON entry, figure names, markdown section)."""
+    approx = approximations(case, indicial_result)
+    fig, _ = approx.comparison.plot()
+    files = [save_figure(fig, Path(folder) / FIGURE).name]
+    return rfa_payload(case, approx), files, markdown_section(approx)
+
+
+def markdown_section(approx: Approximations) -> str:
+    comp = approx.comparison
+    ref = comp.reference
+    lines = ["## Rational approximations and their aerodynamic-lag roots", "",
+             f"Fitted to: {approx.source_label}; methods {', '.join(approx.fits)}. Rational fits are solved "
+             "as state-space systems (all roots, lag roots included), phi, phi_frequency and exact Theodorsen "
+             f"by the nonlinear eigenvalue solver. Reference: {ref}.", "",
+             "| model | solver | poles [U/L] | max fit error | flutter U [m/s] | f [Hz] | U vs reference |",
+             "|---|---|---|---|---|---|---|"]
+    rho = comp.densities_kg_m3[0]
+    for m in comp.models:
+        model = m.model
+        poles = getattr(model, "poles", None)
+        pl = "-" if poles is None or not len(poles) else ", ".join(f"{p.real:.4g}" for p in np.asarray(poles))
+        err = getattr(model, "fit_error", None)
+        e = "-" if err is None else f"{100 * float(np.max(err)):.3f} %"
+        r = [x for x in comp.flutter_table() if x["model"] == m.label and x["density_kg_m3"] == rho]
+        if r:
+            r = min(r, key=lambda x: x["speed_m_s"])
+            d = "-" if not np.isfinite(r["d_speed"]) else f"{100 * r['d_speed']:+.3f} %"
+            lines.append(f"| {m.label} | {m.solver} | {pl} | {e} | {r['speed_m_s']:.5g} | {r['frequency_hz']:.5g} "
+                         f"| {d} |")
+        else:
+            lines.append(f"| {m.label} | {m.solver} | {pl} | {e} | - | - | - |")
+    if comp.two_dimensional and ref is not None:
+        lines += ["", "Eigenvalue distance |s - s_ref|/|s_ref| of the structural branches by the exact root's "
+                      "angle from the imaginary axis (median):", "",
+                  "| model | " + " | ".join(f"{lo:g}-{hi:g} deg" for lo, hi, *_ in comp.by_angle("phi")) + " |",
+                  "|---|" + "---|" * (len(comp.by_angle("phi"))) ]
+        for m in comp.models:
+            if m.label != ref:
+                lines.append(f"| {m.label} | " + " | ".join(f"{med:.1e}" for *_, med, _ in comp.by_angle(m.label))
+                             + " |")
+    lines += ["", f"![Root loci of phi and the fits]({FIGURE})", ""]
+    return "\n".join(lines)
