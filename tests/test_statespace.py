@@ -303,3 +303,96 @@ def test_sweep_rejects_a_model_with_a_branch_cut(section):
     problem, _ = section
     with pytest.raises(ValueError, match="must be a rational model"):
         state_space_sweep(problem, [10.0, 20.0], [1.225])
+
+
+def test_ambiguous_steps_are_halved_and_flagged(section):
+    """A MAC limit no step can meet forces the halving path down to max_halvings, then a flagged
+    acceptance; the branches are the same as with the default rules."""
+    problem, x_ea = section
+    P = replace(problem, aero=jones_section(x_ea, RT_JONES))
+    speeds = np.linspace(100.0, 200.0, 6)
+    strict = state_space_sweep(P, speeds, [1.225], FlutterOptions(mac_min=1.0 + 1e-9, max_halvings=2))
+    normal = state_space_sweep(P, speeds, [1.225])
+    assert len(strict.flags) == speeds.size - 1 and "ambiguous assignment" in strict.flags[0]
+    assert not normal.flags
+    for b in normal.branches:
+        np.testing.assert_allclose(strict.branch(b.name).s, b.s, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- with aero.rfa
+
+
+def test_rfa_jones_models_through_the_state_space(section):
+    """aero.rfa's R. T. Jones model (the registry's, not the hand-built one): the same roots as the
+    hand-built model at 150 m/s, the NEP solver agreeing to 1e-10 on a circle over both lag roots."""
+    from aero import rfa
+    from aero.transfer import typical_section_model
+
+    problem, x_ea = section
+    model = rfa.jones(typical_section_model(x_ea, theory="theodorsen"), coefficients="rt_jones")
+    P = replace(problem, aero=model).at(U=150.0)
+    ours = np.sort_complex(state_space_roots(replace(problem, aero=jones_section(x_ea, RT_JONES)).at(U=150.0)).s)
+    r = state_space_roots(P)
+    np.testing.assert_allclose(np.sort_complex(r.s), ours, rtol=1e-10)
+    cc = contour_check(P, Circle(-25.0, 22.0))
+    lag = r.s[np.array(r.kinds) == "lag"]
+    assert cc.certified and cc.winding == 0 and cc.roots.n_inside == 2
+    for s in lag:
+        assert np.min(np.abs(cc.roots.eigenvalues - s)) <= 1e-10 * abs(s)
+
+
+# Regression pins: the k-method (flutter.classical.k_method, 200 k) on the oscillating solver's A(ik)
+# (aero.rfa.OscillatingSource, the bundled grids), printed by benchmarks/rfa_flutter.py (2026-12).
+# Each pin is checked below: T(i omega_F; U_F) of the oscillating solver is singular at it.
+K_METHOD_OSCILLATING = {
+    "cropped_delta": {1.225: ("pitch_bending", 97.8515504781316, 13.386210675545922)},
+    "goland": {1.02: ("torsion_1", 171.14728746949385, 10.940874231956418),
+               1.225: ("torsion_1", 159.15979479342886, 10.94941373608177)},
+}
+
+
+@pytest.fixture(scope="module", params=sorted(K_METHOD_OSCILLATING))
+def oscillating_fits(request):
+    """Roger (4 lags), minimum_state (4 states) and phi_frequency (6 k) fitted to the oscillating
+    solver on k in [0.01, 2] (every 4th of 97 geometric k), as in benchmarks/rfa_flutter.py."""
+    from aero import rfa
+
+    from flutter.comparison import AxisModel
+
+    case = load_case(ROOT / "cases" / f"{request.param}.toml")
+    src = rfa.OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
+    k = np.concatenate([[0.0], np.geomspace(0.01, 2.0, 97)])
+    data = rfa.FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
+    fits = {"roger": rfa.roger(data, n_lags=4, k_fit=data.k[1::4]),
+            "minimum_state": rfa.minimum_state(data, n_lags=4, k_fit=data.k[1::4]),
+            "phi_frequency": rfa.phi_frequency(data, k_fit=data.k[1::16][[0, 1, 2, 3, 4, 6]])}
+    return request.param, case, fits, AxisModel(src)
+
+
+def test_pinned_k_method_points_are_flutter_points_of_the_oscillating_solver(oscillating_fits):
+    """sigma_min/sigma_max of T(i omega_F; U_F) with the oscillating solver's A: below 1e-9 at each pin
+    (5.7e-8 for a speed 1e-4 off on the cropped delta)."""
+    name, case, _, axis = oscillating_fits
+    P = pipeline.flutter_problem(case, aero=axis)
+    for rho, (_, U, f) in K_METHOD_OSCILLATING[name].items():
+        sv = np.linalg.svd(P.at(U=U, rho=rho).T(np.array([2j * np.pi * f]))[0], compute_uv=False)
+        assert sv[-1] / sv[0] < 1e-9
+
+
+def test_fits_give_the_k_method_flutter_of_the_oscillating_solver_within_0_3_percent(oscillating_fits):
+    """Acceptance: each fit's flutter speed and frequency (state space for roger and minimum_state,
+    the nonlinear solver for phi_frequency) within 0.3 % of the k-method on the oscillating solver.
+    Measured (benchmarks/rfa_flutter.py): cropped delta +0.007/-0.032/+0.027 % in speed, Goland
+    +0.024/-0.108/+0.029 % (rho = 1.02), frequencies within 0.07 %."""
+    name, case, fits, _ = oscillating_fits
+    flight = case.sections["flight"]
+    opts = case.sections.get("flutter") or FlutterOptions()
+    for label, model in fits.items():
+        P = pipeline.flutter_problem(case, aero=model)
+        method = state_space_sweep if label != "phi_frequency" else METHODS["nonlinear"]
+        res = method(P, flight.speeds_m_s, flight.densities_kg_m3, opts)
+        for rho, (branch, U, f) in K_METHOD_OSCILLATING[name].items():
+            c = res.first_flutter(rho)
+            assert c.branch == branch, (label, rho)
+            assert abs(c.speed_m_s / U - 1) < 0.003, (label, rho, c.speed_m_s)
+            assert abs(c.frequency_hz / f - 1) < 0.003, (label, rho, c.frequency_hz)
