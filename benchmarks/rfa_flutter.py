@@ -29,7 +29,7 @@ from aero.transfer import typical_section_model
 from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.classical import k_method
-from flutter.comparison import AxisModel, compare_models
+from flutter.comparison import AxisModel, Comparison, compare_models
 from flutter.nep import Circle
 from flutter.options import FlutterOptions
 from flutter.statespace import contour_check, state_space_roots
@@ -177,6 +177,13 @@ def three_d(name):
         rows = comp.by_angle(label)
         print(f"| {label} | " + " | ".join(f"{med:.1e} ({mx:.1e})" for *_, med, mx in rows) + " |")
     print("| points per bin | " + " | ".join(str(n) for _, _, n, *_ in bins) + " |")
+    among = Comparison(comp.models, "phi_frequency", comp.speeds_m_s, comp.densities_kg_m3)
+    print("\nThe fits among themselves (against phi_frequency), median (max):\n")
+    print("| fit | " + " | ".join(f"{lo:g}-{hi:g} deg" for lo, hi, *_ in bins) + " |")
+    print("|---|" + "---|" * len(bins))
+    for label in ("roger", "minimum_state"):
+        rows = among.by_angle(label)
+        print(f"| {label} | " + " | ".join(f"{med:.1e} ({mx:.1e})" for *_, med, mx in rows) + " |")
     return comp, ref
 
 
