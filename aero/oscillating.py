@@ -735,14 +735,46 @@ def oscillating_transfer(grid, modes, p, symmetry: int = 1, method: str = "woodb
         wake_nodes.
     """
     p = _check_p(p)
+    return oscillating_operator(grid, modes, symmetry, method, wake_tol, formulation, wake_nodes).transfer(p)
+
+
+@dataclass(frozen=True, eq=False)
+class OscillatingOperator:
+    """The p-independent part of ``oscillating_transfer`` (wing matrix factor, wake tables), built
+    once by ``oscillating_operator``; ``transfer(p)`` evaluates A(p) for any number of p."""
+
+    grid: object
+    modes: tuple
+    symmetry: int
+    method: str
+    form: Formulation
+    n_nodes: int
+    sys: object
+    tables: object
+
+    def transfer(self, p) -> OscillatingResult:
+        """``oscillating_transfer`` at p (Re p >= 0) with the stored operator."""
+        return _transfer(self, _check_p(p))
+
+
+def oscillating_operator(grid, modes, symmetry: int = 1, method: str = "woodbury", wake_tol: float = WAKE_TOL,
+                         formulation: str = "continuous", wake_nodes: int = WAKE_NODES) -> OscillatingOperator:
+    """Set up ``oscillating_transfer`` once for many calls (same parameters, no p)."""
     modes = _check_modes(modes)
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
     form = _check_formulation(formulation)
     n_nodes = _check_nodes(wake_nodes) if form.filon else 0
     sys = _system(grid, modes, symmetry)
-    nm = len(modes)
     tables = _wake_tables(grid, symmetry, wake_tol, sys.W, _filon_nodes(n_nodes) if form.filon else None)
+    return OscillatingOperator(grid=grid, modes=modes, symmetry=symmetry, method=method, form=form,
+                               n_nodes=n_nodes, sys=sys, tables=tables)
+
+
+def _transfer(op, p) -> OscillatingResult:
+    grid, modes, symmetry, method, form, n_nodes = op.grid, op.modes, op.symmetry, op.method, op.form, op.n_nodes
+    sys, tables = op.sys, op.tables
+    nm = len(modes)
     A_r = np.empty((p.size, 2, nm, nm), dtype=complex)
     residuals = np.empty(p.size)
     bound = np.empty(p.size)

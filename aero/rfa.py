@@ -63,6 +63,11 @@ __all__ = [
 
 #: Relative singular-value threshold of the residue ranks (minimal realization).
 RANK_TOL = 1e-12
+#: Range of optimized lags, as multiples of the largest fitted k (a lag far above the fitted
+#: range only imitates a p term and gives a stiff, meaningless lag root).
+LAG_BOUNDS = (1e-4, 10.0)
+#: Values of p an ``OscillatingSource`` remembers.
+CACHE_SIZE = 20000
 #: Entries whose max over k is below this fraction of the largest entry are scaled by that
 #: fraction of the largest entry instead (exact zeros of A, e.g. by symmetry).
 ZERO_ENTRY = 1e-12
@@ -479,7 +484,9 @@ class OscillatingSource:
 
     Notes
     -----
-    Defined for Re p >= 0 (a source to fit, not a flutter model). ``apparent_mass()`` is the p^2
+    Defined for Re p >= 0 (a source to fit, and the k-method's A(ik); not a flutter model of the
+    nonlinear solver). Evaluations are remembered by p (up to ``CACHE_SIZE`` values) so that a
+    k-method sweep repeated over densities solves each k once. ``apparent_mass()`` is the p^2
     coefficient from real p so large that the wake has vanished (exp(-2 p dx) < 1e-30): there
     A(p) is a quadratic in p.
     """
@@ -488,9 +495,12 @@ class OscillatingSource:
     modes: tuple
     symmetry: int = 1
     formulation: str = "continuous"
+    _operator: object = field(init=False, repr=False, compare=False, default=None)
+    _cache: dict = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self):
         object.__setattr__(self, "modes", tuple(self.modes))
+        object.__setattr__(self, "_cache", {})
 
     @property
     def names(self) -> tuple:
@@ -501,14 +511,34 @@ class OscillatingSource:
         return len(self.modes)
 
     def A(self, p, side=None):
-        from .oscillating import oscillating_transfer
+        """A(p) [q S] for Re p >= 0, shape p.shape + (n, n) (the operator is set up once)."""
+        if self._operator is None:
+            from .oscillating import oscillating_operator
 
+            object.__setattr__(self, "_operator", oscillating_operator(self.grid, self.modes, self.symmetry,
+                                                                       formulation=self.formulation))
         p = _as_p(p)
-        res = oscillating_transfer(self.grid, self.modes, p.ravel(), symmetry=self.symmetry,
-                                   formulation=self.formulation)
-        return res.A.reshape(p.shape + (self.n, self.n))
+        flat = p.ravel()
+        cache = self._cache
+        missing = np.array([z for z in dict.fromkeys(flat.tolist()) if z not in cache], dtype=complex)
+        if missing.size:
+            if len(cache) + missing.size > CACHE_SIZE:
+                cache.clear()
+            cache.update(zip(missing.tolist(), self._operator.transfer(missing).A))
+        out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
+        return out.reshape(p.shape + (self.n, self.n))
+
+    def dA(self, p, side=None):
+        """dA/dp by a central difference along the imaginary direction, h = 1e-5 max(1, |p|)
+        (A is analytic for Re p > 0; stays on Re p >= 0); about 1e-9 relative."""
+        p = _as_p(p)
+        h = 1e-5 * np.maximum(1.0, np.abs(p.ravel()))
+        A = self.A(np.concatenate([p.ravel() + 1j * h, p.ravel() - 1j * h]))
+        d = (A[:h.size] - A[h.size:]) / (2j * h)[:, None, None]
+        return d.reshape(p.shape + (self.n, self.n))
 
     def apparent_mass(self) -> np.ndarray:
+        """The p^2 coefficient [q S (L/U)^2] from A at three large real p."""
         P = 35.0 / self.grid.dx                                        # 2 P dx = 70: e^-70 ~ 4e-31
         A = self.A(np.array([P, 2 * P, 3 * P]))
         return ((A[0] - 2 * A[1] + A[2]) / (2 * P * P)).real
@@ -946,7 +976,7 @@ def _unpack_roger(prob, X, n_poly, n):
 
 def _optimize_lags(residual, b0, k_max):
     """Nonlinear least squares over u = log beta of a projected residual function(betas)."""
-    lo, hi = np.log(1e-4 * k_max), np.log(100.0 * k_max)
+    lo, hi = np.log(LAG_BOUNDS[0] * k_max), np.log(LAG_BOUNDS[1] * k_max)
     u0 = np.clip(np.log(b0), lo + 1e-6, hi - 1e-6)
     sol = least_squares(lambda u: residual(np.exp(u)), u0, bounds=(lo, hi), xtol=1e-10, ftol=1e-12,
                         max_nfev=400, diff_step=1e-6)

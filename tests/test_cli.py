@@ -44,6 +44,8 @@ BAD_CASES = [
     ("symmetry = 1 ", "symmetry = 2 ", r"`aero.symmetry` must be 1 \(symmetric\) or -1"),
     ('region = "flap"\nterms = [[0, 0, 1.0]]', 'region = "slat"\nterms = [[0, 0, 1.0]]', r"`modes\[4\].region` must be one of"),
     ("phi_exponent = 3", 'phi_exponent = 3\npressure = "midpoint"', r"`aero.pressure` must be one of 'stark', 'continuous'"),
+    ("phi_exponent = 3", 'phi_exponent = 3\ntransfer = "pade"',
+     r"`aero.transfer` must be one of 'phi_frequency', 'phi', 'roger', 'minimum_state'"),
 ]
 
 
@@ -92,6 +94,11 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     page = (out / "report.html").read_text()
     assert page.count("<li>") == 2 and "<ul><li>stark pressure scheme" in page   # the two schemes, as a list
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
+    # the report says which A(p) the flutter analysis used and why (the default, docs/validation.md)
+    used = results["flutter_aero_model"]
+    assert used["model"] == "phi_frequency" and "most accurate lag-free model" in used["why"]
+    assert used["fit_error_max"] < 0.01 and len(used["fit_k"]) == 6
+    assert "## Aerodynamic model of the flutter analysis" in (out / "report.md").read_text()
 
 
 def test_pressure_scheme_reaches_the_indicial_json(tmp_path, capsys):
@@ -110,6 +117,14 @@ def test_pressure_scheme_reaches_the_indicial_json(tmp_path, capsys):
     assert "true times" in b["fitting_convention"]
     assert b["T_mean"] == pytest.approx(2.5451, abs=1e-4) and a["T_mean"] == pytest.approx(2.5995, abs=1e-4)
     np.testing.assert_allclose(b["K2_inf"], a["K2_inf"], rtol=1e-12)
+
+
+def test_transfer_is_refused_for_the_two_dimensional_models(tmp_path, capsys):
+    text = (ROOT / "cases" / "typical_section.toml").read_text()
+    path = write_case(tmp_path, text.replace("T = 4.0 ", 'transfer = "phi"\nT = 4.0 ', 1))
+    code, _, err = run_cli(["flutter", path, "--json", tmp_path / "f.json"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "`aero.transfer` is a setting of the 3-D models" in err and str(path) in err
 
 
 def test_pressure_is_refused_for_the_two_dimensional_models(tmp_path, capsys):

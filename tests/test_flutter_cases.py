@@ -74,11 +74,16 @@ def test_classical_methods_find_the_same_flutter_points(name):
 
 
 # Regression pins (c): values computed by this code on the bundled case files (docs/validation.md).
+# The 3-D pins are those of the default A(p), `aero.transfer` = "phi_frequency" (Eq. 34 fitted to
+# the oscillating solver at 6 k), measured with this code when it became the default; with the
+# former default (Stark's phi model, `transfer = "phi"`) they were goland 171.6013495163 m/s,
+# 11.09384268278 Hz and 159.5706024013 m/s, 11.09862318405 Hz; cropped delta 97.38629088621 m/s,
+# 13.41169709412 Hz.
 PINS = {
     "typical_section": [(1.225, 218.5911238570, 10.44144855731, "pitch")],
-    "goland": [(1.02, 171.6013495163, 11.09384268278, "torsion_1"),
-               (1.225, 159.5706024013, 11.09862318405, "torsion_1")],
-    "cropped_delta": [(1.225, 97.38629088621, 13.41169709412, "pitch_bending")],  # 5 modes, leading-edge grid
+    "goland": [(1.02, 171.1818233674, 10.93825707144, "torsion_1"),
+               (1.225, 159.2012666813, 10.9479797064, "torsion_1")],
+    "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "pitch_bending")],  # 5 modes, leading-edge grid
 }
 
 

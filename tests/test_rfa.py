@@ -275,6 +275,49 @@ def test_phi_frequency_three_values_of_k_suffice(delta_data):
     assert held_out(delta_data, model).max() <= 0.01
 
 
+def _goland(**aero):
+    """The bundled Goland case with `[aero]` keys replaced and optionally another grid."""
+    import dataclasses
+    from pathlib import Path
+
+    from flutter.casefile import load_case
+
+    case = load_case(Path(__file__).resolve().parents[1] / "cases" / "goland.toml")
+    grid = aero.pop("grid", None)
+    if grid is not None:
+        case = dataclasses.replace(case, grid=dataclasses.replace(case.grid, i_s=grid[0], j_s=grid[1]))
+    return dataclasses.replace(case, aero=dataclasses.replace(case.aero, **aero)) if aero else case
+
+
+def _first_flutter(case):
+    from flutter.app import pipeline
+
+    res = pipeline.flutter(case)
+    return {rho: res.first_flutter(rho) for rho in res.densities_kg_m3}
+
+
+def test_default_transfer_is_grid_converged_on_goland():
+    """Acceptance: with the default A(p) (`aero.transfer` = "phi_frequency") Goland's flutter speed
+    and frequency at both densities change by less than 0.3 % between the bundled 10 x 24 grid and
+    20 x 48 (measured: speed -0.015 % / -0.001 %, frequency -0.088 % / -0.096 % at rho = 1.02 /
+    1.225; Stark's phi model moved +1.2 % in speed, docs/validation.md)."""
+    assert _goland().aero.transfer == "phi_frequency"
+    coarse, fine = _first_flutter(_goland()), _first_flutter(_goland(grid=(20, 48)))
+    for rho in (1.02, 1.225):
+        assert abs(fine[rho].speed_m_s / coarse[rho].speed_m_s - 1) < 0.003
+        assert abs(fine[rho].frequency_hz / coarse[rho].frequency_hz - 1) < 0.003
+
+
+def test_transfer_phi_keeps_stark_phi_model():
+    """`aero.transfer` = "phi" is the former default (regression pin of Goland at rho = 1.02 with
+    Stark's phi model, tests/test_flutter_cases.py before the switch: 171.6013495163 m/s)."""
+    from flutter.app import pipeline
+
+    case = _goland(transfer="phi")
+    assert type(pipeline.aero_model(case)) is AeroModel
+    assert _first_flutter(case)[1.02].speed_m_s == pytest.approx(171.6013495163, rel=1e-8)
+
+
 # ----------------------------------------------------------------------------------------------
 # (d) error paths
 

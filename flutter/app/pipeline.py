@@ -56,18 +56,27 @@ def header(case, command: str, options: dict | None = None) -> dict:
             "aero_model": case.aero.model,
             "T": case.aero.T,
             "pressure": case.aero.pressure,
+            "transfer": case.aero.transfer,
             **(options or {}),
         },
     }
 
 
 def aero_model(case, indicial_result=None):
-    """A(p) of the case (Stark Eq. 34) -> aero.transfer.AeroModel or TheodorsenModel.
+    """The A(p) a flutter analysis of the case uses (docs/rfa.md, docs/validation.md).
 
     2-D (``aero.model`` = typical_section_phi / typical_section_theodorsen): Theodorsen's section
     about the structure's elastic axis x_axis = 1 + a (and flap hinge 1 + c), with phi(t) of
-    ``aero.T`` and ``aero.phi_exponent`` or the exact C(k). 3-D: Eq. 34 from the indicial
-    coefficients (``indicial_result``, computed when not given), T = ``aero.T`` or the fit.
+    ``aero.T`` and ``aero.phi_exponent`` or the exact C(k) -> AeroModel or TheodorsenModel.
+    3-D, by ``aero.transfer``:
+
+    * "phi_frequency" (default): Eq. 34 with A0, A1, A2, B0, B1 and T (``aero.T`` if given)
+      fitted to the oscillating solver's A(ik) on the case's grid at 6 values of k
+      (``aero.rfa.phi_frequency``) -> PhiFrequencyModel (an AeroModel);
+    * "phi": Eq. 34 from the indicial coefficients (``indicial_result``, computed when not
+      given) of ``aero.pressure``, T = ``aero.T`` or the fit -> AeroModel;
+    * "roger", "minimum_state": the rational fit with 4 lags to the oscillating solver
+      -> aero.rfa.RationalModel.
     """
     from aero.transfer import AeroModel, typical_section_model
 
@@ -77,8 +86,25 @@ def aero_model(case, indicial_result=None):
         theory = "phi" if case.aero.model == "typical_section_phi" else "theodorsen"
         return typical_section_model(section.x_ea, hinge, theory=theory, T=case.aero.T or 4.0,
                                      k=case.aero.phi_exponent)
-    result = indicial_result if indicial_result is not None else indicial(case)
-    return AeroModel.from_indicial(result, T=case.aero.T)
+    if case.aero.transfer == "phi":
+        result = indicial_result if indicial_result is not None else indicial(case)
+        return AeroModel.from_indicial(result, T=case.aero.T)
+    return frequency_fit(case, case.aero.transfer)
+
+
+def oscillating_source(case):
+    """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rfa)."""
+    from aero.rfa import OscillatingSource
+
+    return OscillatingSource(case.make_grid(), aero_modes(case), case.aero.symmetry)
+
+
+def frequency_fit(case, method: str):
+    """``aero.rfa.fit(method, ...)`` of the oscillating solver's A(ik) with the case's phi exponent
+    and T (phi_frequency) and 4 lags (rational methods)."""
+    from aero import rfa
+
+    return rfa.fit(method, oscillating_source(case), k=case.aero.phi_exponent, T=case.aero.T, n_lags=4)
 
 
 def flutter_problem(case, aero=None, indicial_result=None):

@@ -38,7 +38,11 @@ def run_all(case, folder: Path, Progress) -> list:
         results["modes"] = {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz}
         sections.append(_modes_section(modal))
     if "flight" in case.sections and "structure" in case.sections:
-        flutter, figures, section = flutter_outputs(case, folder, indicial, progress=Progress("flutter speeds"))
+        aero = pipeline.aero_model(case, indicial)
+        results["flutter_aero_model"] = _aero_model_record(case, aero)
+        sections.append(_aero_model_section(results["flutter_aero_model"]))
+        flutter, figures, section = flutter_outputs(case, folder, indicial, progress=Progress("flutter speeds"),
+                                                    aero=aero)
         files += figures
         results["flutter"] = flutter.to_dict()
         sections.append(section)
@@ -47,6 +51,47 @@ def run_all(case, folder: Path, Progress) -> list:
     files.append(write_text(folder / "report.md", text).name)
     files.append(write_text(folder / "report.html", _html(case, text)).name)
     return files
+
+
+#: Why each 3-D choice of ``aero.transfer`` is what it is (docs/validation.md, "Which A(p) a
+#: flutter run uses").
+_TRANSFER_WHY = {
+    "phi_frequency": "the default: the most accurate lag-free model of the accuracy table in docs/validation.md "
+                     "(Eq. 34 with its constants and T fitted to the oscillating solver's A(ik) at 6 values of k; "
+                     "the phi model of Stark's pressure scheme is first order in the element size)",
+    "phi": "selected by `aero.transfer` = 'phi': Eq. 34 from the indicial coefficients of the case's pressure "
+           "scheme (Stark's single-T phi model)",
+    "roger": "selected by `aero.transfer` = 'roger': Roger's rational fit with 4 lags to the oscillating solver "
+             "(adds aerodynamic-lag roots)",
+    "minimum_state": "selected by `aero.transfer` = 'minimum_state': Karpel's minimum-state fit with 4 lag states "
+                     "to the oscillating solver (adds aerodynamic-lag roots)",
+}
+
+
+def _aero_model_record(case, aero) -> dict:
+    """Which A(p) the flutter analysis uses and why (results.json and the report)."""
+    from flutter.casefile import TWO_D_MODELS
+
+    if case.aero.model in TWO_D_MODELS:
+        return {"model": case.aero.model, "why": "the case's 2-D `aero.model`"}
+    record = {"model": case.aero.transfer, "why": _TRANSFER_WHY[case.aero.transfer]}
+    if hasattr(aero, "T"):
+        record["T"] = float(aero.T)
+    fit_error = getattr(aero, "fit_error", None)
+    if fit_error is not None:
+        record["fit_error_max"] = float(fit_error.max())
+        record["fit_k"] = [float(k) for k in (getattr(aero, "k_fit", None) if hasattr(aero, "k_fit") else aero.k)]
+    return record
+
+
+def _aero_model_section(record) -> str:
+    text = f"## Aerodynamic model of the flutter analysis\n\n`{record['model']}`: {record['why']}."
+    if "T" in record:
+        text += f" T = {record['T']:.4f} L/U."
+    if "fit_error_max" in record:
+        text += (f" Largest fit error per entry (scaled by the entry's max over k) at the {len(record['fit_k'])} "
+                 f"fitted k: {100 * record['fit_error_max']:.3f} %.")
+    return text + "\n"
 
 
 def _theodorsen_figure(case, indicial, folder: Path) -> str:
@@ -73,7 +118,7 @@ def _transfer_figure(case, schemes, folder: Path) -> dict:
     omega = np.linspace(0.0, 2.0, 21)
     own = case.aero.pressure
     indicial = schemes[own]
-    A_phi = {own: pipeline.aero_model(case, indicial).A(1j * omega)}
+    A_phi = {own: AeroModel.from_indicial(indicial, T=case.aero.T).A(1j * omega)}
     for name, result in schemes.items():
         if name != own:
             A_phi[name] = AeroModel.from_indicial(result).A(1j * omega)

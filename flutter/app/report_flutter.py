@@ -14,8 +14,10 @@ from .output import save_figure
 FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_locus.png"}
 
 
-def flutter_outputs(case, folder: Path, indicial_result=None, progress=None):
+def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, aero=None):
     """Run the case's flutter analysis and write its figures into ``folder``.
+
+    ``aero``: the A(p) to use (default ``pipeline.aero_model(case, indicial_result)``).
 
     Returns
     -------
@@ -25,7 +27,7 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None):
     section : str
         Markdown section for report.md.
     """
-    result = pipeline.flutter(case, progress=progress, indicial_result=indicial_result)
+    result = pipeline.flutter(case, progress=progress, aero=aero, indicial_result=indicial_result)
     files = []
     for kind, name in FIGURES.items():
         fig, _ = result.plot(kind)

@@ -12,6 +12,12 @@ from .validate import Table
 #: approximation (generalized Theodorsen function, k = 1, T = 4 by default) or exact Theodorsen.
 AERO_MODELS = ("indicial", "typical_section_phi", "typical_section_theodorsen")
 TWO_D_MODELS = ("typical_section_phi", "typical_section_theodorsen")
+#: Which A(p) a 3-D flutter analysis uses (docs/cases.md, docs/rfa.md, docs/validation.md):
+#: "phi_frequency" Eq. 34 with its constants and T fitted to the oscillating solver's A(ik)
+#: (default: the most accurate lag-free model), "phi" Eq. 34 from the indicial coefficients of
+#: ``pressure``, or a rational fit to the oscillating solver with 4 lags ("roger",
+#: "minimum_state": it adds aerodynamic-lag roots).
+TRANSFERS = ("phi_frequency", "phi", "roger", "minimum_state")
 
 
 @dataclass(frozen=True)
@@ -26,6 +32,8 @@ class AeroOptions:
     pressure : pressure scheme of the indicial solver, a key of ``aero.indicial.PRESSURES``
         ("stark": Eqs. 24-26, reproduces Stark's tables; "continuous": second order in time,
         consistent with the oscillating solver).
+    transfer : which A(p) the flutter analysis of a 3-D case uses, one of TRANSFERS (None for
+        the 2-D models, whose A(p) is ``model``).
     """
 
     symmetry: int = 1
@@ -33,6 +41,7 @@ class AeroOptions:
     model: str = "indicial"
     T: float | None = None
     pressure: str = "stark"
+    transfer: str | None = "phi_frequency"
 
 
 def parse_aero(t: Table) -> AeroOptions:
@@ -48,6 +57,9 @@ def parse_aero(t: Table) -> AeroOptions:
     T = t.number("T", 4.0 if model == "typical_section_phi" else None, low=0, low_open=True)
     k = t.integer("phi_exponent", 1 if model in TWO_D_MODELS else 3, low=1)
     pressure = t.string("pressure", "stark", choices=tuple(PRESSURES))
-    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure)
+    if model in TWO_D_MODELS and t.has("transfer"):
+        raise t.error("transfer", f"is a setting of the 3-D models, not of `aero.model` = {model!r}")
+    transfer = t.string("transfer", None if model in TWO_D_MODELS else TRANSFERS[0], choices=TRANSFERS)
+    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure, transfer=transfer)
     t.finish()
     return opts
