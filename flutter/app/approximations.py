@@ -113,8 +113,11 @@ def approximations(case, indicial_result=None) -> Approximations:
     if two_d:
         phi, theodorsen = _section_models(case)
     else:
+        from aero.transfer import AeroModel
+
+        # Stark's phi model of the indicial coefficients (the paper's), whatever `aero.transfer` selects
         indicial_result = indicial_result if indicial_result is not None else pipeline.indicial(case)
-        phi, theodorsen = pipeline.aero_model(case, indicial_result), None
+        phi, theodorsen = AeroModel.from_indicial(indicial_result, T=case.aero.T), None
     fits, methods, label = fit_models(case, opts, phi, theodorsen, indicial_result)
     models = {"phi": phi, **({"theodorsen": theodorsen} if two_d else {}), **fits}
     problem = pipeline.flutter_problem(case, aero=phi)
