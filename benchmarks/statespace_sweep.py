@@ -1,13 +1,14 @@
 """Benchmark: the state-space eigenvalue sweep against the nonlinear sweep (prints what it measures).
 
 The model and speeds of ``benchmarks/flutter_sweep.py``: Stark's cropped delta
-(cases/cropped_delta.toml) with all six coordinates of Eq. 27, A(p) of Eq. 34 from the indicial
-solver, rho = 1.225 kg/m^3, 200 speeds from 5 to 200 m/s.
+(cases/cropped_delta.toml) with all six coordinates of Eq. 27, the case's A(p)
+(``flutter.app.pipeline.aero_model``), rho = 1.225 kg/m^3, 200 speeds from 5 to 200 m/s.
 
-1. The nonlinear method (``flutter.tracking.nonlinear``) on the phi model: contour roots, count
+1. The nonlinear method (``flutter.tracking.nonlinear``) on that A(p): contour roots, count
    checks, continuation (best of ``--repeat``).
-2. A Roger fit with 4 lags (``aero.rfa.roger``) to the same phi model's A(ik), k in
-   [0.01, 2], made once (not timed), and ``flutter.statespace.state_space_sweep`` on it:
+2. A Roger fit with 4 lags and a minimum-state fit with 4 states (``aero.rfa``) to the same
+   model's A(ik), k in [0.01, 2], made once (not timed), and ``flutter.statespace.state_space_sweep``
+   on each:
    all eigenvalues of the state matrix at every speed, their eigenvectors (coordinate part),
    the branch assignment (MAC + predicted distance, linear_sum_assignment), labels, residuals,
    flutter refinement and divergence (best of ``--repeat``).
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aero.rfa import roger
+from aero.rfa import minimum_state, roger
 from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.options import FlutterOptions
@@ -58,33 +59,37 @@ def main(argv=None):
     rho = [1.225]
     opts = FlutterOptions()
     t = time.perf_counter()
-    fit = roger(problem.aero, n_lags=args.lags, k_min=0.01, k_max=2.0)
+    fits = {f"roger, {args.lags} lags": roger(problem.aero, n_lags=args.lags, k_min=0.01, k_max=2.0),
+            f"minimum_state, {args.lags} states": minimum_state(problem.aero, n_lags=args.lags, k_min=0.01,
+                                                                 k_max=2.0)}
     t_fit = time.perf_counter() - t
-    rational = replace(problem, aero=fit)
-    print(f"model: {case.name}, n = {problem.n} coordinates {problem.names}")
-    print(f"Roger fit: {args.lags} lags {np.round(fit.lags, 4).tolist()} [U/L], {fit.n_lag} lag states "
-          f"(residue ranks {list(fit.pole_ranks)}), max entry error {np.max(fit.fit_error):.2e} on k in "
-          f"[0.01, 2]; fitted in {t_fit:.2f} s (not timed below)")
+    print(f"model: {case.name}, n = {problem.n} coordinates {problem.names}, A(p): {type(problem.aero).__name__}")
+    for label, fit in fits.items():
+        print(f"{label}: poles {np.round(np.sort(fit.poles.real), 4).tolist()} [U/L], {fit.n_lag} lag states "
+              f"(residue ranks {list(fit.pole_ranks)}), max entry error {np.max(fit.fit_error):.2e} on k in [0.01, 2]")
+    print(f"fits made in {t_fit:.2f} s (not timed below)")
     print(f"sweep: {speeds.size} speeds {speeds[0]:g} ... {speeds[-1]:g} m/s, rho = {rho[0]} kg/m^3")
 
     t_nl, med_nl, r = best_of(lambda: METHODS["nonlinear"](problem, speeds, rho, opts), args.repeat)
-    print(f"\nnonlinear (phi model): {t_nl:.3f} s (median {med_nl:.3f} s of {args.repeat}), "
+    print(f"\nnonlinear (the case's A(p)): {t_nl:.3f} s (median {med_nl:.3f} s of {args.repeat}), "
           f"{1e3 * t_nl / speeds.size:.2f} ms per speed; count checks ok {sum(c.ok for c in r.count_checks)}/"
           f"{len(r.count_checks)}, max residual {r.max_residual:.1e}")
     for c in r.flutter:
         print(f"  flutter: {c.branch} at U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
 
-    t_ss, med_ss, rs = best_of(lambda: state_space_sweep(rational, speeds, rho, opts), args.repeat)
-    n_lag = sum(root_kind(b.name) == "lag" for b in rs.branches)
-    n_states = 2 * problem.n + rational_parts(rational).R.shape[0]
-    print(f"\nstate space (Roger, {n_states} states: lag part at numerical rank 1e-10): {t_ss:.4f} s (median {med_ss:.4f} s), "
-          f"{1e3 * t_ss / speeds.size:.3f} ms per speed; {len(rs.branches)} branches ({n_lag} lag), "
-          f"max residual {rs.max_residual:.1e}, flags {len(rs.flags)}")
-    for c in rs.flutter:
-        print(f"  flutter: {c.branch} at U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
-    ratio = t_nl / t_ss
-    verdict = "meets" if ratio >= 20 else "MISSES"
-    print(f"\nnonlinear / state space = {ratio:.1f} (best of {args.repeat} each, this run): {verdict} the 20x target")
+    for label, fit in fits.items():
+        rational = replace(problem, aero=fit)
+        t_ss, med_ss, rs = best_of(lambda: state_space_sweep(rational, speeds, rho, opts), args.repeat)
+        n_lag = sum(root_kind(b.name) == "lag" for b in rs.branches)
+        n_states = 2 * problem.n + rational_parts(rational).R.shape[0]
+        print(f"\nstate space ({label}, {n_states} states): {t_ss:.4f} s (median {med_ss:.4f} s), "
+              f"{1e3 * t_ss / speeds.size:.3f} ms per speed; {len(rs.branches)} branches ({n_lag} lag), "
+              f"max residual {rs.max_residual:.1e}, flags {len(rs.flags)}")
+        for c in rs.flutter:
+            print(f"  flutter: {c.branch} at U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
+        ratio = t_nl / t_ss
+        verdict = "meets" if ratio >= 20 else "MISSES"
+        print(f"  nonlinear / state space = {ratio:.1f} (best of {args.repeat} each, this run): {verdict} the 20x target")
 
 
 if __name__ == "__main__":

@@ -343,22 +343,25 @@ def _sweep_system(problem, parts):
         mu, DX, XE = np.zeros(0), np.zeros((problem.n, 0)), np.zeros((0, problem.n))
     rng = np.random.default_rng(12345)
     probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
-    # Z[k, (i, j)] = DX[i, k] XE[k, j]: the lag term at many roots is one product g @ Z
-    Z = (DX.T[:, :, None] * XE[:, None, :]).reshape(mu.size, problem.n**2)
+    # T(s; U) = sum_k basis_k(s, U) Z_k with basis (s^2, s, U s, 1, U^2, U^2 s/(s - U mu_j)) and
+    # Z_k the flattened (n, n) coefficients (the lag rows Z[j, (i, l)] = DX[i, j] XE[j, l]): one product
+    n2 = problem.n**2
+    Z = np.vstack([co["Mb"].reshape(1, n2), co["C"].reshape(1, n2), co["C1"].reshape(1, n2),
+                   co["K"].reshape(1, n2), co["K2"].reshape(1, n2),
+                   (DX.T[:, :, None] * XE[:, None, :]).reshape(mu.size, n2)]).astype(complex)
     return dict(S=(S0, S1, S2), Mi=Mi, co=co, mu=mu, Z=Z, n=problem.n, probe=probe)
 
 
 def _T_batch(sy, U, lam):
     """T(lam; U) = Mb s^2 + Cb s + Kb + Dl (sI - U R/L)^-1 E s from the realization; U (N,), lam (N, k)."""
-    co = sy["co"]
-    Uc = np.asarray(U, float)[:, None, None, None]
-    L = lam[..., None, None]
-    T = co["Mb"] * (L * L) + (co["C"] + Uc * co["C1"]) * L + co["K"] + (Uc * Uc) * co["K2"]
+    U = np.broadcast_to(np.asarray(U, float)[:, None], lam.shape)
+    U2 = U * U
+    basis = np.empty(lam.shape + (5 + sy["mu"].size,), complex)
+    basis[..., 0], basis[..., 1], basis[..., 2], basis[..., 3], basis[..., 4] = lam * lam, lam, U * lam, 1.0, U2
     if sy["mu"].size:
-        g = lam[..., None] / (lam[..., None] - np.asarray(U, float)[:, None, None] * sy["mu"])
-        n = sy["n"]
-        T = T + (Uc * Uc) * (g @ sy["Z"]).reshape(g.shape[:-1] + (n, n))
-    return T
+        basis[..., 5:] = (U2 * lam)[..., None] / (lam[..., None] - U[..., None] * sy["mu"])
+    n = sy["n"]
+    return (basis @ sy["Z"]).reshape(lam.shape + (n, n))
 
 
 def _null_vectors(sy, U, lam):
@@ -475,30 +478,38 @@ def _follow(sy, speeds, options, flags):
     MAC = np.abs(np.swapaxes(Vq[:-1].conj(), -1, -2) @ Vq[1:]) ** 2
     fast, fast_col = _clear_steps(lam, speeds, MAC, options.mac_min)
     N, ns = lam.shape
-    mac_out = np.full((N, ns), np.nan)
-    cum = np.arange(ns)
+    perm = np.empty((N, ns), int)  # perm[i]: raw indices at speed i in tracked order
+    perm[0] = np.arange(ns)
+    slow_mac = {}
     for i in range(1, N):
         if fast[i - 1]:
-            col = fast_col[i - 1][cum]
-            mac, ok = MAC[i - 1][cum, col], True
-        else:
-            col, mac, ok = _interval(sy, speeds[i - 1], speeds[i], (lam[i - 1], Vq[i - 1], slope),
-                                     (lam[i], Vq[i]), MAC[i - 1][cum], options, 0)
-        lam[i], Vq[i], res[i] = lam[i][col], Vq[i][:, col], res[i][col]
-        cum = col
-        mac_out[i] = mac
-        slope = (lam[i] - lam[i - 1]) / (speeds[i] - speeds[i - 1])
+            perm[i] = fast_col[i - 1][perm[i - 1]]
+            continue
+        p0 = perm[i - 1]
+        if i >= 2:
+            slope = (lam[i - 1][p0] - lam[i - 2][perm[i - 2]]) / (speeds[i - 1] - speeds[i - 2])
+        col, mac, ok = _interval(sy, speeds[i - 1], speeds[i], (lam[i - 1][p0], Vq[i - 1][:, p0], slope),
+                                 (lam[i], Vq[i]), MAC[i - 1][p0], options, 0)
+        perm[i], slow_mac[i] = col, mac
         if not ok:
             flags.append(f"U = {speeds[i]:.6g} m/s: ambiguous assignment accepted at the smallest step "
                          f"(min MAC {np.min(mac):.3f})")
+    lam = np.take_along_axis(lam, perm, axis=1)
+    Vq = np.take_along_axis(Vq, perm[:, None, :], axis=2)
+    res = np.take_along_axis(res, perm, axis=1)
+    mac_out = np.full((N, ns), np.nan)
+    mac_out[1:] = MAC[np.arange(N - 1)[:, None], perm[:-1], perm[1:]]
+    for i, mac in slow_mac.items():
+        mac_out[i] = mac
     return lam, Vq, res, mac_out, (l0, V0, W0)
 
 
 def _clear_steps(lam, speeds, MAC, mac_min):
     """Speed steps whose assignment is clear from a simple predictor, for all steps at once.
 
-    The prediction is the previous eigenvalue, scaled by U_b/U_a for negative real roots (lag
-    roots move like the pole s = p U/L). When every root's cheapest partner
+    The prediction is the previous eigenvalue, scaled by U_b/U_a for roots more than 45 degrees
+    from the imaginary axis in the left half plane (lag roots stay near a fixed p = s L/U, beside
+    their pole). When every root's cheapest partner
     (distance/|lambda| + 1 - MAC) is a different root, at no more than half the distance of any
     other, with MAC >= mac_min, that row-wise choice is the optimal assignment and passes the
     acceptance test of ``_assign``; the other steps go through ``_interval``.
@@ -506,7 +517,7 @@ def _clear_steps(lam, speeds, MAC, mac_min):
     """
     a, b = lam[:-1], lam[1:]
     ratio = (speeds[1:] / speeds[:-1])[:, None]
-    pred = np.where((a.imag == 0) & (a.real < 0), a * ratio, a)
+    pred = np.where((a.real < 0) & (np.abs(a.imag) < -a.real), a * ratio, a)
     Dst = np.abs(b[:, None, :] - pred[:, :, None])
     scale = np.maximum(np.abs(a), 1e-12 * np.max(np.abs(a), axis=1, keepdims=True))
     col = np.argmin(Dst / scale[:, :, None] + (1.0 - MAC), axis=2)
@@ -629,7 +640,8 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
         flutter.extend(fl)
         divergence.extend(dv)
         for b in br:
-            humps.extend(find_humps(b, options.hump_g))
+            if root_kind(b.name) == "structural":  # humps are of structural modes (lag roots are real)
+                humps.extend(find_humps(b, options.hump_g))
         if progress is not None:
             progress(d + 1, len(dens))
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
