@@ -138,7 +138,10 @@ def three_d(name):
     axis.prefetch(1j * _k_grid(Pk, flight.speeds_m_s, kopts))
     ref = k_method(Pk, flight.speeds_m_s, flight.densities_kg_m3, kopts)
     t_ref = time.perf_counter() - t
-    models = {"phi": base.aero, **fits}
+    from aero.transfer import AeroModel
+
+    phi = AeroModel.from_indicial(pipeline.indicial(case), T=case.aero.T)  # Stark's phi, whatever aero.transfer says
+    models = {"phi": phi, **fits}
     comp = compare_models(base, models, flight.speeds_m_s, flight.densities_kg_m3, opts, reference="phi")
     print(f"\n## {name}: grid {case.grid.i_s} x {case.grid.j_s}, {len(modes)} aerodynamic modes, "
           f"coordinates {base.names}\n")

@@ -396,3 +396,60 @@ def test_fits_give_the_k_method_flutter_of_the_oscillating_solver_within_0_3_per
             assert c.branch == branch, (label, rho)
             assert abs(c.speed_m_s / U - 1) < 0.003, (label, rho, c.speed_m_s)
             assert abs(c.frequency_hz / f - 1) < 0.003, (label, rho, c.frequency_hz)
+
+
+# ----------------------------------------------------------------------------- comparison, figure, export
+
+
+def test_comparison_of_models_tables_and_root_locus_figure(section):
+    """compare_models: exact Theodorsen as the reference (distance 0 to itself), the hand-built
+    Jones model through the state space; the figure draws lag roots apart and the cut."""
+    from matplotlib.collections import PolyCollection
+
+    from aero.transfer import typical_section_model
+    from flutter.comparison import compare_models
+
+    problem, x_ea = section
+    models = {"theodorsen": typical_section_model(x_ea, theory="theodorsen"), "phi": problem.aero,
+              "jones": jones_section(x_ea, RT_JONES)}
+    speeds = np.linspace(150.0, 260.0, 12)
+    comp = compare_models(problem, models, speeds, [1.225], reference="theodorsen", two_dimensional=True)
+    assert [m.solver for m in comp.models] == ["nonlinear", "nonlinear", "state_space"]
+    rows = {r["model"]: r for r in comp.flutter_table()}
+    assert rows["theodorsen"]["d_speed"] == 0.0 and abs(rows["jones"]["d_speed"]) < 0.01
+    assert np.nanmax(comp.distances("theodorsen")["pitch"]["distance"]) == 0.0
+    d = comp.distances("jones")
+    assert set(d) == {"plunge", "pitch"} and np.nanmax(d["plunge"]["distance"]) < 0.2
+    bins = comp.by_angle("phi")
+    assert sum(n for _, _, n, *_ in bins) == np.count_nonzero(
+        np.isfinite(np.concatenate([v["distance"] for v in comp.distances("phi").values()]))
+        & (np.concatenate([v["angle_deg"] for v in comp.distances("phi").values()]) > 0))
+    fig, (a1, a2) = comp.plot()
+    crosses = [ln for ln in a1.lines if ln.get_marker() == "x"]
+    assert len(crosses) == 1 and np.all(np.asarray(crosses[0].get_ydata()) == 0)  # real lag roots
+    assert any(isinstance(c, PolyCollection) for c in a1.collections)  # the cut
+    assert a2.get_title() == "structural roots near the imaginary axis" and not [ln for ln in a2.lines if ln.get_marker() == "x"]
+    with pytest.raises(ValueError, match="`reference` must be one of the models"):
+        compare_models(problem, models, speeds, [1.225], reference="exact")
+
+
+def test_export_writes_the_free_and_the_prescribed_flap_systems(tmp_path, section):
+    from flutter.app.approximations import Approximations, export_state_spaces
+
+    problem, x_ea = section
+    aero = jones_section(x_ea, RT_JONES, x_hinge=1.6)
+    M = np.diag([problem.M[0, 0], problem.M[1, 1], 0.5])
+    M[:2, :2] = problem.M
+    P = FlutterProblem(M=M, C=None, K=np.diag([problem.K[0, 0], problem.K[1, 1], 2.0e4]), aero=aero, L=1.0, S=2.0,
+                       rho=1.225, U=100.0, names=aero.names)
+    approx = Approximations(None, "hand", {"jones (rt_jones)": aero}, {"jones (rt_jones)": "jones"}, None, P)
+    files = export_state_spaces(approx, tmp_path, 120.0, 1.0)
+    assert files == ["jones_rt_jones.npz", "jones_rt_jones.mat"]
+    import scipy.io
+
+    mat = scipy.io.loadmat(tmp_path / "jones_rt_jones.mat")
+    ref = state_space_matrices(P.at(U=120.0, rho=1.0), flap="flap")
+    np.testing.assert_allclose(mat["A_flap"], ref.A)
+    np.testing.assert_allclose(mat["B_flap"], ref.B)
+    assert mat["A"].shape == (6 + 2, 6 + 2) and mat["B_flap"].shape == (4 + 2, 5)  # rank-1 residues: 2 lag states
+    assert [s.strip() for s in mat["input_names_flap"]] == ["f:plunge", "f:pitch", "flap", "dflap", "ddflap"]
