@@ -107,6 +107,22 @@ def fits_section(case_name, models, times, src, k):
         print(f"| {name} | {times[name]:.2f} | {lags} | {states} | {T} | {fe} | {worst} | {where} | {median} |")
 
 
+def phi_frequency_section(case_name, case, src, k):
+    """How few k values phi_frequency needs: held-out error against n_k, T searched or given."""
+    A_ref = src.A(1j * k)
+    b = case.make_grid().planform.semispan
+    print(f"\n### {case_name}: phi_frequency against the number of fitted k (geometric in [0.05, 2], A(0) matched)\n")
+    print("| n_k | T searched [L/U] | held-out max entry [%] | T = 1.82 semispans: held-out max entry [%] |")
+    print("|---|---|---|---|")
+    for n_k in (3, 4, 5, 6, 8, 12):
+        free = rfa.phi_frequency(src, k=case.aero.phi_exponent, n_k=n_k)
+        fixed = rfa.phi_frequency(src, k=case.aero.phi_exponent, n_k=n_k, T=1.82 * b)
+        keep = ~np.isin(k, free.k_fit)
+        e_free = rfa.entry_errors(free.A(1j * k[keep]), A_ref[keep]).max()
+        e_fixed = rfa.entry_errors(fixed.A(1j * k[keep]), A_ref[keep]).max()
+        print(f"| {n_k} | {free.T:.4f} | {100 * e_free:.3f} | {100 * e_fixed:.3f} |")
+
+
 def accuracy_section(case_name, case, models, k):
     fine = with_grid(case, 2 * case.grid.i_s, 2 * case.grid.j_s, 2 * case.grid.steps)
     src_fine = source(fine)
@@ -204,6 +220,7 @@ def main(argv=None):
         models, times, src = models_of(case)
         k = held_out(models)
         fits_section(name, models, times, src, k)
+        phi_frequency_section(name, case, src, k)
         accuracy_section(name, case, models, k)
         if args.flutter and "structure" in case.sections and "flight" in case.sections:
             flutter_section(name, case, models, src)

@@ -39,12 +39,12 @@ def delta_data(delta_source):
 
 
 @pytest.fixture(scope="module")
-def delta_fits(delta_data):
-    """Each frequency-domain method fitted on every 4th k of delta_data (k = 0 for A(0))."""
-    k_fit = delta_data.k[1::4]
-    return {"roger": rfa.roger(delta_data, n_lags=4, k_fit=k_fit),
-            "minimum_state": rfa.minimum_state(delta_data, n_lags=4, k_fit=k_fit),
-            "phi_frequency": rfa.phi_frequency(delta_data, k_fit=delta_data.k[1::16][[0, 1, 2, 3, 4, 6]])}
+def delta_fits(delta_source):
+    """Each frequency-domain method with its default k grid (roger, minimum_state: 24 geometric
+    values in [0.01, 2]; phi_frequency: 6 in [0.05, 2]) on the oscillating solver."""
+    return {"roger": rfa.roger(delta_source, n_lags=4),
+            "minimum_state": rfa.minimum_state(delta_source, n_lags=4),
+            "phi_frequency": rfa.phi_frequency(delta_source)}
 
 
 def held_out(data, model):
@@ -191,6 +191,20 @@ def test_oscillating_apparent_mass_is_the_p2_coefficient(delta_source):
     assert np.abs(rest).max() < 1e-3 * np.abs(D2 * P**2).max()
 
 
+def test_oscillating_source_is_the_oscillating_solver(delta_source):
+    """The source (operator set up once, values remembered by p) gives oscillating_transfer's A
+    (to round-off: the batches differ), repeated p included; its dA passes the contract check."""
+    from aero.oscillating import oscillating_transfer
+
+    p = np.array([0.4j, 1.3j, 0.4j, 0.2 + 0.9j])
+    direct = oscillating_transfer(delta_source.grid, delta_source.modes, p).A
+    first = delta_source.A(p)
+    np.testing.assert_allclose(first, direct, rtol=0, atol=1e-13 * np.abs(direct).max())
+    np.testing.assert_array_equal(delta_source.A(p[::-1]), first[::-1])      # remembered values
+    rep = check_transfer_model(delta_source, np.array([0.3 + 0.7j, 1.0 + 0.2j]))
+    assert rep["shape_ok"] and rep["conjugate_error"] < 1e-13 and rep["derivative_error"] < 1e-6
+
+
 def test_subset_matches_rows_and_columns(fits):
     model = fits["roger 3-D"]
     keep = ("plunge", "pitch", "flap_rotation")
@@ -225,7 +239,7 @@ def test_jones_fits_the_indicial_deficiency_with_sum_one(cropped_delta_indicial)
     assert a.sum() == pytest.approx(1.0, abs=1e-12)
     assert model.options["data"] == "indicial"
     # a regression measure, not a literature value: the shared 3-term set follows the mean of
-    # the normalized deficiencies within 2 % (measured 0.4 % rms)
+    # the normalized deficiencies within 2 % (measured 0.72 % rms)
     assert model.options["time_rms"] < 0.02
     analytic = rfa.jones(AeroModel.from_indicial(cropped_delta_indicial), n_lags=4)
     assert analytic.options["data"] == "analytic" and analytic.options["time_max"] < 0.01
@@ -251,27 +265,29 @@ def test_rt_jones_against_theodorsen():
 
 def test_acceptance_roger_four_lags(delta_data, delta_fits):
     """Cropped delta, paper grid, oscillating solver: roger with 4 lags <= 0.5 % per entry at
-    held-out k in [0.01, 2] (measured 0.017 %)."""
+    held-out k in [0.01, 2] (measured 0.018 %)."""
     assert held_out(delta_data, delta_fits["roger"]).max() <= 0.005
 
 
 def test_acceptance_minimum_state_four_states(delta_data, delta_fits):
-    """minimum_state with 4 lag states in all <= 1 % (measured 0.06 %)."""
+    """minimum_state with 4 lag states in all <= 1 % (measured 0.062 %)."""
     model = delta_fits["minimum_state"]
     assert model.n_lag == 4
     assert held_out(delta_data, model).max() <= 0.01
 
 
 def test_acceptance_phi_frequency_from_six_k(delta_data, delta_fits):
-    """phi_frequency from 6 values of k <= 1 % (measured 0.21 %, T = 2.19 root semichords)."""
+    """phi_frequency from 6 values of k (its default) <= 1 % (measured 0.16 %, T = 2.073 root semichords)."""
     model = delta_fits["phi_frequency"]
     assert model.k_fit.size == 6
     assert held_out(delta_data, model).max() <= 0.01
 
 
 def test_phi_frequency_three_values_of_k_suffice(delta_data):
-    """The fewest values with A(0) matched: 3 (4 real constants per entry) -- still < 1 % (0.5 %)."""
+    """The fewest values with A(0) matched: 3 (4 real constants per entry) -- still < 1 % (measured 0.53 %,
+    with T = 2.559 root semichords: Stark's 2.55 from the indicial run)."""
     model = rfa.phi_frequency(delta_data, k_fit=delta_data.k[[1, 49, 97]])
+    assert model.k_fit.tolist() == [0.01, pytest.approx(np.sqrt(0.02)), 2.0]
     assert held_out(delta_data, model).max() <= 0.01
 
 

@@ -11,6 +11,10 @@
    with the phi models of both pressure schemes of the indicial solver.
 5. Count checks and residuals of every bundled case.
 
+All of it with Stark's phi model of the indicial solver (`[aero] transfer = "phi"` is set on the
+3-D cases): the convergence of that model is what these tables document. The default A(p) of a
+flutter run and its own numbers are in docs/validation.md section 8 (benchmarks/rfa.py).
+
 Run: python docs/scripts/validation_flutter.py [--quick]
 """
 from __future__ import annotations
@@ -33,9 +37,11 @@ CASES = ROOT / "cases"
 
 
 def load(name, edit=None):
-    data = tomllib.loads((CASES / f"{name}.toml").read_text())
+    """The bundled case (3-D ones with `aero.transfer` = "phi": Stark's phi model), optionally edited."""
+    data = copy.deepcopy(tomllib.loads((CASES / f"{name}.toml").read_text()))
+    if data.get("aero", {}).get("model", "indicial") == "indicial":
+        data["aero"] = {**data.get("aero", {}), "transfer": data.get("aero", {}).get("transfer", "phi")}
     if edit:
-        data = copy.deepcopy(data)
         edit(data)
     return parse_case(data, str(CASES / f"{name}.toml"))
 
