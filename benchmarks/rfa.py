@@ -12,10 +12,12 @@ Prints markdown (copied into docs/validation.md, section "Which A(p) a flutter r
    fit (geometric grid of 41 values, mid-way between the fits' k).
 3. (--flutter) Flutter speed and frequency of each model (nonlinear solver, cases with a
    structure) against the k-method on the bundled-grid oscillating solver's A(ik).
-4. (--grid-check) Goland with the default model (``[aero] transfer``): flutter speed and
+4. (--section) The 2-D typical section: Jones (R. T. Jones, W. P. Jones, fitted Wagner), Roger,
+   minimum-state and phi_frequency fits of exact Theodorsen, their errors and flutter points.
+5. (--grid-check) Goland with the default model (``[aero] transfer``): flutter speed and
    frequency at both densities on the bundled grid and on 20 x 48.
 
-Run: python benchmarks/rfa.py [--cases cropped_delta goland rectangular_ar3] [--flutter] [--grid-check]
+Run: python benchmarks/rfa.py [--cases cropped_delta goland rectangular_ar3] [--flutter] [--grid-check] [--section]
 """
 from __future__ import annotations
 
@@ -208,12 +210,43 @@ def grid_check(case):
                   "; ".join(f"rho = {r:g}: speed {du:+.3f}, frequency {df:+.3f}" for r, (du, df) in zip(pts, change)))
 
 
+def section_check():
+    """2-D typical section (cases/typical_section.toml with exact Theodorsen): every fit's error
+    against Theodorsen's A(ik) and its flutter point (nonlinear solver) against Theodorsen's."""
+    case = load_case(ROOT / "cases" / "typical_section.toml")
+    case = dataclasses.replace(case, aero=dataclasses.replace(case.aero, model="typical_section_theodorsen", T=None))
+    exact = pipeline.aero_model(case)
+    ref = pipeline.flutter(case, aero=exact).first_flutter(1.225)
+    models = {f"jones {c}": rfa.jones(exact, coefficients=c) for c in rfa.JONES_COEFFICIENTS}
+    models["jones (4 terms fitted to Wagner)"] = rfa.jones(exact, n_lags=4)
+    models["roger (4 lags)"] = rfa.roger(exact, n_lags=4)
+    models["minimum_state (2 states)"] = rfa.minimum_state(exact, n_lags=2)
+    models["phi_frequency (6 k, k = 1)"] = rfa.phi_frequency(exact, k=1)
+    k = np.geomspace(0.0114, 1.75, 39)
+    A_ref = exact.A(1j * k)
+    print("\n### typical section: fits of exact Theodorsen and their flutter points\n")
+    print(f"exact Theodorsen: {ref.speed_m_s:.4f} m/s, {ref.frequency_hz:.4f} Hz ({ref.branch})\n")
+    print("| model | lags [U/b] | lag states | max entry vs Theodorsen [%] | U_F [m/s] | f_F [Hz] | dU, df [%] |")
+    print("|---|---|---|---|---|---|---|")
+    for name, model in models.items():
+        err = rfa.entry_errors(model.A(1j * k), A_ref).max()
+        pt = pipeline.flutter(case, aero=model).first_flutter(1.225)
+        lags = " ".join(f"{b:.4g}" for b in model.lags) if isinstance(model, rfa.RationalModel) else "-"
+        states = model.n_lag if isinstance(model, rfa.RationalModel) else 0
+        print(f"| {name} | {lags} | {states} | {100 * err:.3f} | {pt.speed_m_s:.4f} | {pt.frequency_hz:.4f} | "
+              f"{100 * (pt.speed_m_s / ref.speed_m_s - 1):+.2f}, {100 * (pt.frequency_hz / ref.frequency_hz - 1):+.2f} |")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", nargs="+", default=["cropped_delta", "goland", "rectangular_ar3"])
+    parser.add_argument("--cases", nargs="*", default=["cropped_delta", "goland", "rectangular_ar3"],
+                        help="3-D cases (none: only the other parts asked for)")
     parser.add_argument("--flutter", action="store_true", help="flutter speeds against the k-method (slow)")
     parser.add_argument("--grid-check", action="store_true", help="Goland: default model on 10 x 24 and 20 x 48")
+    parser.add_argument("--section", action="store_true", help="2-D typical section: fits of exact Theodorsen")
     args = parser.parse_args(argv)
+    if args.section:
+        section_check()
     for name in args.cases:
         case = load_case(ROOT / "cases" / f"{name}.toml")
         start = time.perf_counter()

@@ -263,6 +263,26 @@ def test_rt_jones_against_theodorsen():
     assert np.abs(dC).max() == pytest.approx(0.01453, abs=5e-5)
 
 
+def test_rt_jones_flutter_of_the_typical_section():
+    """The bundled typical section with exact Theodorsen against R. T. Jones's coefficients, both
+    through the nonlinear flutter solver (the rational model is a TransferModel like any other):
+    within 1 % (measured 218.3915 against 217.0362 m/s, -0.62 %; benchmarks/rfa.py --section)."""
+    import dataclasses
+    from pathlib import Path
+
+    from flutter.app import pipeline
+    from flutter.casefile import load_case
+
+    case = load_case(Path(__file__).resolve().parents[1] / "cases" / "typical_section.toml")
+    case = dataclasses.replace(case, aero=dataclasses.replace(case.aero, model="typical_section_theodorsen", T=None))
+    exact = pipeline.aero_model(case)
+    ref = pipeline.flutter(case, aero=exact).first_flutter(1.225)
+    res = pipeline.flutter(case, aero=rfa.jones(exact, coefficients="rt_jones"))
+    assert res.counts_ok and res.max_residual < 1e-10
+    pt = res.first_flutter(1.225)
+    assert pt.branch == ref.branch and abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.01
+
+
 def test_acceptance_roger_four_lags(delta_data, delta_fits):
     """Cropped delta, paper grid, oscillating solver: roger with 4 lags <= 0.5 % per entry at
     held-out k in [0.01, 2] (measured 0.018 %)."""
