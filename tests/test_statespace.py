@@ -383,7 +383,7 @@ def test_fits_give_the_k_method_flutter_of_the_oscillating_solver_within_0_3_per
     """Acceptance: each fit's flutter speed and frequency (state space for roger and minimum_state,
     the nonlinear solver for phi_frequency) within 0.3 % of the k-method on the oscillating solver.
     Measured (benchmarks/rfa_flutter.py): cropped delta +0.007/-0.032/+0.027 % in speed, Goland
-    +0.024/-0.108/+0.029 % (rho = 1.02), frequencies within 0.07 %."""
+    +0.021/-0.105/+0.029 % (rho = 1.02), frequencies within 0.07 %."""
     name, case, fits, _ = oscillating_fits
     flight = case.sections["flight"]
     opts = case.sections.get("flutter") or FlutterOptions()
