@@ -79,7 +79,8 @@ def two_d():
     poles = sorted((rt.aero_poles()[0]).real)
     print(f"\nR. T. Jones, U = 150 m/s: lag roots {lag[0]:.6f}, {lag[1]:.6f} rad/s (poles {poles[0]:.4f}, "
           f"{poles[1]:.4f} rad/s); structural roots "
-          + ", ".join(f"{s.real:.4f} + {s.imag:.4f}i" for s, k in zip(r.s, r.kinds) if k == "structural" and s.imag > 0))
+          + ", ".join(f"{s.real:.4f} + {s.imag:.4f}i" for s, k in zip(r.s, r.kinds)
+                      if k == "structural" and s.imag > 0))
     worst = 0.0
     for c, expect in ((Circle(-20.0, 120.0), 4), (Circle(-45.0, 4.0), -1), (Circle(-6.5, 1.0), 0)):
         cc = contour_check(rt, c)

@@ -89,7 +89,8 @@ def main(argv=None):
             print(f"  flutter: {c.branch} at U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
         ratio = t_nl / t_ss
         verdict = "meets" if ratio >= 20 else "MISSES"
-        print(f"  nonlinear / state space = {ratio:.1f} (best of {args.repeat} each, this run): {verdict} the 20x target")
+        print(f"  nonlinear / state space = {ratio:.1f} (best of {args.repeat} each, this run): "
+              f"{verdict} the 20x target")
 
 
 if __name__ == "__main__":

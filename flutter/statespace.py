@@ -23,9 +23,10 @@ delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a delta' (delta, delta' t
 
 The state matrix is A(U) = S0 + U S1 + U^2 S2 at fixed rho with Mb independent of U, so a sweep
 over speeds is one stacked eigendecomposition; roots are followed from speed to speed by the
-rules of the nonlinear method (flutter.tracking): predicted eigenvalue (dlambda/dU = l^H A'(U) r)
-distance plus (1 - MAC) of the coordinate part of the eigenvectors, optimal assignment
-(``linear_sum_assignment``), the interval halved when the assignment is ambiguous. Each root is
+rules of the nonlinear method (flutter.tracking): predicted eigenvalue distance (the tangent
+dlambda/dU = l^H A'(U) r at the first speed, secants after it) plus (1 - MAC) of the coordinate
+part of the eigenvectors, optimal assignment (``linear_sum_assignment``), the interval halved
+when the assignment is ambiguous (docs/statespace.md section 2). Each root is
 labelled "structural" or "lag" by its lag participation sum_{k in lag} conj(l_k) r_k at the first
 speed (left and right eigenvectors with l^H r = 1): above 1/2 it is a lag root.
 """
@@ -39,13 +40,14 @@ from scipy.optimize import linear_sum_assignment
 from .nep import beyn, winding_number
 from .options import FlutterOptions
 from .realization import is_rational, lag_realization
-from .result import Branch, FlutterResult, unstable_at_start
-from .roots import check_densities, check_speeds, divergence_crossings, find_humps, mac_matrix, name_roots
+from .result import Branch, Crossing, FlutterResult, unstable_at_start
+from .roots import check_densities, check_speeds, divergence_crossings, find_humps, name_roots
 from .tracking import refine_crossing
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
            "aeroelastic_state_space", "state_space_roots", "state_matrix_stack", "state_space_sweep",
-           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS", "LAG_PREFIX"]
+           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS",
+           "LAG_PREFIX"]
 
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
 LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
@@ -569,7 +571,7 @@ def _names(lam, Vq, first, share, M, names):
     return [(j, out[j]) for j in struct + lag]
 
 
-def _triplet(sy, problem, U, target):
+def _triplet(sy, U, target):
     """(U, lambda, v, w, dlambda/dU) of the eigenvalue nearest ``target`` at U (for refine_crossing)."""
     n = sy["n"]
     l, V, W = _full(sy, U)
@@ -583,15 +585,13 @@ def _triplet(sy, problem, U, target):
 
 def _crossings(sy, problem, s, name, speeds, rho, flags):
     """Flutter points of one branch (s at the speeds, NaN where absent) between grid speeds."""
-    from .result import Crossing
-
     a_, b_ = s[:-1], s[1:]
     ok = np.isfinite(a_) & np.isfinite(b_)
     a0, b0 = np.where(ok, a_, 0), np.where(ok, b_, 0)
     out = []
     for i in np.flatnonzero(ok & (a0.imag > 0) & (b0.imag > 0) & ((a0.real < 0) != (b0.real < 0))):
-        pa = _triplet(sy, problem, speeds[i], s[i])
-        pb = _triplet(sy, problem, speeds[i + 1], s[i + 1])
+        pa = _triplet(sy, speeds[i], s[i])
+        pb = _triplet(sy, speeds[i + 1], s[i + 1])
         U, lf, v, res, done = refine_crossing(problem, pa, pb)
         if not done:
             flags.append(f"{name}: flutter point near U = {U:.6g} m/s did not converge")

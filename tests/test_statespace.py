@@ -428,7 +428,8 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
     crosses = [ln for ln in a1.lines if ln.get_marker() == "x"]
     assert len(crosses) == 1 and np.all(np.asarray(crosses[0].get_ydata()) == 0)  # real lag roots
     assert any(isinstance(c, PolyCollection) for c in a1.collections)  # the cut
-    assert a2.get_title() == "structural roots near the imaginary axis" and not [ln for ln in a2.lines if ln.get_marker() == "x"]
+    assert a2.get_title() == "structural roots near the imaginary axis"
+    assert not [ln for ln in a2.lines if ln.get_marker() == "x"]
     with pytest.raises(ValueError, match="`reference` must be one of the models"):
         compare_models(problem, models, speeds, [1.225], reference="exact")
 
