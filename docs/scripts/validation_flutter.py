@@ -13,7 +13,7 @@
 
 All of it with Stark's phi model of the indicial solver (`[aero] transfer = "phi"` is set on the
 3-D cases): the convergence of that model is what these tables document. The default A(p) of a
-flutter run and its own numbers are in docs/validation.md section 8 (benchmarks/rfa.py).
+flutter run and its own numbers are in docs/validation.md section 9 (benchmarks/rfa.py).
 
 Run: python docs/scripts/validation_flutter.py [--quick]
 """
