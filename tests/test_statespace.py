@@ -20,7 +20,7 @@ from flutter.realization import lag_realization
 from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, rational_parts, root_kind,
                                 signal_names, state_matrix_stack, state_space_matrices, state_space_roots,
                                 state_space_sweep)
-from flutter.tracking import METHODS, count_roots, default_region, found_in_region, poles_inside
+from flutter.tracking import METHODS, contour_roots, count_roots, default_region, found_in_region, poles_inside
 from flutter.problem import FlutterProblem
 
 from rational_models import RT_JONES, WP_JONES, jones_section, with_complex_pole
@@ -234,6 +234,12 @@ def test_tracking_count_check_adds_the_poles_inside_the_region(section):
     r = state_space_roots(P)
     upper = r.s[(r.s.imag > 0) | ((r.s.imag == 0) & (r.s.real > 0))]
     assert resolved and count == found_in_region(reg, upper, upper.imag == 0)
+    # Beyn + Newton in the same region (no moment cap from the raw winding number): the same roots
+    roots, (count2, resolved2, _), reg2 = contour_roots(P, region, FlutterOptions())
+    assert resolved2 and count2 == count == found_in_region(reg2, roots["s"], roots["real"])
+    inside = upper[reg2.contains(upper)]
+    for s in inside:
+        assert np.min(np.abs(roots["s"] - s)) <= 1e-10 * abs(s)
 
 
 # ----------------------------------------------------------------------------- sweep
