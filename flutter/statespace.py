@@ -395,17 +395,20 @@ def _null_vectors_direct(sy, U, lam, mask):
     b = np.broadcast_to(sy["probe"], T.shape[:-1])[..., None]
     # shifted by 1e-14 ||T||: a T singular in floating point (a real root) stays solvable, and the
     # solution is the null vector to about 1e-14 over the gap to the next singular value
-    shift = NULL_SHIFT * np.linalg.norm(T, axis=(-2, -1))[..., None, None] * np.eye(n)
+    tnorm = np.linalg.norm(T.reshape(T.shape[0], -1), axis=1)
+    Ts = T.copy()
+    diag = np.arange(n)
+    Ts[:, diag, diag] += (NULL_SHIFT * tnorm)[:, None]
     with np.errstate(all="ignore"):
         try:
-            v = np.linalg.solve(T + shift, b)[..., 0]
+            v = np.linalg.solve(Ts, b)[..., 0]
         except np.linalg.LinAlgError:
             v = np.full(T.shape[:-1], np.nan, complex)
     bad = ~np.all(np.isfinite(v), axis=-1)
     if np.any(bad):  # T exactly singular in floating point: its right singular vector
         v[bad] = np.linalg.svd(T[bad])[2][..., -1, :].conj()
     v = v / np.linalg.norm(v, axis=-1, keepdims=True)
-    r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / np.linalg.norm(T, axis=(-2, -1))
+    r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / tnorm
     v_all[rows, cols], r_all[rows, cols] = v, r
     return np.moveaxis(v_all, -1, -2), r_all  # (N, n, k), (N, k)
 
@@ -526,11 +529,16 @@ def _clear_steps(lam, speeds, MAC, mac_min):
     ns = lam.shape[1]
     perm = np.all(np.sort(col, axis=1) == np.arange(ns), axis=1)
     own = np.take_along_axis(Dst, col[:, :, None], axis=2)[:, :, 0]
-    new = np.take_along_axis(b, col, axis=1)
-    cluster = np.abs(b[:, None, :] - new[:, :, None]) <= CLUSTER_TOL * np.abs(new)[:, :, None]
-    other = np.min(np.where(cluster, np.inf, Dst), axis=2)
     mac = np.take_along_axis(MAC, col[:, :, None], axis=2)[:, :, 0]
-    good = (own <= 0.5 * other) & ((mac >= mac_min) | (cluster.sum(axis=2) > 1))
+    two = np.partition(Dst, 1, axis=2)[:, :, :2]  # the nearest two distances of each row
+    other = np.where(own <= two[:, :, 0], two[:, :, 1], two[:, :, 0])
+    good = (own <= 0.5 * other) & (mac >= mac_min)
+    # rows that fail: the test again with the numerically coincident partners (CLUSTER_TOL) left out
+    for i, j in zip(*np.nonzero(perm[:, None] & ~good)):
+        new = b[i, col[i, j]]
+        cluster = np.abs(b[i] - new) <= CLUSTER_TOL * abs(new)
+        good[i, j] = own[i, j] <= 0.5 * np.min(np.where(cluster, np.inf, Dst[i, j])) and (
+            mac[i, j] >= mac_min or cluster.sum() > 1)
     return perm & np.all(good, axis=1), col
 
 
