@@ -28,8 +28,8 @@ Methods (``FITS``; ``fit(method, source, ...)`` dispatches and rejects unknown n
   over a k grid, the lags given or optimized by variable projection (nonlinear least squares
   over log beta with the linear solve inside).
 * ``minimum_state``: Karpel's form (1) with R = diag(-beta_i), n_lag states in all, by
-  alternating least squares (D with E fixed, then E with D fixed), the lags given or optimized
-  in an outer variable-projection loop.
+  alternating least squares (D with E fixed, then E with D fixed), the lags given, or those of
+  the optimal Roger fit with as many lags, optionally optimized further in an outer loop.
 * ``phi_frequency``: the constants of Eq. 34 (A0 = K1(inf), A1 = K2(inf) + D1, A2 = D2,
   B0 = C1(0), B1 = C2(0)) by linear least squares on A(ik) at a few k, T given or found by a 1-D
   search; it returns an ``aero.transfer.AeroModel`` (Stark's phi, no lag poles).
@@ -194,12 +194,15 @@ class RationalModel:
         set_("names", names)
         set_("lags", _frozen(np.atleast_1d(self.lags).astype(float)))
         set_("lag_matrices", _frozen(np.asarray(self.lag_matrices, float).reshape(-1, n, n)))
+        if self.lag_matrices.shape[0] != self.lags.size:
+            raise RFAError(f"`lag_matrices` must hold one (n, n) matrix per lag ({self.lags.size}), "
+                           f"got {self.lag_matrices.shape[0]}")
         for name in ("k", "fit_error"):
             if getattr(self, name) is not None:
                 set_(name, _frozen(getattr(self, name)))
         if self.A_data is not None:
             set_("A_data", _frozen(self.A_data, complex))
-        set_("options", MappingProxyType(dict(self.options)))
+        set_("options", dict(self.options))
         lam, V = (np.diag(self.R).astype(complex), np.eye(m)) if _is_diagonal(self.R) else np.linalg.eig(self.R)
         if np.any(lam.real >= 0):
             raise RFAError(f"the lag poles (eigenvalues of `R`) must have Re < 0, got {lam}")
@@ -234,8 +237,6 @@ class RationalModel:
         if lam.size:
             g = flat[:, :, 0] / (flat[:, :, 0] - lam)                     # (N, m)
             out = out + np.einsum("im,Nm,mj->Nij", Dv, g, Ev)
-        if np.isrealobj(self.R) and not np.iscomplexobj(out):
-            out = out.astype(complex)
         return out.reshape(p.shape + (self.n, self.n))
 
     def dA(self, p, side=None) -> np.ndarray:
@@ -833,7 +834,7 @@ def _jones_reference(source, k):
 
 def jones(source, *, n_lags: int = 2, coefficients=None, data=None, T=None, k=None, t_max=None,
           n_t: int = 501, k_min: float = 0.01, k_max: float = 2.0, n_k: int = 40) -> RationalModel:
-    """Jones-type approximation: phi(t) ~ sum_l a_l exp(-t/t_l), sum a_l = 1 (docs/rfa.md Eqs. 2-4).
+    """Jones-type approximation: phi(t) ~ sum_l a_l exp(-t/t_l), sum a_l = 1 (docs/rfa.md Eqs. 4-5).
 
     Parameters
     ----------
@@ -986,7 +987,7 @@ def _optimize_lags(residual, b0, k_max):
 def roger(source, *, n_lags: int = 4, lags=None, optimize: bool | None = None, k_min: float = 0.01,
           k_max: float = 2.0, n_k: int = 24, k_fit=None, match_static: bool = True,
           apparent_mass=False) -> RationalModel:
-    """Roger's (Vepa's matrix) form A0 + A1 p + A2 p^2 + sum_j A_{j+2} p/(p + beta_j) (docs/rfa.md Eq. 5).
+    """Roger's (Vepa's matrix) form A0 + A1 p + A2 p^2 + sum_j A_{j+2} p/(p + beta_j) (docs/rfa.md Eqs. 2, 6).
 
     Parameters
     ----------
@@ -1126,7 +1127,7 @@ def _ms_initial_E(prob, betas):
 def minimum_state(source, *, n_lags: int = 4, lags=None, optimize: bool = False, k_min: float = 0.01,
                   k_max: float = 2.0, n_k: int = 24, k_fit=None, match_static: bool = True,
                   apparent_mass=False, max_iter: int = 200, tol: float = 1e-10) -> RationalModel:
-    """Karpel's minimum-state form A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (docs/rfa.md Eq. 6).
+    """Karpel's minimum-state form A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (docs/rfa.md Eq. 1, section 4).
 
     R = diag(-beta_i), i = 1..n_lags: ``n_lags`` lag states in all. Alternating least squares
     (D with E fixed, E with D fixed; each entry weighted by 1/max_k |A_mn|) from the E of a Roger
@@ -1226,6 +1227,14 @@ class PhiFrequencyModel(AeroModel):
     options: dict = field(default_factory=dict)
     method: str = "phi_frequency"
 
+    def subset(self, names) -> "PhiFrequencyModel":
+        """The model restricted to the modes ``names``, its fit record sliced alike."""
+        sub = super().subset(names)
+        idx = np.array([self.index(s) for s in sub.names])
+        ix = np.ix_(idx, idx)
+        return replace(sub, A_data=_frozen(self.A_data[:, idx[:, None], idx[None, :]], complex),
+                       fit_error=_frozen(self.fit_error[ix]))
+
     def to_dict(self) -> dict:
         out = super().to_dict()
         out.update(model="phi_frequency", source=self.source, k=self.k_fit.tolist(),
@@ -1311,7 +1320,7 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: flo
                 apparent_mass=apparent_mass is not False and apparent_mass is not None, n_k=int(prob.k.size))
     model = PhiFrequencyModel(K1_inf=A0, K2_inf=A1, D1=zero, D2=A2, C1_0=B0, C2_0=B1, T=T, k=k, names=src.names,
                               k_fit=_frozen(prob.k), A_data=_frozen(prob.A, complex), source=_source_label(source),
-                              options=MappingProxyType(info))
+                              options=info)
     return replace(model, fit_error=_frozen(entry_errors(model.A(1j * prob.k), prob.A)))
 
 

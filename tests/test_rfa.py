@@ -212,6 +212,10 @@ def test_subset_matches_rows_and_columns(fits):
     idx = [model.index(s) for s in keep]
     np.testing.assert_allclose(sub.A(P_TEST), model.A(P_TEST)[:, idx][:, :, idx], rtol=1e-12, atol=1e-14)
     assert sub.names == keep and sum(sub.pole_ranks) == sub.n_lag <= 3 * model.lags.size
+    phi = fits["phi_frequency 3-D"]
+    psub = phi.subset(keep)
+    np.testing.assert_allclose(psub.A(P_TEST), phi.A(P_TEST)[:, idx][:, :, idx], rtol=1e-12, atol=1e-14)
+    np.testing.assert_array_equal(psub.fit_error, phi.fit_error[np.ix_(idx, idx)])
 
 
 def test_variable_projection_recovers_known_exponentials():
@@ -410,6 +414,10 @@ def test_model_and_data_bad_inputs(section):
     with pytest.raises(rfa.RFAError, match="Re < 0"):
         rfa.RationalModel(method="roger", names=("a", "b"), A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
                           D=np.ones((n, 1)), R=[[0.1]], E=np.ones((1, n)), lags=[-0.1], lag_matrices=np.ones((1, n, n)))
+    with pytest.raises(rfa.RFAError, match="`lag_matrices` must hold one"):
+        rfa.RationalModel(method="roger", names=("a", "b"), A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                          D=np.ones((n, 1)), R=[[-0.1]], E=np.ones((1, n)), lags=[0.1, 0.2],
+                          lag_matrices=np.ones((1, n, n)))
     with pytest.raises(rfa.RFAError, match="`k` must be finite, >= 0 and increasing"):
         rfa.FrequencyData([1.0, 0.5], np.ones((2, 1, 1)))
     with pytest.raises(rfa.RFAError, match="match_static` needs A\\(0\\)"):
