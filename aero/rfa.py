@@ -58,7 +58,7 @@ __all__ = [
     "RFAError", "RationalModel", "FrequencyData", "OscillatingSource", "PhiFrequencyModel",
     "FITS", "fit", "jones", "roger", "minimum_state", "phi_frequency",
     "JONES_COEFFICIENTS", "fit_exponentials", "entry_errors", "k_grid", "held_out_k",
-    "wagner_fit_coefficients", "RANK_TOL",
+    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL",
 ]
 
 #: Relative singular-value threshold of the residue ranks (minimal realization).

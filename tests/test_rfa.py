@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aero import rfa
 from aero.transfer import AeroModel, check_transfer_model, typical_section_model
@@ -116,6 +118,34 @@ def test_minimal_form_reproduces_the_unreduced_sum(fits):
         if isinstance(model, rfa.RationalModel):
             A, B = model.A(p), model.unreduced_A(p)
             assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max(), name
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), ranks=st.lists(st.integers(0, 5), min_size=1, max_size=4))
+def test_minimal_realization_of_random_lag_sums(seed, n, ranks):
+    """Any sum of lag terms with residues of given ranks: one state per rank, the same A(p)."""
+    rng = np.random.default_rng(seed)
+    ranks = [min(r, n) for r in ranks]
+    lags = np.cumsum(rng.uniform(0.05, 1.0, len(ranks)))               # distinct, > 0
+    mats = np.array([rng.standard_normal((n, r)) @ rng.standard_normal((r, n)) for r in ranks])
+    D, R, E, b, M = rfa.minimal_realization(lags, mats)
+    model = rfa.RationalModel(method="roger", names=None, A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                              D=D, R=R, E=E, lags=b, lag_matrices=M)
+    assert model.n_lag == sum(ranks)
+    assert model.pole_ranks == tuple(r for r in ranks if r > 0)
+    p = P_TEST
+    A, B = model.A(p), model.unreduced_A(p)
+    assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max()
+
+
+def test_fit_takes_one_option_set_for_every_method(section):
+    """The option set a case section would pass (statespace/rfa command) drives every method."""
+    options = dict(n_lags=2, lags=None, k_min=0.01, k_max=2.0, n_k=12, coefficients=None, match_static=True,
+                   apparent_mass=False, T=None, k=1)
+    for method in rfa.FITS:
+        model = rfa.fit(method, section, **options)
+        assert model.fit_error.max() < 0.03, method
+        assert np.abs(model.A(0.0) - section.K1_inf).max() < 1e-12
 
 
 def test_two_dimensional_lag_terms_have_rank_one(section):

@@ -80,7 +80,8 @@ def _aero_model_record(case, aero) -> dict:
     fit_error = getattr(aero, "fit_error", None)
     if fit_error is not None:
         record["fit_error_max"] = float(fit_error.max())
-        record["fit_k"] = [float(k) for k in (getattr(aero, "k_fit", None) if hasattr(aero, "k_fit") else aero.k)]
+        k_fit = aero.k_fit if hasattr(aero, "k_fit") else aero.k      # PhiFrequencyModel.k is phi's exponent
+        record["fit_k"] = [float(k) for k in k_fit]
     return record
 
 
