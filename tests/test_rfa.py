@@ -378,6 +378,32 @@ def test_default_transfer_is_grid_converged_on_goland():
         assert abs(fine[rho].frequency_hz / coarse[rho].frequency_hz - 1) < 0.003
 
 
+def test_fits_give_the_k_method_flutter_point_on_goland():
+    """Acceptance: roger (4 lags), minimum_state (4 states) and phi_frequency (6 k), each through the
+    nonlinear solver, give the flutter speed and frequency of the k-method on the oscillating
+    solver's A(ik) within 0.3 % (Goland, rho = 1.02; measured +0.02, +0.02, -0.11 % in speed;
+    docs/validation.md section 8 has both densities and the cropped delta). The k-method runs on
+    k in [0.25, 0.6] around the flutter point (k = 0.367): the same point as on its full grid."""
+    import dataclasses
+
+    from flutter.app import pipeline
+    from flutter.classical import k_method
+    from flutter.options import FlutterOptions
+
+    case = _goland()
+    src = pipeline.oscillating_source(case)
+    options = dataclasses.replace(case.sections.get("flutter") or FlutterOptions(), k_min=0.25, k_max=0.6, n_k=30)
+    ref = k_method(pipeline.flutter_problem(case, aero=src), case.sections["flight"].speeds_m_s, (1.02,),
+                   options).first_flutter(1.02)
+    assert ref.speed_m_s == pytest.approx(171.147, abs=0.01)       # regression: benchmarks/rfa.py --flutter
+    for method in ("roger", "minimum_state", "phi_frequency"):
+        model = rfa.fit(method, src, n_lags=4, k=3)
+        pt = pipeline.flutter(case, aero=model).first_flutter(1.02)
+        assert pt.branch == ref.branch
+        assert abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.003, method
+        assert abs(pt.frequency_hz / ref.frequency_hz - 1) < 0.003, method
+
+
 def test_transfer_phi_keeps_stark_phi_model():
     """`aero.transfer` = "phi" is the former default (regression pin of Goland at rho = 1.02 with
     Stark's phi model, tests/test_flutter_cases.py before the switch: 171.6013495163 m/s)."""
