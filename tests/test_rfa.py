@@ -378,27 +378,34 @@ def test_default_transfer_is_grid_converged_on_goland():
         assert abs(fine[rho].frequency_hz / coarse[rho].frequency_hz - 1) < 0.003
 
 
-def test_fits_give_the_k_method_flutter_point_on_goland():
+@pytest.mark.parametrize("name, rho, k_range, U_ref", [
+    ("goland", 1.02, (0.25, 0.6), 171.147),
+    ("cropped_delta", 1.225, (0.6, 1.2), 97.852),
+])
+def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
     """Acceptance: roger (4 lags), minimum_state (4 states) and phi_frequency (6 k), each through the
     nonlinear solver, give the flutter speed and frequency of the k-method on the oscillating
-    solver's A(ik) within 0.3 % (Goland, rho = 1.02; measured +0.02, +0.02, -0.11 % in speed;
-    docs/validation.md section 8 has both densities and the cropped delta). The k-method runs on
-    k in [0.25, 0.6] around the flutter point (k = 0.367): the same point as on its full grid."""
+    solver's A(ik) within 0.3 % (measured in speed: Goland +0.02, -0.11, +0.02 %; cropped delta
+    +0.01, -0.03, -0.04 %; docs/validation.md section 8). The k-method runs on a k range around
+    the flutter point and finds the point of its full grid (U_ref, benchmarks/rfa.py --flutter)."""
     import dataclasses
+    from pathlib import Path
 
     from flutter.app import pipeline
+    from flutter.casefile import load_case
     from flutter.classical import k_method
     from flutter.options import FlutterOptions
 
-    case = _goland()
+    case = load_case(Path(__file__).resolve().parents[1] / "cases" / f"{name}.toml")
     src = pipeline.oscillating_source(case)
-    options = dataclasses.replace(case.sections.get("flutter") or FlutterOptions(), k_min=0.25, k_max=0.6, n_k=30)
-    ref = k_method(pipeline.flutter_problem(case, aero=src), case.sections["flight"].speeds_m_s, (1.02,),
-                   options).first_flutter(1.02)
-    assert ref.speed_m_s == pytest.approx(171.147, abs=0.01)       # regression: benchmarks/rfa.py --flutter
+    options = dataclasses.replace(case.sections.get("flutter") or FlutterOptions(), k_min=k_range[0],
+                                  k_max=k_range[1], n_k=30)
+    ref = k_method(pipeline.flutter_problem(case, aero=src), case.sections["flight"].speeds_m_s, (rho,),
+                   options).first_flutter(rho)
+    assert ref.speed_m_s == pytest.approx(U_ref, abs=0.01)
     for method in ("roger", "minimum_state", "phi_frequency"):
         model = rfa.fit(method, src, n_lags=4, k=3)
-        pt = pipeline.flutter(case, aero=model).first_flutter(1.02)
+        pt = pipeline.flutter(case, aero=model).first_flutter(rho)
         assert pt.branch == ref.branch
         assert abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.003, method
         assert abs(pt.frequency_hz / ref.frequency_hz - 1) < 0.003, method
