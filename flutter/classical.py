@@ -31,8 +31,8 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from .options import FlutterOptions
 from .result import Branch, Crossing, FlutterResult, unstable_at_start
-from .roots import (check_densities, check_speeds, divergence_crossings, find_humps, mac_matrix, name_roots,
-                    natural_frequencies, sign_changes)
+from .roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
+                    name_roots, natural_frequencies, sign_changes)
 
 __all__ = ["k_method", "pk_method", "k_eigen", "pk_roots", "K_METHODS", "PK_METHODS"]
 
@@ -187,11 +187,12 @@ def k_method(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | Non
         if progress is not None:
             progress(dens.index(rho) + 1, len(dens))
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
-    return FlutterResult(method="k", speeds_m_s=speeds, densities_kg_m3=tuple(dens), branches=tuple(branches),
-                         flutter=tuple(flutter), divergence=tuple(divergence), humps=tuple(humps), count_checks=(),
-                         modes=problem.names, methods=dict(K_METHODS),
-                         options={**options.to_dict(), "k_grid": [float(ks[0]), float(ks[-1]), int(ks.size)]},
-                         flags=tuple(flags))
+    return describe(FlutterResult(method="k", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
+                                  branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
+                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(K_METHODS),
+                                  options={**options.to_dict(), "k_grid": [float(ks[0]), float(ks[-1]),
+                                                                           int(ks.size)]},
+                                  flags=tuple(flags)), problem)
 
 
 def _sorted_branch(br):
@@ -219,7 +220,7 @@ def _refine_k(problem, rho, k_a, k_b, mu_a, v_a, name, rising_with_k_decreasing)
                 / (np.linalg.norm(P.T(np.array([1j * w]))[0]) * np.linalg.norm(v)))
     return Crossing(kind="flutter", speed_m_s=float(U), frequency_hz=float(w / (2 * np.pi)), branch=name,
                     density_kg_m3=float(rho), s=complex(0.0, w), onset=bool(rising_with_k_decreasing),
-                    dynamic_pressure_pa=0.5 * rho * U**2, residual=res)
+                    dynamic_pressure_pa=0.5 * rho * U**2, residual=res, vector=v / np.linalg.norm(v))
 
 
 # ----------------------------------------------------------------------------- p-k method
@@ -329,10 +330,11 @@ def pk_method(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | No
                                           s[i + 1, j].real > s[i, j].real, options))
         divergence.extend(divergence_crossings(problem.at(rho=rho), rho, speeds))
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
-    return FlutterResult(method="pk", speeds_m_s=speeds, densities_kg_m3=tuple(dens), branches=tuple(branches),
-                         flutter=tuple(flutter), divergence=tuple(divergence), humps=tuple(humps), count_checks=(),
-                         modes=problem.names, methods=dict(PK_METHODS), options=options.to_dict(), flags=tuple(flags),
-                         unstable_at_start=unstable_at_start(branches, speeds))
+    return describe(FlutterResult(method="pk", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
+                                  branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
+                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(PK_METHODS),
+                                  options=options.to_dict(), flags=tuple(flags),
+                                  unstable_at_start=unstable_at_start(branches, speeds)), problem)
 
 
 def _collapsed(s, s_prev):
@@ -364,4 +366,4 @@ def _refine_pk(problem, rho, Ua, Ub, sa, va, name, onset, options):
     return Crossing(kind="flutter", speed_m_s=float(U0), frequency_hz=float(w / (2 * np.pi)), branch=name,
                     density_kg_m3=float(rho), s=complex(0.0, w), onset=bool(onset),
                     dynamic_pressure_pa=0.5 * rho * U0**2,
-                    residual=res)
+                    residual=res, vector=v[:, 0])

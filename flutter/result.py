@@ -4,9 +4,13 @@ Every method of ``flutter.tracking.METHODS`` returns a ``FlutterResult``:
 
 * ``branches``: one ``Branch`` per root followed against airspeed and density, named after
   the structural mode it starts from (largest modal participation), with s [rad/s] at each of
-  its speeds (NaN where the branch does not exist), frequency_hz = Im s/2pi and
-  damping_g = 2 Re s/Im s;
-* ``flutter`` and ``divergence``: ``Crossing`` points (speed, frequency, branch, density);
+  its speeds (NaN where the branch does not exist), frequency_hz = Im s/2pi,
+  damping_g = 2 Re s/Im s and reduced frequency k = |Im s| L/U; each also carries its
+  ``index`` (1, 2, ... by frequency at the lowest speed, per density), its kinetic-energy
+  ``participation`` and a ``label`` such as "mode 3 (14.9 Hz at 5 m/s): 62 % pitch, 30 % bending"
+  (``flutter.roots.describe``, docs/flutter.md §7);
+* ``flutter`` and ``divergence``: ``Crossing`` points (speed, frequency, reduced frequency,
+  branch, density, eigenvector, participation and, for flutter, the branches that coalesce);
 * ``humps``: branches whose damping rises towards zero and recedes;
 * ``count_checks``: per speed, the roots found in the search region and the winding number of
   det T on its contour (nonlinear method only);
@@ -19,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Branch", "Crossing", "Hump", "CountCheck", "FlutterResult"]
+__all__ = ["Branch", "Crossing", "Hump", "CountCheck", "FlutterResult", "merge"]
 
 RESIDUAL_LIMIT = 1e-10
 
@@ -52,6 +56,17 @@ class Branch:
     vectors : (n, m) complex or None
         Unit right eigenvectors.
     flags : tuple of str
+    index : int
+        1, 2, ... in the order of frequency at the lowest speed among the branches of its density
+        (0 until ``flutter.roots.describe`` has run).
+    label : str
+        "mode 3 (14.9 Hz at 5 m/s): 62 % pitch, 30 % bending" (docs/flutter.md §7).
+    participation : dict
+        Coordinate name -> fraction of the kinetic energy of the eigenvector at the lowest speed.
+    natural_participation : dict or None
+        "natural mode r (f Hz)" -> fraction, where the coordinates are not natural modes.
+    reference_length_m : float
+        b_ref [m] of the reduced frequency k = omega b_ref/U (NaN when unknown).
     """
 
     name: str
@@ -62,6 +77,11 @@ class Branch:
     mac: np.ndarray
     vectors: np.ndarray | None = None
     flags: tuple = ()
+    index: int = 0
+    label: str = ""
+    participation: dict = field(default_factory=dict)
+    natural_participation: dict | None = None
+    reference_length_m: float = float("nan")
 
     def __post_init__(self):
         for key, dt in (("speeds_m_s", float), ("s", complex), ("residuals", float), ("mac", float)):
@@ -85,19 +105,41 @@ class Branch:
             return np.where(self.s.imag != 0, 2.0 * self.s.real / np.abs(self.s.imag), np.nan)
 
     @property
+    def reduced_frequency(self) -> np.ndarray:
+        """k = |Im s| b_ref / U [-] at each sample (NaN where absent or b_ref unknown)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.present, np.abs(self.s.imag) * self.reference_length_m / self.speeds_m_s, np.nan)
+
+    @property
     def is_real(self) -> bool:
         s = self.s[self.present]
         return bool(s.size) and bool(np.all(s.imag == 0))
 
+    @property
+    def lowest(self) -> int | None:
+        """Sample index of the lowest speed where the branch exists (None if nowhere)."""
+        idx = np.flatnonzero(self.present & np.isfinite(self.speeds_m_s))
+        return None if idx.size == 0 else int(idx[np.argmin(self.speeds_m_s[idx])])
+
     def to_dict(self) -> dict:
-        return {"name": self.name, "density_kg_m3": self.density_kg_m3, "speed_m_s": self.speeds_m_s,
-                "s": [[float(z.real), float(z.imag)] if np.isfinite(z) else None for z in self.s],
+        j = self.lowest
+        vec = None if self.vectors is None else [
+            [[float(z.real), float(z.imag)] for z in self.vectors[:, i]] if self.present[i] else None
+            for i in range(self.s.size)]
+        return {"name": self.name, "index": self.index, "label": self.label, "density_kg_m3": self.density_kg_m3,
+                "lowest_speed_m_s": None if j is None else float(self.speeds_m_s[j]),
+                "frequency_at_lowest_speed_hz": None if j is None else float(self.frequency_hz[j]),
+                "participation": dict(self.participation),
+                "natural_participation": None if self.natural_participation is None else
+                dict(self.natural_participation),
+                "speed_m_s": self.speeds_m_s,
+                "s_rad_s": [[float(z.real), float(z.imag)] if np.isfinite(z) else None for z in self.s],
                 "frequency_hz": np.where(self.present, self.frequency_hz, np.nan),
-                "damping_g": self.damping_g, "residual": self.residuals, "mac": self.mac,
-                "flags": list(self.flags)}
+                "damping_g": self.damping_g, "reduced_frequency": self.reduced_frequency,
+                "residual": self.residuals, "mac": self.mac, "eigenvectors": vec, "flags": list(self.flags)}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Crossing:
     """A flutter or divergence point.
 
@@ -110,6 +152,13 @@ class Crossing:
     residual : relative residual at the point.
     check : for divergence, ((U, x), ...): the smallest positive real root x [rad/s] of det T
         at speeds just past U_D, which must tend to 0 as U -> U_D (a real root through s = 0).
+    vector : (n,) complex or None, the eigenvector at the point.
+    reduced_frequency : k = omega b_ref/U at the point (``flutter.roots.describe``).
+    branch_label, branch_index : the label and index of the branch (``Branch``).
+    participation, natural_participation : kinetic-energy fractions of ``vector`` (docs/flutter.md §7).
+    coalescing : for flutter, the names of the branches that coalesce: this branch and the other
+        branch of its density whose frequency at the flutter speed is nearest (docs/flutter.md §7).
+    partner_frequency_hz : that other branch's frequency at the flutter speed [Hz].
     """
 
     kind: str
@@ -122,11 +171,28 @@ class Crossing:
     dynamic_pressure_pa: float
     residual: float = float("nan")
     check: tuple = ()
+    vector: object = None
+    reduced_frequency: float = float("nan")
+    branch_label: str = ""
+    branch_index: int = 0
+    participation: dict = field(default_factory=dict)
+    natural_participation: dict | None = None
+    coalescing: tuple = ()
+    partner_frequency_hz: float = float("nan")
 
     def to_dict(self) -> dict:
-        d = {"speed_m_s": self.speed_m_s, "frequency_hz": self.frequency_hz, "branch": self.branch,
+        d = {"speed_m_s": self.speed_m_s, "frequency_hz": self.frequency_hz,
+             "reduced_frequency": self.reduced_frequency, "branch": self.branch,
+             "branch_index": self.branch_index, "branch_label": self.branch_label,
              "density_kg_m3": self.density_kg_m3, "onset": self.onset,
-             "dynamic_pressure_pa": self.dynamic_pressure_pa, "s": self.s, "residual": self.residual}
+             "dynamic_pressure_pa": self.dynamic_pressure_pa, "s_rad_s": self.s, "residual": self.residual,
+             "participation": dict(self.participation),
+             "natural_participation": None if self.natural_participation is None else
+             dict(self.natural_participation),
+             "eigenvector": None if self.vector is None else np.asarray(self.vector, complex)}
+        if self.kind == "flutter":
+            d["coalescing"] = list(self.coalescing)
+            d["partner_frequency_hz"] = self.partner_frequency_hz
         if self.kind == "divergence":
             d["real_root_check"] = [{"speed_m_s": U, "real_root_rad_s": x} for U, x in self.check]
         return d
@@ -195,6 +261,12 @@ class FlutterResult:
         Branches already unstable (Re s > 0, Im s != 0) at the first speed, so that no crossing
         can be seen: {branch, density_kg_m3, speed_m_s, damping_g}. Flutter below the range,
         or a mode the aerodynamics damp negatively from the start.
+    reference_length_m : float
+        b_ref [m] of the reduced frequency k = omega b_ref/U (the problem's L).
+    reference_length_name : str
+        What b_ref is ("root semichord L" for a 3-D wing, "semichord b" for a 2-D section).
+    g_required : float or None
+        Required structural damping: ``required_damping_crossings()`` and the V-g line.
     """
 
     method: str
@@ -211,6 +283,9 @@ class FlutterResult:
     flags: tuple = ()
     region: object = None
     unstable_at_start: tuple = ()
+    reference_length_m: float = float("nan")
+    reference_length_name: str = "reference length L"
+    g_required: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "speeds_m_s", _frozen_array(self.speeds_m_s, float))
@@ -247,6 +322,28 @@ class FlutterResult:
         pts = [c for c in self.flutter if c.onset and (density_kg_m3 is None or c.density_kg_m3 == density_kg_m3)]
         return min(pts, key=lambda c: c.speed_m_s) if pts else None
 
+    def required_damping_crossings(self, g_required: float | None = None) -> list:
+        """Where each branch's damping g crosses ``g_required`` (default ``self.g_required``).
+
+        Linear interpolation between consecutive samples (in the order of speed) whose g - g_req
+        change sign. Returns a list of dicts {branch, branch_index, density_kg_m3, speed_m_s,
+        frequency_hz, rising} (rising: g increases through the line with speed).
+        """
+        g_req = self.g_required if g_required is None else g_required
+        if g_req is None:
+            return []
+        out = []
+        for b in self.branches:
+            order = np.argsort(np.where(np.isfinite(b.speeds_m_s), b.speeds_m_s, np.inf), kind="stable")
+            U, g, f = b.speeds_m_s[order], b.damping_g[order] - g_req, b.frequency_hz[order]
+            for j in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.sign(g[:-1]) != np.sign(g[1:]))
+                                    & (g[1:] != 0)):
+                t = g[j] / (g[j] - g[j + 1])
+                out.append({"branch": b.name, "branch_index": b.index, "density_kg_m3": b.density_kg_m3,
+                            "speed_m_s": float(U[j] + t * (U[j + 1] - U[j])),
+                            "frequency_hz": float(f[j] + t * (f[j + 1] - f[j])), "rising": bool(g[j + 1] > g[j])})
+        return sorted(out, key=lambda d: (d["density_kg_m3"], d["speed_m_s"]))
+
     # ------------------------------------------------------------------ output
     def to_dict(self) -> dict:
         """JSON-ready dictionary (complex numbers as [re, im], NaN as None via flutter.app.output)."""
@@ -267,17 +364,24 @@ class FlutterResult:
             "flags": list(self.flags),
             "search_region": None if self.region is None else self.region.to_dict(),
             "flutter_options": self.options,
+            "reference_length_m": self.reference_length_m,
+            "reference_length": self.reference_length_name,
+            "g_required": self.g_required,
+            "required_damping_crossings": self.required_damping_crossings(),
         }
 
     def csv_text(self) -> str:
-        """One row per branch and speed: density, speed, branch, Re s, Im s, f, g, residual, MAC."""
+        """One row per branch and speed: density, speed, branch, its index, Re s, Im s [rad/s], f [Hz], g,
+        reduced frequency k, residual, MAC."""
         out = io.StringIO()
-        out.write("density_kg_m3,speed_m_s,branch,re_s,im_s,frequency_hz,damping_g,residual,mac\n")
+        out.write("density_kg_m3,speed_m_s,branch,branch_index,re_s_rad_s,im_s_rad_s,frequency_hz,damping_g,"
+                  "reduced_frequency,residual,mac\n")
         for b in self.branches:
-            f, g = b.frequency_hz, b.damping_g
+            f, g, k = b.frequency_hz, b.damping_g, b.reduced_frequency
             for j in np.flatnonzero(b.present):
-                out.write(f"{b.density_kg_m3:.10g},{b.speeds_m_s[j]:.10g},{b.name},{b.s[j].real:.12g},"
-                          f"{b.s[j].imag:.12g},{f[j]:.12g},{_fmt(g[j])},{_fmt(b.residuals[j])},{_fmt(b.mac[j])}\n")
+                out.write(f"{b.density_kg_m3:.10g},{b.speeds_m_s[j]:.10g},{b.name},{b.index},{b.s[j].real:.12g},"
+                          f"{b.s[j].imag:.12g},{f[j]:.12g},{_fmt(g[j])},{_fmt(k[j])},{_fmt(b.residuals[j])},"
+                          f"{_fmt(b.mac[j])}\n")
         return out.getvalue()
 
     def to_csv(self, path):
@@ -296,6 +400,22 @@ class FlutterResult:
         if kind not in PLOTS:
             raise ValueError(f"`kind` must be one of {sorted(PLOTS)}, got {kind!r}")
         return PLOTS[kind](self, ax=ax, **kwargs)
+
+
+def merge(results) -> FlutterResult:
+    """One FlutterResult from results of the same problem and method at different densities (for
+    speeds given as equivalent airspeed, each density has its own true-airspeed grid): branches,
+    points and checks concatenated; ``speeds_m_s`` the union of the grids."""
+    results = list(results)
+    first = results[0]
+    cat = lambda key: tuple(x for r in results for x in getattr(r, key))  # noqa: E731
+    speeds = np.unique(np.concatenate([r.speeds_m_s for r in results]))
+    return FlutterResult(method=first.method, speeds_m_s=speeds, densities_kg_m3=cat("densities_kg_m3"),
+                         branches=cat("branches"), flutter=cat("flutter"), divergence=cat("divergence"),
+                         humps=cat("humps"), count_checks=cat("count_checks"), modes=first.modes,
+                         methods=first.methods, options=first.options, flags=cat("flags"), region=first.region,
+                         unstable_at_start=cat("unstable_at_start"), reference_length_m=first.reference_length_m,
+                         reference_length_name=first.reference_length_name, g_required=first.g_required)
 
 
 def _fmt(x) -> str:

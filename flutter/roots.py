@@ -1,5 +1,7 @@
-"""Helpers shared by the flutter methods: MAC, branch names, divergence, humps, crossings."""
+"""Helpers shared by the flutter methods: MAC, branch names and labels, divergence, humps, crossings."""
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import scipy.linalg
@@ -7,7 +9,8 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from .result import Crossing, Hump
 
-__all__ = ["mac_matrix", "participation", "name_roots", "natural_frequencies", "divergence_points",
+__all__ = ["mac_matrix", "participation", "energy_fractions", "natural_fractions", "coordinates_are_natural",
+           "branch_label", "describe", "name_roots", "natural_frequencies", "divergence_points",
            "real_root_near_zero", "find_humps", "sign_changes", "check_speeds", "check_densities",
            "divergence_crossings"]
 
@@ -24,6 +27,139 @@ def participation(V, M):
     """Kinetic-energy share of each coordinate, |v_j|^2 M_jj / sum; V (n, m) -> (n, m)."""
     e = np.abs(V) ** 2 * np.abs(np.diag(M))[:, None]
     return e / np.maximum(e.sum(axis=0, keepdims=True), 1e-300)
+
+
+def energy_fractions(v, M):
+    """Fractions of the kinetic energy of the eigenvector v in each generalized coordinate.
+
+    e_j = Re(conj(v_j) (M v)_j) / (v^H M v): the split of v^H M v into the rows of M v
+    (docs/flutter.md §7). They sum to 1; with a mass matrix that couples coordinates an entry
+    can be negative (cross kinetic energy). For a diagonal M it is |v_j|^2 M_jj / sum.
+    v (n,) complex, M (n, n) -> (n,) float.
+    """
+    v = np.asarray(v, dtype=complex)
+    e = np.real(np.conj(v) * (M @ v))
+    total = e.sum()
+    return e / total if total > 0 else np.full(e.shape, np.nan)
+
+
+def natural_fractions(v, M, Phi):
+    """Fractions of the kinetic energy of v in each mass-normalized natural mode (Phi^T M Phi = I).
+
+    v = Phi eta with eta = Phi^T M v, and v^H M v = |eta|^2, so the fractions |eta_r|^2/|eta|^2
+    are >= 0 and sum to 1 (docs/flutter.md §7). v (n,), M (n, n), Phi (n, n) -> (n,).
+    """
+    eta = Phi.T @ (M @ np.asarray(v, dtype=complex))
+    e = np.abs(eta) ** 2
+    return e / e.sum() if e.sum() > 0 else np.full(e.shape, np.nan)
+
+
+def coordinates_are_natural(M, K, rtol: float = 1e-9) -> bool:
+    """True when M and K are both diagonal (to ``rtol`` of their largest entry): the generalized
+    coordinates are then the natural modes themselves."""
+    def diagonal(A):
+        off = A - np.diag(np.diag(A))
+        return np.max(np.abs(off)) <= rtol * max(np.max(np.abs(A)), 1e-300)
+
+    return diagonal(np.asarray(M)) and diagonal(np.asarray(K))
+
+
+def _shares(fractions: dict, limit: int = 3, smallest: float = 0.05) -> str:
+    items = sorted(fractions.items(), key=lambda kv: -kv[1])
+    shown = [f"{100 * f:.0f} % {name}" for name, f in items[:limit] if f >= smallest] or \
+            [f"{100 * f:.0f} % {name}" for name, f in items[:1]]
+    return ", ".join(shown)
+
+
+def branch_label(index: int, frequency_hz: float, speed_m_s: float, fractions: dict, natural: dict | None = None,
+                 real: bool = False) -> str:
+    """ "mode 3 (14.9 Hz at 5 m/s): 62 % pitch, 30 % bending" (coordinate shares >= 5 %, at most three),
+    followed by "; 94 % natural mode 2 (10.8 Hz)" where the coordinates are not natural modes."""
+    what = "real root" if real else f"{frequency_hz:.3g} Hz"
+    text = f"mode {index} ({what} at {speed_m_s:.4g} m/s)"
+    if fractions:
+        text += ": " + _shares(fractions)
+    if natural:
+        text += "; " + _shares(natural, limit=2)
+    return text
+
+
+def _natural_basis(problem):
+    """(Phi (n, n), names "natural mode r (f Hz)") of the problem's structure, or (None, None)."""
+    w2, Phi = scipy.linalg.eigh(0.5 * (problem.K + problem.K.T), 0.5 * (problem.M + problem.M.T))
+    f = np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
+    return Phi, [f"natural mode {r + 1} ({fr:.3g} Hz)" for r, fr in enumerate(f)]
+
+
+def _fractions(v, problem, Phi, natural_names):
+    if v is None or not np.all(np.isfinite(v)):
+        return {}, None
+    coord = dict(zip(problem.names, map(float, energy_fractions(v, problem.M))))
+    nat = None if natural_names is None else dict(zip(natural_names, map(float, natural_fractions(v, problem.M, Phi))))
+    return coord, nat
+
+
+def _frequency_at(branch, U):
+    """The branch's frequency [Hz] interpolated at speed U (NaN outside its samples)."""
+    ok = branch.present & np.isfinite(branch.speeds_m_s)
+    if np.count_nonzero(ok) < 2:
+        return np.nan
+    x, y = branch.speeds_m_s[ok], branch.frequency_hz[ok]
+    order = np.argsort(x)
+    x, y = x[order], y[order]
+    return float(np.interp(U, x, y)) if x[0] <= U <= x[-1] else np.nan
+
+
+def describe(result, problem):
+    """The result with every branch indexed and labelled and every point described (docs/flutter.md §7).
+
+    Per density, branches are numbered 1, 2, ... by (lowest speed where they exist, frequency
+    there); each gets the kinetic-energy fractions of its eigenvector at that speed in the
+    generalized coordinates (``energy_fractions``) and, where the coordinates are not natural
+    modes, in the natural modes (``natural_fractions``), and a label (``branch_label``). A flutter
+    point gets its eigenvector's fractions, k = omega L/U and the branches that coalesce: its own
+    and the other complex branch of its density whose frequency at the flutter speed is nearest.
+    """
+    Phi, nat_names = (None, None) if coordinates_are_natural(problem.M, problem.K) else _natural_basis(problem)
+    L = problem.L
+    branches = []
+    for rho in result.densities_kg_m3:
+        mine = [b for b in result.branches if b.density_kg_m3 == rho]
+
+        def key(b):
+            j = b.lowest
+            return (np.inf, np.inf) if j is None else (b.speeds_m_s[j], abs(b.s[j]))
+
+        rank = {id(b): i + 1 for i, b in enumerate(sorted(mine, key=key))}
+        for b in mine:
+            j = b.lowest
+            v = None if j is None or b.vectors is None else b.vectors[:, j]
+            coord, nat = _fractions(v, problem, Phi, nat_names)
+            label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], b.speeds_m_s[j], coord, nat,
+                                                      b.is_real)
+            branches.append(replace(b, index=rank[id(b)], label=label, participation=coord,
+                                    natural_participation=nat, reference_length_m=L))
+    by_name = {(b.name, b.density_kg_m3): b for b in branches}
+
+    def point(c):
+        coord, nat = _fractions(c.vector, problem, Phi, nat_names)
+        b = by_name.get((c.branch, c.density_kg_m3))
+        extra = {}
+        if c.kind == "flutter":
+            others = [(abs(_frequency_at(o, c.speed_m_s) - c.frequency_hz), o) for o in branches
+                      if o.density_kg_m3 == c.density_kg_m3 and o is not b and not o.is_real]
+            others = [t for t in others if np.isfinite(t[0])]
+            if others:
+                _, o = min(others, key=lambda t: t[0])
+                extra = dict(coalescing=(c.branch, o.name), partner_frequency_hz=_frequency_at(o, c.speed_m_s))
+            else:
+                extra = dict(coalescing=(c.branch,))
+        return replace(c, reduced_frequency=2 * np.pi * c.frequency_hz * L / c.speed_m_s,
+                       branch_label="" if b is None else b.label, branch_index=0 if b is None else b.index,
+                       participation=coord, natural_participation=nat, **extra)
+
+    return replace(result, branches=tuple(branches), flutter=tuple(point(c) for c in result.flutter),
+                   divergence=tuple(point(c) for c in result.divergence), reference_length_m=L)
 
 
 def name_roots(V, M, names, taken=(), real=None) -> list:
@@ -166,7 +302,7 @@ def divergence_crossings(problem, density, speeds, names=None, offsets=(1e-2, 1e
                 break
         out.append(Crossing(kind="divergence", speed_m_s=U, frequency_hz=0.0, branch=name,
                             density_kg_m3=float(density), s=0j, onset=True, dynamic_pressure_pa=q,
-                            check=tuple(check)))
+                            check=tuple(check), vector=x))
     return out
 
 

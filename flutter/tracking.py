@@ -37,8 +37,8 @@ from .nep import ContourError, beyn, eigenvalue_derivative, newton_many, winding
 from .options import FlutterOptions
 from .region import SearchRegion, region_for
 from .result import RESIDUAL_LIMIT, Branch, CountCheck, Crossing, FlutterResult, unstable_at_start
-from .roots import (check_densities, check_speeds, divergence_crossings, find_humps, mac_matrix, name_roots,
-                    natural_frequencies)
+from .roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
+                    name_roots, natural_frequencies)
 
 __all__ = ["METHODS", "analyze", "nonlinear", "default_region", "contour_roots", "refine_crossing",
            "count_roots", "NONLINEAR_METHODS"]
@@ -375,7 +375,7 @@ def _flutter_crossings(problem, track, density):
             flags.append(f"{track.name}: flutter point near U = {U:.6g} m/s did not converge")
         out.append(Crossing(kind="flutter", speed_m_s=U, frequency_hz=abs(lam.imag) / (2 * np.pi), branch=track.name,
                             density_kg_m3=float(density), s=complex(0.0, lam.imag), onset=bool(b[1].real > a[1].real),
-                            dynamic_pressure_pa=0.5 * density * U**2, residual=res))
+                            dynamic_pressure_pa=0.5 * density * U**2, residual=res, vector=v))
     return out, flags
 
 
@@ -558,11 +558,11 @@ def nonlinear(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | No
             humps.extend(find_humps(b, options.hump_g))
         divergence.extend(divergence_crossings(base, rho, speeds))
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
-    return FlutterResult(method="nonlinear", speeds_m_s=speeds, densities_kg_m3=tuple(dens), branches=tuple(branches),
-                         flutter=tuple(flutter), divergence=tuple(divergence), humps=tuple(humps),
-                         count_checks=tuple(checks), modes=problem.names, methods=dict(NONLINEAR_METHODS),
-                         options=options.to_dict(), flags=tuple(flags), region=region,
-                         unstable_at_start=unstable_at_start(branches, speeds))
+    return describe(FlutterResult(method="nonlinear", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
+                                  branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
+                                  humps=tuple(humps), count_checks=tuple(checks), modes=problem.names,
+                                  methods=dict(NONLINEAR_METHODS), options=options.to_dict(), flags=tuple(flags),
+                                  region=region, unstable_at_start=unstable_at_start(branches, speeds)), problem)
 
 
 #: name -> method(problem, speeds_m_s, densities_kg_m3, options, progress=None) -> FlutterResult

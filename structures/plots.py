@@ -81,3 +81,68 @@ def plot_beam_modes(modes, ax=None):
     ax.axhline(0.0, color="0.7", lw=0.6)
     ax.legend(fontsize=8)
     return fig, ax
+
+
+def natural_mode_shapes(model, x, eta, grid=None):
+    """Shapes of the natural modes h_r = sum_n Phi_nr h_n at points (x [L], eta), each scaled to
+    max |h_r| = 1 with its largest entry positive; x, eta (N,) -> (N, n). With ``grid`` the
+    values are those on its element centres, zero off each coordinate's region (a flap)."""
+    if grid is not None:
+        from aero.modes import evaluate
+
+        H = np.stack([evaluate(mode, grid) for mode in model.shapes], axis=1)
+    else:
+        H = np.stack([mode.value(x, eta) for mode in model.shapes], axis=1)
+    H = H @ model.natural_modes
+    scale = H[np.argmax(np.abs(H), axis=0), np.arange(H.shape[1])]
+    return H / np.where(scale != 0, scale, 1.0)
+
+
+def plot_natural_modes(model, grid=None, fig=None):
+    """The structure's natural modes: for a 3-D wing one planform view per mode (the deflection
+    h_r on the element centres of ``grid``, span across, chord down, flow from the top), for a
+    2-D section h_r(x) along the chord. Titles carry the mode number and frequency [Hz];
+    returns (fig, axes)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    n = model.n_modes
+    f = model.natural_frequencies_hz
+    if model.two_dimensional or grid is None:
+        fig, ax = plt.subplots(figsize=(7.0, 4.0)) if fig is None else (fig, fig.add_subplot())
+        xs = np.linspace(0.0, 2.0, 201)
+        H = natural_mode_shapes(model, xs, np.full_like(xs, 0.5))
+        for r in range(n):
+            ax.plot(xs, H[:, r], label=f"natural mode {r + 1} ({f[r]:.3g} Hz)")
+        ax.axhline(0.0, color="0.7", lw=0.6, zorder=0)
+        ax.set_xlabel(r"chordwise position $x$ [semichords from the leading edge]")
+        ax.set_ylabel(r"deflection $h_r / \max|h_r|$")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        ax.set_title("natural modes of the structure (in vacuo)")
+        return fig, np.array([ax])
+    b = grid.planform.semispan
+    slender = b > 2.0 * float(np.ptp(grid.X))
+    cols = min(n, 2 if slender else 3)
+    rows = -(-n // cols)
+    height = (1.6 if slender else 3.0) * rows + 0.6
+    fig = plt.figure(figsize=(4.2 * cols if slender else 3.6 * cols, height), layout="constrained") \
+        if fig is None else fig
+    axes = fig.subplots(rows, cols, squeeze=False)
+    H = natural_mode_shapes(model, grid.X, grid.Y / b, grid)
+    L = model.reference_length_m
+    for r, ax in enumerate(axes.flat):
+        if r >= n:
+            ax.set_visible(False)
+            continue
+        art = ax.tripcolor(grid.Y * L, grid.X * L, H[:, r], shading="gouraud", cmap="RdBu_r", vmin=-1, vmax=1)
+        ax.set_aspect("equal")
+        ax.invert_yaxis()
+        ax.set_title(f"natural mode {r + 1}: {f[r]:.3g} Hz", fontsize=9)
+        ax.set_xlabel(r"span $y$ [m]", fontsize=8)
+        ax.set_ylabel(r"chord $x$ [m]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.colorbar(art, ax=axes.ravel().tolist(), shrink=0.8, label=r"deflection $h_r / \max|h_r|$")
+    fig.suptitle("natural modes of the structure (in vacuo), seen from above, flow from the top", fontsize=10)
+    return fig, axes

@@ -78,7 +78,7 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"results.json", "report.md", "report.html", "fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png",
-            "flutter_vg.png", "flutter_vf.png", "flutter_locus.png"} <= names
+            "flutter_vg.png", "flutter_vf.png", "flutter_locus.png", "mode_shapes.png"} <= names
     results = json.loads((out / "results.json").read_text())
     assert results["indicial"]["grid"]["i_s"] == 12
     # Fig. 4 carries the phi models of both pressure schemes; the continuous one is the closer to the
@@ -90,7 +90,7 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     assert dev["continuous"] < dev["stark"]
     assert "continuous pressure scheme" in (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    assert page.count("<li>") == 2 and "<ul><li>stark pressure scheme" in page   # the two schemes, as a list
+    assert "<ul><li>stark pressure scheme" in page and "<li>continuous pressure scheme" in page  # a list
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
 
 

@@ -244,16 +244,21 @@ def test_every_method_follows_the_result_contract(method, tmp_path):
     json.dumps(d, allow_nan=False)
     for key in ("speeds_m_s", "branches", "flutter", "divergence", "count_checks", "methods"):
         assert key in d
-    assert set(d["branches"][0]) >= {"name", "s", "frequency_hz", "damping_g"}
-    assert set(d["flutter"][0]) >= {"speed_m_s", "frequency_hz", "branch", "density_kg_m3"}
+    assert set(d["branches"][0]) >= {"name", "s_rad_s", "frequency_hz", "damping_g", "reduced_frequency", "index",
+                                     "label", "participation", "eigenvectors"}
+    assert set(d["flutter"][0]) >= {"speed_m_s", "frequency_hz", "branch", "density_kg_m3", "reduced_frequency",
+                                    "coalescing", "eigenvector"}
+    assert sorted(b["index"] for b in d["branches"]) == list(range(1, len(d["branches"]) + 1))
     text = r.csv_text()
-    assert text.splitlines()[0].startswith("density_kg_m3,speed_m_s,branch,re_s,im_s")
+    assert text.splitlines()[0].startswith("density_kg_m3,speed_m_s,branch,branch_index,re_s_rad_s,im_s_rad_s")
     r.to_csv(tmp_path / "x.csv")
     assert (tmp_path / "x.csv").read_text() == text
     for kind in ("vg", "vf", "locus"):
         fig, ax = r.plot(kind)
         labels = {t.get_text() for t in ax.get_legend().get_texts()}
-        assert {"plunge", "pitch"} <= labels
+        # legends name the branches by index, frequency at the lowest speed and participation
+        assert {b.label.split(";")[0] for b in r.branches if not b.is_real} <= labels
+        assert any(t.startswith("mode 1 (") and "plunge" in t for t in labels)
         import matplotlib.pyplot as plt
 
         plt.close(fig)

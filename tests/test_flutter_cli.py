@@ -27,26 +27,42 @@ def variant(tmp_path, old, new, name="bad.toml"):
 
 
 def test_flutter_command_writes_the_documented_json(tmp_path):
+    """`flutter --json` has the schema of run's results.json (docs/results.md): header, modes,
+    flight and the flutter result under `flutter`."""
     case = variant(tmp_path, "n_speeds = 80", "n_speeds = 30", "ts.toml")
     out, csv = tmp_path / "ts.json", tmp_path / "ts.csv"
     p = run("flutter", case, "--json", out, "--csv", csv)
     assert p.returncode == 0, p.stderr
     d = json.loads(out.read_text())
-    assert {"case", "version", "options", "speeds_m_s", "branches", "flutter", "divergence", "count_checks",
-            "methods"} <= set(d)
-    assert len(d["speeds_m_s"]) == 30
-    b = d["branches"][0]
-    assert {"name", "s", "frequency_hz", "damping_g"} <= set(b)
-    assert len(b["s"][0]) == 2  # [re, im]
-    (f,) = d["flutter"]
-    assert {"speed_m_s", "frequency_hz", "branch", "density_kg_m3"} <= set(f)
+    assert {"case", "version", "options", "modes", "flight", "flutter"} <= set(d)
+    assert "grid" not in d["options"] and "symmetry" not in d["options"]   # 3-D settings do not apply in 2-D
+    r = d["flutter"]
+    assert {"speeds_m_s", "branches", "flutter", "divergence", "count_checks", "methods", "reference_length_m",
+            "reference_length"} <= set(r)
+    assert r["reference_length"] == "semichord b" and r["reference_length_m"] == 1.0
+    assert len(r["speeds_m_s"]) == 30
+    b = r["branches"][0]
+    assert {"name", "index", "label", "participation", "s_rad_s", "frequency_hz", "damping_g",
+            "reduced_frequency", "eigenvectors"} <= set(b)
+    assert len(b["s_rad_s"][0]) == 2  # [re, im]
+    assert len(b["eigenvectors"][0]) == 2 and len(b["eigenvectors"][0][0]) == 2   # n coordinates of [re, im]
+    (f,) = r["flutter"]
+    assert {"speed_m_s", "frequency_hz", "branch", "density_kg_m3", "reduced_frequency", "coalescing",
+            "eigenvector", "participation"} <= set(f)
     assert f["branch"] == "pitch" and abs(f["speed_m_s"] - 218.591123857) < 1e-6
-    (dv,) = d["divergence"]
+    # k = omega b / U with b = 1 m
+    assert f["reduced_frequency"] == pytest.approx(2 * 3.141592653589793 * f["frequency_hz"] / f["speed_m_s"])
+    assert set(f["coalescing"]) == {"pitch", "plunge"}
+    assert sum(f["participation"].values()) == pytest.approx(1.0)
+    (dv,) = r["divergence"]
     assert {"speed_m_s", "frequency_hz", "branch", "density_kg_m3"} <= set(dv)
-    assert all(c["roots_found"] == c["winding_count"] for c in d["count_checks"])
-    assert len(d["count_checks"]) == 30
-    assert "eigensolver" in d["methods"]
-    assert csv.read_text().startswith("density_kg_m3,speed_m_s,branch")
+    assert all(c["roots_found"] == c["winding_count"] for c in r["count_checks"])
+    assert len(r["count_checks"]) == 30
+    assert "eigensolver" in r["methods"]
+    assert csv.read_text().startswith("density_kg_m3,speed_m_s,branch,branch_index,re_s_rad_s,im_s_rad_s,"
+                                      "frequency_hz,damping_g,reduced_frequency")
+    # the summary is on stdout as well
+    assert "218.59" in p.stdout and "flutter" in p.stdout
 
 
 def test_flutter_command_method_override(tmp_path):
@@ -54,7 +70,7 @@ def test_flutter_command_method_override(tmp_path):
     out = tmp_path / "k.json"
     p = run("flutter", case, "--json", out, "--method", "k")
     assert p.returncode == 0, p.stderr
-    d = json.loads(out.read_text())
+    d = json.loads(out.read_text())["flutter"]
     assert d["method"] == "k" and d["count_checks"] == []
     assert abs(d["flutter"][0]["speed_m_s"] - 218.591123857) < 1e-6
 

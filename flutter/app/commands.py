@@ -4,6 +4,7 @@ Later parts of the tool register further commands in ``COMMANDS``.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -48,17 +49,35 @@ def _modes(args, Progress):
 
 
 def _flutter(args, Progress):
+    import json
+    import sys
+
+    from . import console
+    from .output import to_jsonable
+
     case = load_case(args.case)
     result = pipeline.flutter(case, Progress("flutter speeds"), method=args.method)
-    payload = {**pipeline.header(case, "flutter", {"flutter": result.options}), **result.to_dict()}
+    payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
+               **pipeline.flutter_entries(case, result)}
     if args.csv:
         write_text(args.csv, result.csv_text())
-    write_json(args.json, payload)
+    to_stdout = args.json == "-"
+    if args.json and not to_stdout:
+        write_json(args.json, payload)
+    for line in console.warnings(result):
+        print(line, file=sys.stderr)
+    flight = case.sections["flight"]
+    text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
+    # with `--json -` stdout carries the JSON only; the summary then goes to stderr
+    print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
+    if to_stdout:
+        sys.stdout.write(json.dumps(to_jsonable(payload), indent=1, allow_nan=False) + "\n")
     return 0
 
 
 def _flutter_arguments(p):
-    _json_argument(p)
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE (docs/results.md); "
+                   "`--json -` writes the JSON to stdout and the summary to stderr")
     p.add_argument("--csv", metavar="FILE", help="also write one row per branch and speed as CSV to FILE")
     p.add_argument("--method", choices=("nonlinear", "k", "pk"),
                    help="override `flutter.method` of the case (default: the case's, else nonlinear)")
@@ -70,7 +89,11 @@ def _run(args, Progress):
     case = load_case(args.case)
     out = Path(args.out) if args.out else Path("out") / case.name
     with staged_directory(out) as stage:
-        files = report.run_all(case, stage, Progress)
+        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True)
+    for line in warnings:
+        print(line, file=sys.stderr)
+    if summary:
+        print(summary)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")
     return 0
 

@@ -43,21 +43,20 @@ def header(case, command: str, options: dict | None = None) -> dict:
     """The fields every JSON file carries: case, version, command and options used."""
     from aero import __version__
 
+    from flutter.casefile import TWO_D_MODELS
+
+    aero = {"aero_model": case.aero.model, "phi_exponent": case.aero.phi_exponent, "T": case.aero.T}
+    if case.aero.model not in TWO_D_MODELS:   # the 3-D solver's grid and settings only where they apply
+        aero = {"grid": {"i_s": case.grid.i_s, "j_s": case.grid.j_s, "steps": case.grid.steps,
+                         "rule": case.grid.rule},
+                "symmetry": case.aero.symmetry, **aero, "pressure": case.aero.pressure}
     return {
         "case": case.name,
         "case_file": case.path,
         "source": case.source,
         "version": __version__,
         "command": command,
-        "options": {
-            "grid": {"i_s": case.grid.i_s, "j_s": case.grid.j_s, "steps": case.grid.steps, "rule": case.grid.rule},
-            "symmetry": case.aero.symmetry,
-            "phi_exponent": case.aero.phi_exponent,
-            "aero_model": case.aero.model,
-            "T": case.aero.T,
-            "pressure": case.aero.pressure,
-            **(options or {}),
-        },
+        "options": {**aero, **(options or {})},
     }
 
 
@@ -102,12 +101,32 @@ def flutter_problem(case, aero=None, indicial_result=None):
         raise CaseError(case.path, str(exc)) from None
 
 
+def flutter_entries(case, result) -> dict:
+    """The entries ``flutter --json`` and run's results.json share (docs/results.md): ``modes``
+    (the structure's coordinates and natural frequencies), ``flight`` and ``flutter``."""
+    modal = modal_model(case)
+    return {"modes": {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz},
+            "flight": case.sections["flight"].to_dict(), "flutter": result.to_dict()}
+
+
+def reference_length_name(case) -> str:
+    """What the reduced frequency's b_ref = L is: the root semichord (3-D) or the semichord b (2-D)."""
+    from flutter.casefile import TWO_D_MODELS
+
+    return "semichord b" if case.aero.model in TWO_D_MODELS else "root semichord L"
+
+
 def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     """Roots against speed for every density of ``[flight]`` with the ``[flutter]`` options
-    (``method`` overrides ``flutter.method``) -> flutter.result.FlutterResult."""
+    (``method`` overrides ``flutter.method``) -> flutter.result.FlutterResult.
+
+    Speeds given as equivalent airspeed (``flight.airspeed = "equivalent"``) are a different
+    true-airspeed grid at each density: one analysis per density, merged
+    (``flutter.result.merge``)."""
     from dataclasses import replace
 
     from flutter.options import FlutterOptions
+    from flutter.result import merge
     from flutter.tracking import analyze
 
     options = case.sections.get("flutter") or FlutterOptions()
@@ -115,4 +134,13 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
         options = replace(options, method=method)
     problem = flutter_problem(case, aero, indicial_result)
     flight = case.sections["flight"]
-    return analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
+    if flight.equivalent:
+        dens = flight.densities_kg_m3
+        parts = []
+        for i, rho in enumerate(dens):
+            step = None if progress is None else (lambda k, n, i=i: progress(i * n + k, n * len(dens)))
+            parts.append(analyze(problem, flight.true_airspeeds_m_s(rho), [rho], options, progress=step))
+        result = merge(parts)
+    else:
+        result = analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
+    return replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required)

@@ -1,52 +1,304 @@
-"""The ``run`` pipeline: every analysis a case asks for, its figures, results.json and a report."""
+"""The ``run`` pipeline: every analysis a case asks for, its figures, results.json and the report.
+
+A run is two ordered lists over one ``Run`` record (the case, the output folder, the results
+dictionary that becomes results.json, the analysis objects in ``data`` and the figure files):
+
+* ``STEPS``: functions ``step(run) -> None`` that compute (indicial coefficients, structure,
+  flutter, ...), write their figures into the folder (``run.figure(fig, name)``) and their
+  entries into ``run.results``;
+* ``REPORT_SECTIONS``: ``(key, function)`` pairs, in the order of the report; each
+  ``section(run) -> (markdown, [figure file names]) or None`` (None: nothing to say for this
+  case). The order is: summary, model, flutter figures, approximations and root loci,
+  responses, aerodynamic tables.
+
+Adding an analysis to the report is one entry in each list. The sections ``approximations``
+(rational approximations and their root loci) and ``responses`` (time responses) print what a
+step put into ``run.contributed[key]`` as ``(markdown, [figure names])``; a step that computes
+them needs nothing else here.
+
+report.md holds the sections in that order with relative image links; report.html is one
+self-contained file (the figures embedded as base64 data URIs, its own style sheet), so it can
+be mailed or opened anywhere.
+"""
 from __future__ import annotations
 
+import base64
 import html
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 
-from . import pipeline
+from . import console, pipeline
 from .output import save_figure, write_json, write_text
 
 
-def run_all(case, folder: Path, Progress) -> list:
-    """Run the pipeline for ``case`` and write everything into ``folder``; returns file names.
+@dataclass
+class Run:
+    """The working record of one ``run`` (module docstring)."""
 
-    Steps: indicial coefficients (3-D cases) -> A(p) -> structure -> flutter (cases with a
-    ``[flight]`` table), each with its figures, one results.json and report.md/report.html.
-    """
+    case: object
+    folder: Path
+    Progress: object
+    results: dict
+    data: dict = field(default_factory=dict)
+    files: list = field(default_factory=list)
+    contributed: dict = field(default_factory=dict)
+
+    def figure(self, fig, name: str) -> str:
+        """Save a matplotlib figure into the folder; returns the file name."""
+        self.files.append(save_figure(fig, self.folder / name).name)
+        return name
+
+
+# ----------------------------------------------------------------------------- steps
+
+
+def indicial_step(run: Run) -> None:
+    """3-D cases: indicial coefficients under both pressure schemes, Figs. 2-4 of Stark's paper."""
     from flutter.casefile import TWO_D_MODELS
+
+    case = run.case
+    if case.aero.model in TWO_D_MODELS:
+        return
+    schemes = pipeline.indicial_schemes(case, run.Progress("indicial steps"))
+    indicial = schemes[case.aero.pressure]
+    run.data["indicial"] = indicial
+    fig, _ = indicial.plot()
+    run.figure(fig, "fig2_deficiency.png")
+    run.results["indicial"] = indicial.to_dict()
+    run.files.append(_theodorsen_figure(case, indicial, run.folder))
+    comparison = _transfer_figure(case, schemes, run.folder)
+    run.files.append(comparison.pop("figure"))
+    run.results["transfer_check"] = comparison
+    run.data["transfer_check"] = comparison
+
+
+def structure_step(run: Run) -> None:
+    """The structure's M, K, natural frequencies and the natural-mode shapes figure."""
+    from structures.plots import plot_natural_modes
+
+    case = run.case
+    if "structure" not in case.sections:
+        return
+    modal = _flutter_subset(case, pipeline.modal_model(case))
+    run.data["modal"] = modal
+    run.results["modes"] = {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz}
+    if modal.shapes is not None:
+        grid = None if modal.two_dimensional else case.make_grid()
+        fig, _ = plot_natural_modes(modal, grid)
+        run.figure(fig, "mode_shapes.png")
+
+
+def _flutter_subset(case, modal):
+    """The structure restricted to ``flutter.modes`` (the coordinates the flutter analysis uses)."""
+    from structures.modal import ModalModel
+
+    options = case.sections.get("flutter")
+    keep = getattr(options, "modes", None)
+    if not keep or tuple(keep) == tuple(modal.names):
+        return modal
+    i = [modal.names.index(m) for m in keep]
+    sub = np.ix_(i, i)
+    return ModalModel(M=modal.M[sub], K=modal.K[sub], C=modal.C[sub], names=tuple(keep),
+                      shapes=None if modal.shapes is None else tuple(modal.shapes[j] for j in i),
+                      reference_length_m=modal.reference_length_m, two_dimensional=modal.two_dimensional,
+                      description=modal.description, label=modal.label)
+
+
+def flutter_step(run: Run) -> None:
+    """Cases with [flight] and [structure]: roots against speed, V-g, V-f and root locus."""
     from .report_flutter import flutter_outputs
 
-    files, sections = [], []
-    results = pipeline.header(case, "run")
-    indicial = None
-    if case.aero.model not in TWO_D_MODELS:
-        schemes = pipeline.indicial_schemes(case, Progress("indicial steps"))
-        indicial = schemes[case.aero.pressure]
-        fig, _ = indicial.plot()
-        files.append(save_figure(fig, folder / "fig2_deficiency.png").name)
-        results["indicial"] = indicial.to_dict()
-        sections.append(_indicial_section(case, indicial))
-        files.append(_theodorsen_figure(case, indicial, folder))
-        comparison = _transfer_figure(case, schemes, folder)
-        files.append(comparison.pop("figure"))
-        results["transfer_check"] = comparison
-        sections.append(_transfer_section(comparison))
-    if "structure" in case.sections:
-        modal = pipeline.modal_model(case)
-        results["modes"] = {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz}
-        sections.append(_modes_section(modal))
-    if "flight" in case.sections and "structure" in case.sections:
-        flutter, figures, section = flutter_outputs(case, folder, indicial, progress=Progress("flutter speeds"))
-        files += figures
-        results["flutter"] = flutter.to_dict()
-        sections.append(section)
-    files.append(write_json(folder / "results.json", results).name)
-    text = _markdown(case, sections)
-    files.append(write_text(folder / "report.md", text).name)
-    files.append(write_text(folder / "report.html", _html(case, text)).name)
-    return files
+    case = run.case
+    if not ("flight" in case.sections and "structure" in case.sections):
+        return
+    result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"),
+                                         progress=run.Progress("flutter speeds"))
+    run.files += figures
+    run.data["flutter"] = result
+    run.results.update(pipeline.flutter_entries(case, result))
+
+
+#: The analyses of ``run``, in order (module docstring).
+STEPS = [indicial_step, structure_step, flutter_step]
+
+
+# ----------------------------------------------------------------------------- sections
+
+
+def _points_table(result, altitudes) -> str:
+    head = ["kind", "density [kg/m³]"] + (["altitude [m]"] if altitudes is not None else []) + \
+        ["true airspeed [m/s]", "equivalent airspeed [m/s]", "frequency [Hz]", "reduced frequency k [–]",
+         "dynamic pressure [Pa]", "mode", "coalescing with"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    names = {(b.name, b.density_kg_m3): b for b in result.branches}
+    for row, c in zip(console.point_rows(result, altitudes),
+                      sorted((*result.flutter, *result.divergence), key=lambda c: (c.density_kg_m3, c.speed_m_s))):
+        cells = row[:2] + ([row[2]] if altitudes is not None else []) + row[3:8]
+        cells.append(c.branch_label.split(";")[0] if c.branch_label else c.branch)
+        partner = names.get((c.coalescing[1], c.density_kg_m3)) if len(c.coalescing) == 2 else None
+        cells.append("–" if partner is None else f"mode {partner.index} ({c.partner_frequency_hz:.2f} Hz at this speed)")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_section(run: Run):
+    """The flutter and divergence table first, with the no-flutter statements and the required damping."""
+    result = run.data.get("flutter")
+    if result is None:
+        return None
+    flight = run.case.sections["flight"]
+    parts = ["## Summary", "",
+             f"Method: {console.METHOD_NAMES.get(result.method, result.method)}. Reduced frequency "
+             f"k = ω b_ref / U with b_ref = {result.reference_length_name} = {result.reference_length_m:.4g} m; "
+             "equivalent airspeed = true airspeed × √(ρ / 1.225 kg/m³)." +
+             (" Speeds were given as equivalent airspeed: the true-airspeed grid differs per density."
+              if flight.equivalent else ""), ""]
+    if result.flutter or result.divergence:
+        parts.append(_points_table(result, flight.altitudes_m))
+    parts += [f"- {line}" for line in console.no_flutter_lines(result)]
+    crossings = result.required_damping_crossings()
+    if result.g_required is not None:
+        parts.append("")
+        if crossings:
+            parts.append(f"Required damping g = {result.g_required:g} is crossed by:")
+            parts.append("")
+            parts += [f"- mode {d['branch_index']} ({d['branch']}) at {d['speed_m_s']:.2f} m/s, "
+                      f"{d['frequency_hz']:.3f} Hz, density {d['density_kg_m3']:.4g} kg/m³"
+                      f" ({'rising' if d['rising'] else 'falling'})" for d in crossings]
+        else:
+            parts.append(f"No branch crosses the required damping g = {result.g_required:g}.")
+    return "\n".join(parts) + "\n", []
+
+
+def _aero_sentence(case, run) -> str:
+    from flutter.casefile import TWO_D_MODELS
+
+    a = case.aero
+    if a.model == "typical_section_theodorsen":
+        return "Aerodynamics: two-dimensional thin-airfoil theory with Theodorsen's exact function C(k)."
+    if a.model in TWO_D_MODELS:
+        return (f"Aerodynamics: two-dimensional thin-airfoil theory with Stark's indicial approximation "
+                f"φ(t) = 1/(1 + t/T)^{a.phi_exponent}, T = {a.T:g} semichords/U.")
+    ind = run.data.get("indicial")
+    T = a.T if a.T is not None else (ind.T_mean if ind is not None else float("nan"))
+    g = case.make_grid()
+    motion = "symmetric" if a.symmetry == 1 else "antisymmetric"
+    scheme = "Stark's pressure differences (Eqs. 24-26)" if a.pressure == "stark" else \
+        "the second-order continuous pressure scheme"
+    return (f"Aerodynamics: Stark's doublet-element method for incompressible flow, {motion} motion about the root; "
+            f"{g.n_elements} elements on the half wing ({case.grid.i_s} chordwise in the root strip × "
+            f"{case.grid.j_s} spanwise strips), {case.grid.steps} time steps, {scheme}; the unsteady forces use "
+            f"φ(t) = 1/(1 + t/T)^{a.phi_exponent} with T = {T:.4g} root semichords/U (Eq. 34).")
+
+
+def _structure_sentence(case, modal) -> str:
+    section = case.sections["structure"]
+    kinds = {"typical_section": "a two-dimensional typical section", "plate": "a Rayleigh-Ritz plate",
+             "beam": "beam finite elements", "matrices": "given mass and stiffness matrices"}
+    f = ", ".join(f"{v:.3g}" for v in modal.natural_frequencies_hz)
+    text = (f"Structure: {kinds.get(section.kind, section.kind)}, coordinates {', '.join(modal.names)}; "
+            f"natural frequencies in vacuo {f} Hz.")
+    d = section.damping
+    if d is None:
+        text += " Damping: none (undamped structure)."
+    else:
+        what = "structural damping g" if d.key == "structural_damping" else "damping ratios ζ"
+        text += f" Damping: {what} = {', '.join(f'{v:g}' for v in d.values)} per {d.basis} mode."
+    return text
+
+
+def _flight_sentence(flight) -> str:
+    dens = ", ".join(f"{d:.4g}" for d in flight.densities_kg_m3)
+    text = f"Flight: density {dens} kg/m³"
+    if flight.altitudes_m is not None:
+        text += f" (altitudes {', '.join(f'{z:g}' for z in flight.altitudes_m)} m, 1976 standard atmosphere)"
+    U = flight.speeds_m_s
+    kind = "equivalent" if flight.equivalent else "true"
+    return text + f"; {U.size} {kind} airspeeds from {U[0]:.4g} to {U[-1]:.4g} m/s."
+
+
+def model_section(run: Run):
+    """The model in one paragraph (aerodynamics, grid, structure, damping, flight), then the mode shapes."""
+    case = run.case
+    parts = [_aero_sentence(case, run)]
+    modal = run.data.get("modal")
+    if modal is not None:
+        parts.append(_structure_sentence(case, modal))
+    if "flight" in case.sections:
+        parts.append(_flight_sentence(case.sections["flight"]))
+    figures = ["mode_shapes.png"] if "mode_shapes.png" in run.files else []
+    text = "## Model\n\n" + " ".join(parts) + "\n"
+    if figures:
+        text += "\n![Natural modes of the structure](mode_shapes.png)\n"
+    return text, figures
+
+
+def flutter_section(run: Run):
+    """V-g, V-f and root locus, then the branch table, checks and flags."""
+    from .report_flutter import FIGURES, markdown_section
+
+    result = run.data.get("flutter")
+    if result is None:
+        return None
+    return markdown_section(result), list(FIGURES.values())
+
+
+def _contributed(key):
+    def section(run: Run):
+        return run.contributed.get(key)
+
+    section.__name__ = f"{key}_section"
+    section.__doc__ = f"What a step put into ``run.contributed[{key!r}]`` (module docstring)."
+    return section
+
+
+def aerodynamics_section(run: Run):
+    """Stark's Figs. 2-4 for this case and the tables of steady limits, deficiencies, apparent masses."""
+    ind = run.data.get("indicial")
+    if ind is None:
+        return None
+    text = _indicial_section(run.case, ind) + "\n" + _transfer_section(run.data["transfer_check"])
+    return text, ["fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png"]
+
+
+#: The report, in order (module docstring): (key, section(run) -> (markdown, figures) or None).
+REPORT_SECTIONS = [
+    ("summary", summary_section),
+    ("model", model_section),
+    ("flutter", flutter_section),
+    ("approximations", _contributed("approximations")),   # rational approximations and root loci
+    ("responses", _contributed("responses")),             # time responses
+    ("aerodynamics", aerodynamics_section),
+]
+
+
+def run_all(case, folder: Path, Progress, with_summary: bool = False):
+    """Run ``STEPS`` for ``case``, write results.json and the report into ``folder``.
+
+    Returns the written file names; with ``with_summary`` also the console summary (or "") and
+    the warnings (``flutter.app.console``).
+    """
+    run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"))
+    for step in STEPS:
+        step(run)
+    run.files.append(write_json(run.folder / "results.json", run.results).name)
+    sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
+    text = _markdown(case, [md for md, _ in sections])
+    run.files.append(write_text(run.folder / "report.md", text).name)
+    run.files.append(write_text(run.folder / "report.html", _html(case, text, run.folder)).name)
+    if not with_summary:
+        return run.files
+    result = run.data.get("flutter")
+    if result is None:
+        return run.files, "", []
+    flight = case.sections["flight"]
+    return run.files, console.summary(result, case.name, flight.altitudes_m, flight.equivalent), \
+        console.warnings(result)
+
+
+# ----------------------------------------------------------------------------- figures and tables of Stark's paper
 
 
 def _theodorsen_figure(case, indicial, folder: Path) -> str:
@@ -79,7 +331,7 @@ def _transfer_figure(case, schemes, folder: Path) -> dict:
             A_phi[name] = AeroModel.from_indicial(result).A(1j * omega)
     A_osc = oscillating_transfer(indicial.grid, pipeline.aero_modes(case), 1j * omega, case.aero.symmetry).A
     m, n = 0, len(indicial.modes) - 1
-    label = lambda name: f"phi model, {name} pressure"  # noqa: E731
+    label = lambda name: f"Stark's φ approximation, {name} pressure"  # noqa: E731
     fig, _ = plot_transfer_comparison(omega, A_phi[own], A_osc, m, n, labels=(label(own), "oscillating solver"),
                                       extra=[(label(k), A) for k, A in A_phi.items() if k != own])
     scale = np.max(np.abs(A_osc), axis=0)
@@ -103,17 +355,13 @@ def _transfer_section(check) -> str:
         own = " (this case's)" if name == check["pressure"] else ""
         lines.append(f"- {name} pressure scheme{own}, T = {entry['T']:.4f} L/U: {100 * d[i, j]:.2f} %; "
                      f"over all pairs {100 * d.min():.2f} ... {100 * d.max():.2f} %")
-    return ("## Transfer functions: phi model against the oscillating solver (Stark Fig. 4)\n\n"
-            f"A_{{{m}, {n}}}(i omega), omega in [0, 2], max |A_phi - A_osc| / max |A_osc|:\n\n" + "\n".join(lines) +
+    return ("### Transfer functions: Stark's φ approximation against the oscillating-surface solution (Fig. 4)\n\n"
+            f"A_{{{m}, {n}}}(iω) for reduced frequencies ω L/U in [0, 2]; largest difference over the largest "
+            "value, in percent:\n\n" + "\n".join(lines) +
             "\n\nStark's pressure (Eqs. 24-26) differs from the oscillating solver at first order in the element "
             "size; the continuous scheme is second order in time and consistent with it (docs/validation.md "
-            "section 6, docs/oscillating.md).\n\n![Transfer function](fig4_transfer.png)\n")
+            "section 6, docs/oscillating.md).\n")
 
-
-def _modes_section(modal) -> str:
-    freqs = ", ".join(f"{f:.4g}" for f in modal.natural_frequencies_hz)
-    return (f"## Structure\n\nGeneralized coordinates: {', '.join(modal.names)}. "
-            f"Natural frequencies (in vacuo): {freqs} Hz.\n")
 
 
 def _matrix_md(names, a, fmt="{:.4f}") -> str:
@@ -125,53 +373,99 @@ def _matrix_md(names, a, fmt="{:.4f}") -> str:
 def _indicial_section(case, res) -> str:
     names = list(res.modes)
     g = res.grid
+    sym = "symmetric" if res.symmetry == 1 else "antisymmetric"
     return (
-        "## Indicial aerodynamics (Stark Eqs. 14-26)\n\n"
-        f"Grid i_s = {g.i_s}, j_s = {g.j_s}: {g.n_elements} elements on the half wing, dx = {g.dx:.6f}, "
-        f"dy = {g.dy:.6f}; {res.t.size} steps of 2dx to t = {res.t[-1]:.3f} L/U; symmetry s = {res.symmetry}; "
-        f"pressure scheme '{res.pressure}' (aero.indicial.PRESSURES).\n\n"
-        f"Characteristic time of phi = 1/(1 + t/T)^{res.exponent}: T = {res.T_mean:.4f} L/U = "
-        f"{res.T_semispan:.4f} semispans (mean over {int(res.T_used.sum())} pairs).\n\n"
-        "![Normalized deficiency functions](fig2_deficiency.png)\n\n"
-        "![Generalized Theodorsen function](fig3_generalized_theodorsen.png)\n\n"
-        "### Steady limits K2(inf)\n\n" + _matrix_md(names, res.K_inf[1]) +
-        "\n### Initial deficiency C2(0)\n\n" + _matrix_md(names, res.C0[1]) +
-        "\n### Apparent masses D2\n\n" + _matrix_md(names, res.D[1]) +
-        f"\nSolve residuals: {', '.join(f'{k} {v:.1e}' for k, v in res.residuals.items())}.\n"
+        "## Aerodynamics: indicial coefficients (Stark Eqs. 14-26)\n\n"
+        f"{g.n_elements} elements on the half wing ({g.i_s} chordwise in the root strip, {g.j_s} spanwise strips; "
+        f"element size {2 * g.dx:.5f} × {2 * g.dy:.5f} root semichords L); {res.t.size} time steps of "
+        f"{2 * g.dx:.5f} L/U to t = {res.t[-1]:.3f} L/U; {sym} motion; pressure scheme '{res.pressure}'.\n\n"
+        f"Characteristic time of φ(t) = 1/(1 + t/T)^{res.exponent}: T = {res.T_mean:.4f} L/U = "
+        f"{res.T_semispan:.4f} semispan/U (mean over {int(res.T_used.sum())} mode pairs).\n\n"
+        "![Normalized deficiency functions (Stark Fig. 2)](fig2_deficiency.png)\n\n"
+        "![Generalized Theodorsen function (Stark Fig. 3)](fig3_generalized_theodorsen.png)\n\n"
+        "![Transfer function against the oscillating-surface solution (Stark Fig. 4)](fig4_transfer.png)\n\n"
+        "### Steady limits K²(∞) [–] (rows: weighting mode, columns: motion mode)\n\n" + _matrix_md(names, res.K_inf[1]) +
+        "\n### Initial deficiencies C²(0) [–]\n\n" + _matrix_md(names, res.C0[1]) +
+        "\n### Apparent masses D² [–]\n\n" + _matrix_md(names, res.D[1]) +
+        f"\nRelative residuals of the linear solves: {', '.join(f'{k} {v:.1e}' for k, v in res.residuals.items())}.\n"
     )
 
 
+
+
 def _markdown(case, sections) -> str:
-    head = f"# flutter-analysis report: {case.name}\n\n{case.description}\n\nSource: {case.source}\n\n"
+    head = f"# Flutter analysis: {case.name}\n\n{case.description}\n\n" + \
+        (f"Source: {case.source}\n\n" if case.source else "")
     return head + "\n".join(sections)
 
 
-def _html(case, markdown_text: str) -> str:
-    """A plain HTML rendering of the report (headings, tables, images, lists, paragraphs)."""
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-serif;line-height:1.5;
+color:#1d232a;background:#fff;margin:0}
+main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem 4rem}
+h1{font-size:1.7rem;margin:.5rem 0 .25rem;border-bottom:2px solid #2b5797;padding-bottom:.3rem}
+h2{font-size:1.3rem;margin-top:2.2rem;color:#2b5797;border-bottom:1px solid #d0d7de;padding-bottom:.2rem}
+h3{font-size:1.05rem;margin-top:1.5rem}
+table{border-collapse:collapse;margin:.8rem 0;font-size:.9rem;display:block;overflow-x:auto}
+th,td{border:1px solid #d0d7de;padding:.3rem .6rem;text-align:right;white-space:nowrap}
+th{background:#f0f3f6;text-align:center}
+td:first-child,td:last-child{text-align:left;white-space:normal}
+tr:nth-child(even) td{background:#fafbfc}
+figure{margin:1.2rem 0}
+figure img{width:100%;height:auto;display:block;border:1px solid #e5e8eb}
+figcaption{font-size:.85rem;color:#57606a;margin-top:.3rem}
+code{background:#f0f3f6;padding:0 .2rem;border-radius:3px}
+"""
+
+
+def _inline(text: str) -> str:
+    """Escape, then render `code` spans."""
+    parts = html.escape(text).split("`")
+    return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
+
+
+def _image(src: str, alt: str, folder: Path | None) -> str:
+    path = None if folder is None else Path(folder) / src
+    if path is not None and path.is_file():
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        url = f"data:image/png;base64,{data}"
+    else:
+        url = html.escape(src)
+    return f"<figure><img src=\"{url}\" alt=\"{html.escape(alt)}\"><figcaption>{html.escape(alt)}</figcaption></figure>"
+
+
+def _html(case, markdown_text: str, folder: Path | None = None) -> str:
+    """The report as one HTML page: headings, tables (first row the header), lists, paragraphs and
+    the figures of ``folder`` embedded as data URIs."""
     out, table, items = [], [], []
     for line in markdown_text.splitlines() + [""]:
         if line.startswith("- "):
-            items.append(f"<li>{html.escape(line[2:])}</li>")
+            items.append(f"<li>{_inline(line[2:])}</li>")
             continue
         if items:
             out.append("<ul>" + "".join(items) + "</ul>")
             items = []
         if line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
             if not set("".join(cells)) <= set("-"):
                 table.append(cells)
             continue
         if table:
-            rows = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in table)
-            out.append(f"<table border='1' cellpadding='3'>{rows}</table>")
+            head = "<thead><tr>" + "".join(f"<th>{_inline(c)}</th>" for c in table[0]) + "</tr></thead>"
+            body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in table[1:])
+            out.append(f"<table>{head}<tbody>{body}</tbody></table>")
             table = []
         if line.startswith("#"):
             level = len(line) - len(line.lstrip("#"))
-            out.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+            title = line.lstrip("#").strip()
+            slug = "".join(ch if ch.isalnum() else "-" for ch in title.lower()).strip("-")
+            out.append(f"<h{level} id=\"{html.escape(slug)}\">{_inline(title)}</h{level}>")
         elif line.startswith("!["):
             alt, src = line[2:].split("](")
-            out.append(f"<p><img src='{html.escape(src.rstrip(')'))}' alt='{html.escape(alt)}' width='640'></p>")
+            out.append(_image(src.rstrip(")"), alt, folder))
         elif line.strip():
-            out.append(f"<p>{html.escape(line)}</p>")
-    return f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(case.name)}</title></head><body>" \
-           + "\n".join(out) + "</body></html>\n"
+            out.append(f"<p>{_inline(line)}</p>")
+    return ("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+            f"<title>Flutter analysis: {html.escape(case.name)}</title><style>{CSS}</style></head>"
+            "<body><main>\n" + "\n".join(out) + "\n</main></body></html>\n")

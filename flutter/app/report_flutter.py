@@ -33,35 +33,47 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None):
     return result, files, markdown_section(result)
 
 
+CAPTIONS = {"vg": "Damping against airspeed (V-g)", "vf": "Frequency against airspeed (V-f)",
+            "locus": "Roots in the complex plane as the airspeed increases (root locus)"}
+
+
 def markdown_section(result) -> str:
-    """A short markdown summary of a FlutterResult (points, checks, flags, figures)."""
-    lines = [f"## Flutter ({result.method})", ""]
-    lines.append(f"Speeds {result.speeds_m_s[0]:g} ... {result.speeds_m_s[-1]:g} m/s ({result.speeds_m_s.size}), "
-                 f"densities {', '.join(f'{d:g}' for d in result.densities_kg_m3)} kg/m^3, modes: "
-                 f"{', '.join(result.modes)}.")
+    """The flutter figures (full width), then the branches, checks and flags of a FlutterResult."""
+    from .console import METHOD_NAMES
+
+    lines = ["## Flutter: damping, frequency and roots against airspeed", ""]
+    lines.append(f"{METHOD_NAMES.get(result.method, result.method)}. Speeds {result.speeds_m_s[0]:.4g} ... "
+                 f"{result.speeds_m_s[-1]:.4g} m/s, densities {', '.join(f'{d:.4g}' for d in result.densities_kg_m3)} "
+                 "kg/m³. Flutter points are marked F, divergence points D.")
     lines.append("")
-    if result.flutter or result.divergence:
-        lines += ["| kind | density [kg/m^3] | speed [m/s] | frequency [Hz] | branch | onset |",
-                  "|---|---|---|---|---|---|"]
-        for c in (*result.flutter, *result.divergence):
-            lines.append(f"| {c.kind} | {c.density_kg_m3:g} | {c.speed_m_s:.6g} | {c.frequency_hz:.6g} | {c.branch} | "
-                         f"{'yes' if c.onset else 'no (recovery)'} |")
-    else:
-        lines.append("No flutter or divergence in the speed range.")
+    lines += [f"![{CAPTIONS[k]}]({v})\n" for k, v in FIGURES.items()]
+    lines += ["### Branches", "",
+              "Each branch is a root of the flutter equation followed against airspeed, numbered by its frequency "
+              "at the lowest speed; participation is the share of the eigenvector's kinetic energy in each "
+              "coordinate (and in each natural mode), docs/flutter.md §7.", "",
+              "| mode | density [kg/m³] | frequency at the lowest speed [Hz] | lowest speed [m/s] | participation | name |",
+              "|---|---|---|---|---|---|"]
+    for b in sorted(result.branches, key=lambda b: (b.density_kg_m3, b.index)):
+        j = b.lowest
+        if j is None:
+            continue
+        share = b.label.split(": ", 1)[1] if ": " in b.label else ""
+        lines.append(f"| {b.index} | {b.density_kg_m3:.4g} | {b.frequency_hz[j]:.3f} | {b.speeds_m_s[j]:.4g} | "
+                     f"{share} | `{b.name}` |")
     lines.append("")
     if result.count_checks:
         n_ok = sum(c.ok for c in result.count_checks)
-        lines.append(f"Count checks: roots found = winding-number count at {n_ok} of {len(result.count_checks)} "
-                     f"speeds; largest relative residual {result.max_residual:.1e}.")
+        lines.append(f"Checks: the roots found equal the argument-principle count of det T inside the search region "
+                     f"at {n_ok} of {len(result.count_checks)} speeds; largest relative residual "
+                     f"{result.max_residual:.1e}.")
     for h in result.humps:
-        lines.append(f"Hump: {h.branch} (rho = {h.density_kg_m3:g}) reaches g = {h.damping_g:.4f} at "
-                     f"{h.speed_m_s:.4g} m/s.")
+        lines.append(f"Hump: {h.branch} (density {h.density_kg_m3:.4g} kg/m³) reaches g = {h.damping_g:.4f} at "
+                     f"{h.speed_m_s:.4g} m/s without crossing zero.")
     for u in result.unstable_at_start:
-        lines.append(f"Unstable from the first speed: {u['branch']} (rho = {u['density_kg_m3']:g}), "
+        lines.append(f"Unstable from the first speed: {u['branch']} (density {u['density_kg_m3']:.4g} kg/m³), "
                      f"g = {u['damping_g']:.2e} at {u['speed_m_s']:g} m/s.")
     if result.flags:
-        lines.append("")
-        lines.append("Flags:")
+        lines += ["", "Warnings:", ""]
         lines += [f"- {f}" for f in result.flags]
-    lines += ["", *(f"![{k}]({v})" for k, v in FIGURES.items()), ""]
+    lines.append("")
     return "\n".join(lines)

@@ -1,43 +1,116 @@
-"""The ``[flight]`` table of a case file: densities and the speed range (docs/cases.md)."""
+"""The ``[flight]`` table of a case file: densities or altitudes, the speeds (docs/cases.md).
+
+Densities are given directly (``densities_kg_m3``) or as geometric altitudes (``altitudes_m``,
+the 1976 U.S. Standard Atmosphere, ``flutter.atmosphere``). Speeds are a range
+(``speed_range_m_s`` and ``n_speeds``) or an explicit increasing list (``speeds_m_s``), of true
+airspeed (the default) or of equivalent airspeed (``airspeed = "equivalent"``: then every
+density has its own true-airspeed grid TAS = EAS sqrt(rho0/rho)). ``g_required`` is the
+required damping line of the V-g plots.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
+from flutter.atmosphere import MAX_ALTITUDE_M, density_kg_m3, true_airspeed
+
 from .validate import Table
+
+AIRSPEEDS = ("true", "equivalent")
 
 
 @dataclass(frozen=True)
 class FlightConditions:
-    """Densities and the speed range of a flutter analysis.
+    """Densities and speeds of a flutter analysis.
 
     Attributes
     ----------
     densities_kg_m3 : tuple of float
-        Air densities [kg/m^3], each > 0.
+        Air densities [kg/m^3], each > 0 (from ``altitudes_m`` when those are given).
     speed_range_m_s : (float, float)
-        First and last airspeed [m/s], 0 < start < stop (U = 0 has no reduced frequency).
+        First and last airspeed of the grid [m/s], 0 < start < stop (U = 0 has no reduced
+        frequency); true or equivalent airspeed as ``airspeed`` says.
     n_speeds : int
-        Number of equally spaced speeds, >= 2.
+        Number of equally spaced speeds, >= 2 (ignored when ``speed_list_m_s`` is given).
+    altitudes_m : tuple of float or None
+        Geometric altitudes [m] the densities come from (1976 standard atmosphere), else None.
+    speed_list_m_s : tuple of float or None
+        An explicit increasing speed grid [m/s] (replaces the range).
+    airspeed : {"true", "equivalent"}
+        What the speeds are.
+    g_required : float or None
+        Required structural damping g (e.g. 0.03): the line on the V-g plots and the speed
+        where each branch's g crosses it.
     """
 
     densities_kg_m3: tuple
     speed_range_m_s: tuple
     n_speeds: int = 50
+    altitudes_m: tuple | None = None
+    speed_list_m_s: tuple | None = None
+    airspeed: str = "true"
+    g_required: float | None = None
 
     @property
     def speeds_m_s(self) -> np.ndarray:
-        """Equally spaced airspeeds [m/s], shape (n_speeds,)."""
+        """The speed grid as given [m/s] (true or equivalent airspeed), shape (n,)."""
+        if self.speed_list_m_s is not None:
+            return np.array(self.speed_list_m_s, dtype=float)
         return np.linspace(self.speed_range_m_s[0], self.speed_range_m_s[1], self.n_speeds)
 
+    @property
+    def equivalent(self) -> bool:
+        """True when the speeds are equivalent airspeeds (a true-airspeed grid per density)."""
+        return self.airspeed == "equivalent"
 
-def parse_flight(t: Table, partial: dict) -> FlightConditions:
-    """``[flight]``: densities_kg_m3 (list, > 0), speed_range_m_s = [start, stop] (0 < start < stop), n_speeds."""
-    densities = t.numbers("densities_kg_m3", low=0, low_open=True)
+    def true_airspeeds_m_s(self, density_kg_m3: float) -> np.ndarray:
+        """True-airspeed grid [m/s] at one density: the grid itself, or EAS sqrt(rho0/rho)."""
+        U = self.speeds_m_s
+        return true_airspeed(U, density_kg_m3) if self.equivalent else U
+
+    def to_dict(self) -> dict:
+        """JSON-ready description (docs/results.md, ``flight``)."""
+        return {"densities_kg_m3": list(self.densities_kg_m3),
+                "altitudes_m": None if self.altitudes_m is None else list(self.altitudes_m),
+                "airspeed": self.airspeed, "speeds_m_s": self.speeds_m_s,
+                "true_airspeeds_m_s": [self.true_airspeeds_m_s(d) for d in self.densities_kg_m3],
+                "g_required": self.g_required}
+
+
+def _speeds(t: Table):
+    if t.has("speeds_m_s"):
+        if t.has("speed_range_m_s") or t.has("n_speeds"):
+            raise t.error("speeds_m_s", "replaces `speed_range_m_s` and `n_speeds`: give one or the other")
+        speeds = t.numbers("speeds_m_s", min_len=2, low=0, low_open=True)
+        if any(b <= a for a, b in zip(speeds, speeds[1:])):
+            raise t.error("speeds_m_s", f"must be increasing, got {speeds}")
+        return (speeds[0], speeds[-1]), len(speeds), tuple(speeds)
     speeds = t.numbers("speed_range_m_s", min_len=2, low=0, low_open=True)
     if len(speeds) != 2 or not speeds[1] > speeds[0]:
         raise t.error("speed_range_m_s", f"must be [start, stop] with 0 < start < stop, got {speeds}")
-    n = t.integer("n_speeds", 50, low=2)
+    return tuple(speeds), t.integer("n_speeds", 50, low=2), None
+
+
+def _densities(t: Table):
+    if t.has("altitudes_m"):
+        if t.has("densities_kg_m3"):
+            raise t.error("altitudes_m", "replaces `densities_kg_m3`: give one or the other")
+        z = t.numbers("altitudes_m", low=-5000.0)
+        if max(z) > MAX_ALTITUDE_M:
+            raise t.error("altitudes_m", f"must be <= {MAX_ALTITUDE_M:g} m (1976 standard atmosphere), got {max(z)}")
+        return tuple(float(r) for r in density_kg_m3(z)), tuple(z)
+    return tuple(t.numbers("densities_kg_m3", low=0, low_open=True)), None
+
+
+def parse_flight(t: Table, partial: dict) -> FlightConditions:
+    """``[flight]``: densities_kg_m3 or altitudes_m; speed_range_m_s + n_speeds or speeds_m_s;
+    airspeed ("true"/"equivalent"); g_required (docs/cases.md)."""
+    densities, altitudes = _densities(t)
+    speed_range, n, speed_list = _speeds(t)
+    airspeed = t.string("airspeed", "true", choices=AIRSPEEDS)
+    g_required = t.number("g_required", None, low=0.0, high=1.0)
     t.finish()
-    return FlightConditions(densities_kg_m3=tuple(densities), speed_range_m_s=tuple(speeds), n_speeds=n)
+    return FlightConditions(densities_kg_m3=densities, speed_range_m_s=speed_range, n_speeds=n,
+                            altitudes_m=altitudes, speed_list_m_s=speed_list, airspeed=airspeed,
+                            g_required=g_required)

@@ -1,0 +1,121 @@
+"""report.html rendered by a real browser (Debian's `chromium`, headless).
+
+A copy of the page gets a small probe script that records, after the page has loaded, every
+image's natural width, every error event (a resource that failed, a script error), the text of
+the summary table and the positions (getBoundingClientRect) of the summary table and of the
+first figure at a 1280 px wide window; `--dump-dom` prints the DOM with the probe's JSON. The
+test skips where no browser is installed, except when the environment variable CI is set (then a
+missing browser is a failure: .ci/run installs it).
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+
+import pytest
+
+from tests.conftest import ROOT
+
+PROBE = """<script>
+window.__probe = {errors: []};
+window.addEventListener('error', function (e) {
+  var t = e.target && e.target !== window ? (e.target.tagName + ' ' + (e.target.src || '').slice(0, 40)) : '';
+  window.__probe.errors.push(String(e.message || 'resource error') + ' ' + t);
+}, true);
+var _error = console.error;
+console.error = function () { window.__probe.errors.push(Array.prototype.join.call(arguments, ' ')); };
+window.addEventListener('load', function () {
+  var p = window.__probe, imgs = document.images;
+  p.images = [];
+  for (var i = 0; i < imgs.length; i++) p.images.push({alt: imgs[i].alt, w: imgs[i].naturalWidth});
+  var h = document.getElementById('summary'), t = h;
+  while (t && t.tagName !== 'TABLE') t = t.nextElementSibling;
+  p.table = t ? Array.prototype.map.call(t.rows, function (r) {
+    return Array.prototype.map.call(r.cells, function (c) { return c.textContent; }); }) : null;
+  p.tableBottom = t ? t.getBoundingClientRect().bottom : null;
+  p.firstImageTop = imgs.length ? imgs[0].getBoundingClientRect().top : null;
+  p.width = window.innerWidth;
+  var pre = document.createElement('pre');
+  pre.id = 'probe-result';
+  pre.textContent = JSON.stringify(p);
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def _browser():
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    exe = _browser()
+    if exe is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium is not installed but CI is set (.ci/run installs Debian's chromium)")
+        pytest.skip("no chromium installed (apt-get install chromium)")
+    return exe
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, browser):
+    """`run` on the bundled cropped delta (about 4 s), then the probed page in headless chromium."""
+    tmp = tmp_path_factory.mktemp("browser")
+    out = tmp / "out"
+    from flutter.app.cli import main
+
+    assert main(["run", str(ROOT / "cases" / "cropped_delta.toml"), "--out", str(out)]) == 0
+    page = (out / "report.html").read_text()
+    probed = tmp / "probed.html"   # a copy outside the output folder: the page must not need its files
+    probed.write_text(page.replace("<head>", "<head>" + PROBE, 1))
+    profile = tempfile.mkdtemp(prefix="chromium-profile-")
+    try:
+        done = subprocess.run(
+            [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
+             "--window-size=1280,1000", "--virtual-time-budget=5000", "--enable-logging=stderr", "--v=0",
+             "--dump-dom", probed.as_uri()],
+            capture_output=True, text=True, timeout=120)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    match = re.search(r'<pre id="probe-result">(.*?)</pre>', done.stdout, re.S)
+    assert match, f"no probe result in the dumped DOM (exit {done.returncode}): {done.stderr[-2000:]}"
+    import html
+
+    probe = json.loads(html.unescape(match.group(1)))
+    return dict(probe=probe, stderr=done.stderr, results=json.loads((out / "results.json").read_text()),
+                page=page, folder=out)
+
+
+def test_every_figure_decodes_and_the_page_stands_alone(report):
+    probe = report["probe"]
+    figures = {p.name for p in report["folder"].glob("*.png")}
+    assert len(probe["images"]) == len(figures) >= 7
+    assert all(img["w"] > 0 for img in probe["images"]), probe["images"]
+    assert "src=\"data:image/png;base64," in report["page"] and not re.search(r'src="[^d"][^"]*\.png"', report["page"])
+
+
+def test_no_console_errors(report):
+    assert report["probe"]["errors"] == []
+    console = [line for line in report["stderr"].splitlines() if "CONSOLE" in line]
+    assert console == [], console
+
+
+def test_summary_speed_equals_results_json(report):
+    table = report["probe"]["table"]
+    head = table[0]
+    col = head.index("true airspeed [m/s]")
+    (row,) = [r for r in table[1:] if r[0] == "flutter"]
+    speed = report["results"]["flutter"]["flutter"][0]["speed_m_s"]
+    assert float(row[col]) == pytest.approx(round(speed, 2), abs=1e-9)
+    assert float(row[head.index("frequency [Hz]")]) == pytest.approx(
+        round(report["results"]["flutter"]["flutter"][0]["frequency_hz"], 3), abs=1e-9)
+
+
+def test_summary_table_is_above_the_first_figure_at_1280_px(report):
+    probe = report["probe"]
+    assert probe["width"] == 1280
+    assert probe["tableBottom"] is not None and probe["firstImageTop"] is not None
+    assert probe["tableBottom"] < probe["firstImageTop"]
