@@ -143,7 +143,8 @@ def describe(result, problem):
 
     def point(c):
         coord, nat = _fractions(c.vector, problem, Phi, nat_names)
-        b = by_name.get((c.branch, c.density_kg_m3))
+        # a divergence point is named by its dominant coordinate: its branch is the real root, if tracked
+        b = by_name.get(((f"real:{c.branch}" if c.kind == "divergence" else c.branch), c.density_kg_m3))
         extra = {}
         if c.kind == "flutter":
             others = [(abs(_frequency_at(o, c.speed_m_s) - c.frequency_hz), o) for o in branches

@@ -45,7 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"flutter-analysis {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, command in commands.COMMANDS.items():
-        p = sub.add_parser(name, help=command.help, description=command.help)
+        p = sub.add_parser(name, help=command.help, description=command.help, epilog=command.epilog or None,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("case", help="case file (TOML)")
         command.arguments(p)
     return parser

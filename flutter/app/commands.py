@@ -23,6 +23,15 @@ class Command:
     help: str
     arguments: Callable
     run: Callable
+    epilog: str = ""   # the --help text after the options: outputs, exit status, an example
+
+
+EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule);\n"
+        "             1 internal failure")
+
+
+def _epilog(outputs: str, example: str) -> str:
+    return f"outputs:\n{outputs}\n\n{EXIT}\n\nexample:\n  {example}\n"
 
 
 def _json_argument(p):
@@ -103,10 +112,26 @@ def _run_arguments(p):
 
 
 COMMANDS = {
-    "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run),
-    "indicial": Command("indicial coefficients, steady limits, apparent masses and T", _json_argument, _indicial),
+    "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run,
+                   _epilog("  stdout: the flutter and divergence summary table, then the files written\n"
+                           "  stderr: progress and warnings\n"
+                           "  DIR/report.html (self-contained), report.md, results.json (docs/results.md),\n"
+                           "  DIR/*.png: Stark's Figs. 2-4 (3-D cases), mode shapes, V-g, V-f, root locus",
+                           "flutter-analysis run cases/cropped_delta.toml --out out/cropped_delta")),
+    "indicial": Command("indicial coefficients, steady limits, apparent masses and T", _json_argument, _indicial,
+                        _epilog("  FILE (--json): the indicial coefficients K(t), K(inf), C(0), D and T",
+                                "flutter-analysis indicial cases/cropped_delta.toml --json indicial.json")),
     "modes": Command("generalized mass, stiffness, damping and natural frequencies of the structure",
-                     _json_argument, _modes),
+                     _json_argument, _modes,
+                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes",
+                             "flutter-analysis modes cases/goland.toml --json modes.json")),
     "flutter": Command("roots against speed (nonlinear eigenvalue solver, k or p-k), flutter and divergence points",
-                       _flutter_arguments, _flutter),
+                       _flutter_arguments, _flutter,
+                       _epilog("  stdout: the flutter and divergence summary (speed TAS and EAS, frequency, reduced\n"
+                               "          frequency, dynamic pressure, mode); with `--json -` the JSON instead and\n"
+                               "          the summary on stderr\n"
+                               "  stderr: progress and warnings (lost roots, count mismatches, flags)\n"
+                               "  --json FILE: every branch at every speed and the points (docs/results.md)\n"
+                               "  --csv FILE: one row per branch and speed",
+                               "flutter-analysis flutter cases/goland.toml --json goland.json --csv goland.csv")),
 }

@@ -407,9 +407,10 @@ h1{font-size:1.7rem;margin:.5rem 0 .25rem;border-bottom:2px solid #2b5797;paddin
 h2{font-size:1.3rem;margin-top:2.2rem;color:#2b5797;border-bottom:1px solid #d0d7de;padding-bottom:.2rem}
 h3{font-size:1.05rem;margin-top:1.5rem}
 table{border-collapse:collapse;margin:.8rem 0;font-size:.9rem;display:block;overflow-x:auto}
-th,td{border:1px solid #d0d7de;padding:.3rem .6rem;text-align:right;white-space:nowrap}
-th{background:#f0f3f6;text-align:center}
-td:first-child,td:last-child{text-align:left;white-space:normal}
+th,td{border:1px solid #d0d7de;padding:.3rem .6rem;text-align:right;vertical-align:top}
+td{white-space:nowrap}
+th{background:#f0f3f6;text-align:center;font-weight:600}
+td:first-child,td:last-child,td:nth-last-child(2){text-align:left;white-space:normal;min-width:8rem}
 tr:nth-child(even) td{background:#fafbfc}
 figure{margin:1.2rem 0}
 figure img{width:100%;height:auto;display:block;border:1px solid #e5e8eb}

@@ -1,0 +1,119 @@
+"""What the user sees on the console: the summary table (flutter.app.console), warnings on
+stderr, `flutter` without --json, `--json -`, run's summary and every command's --help."""
+import json
+import subprocess
+import sys
+import tomllib
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from flutter.app import console, pipeline
+from flutter.atmosphere import equivalent_airspeed
+from flutter.casefile import parse_case
+from tests.conftest import ROOT, run_cli, write_case
+
+SECTION = (ROOT / "cases" / "typical_section.toml").read_text()
+
+
+def section(old="n_speeds = 80", new="n_speeds = 40"):
+    assert old in SECTION
+    return parse_case(tomllib.loads(SECTION.replace(old, new)), "x.toml")
+
+
+@pytest.fixture(scope="module")
+def result():
+    return pipeline.flutter(section())
+
+
+def _row(text, kind):
+    lines = text.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("kind"))
+    names = [h for h in console.HEADER if h != "altitude [m]"]
+    rows = [line.split() for line in lines[head + 2:] if line.startswith(kind + " ")]
+    return dict(zip(names, rows[0]))
+
+
+def test_summary_row_carries_tas_eas_frequency_k_q_and_mode(result):
+    text = console.summary(result, "typical_section")
+    (f,) = result.flutter
+    row = _row(text, "flutter")
+    assert float(row["TAS [m/s]"]) == pytest.approx(round(f.speed_m_s, 2))
+    assert float(row["EAS [m/s]"]) == pytest.approx(round(float(equivalent_airspeed(f.speed_m_s, 1.225)), 2))
+    assert float(row["f [Hz]"]) == pytest.approx(round(f.frequency_hz, 3))
+    assert float(row["k"]) == pytest.approx(2 * np.pi * f.frequency_hz * 1.0 / f.speed_m_s, abs=5e-5)
+    assert float(row["q [Pa]"]) == pytest.approx(0.5 * 1.225 * f.speed_m_s**2, abs=0.5)
+    assert "b_ref = semichord b = 1 m" in text
+    assert "nonlinear eigenvalue solution" in text
+    assert "mode 2 (16.1 Hz at 5 m/s): 99 % pitch" in text
+    assert "coalescing with mode 1 (plunge)" in text
+
+
+def test_range_without_flutter_says_so():
+    r = pipeline.flutter(section("speed_range_m_s = [5.0, 400.0]", "speed_range_m_s = [5.0, 150.0]"))
+    text = console.summary(r, "typical_section")
+    assert "density 1.225 kg/m^3: no flutter between 5 and 150 m/s" in text
+    assert "kind" not in text.split("\n\n")[1]   # no table without points
+
+
+def test_altitude_column_equivalent_note_and_required_damping(result):
+    r = replace(result, g_required=0.03)
+    text = console.summary(r, altitudes_m=[0.0], equivalent_grid=True)
+    assert "altitude [m]" in text and "the true-airspeed grid differs per density" in text
+    (c,) = [d for d in r.required_damping_crossings() if d["rising"]]
+    assert f"mode 2 (pitch) at {c['speed_m_s']:.2f} m/s" in text
+    assert c["speed_m_s"] > result.flutter[0].speed_m_s   # g = 0.03 is reached after g = 0
+
+
+def test_warnings_list_flags_and_are_capped(result):
+    flags = tuple(f"flag {i}" for i in range(20))
+    lines = console.warnings(replace(result, flags=flags))
+    assert lines[:2] == ["warning: flag 0", "warning: flag 1"]
+    assert len(lines) == console.MAX_WARNINGS + 1 and "12 more" in lines[-1]
+    assert console.warnings(result) == []
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "flutter", *map(str, args)], capture_output=True, text=True,
+                          cwd=ROOT)
+
+
+def test_flutter_without_json_prints_both_goland_densities():
+    p = run("flutter", "cases/goland.toml")
+    assert p.returncode == 0, p.stderr
+    rows = [line.split() for line in p.stdout.splitlines() if line.startswith("flutter ")]
+    # docs/validation.md: 171.6 m/s at 1.02 kg/m^3, 159.6 m/s at 1.225 kg/m^3
+    assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.6), ("1.225", 159.6)]
+    assert "root semichord L = 0.9144 m" in p.stdout
+
+
+def test_json_dash_puts_only_json_on_stdout(tmp_path):
+    case = write_case(tmp_path, SECTION.replace("n_speeds = 80", "n_speeds = 20"))
+    p = run("flutter", case, "--json", "-")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)   # nothing else on stdout
+    assert d["flutter"]["flutter"][0]["speed_m_s"] == pytest.approx(218.591123857, rel=1e-9)
+    assert "Flutter and divergence" in p.stderr and "218.59" in p.stderr
+    assert not list(tmp_path.glob("-"))
+
+
+def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
+    """`flutter-analysis run cases/cropped_delta.toml` (README): the table on stdout (97.39 m/s, 13.41 Hz)."""
+    code, out, err = run_cli(["run", ROOT / "cases" / "cropped_delta.toml", "--out", tmp_path / "o"], capsys)
+    assert code == 0, err
+    row = _row(out, "flutter")
+    assert row["TAS [m/s]"] == "97.39" and row["f [Hz]"].startswith("13.41")
+    assert "wrote" in out.splitlines()[-1]
+
+
+@pytest.mark.parametrize("command", ["run", "indicial", "modes", "flutter"])
+def test_help_lists_outputs_exit_status_and_an_example(command, capsys):
+    from flutter.app.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    assert "outputs:" in text and "exit status: 0 success; 2 bad input" in text
+    assert f"example:\n  flutter-analysis {command} cases/" in text
