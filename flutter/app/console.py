@@ -17,7 +17,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "point_rows", "no_flutter_lines", "warnings", "METHOD_NAMES"]
+__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "METHOD_NAMES"]
 
 METHOD_NAMES = {"nonlinear": "nonlinear eigenvalue solution (contour integrals + Newton)",
                 "k": "k-method (V-g; g is the structural damping required for neutral stability)",
@@ -33,10 +33,16 @@ def _altitude(result, altitudes_m, rho):
     return dict(zip(result.densities_kg_m3, altitudes_m)).get(rho)
 
 
+def ordered_points(result) -> list:
+    """Flutter and divergence points in the case's order of densities, then by speed."""
+    order = {rho: i for i, rho in enumerate(result.densities_kg_m3)}
+    return sorted((*result.flutter, *result.divergence), key=lambda c: (order.get(c.density_kg_m3, 0), c.speed_m_s))
+
+
 def point_rows(result, altitudes_m=None) -> list:
-    """One row of strings per flutter and divergence point (onsets and recoveries), by density and speed."""
+    """One row of strings per flutter and divergence point (onsets and recoveries), ``ordered_points``."""
     rows = []
-    for c in sorted((*result.flutter, *result.divergence), key=lambda c: (c.density_kg_m3, c.speed_m_s)):
+    for c in ordered_points(result):
         z = _altitude(result, altitudes_m, c.density_kg_m3)
         kind = c.kind if c.onset else f"{c.kind} (recovery)"
         rows.append([kind, f"{c.density_kg_m3:.4g}", "-" if z is None else f"{z:g}", f"{c.speed_m_s:.2f}",
@@ -139,7 +145,7 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
             rows = [r[:2] + r[3:] for r in rows]
         lines += _table(header, rows)
         lines.append("")
-        for c in sorted((*result.flutter, *result.divergence), key=lambda c: (c.density_kg_m3, c.speed_m_s)):
+        for c in ordered_points(result):
             lines += _point_details(result, c)
     lines += no_flutter_lines(result)
     lines += _required_damping(result)

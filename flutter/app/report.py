@@ -133,8 +133,7 @@ def _points_table(result, altitudes) -> str:
          "dynamic pressure [Pa]", "mode", "coalescing with"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     names = {(b.name, b.density_kg_m3): b for b in result.branches}
-    for row, c in zip(console.point_rows(result, altitudes),
-                      sorted((*result.flutter, *result.divergence), key=lambda c: (c.density_kg_m3, c.speed_m_s))):
+    for row, c in zip(console.point_rows(result, altitudes), console.ordered_points(result)):
         cells = row[:2] + ([row[2]] if altitudes is not None else []) + row[3:8]
         cells.append(c.branch_label.split(";")[0] if c.branch_label else c.branch)
         partner = names.get((c.coalescing[1], c.density_kg_m3)) if len(c.coalescing) == 2 else None
@@ -157,7 +156,7 @@ def summary_section(run: Run):
               if flight.equivalent else ""), ""]
     if result.flutter or result.divergence:
         parts.append(_points_table(result, flight.altitudes_m))
-    parts += [f"- {line}" for line in console.no_flutter_lines(result)]
+    parts += [f"- {line.replace('kg/m^3', 'kg/m³')}" for line in console.no_flutter_lines(result)]
     crossings = result.required_damping_crossings()
     if result.g_required is not None:
         parts.append("")
