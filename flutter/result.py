@@ -394,7 +394,10 @@ class FlutterResult:
         return path
 
     def plot(self, kind: str = "vg", ax=None, **kwargs):
-        """V-g (``"vg"``), V-f (``"vf"``) or root locus (``"locus"``) figure; returns (fig, ax)."""
+        """V-g (``"vg"``), V-f (``"vf"``) or root locus (``"locus"``) figure; returns (fig, ax).
+
+        V-g and V-f take ``x="speed" | "k" | "1/k"`` (the horizontal axis), V-g also ``g_required``
+        (default ``self.g_required``); see ``flutter.plots``."""
         from .plots import PLOTS
 
         if kind not in PLOTS:

@@ -42,7 +42,8 @@ def markdown_section(result) -> str:
     from .console import METHOD_NAMES
 
     lines = ["## Flutter: damping, frequency and roots against airspeed", ""]
-    lines.append(f"{METHOD_NAMES.get(result.method, result.method)}. Speeds {result.speeds_m_s[0]:.4g} ... "
+    method = METHOD_NAMES.get(result.method, result.method)
+    lines.append(f"{method[0].upper() + method[1:]}. Speeds {result.speeds_m_s[0]:.4g} ... "
                  f"{result.speeds_m_s[-1]:.4g} m/s, densities {', '.join(f'{d:.4g}' for d in result.densities_kg_m3)} "
                  "kg/m³. Flutter points are marked F, divergence points D.")
     lines.append("")
