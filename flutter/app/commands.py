@@ -98,7 +98,7 @@ def _run(args, Progress):
     case = load_case(args.case)
     out = Path(args.out) if args.out else Path("out") / case.name
     with staged_directory(out) as stage:
-        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True)
+        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, axis=args.axis)
     for line in warnings:
         print(line, file=sys.stderr)
     if summary:
@@ -109,6 +109,9 @@ def _run(args, Progress):
 
 def _run_arguments(p):
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<case name>)")
+    p.add_argument("--axis", choices=("speed", "k", "1/k"), default="speed",
+                   help="horizontal axis of the V-g and V-f figures: airspeed (default), reduced frequency "
+                        "k = omega b_ref/U or 1/k")
 
 
 COMMANDS = {

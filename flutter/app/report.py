@@ -44,6 +44,7 @@ class Run:
     data: dict = field(default_factory=dict)
     files: list = field(default_factory=list)
     contributed: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)   # command-line choices, e.g. {"axis": "k"}
 
     def figure(self, fig, name: str) -> str:
         """Save a matplotlib figure into the folder; returns the file name."""
@@ -114,7 +115,8 @@ def flutter_step(run: Run) -> None:
     if not ("flight" in case.sections and "structure" in case.sections):
         return
     result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"),
-                                         progress=run.Progress("flutter speeds"))
+                                         progress=run.Progress("flutter speeds"),
+                                         axis=run.options.get("axis", "speed"))
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
@@ -273,13 +275,15 @@ REPORT_SECTIONS = [
 ]
 
 
-def run_all(case, folder: Path, Progress, with_summary: bool = False):
+def run_all(case, folder: Path, Progress, with_summary: bool = False, **options):
     """Run ``STEPS`` for ``case``, write results.json and the report into ``folder``.
 
+    ``options`` reach the steps as ``run.options`` (``axis``: the V-g/V-f horizontal axis).
     Returns the written file names; with ``with_summary`` also the console summary (or "") and
     the warnings (``flutter.app.console``).
     """
-    run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"))
+    run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"),
+              options=options)
     for step in STEPS:
         step(run)
     run.files.append(write_json(run.folder / "results.json", run.results).name)

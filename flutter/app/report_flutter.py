@@ -14,8 +14,11 @@ from .output import save_figure
 FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_locus.png"}
 
 
-def flutter_outputs(case, folder: Path, indicial_result=None, progress=None):
+def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed"):
     """Run the case's flutter analysis and write its figures into ``folder``.
+
+    ``axis`` is the horizontal axis of the V-g and V-f figures: "speed", "k" or "1/k"
+    (``flutter.plots.AXES``).
 
     Returns
     -------
@@ -28,7 +31,7 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None):
     result = pipeline.flutter(case, progress=progress, indicial_result=indicial_result)
     files = []
     for kind, name in FIGURES.items():
-        fig, _ = result.plot(kind)
+        fig, _ = result.plot(kind, **({} if kind == "locus" else {"x": axis}))
         files.append(save_figure(fig, Path(folder) / name).name)
     return result, files, markdown_section(result)
 
