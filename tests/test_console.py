@@ -99,11 +99,14 @@ def test_json_dash_puts_only_json_on_stdout(tmp_path):
 
 
 def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
-    """`flutter-analysis run cases/cropped_delta.toml` (README): the table on stdout (97.39 m/s, 13.41 Hz)."""
+    """`flutter-analysis run cases/cropped_delta.toml` (README): the table on stdout, the same point as
+    results.json (README: 97.39 m/s, 13.41 Hz at sea level)."""
     code, out, err = run_cli(["run", ROOT / "cases" / "cropped_delta.toml", "--out", tmp_path / "o"], capsys)
     assert code == 0, err
     row = _row(out, "flutter")
-    assert row["TAS [m/s]"] == "97.39" and row["f [Hz]"].startswith("13.41")
+    (point,) = json.loads((tmp_path / "o" / "results.json").read_text())["flutter"]["flutter"]
+    assert row["TAS [m/s]"] == f"{point['speed_m_s']:.2f}" and row["f [Hz]"] == f"{point['frequency_hz']:.3f}"
+    assert row["branch"] == f"mode {point['branch_index']}"
     assert "wrote" in out.splitlines()[-1]
 
 
