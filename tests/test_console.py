@@ -106,7 +106,8 @@ def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
     row = _row(out, "flutter")
     (point,) = json.loads((tmp_path / "o" / "results.json").read_text())["flutter"]["flutter"]
     assert row["TAS [m/s]"] == f"{point['speed_m_s']:.2f}" and row["f [Hz]"] == f"{point['frequency_hz']:.3f}"
-    assert row["branch"] == f"mode {point['branch_index']}"
+    line = next(line for line in out.splitlines() if line.startswith("flutter "))
+    assert line.endswith(f"mode {point['branch_index']}")
     assert "wrote" in out.splitlines()[-1]
 
 
