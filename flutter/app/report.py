@@ -137,7 +137,7 @@ def _points_table(result, altitudes) -> str:
     names = {(b.name, b.density_kg_m3): b for b in result.branches}
     for row, c in zip(console.point_rows(result, altitudes), console.ordered_points(result)):
         cells = row[:2] + ([row[2]] if altitudes is not None else []) + row[3:8]
-        cells.append(c.branch_label.split(";")[0] if c.branch_label else c.branch)
+        cells.append(c.branch_label or c.branch)
         partner = names.get((c.coalescing[1], c.density_kg_m3)) if len(c.coalescing) == 2 else None
         cells.append("–" if partner is None else f"mode {partner.index} ({c.partner_frequency_hz:.2f} Hz at this speed)")
         lines.append("| " + " | ".join(cells) + " |")
@@ -191,7 +191,7 @@ def _aero_sentence(case, run) -> str:
     return (f"Aerodynamics: Stark's doublet-element method for incompressible flow, {motion} motion about the root; "
             f"{g.n_elements} elements on the half wing ({case.grid.i_s} chordwise in the root strip × "
             f"{case.grid.j_s} spanwise strips), {case.grid.steps} time steps, {scheme}; the unsteady forces use "
-            f"φ(t) = 1/(1 + t/T)^{a.phi_exponent} with T = {T:.4g} root semichords/U (Eq. 34).")
+            f"φ(t) = 1/(1 + t/T)^{a.phi_exponent} with T = {T:.4f} root semichords/U (Eq. 34).")
 
 
 def _structure_sentence(case, modal) -> str:
