@@ -5,6 +5,11 @@ Every function takes an optional ``ax`` and returns ``(fig, ax)``; none calls ``
 from __future__ import annotations
 
 
+def _tex(name: str) -> str:
+    """A mode name inside mathtext (underscores escaped)."""
+    return name.replace("_", r"\_")
+
+
 def axes(ax=None, figsize=(6.4, 4.4)):
     """Return ``(fig, ax)``: the given axes and its figure, or a new figure of ``figsize``."""
     if ax is None:
@@ -74,8 +79,8 @@ def plot_deficiency(result, ax=None, r: int = 2, weighting=None):
         panel.grid(True, alpha=0.3)
     panels[0].legend(fontsize=6)
     for panel in panels:
-        panel.set_xlabel(("t - t_1" if result.pressure == "stark" else "t") + "  [L/U]", fontsize=8)
-    panels[0].set_ylabel(f"C^{r}_mn(t) / C^{r}_mn(0)", fontsize=8)
+        panel.set_xlabel((r"$t - t_1$" if result.pressure == "stark" else r"$t$") + "  [L/U]", fontsize=8)
+    panels[0].set_ylabel(rf"$C^{r}_{{mn}}(t)\,/\,C^{r}_{{mn}}(0)$  [–]", fontsize=8)
     fig.suptitle(f"Normalized deficiency functions and phi = 1/(1 + t/T)^{result.exponent} (Stark Fig. 2)",
                  fontsize=10)
     return fig, axes
@@ -235,8 +240,8 @@ def plot_oscillating(result, ax=None, m=0, n=0):
     ax.plot(omega[order], a.real, "-o", markersize=3, color="tab:blue", label="Re A")
     ax.plot(omega[order], a.imag, "--s", markersize=3, color="tab:red", label="Im A")
     ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("ω  [U/L]  (p = iω)")
-    ax.set_ylabel(f"A_{{{result.modes[mi]}, {result.modes[ni]}}}(iω)  [-]")
+    ax.set_xlabel(r"$\omega$  [U/L]  ($p = i\omega$)")
+    ax.set_ylabel(rf"$A_{{\mathrm{{{_tex(result.modes[mi])}}},\,\mathrm{{{_tex(result.modes[ni])}}}}}(i\omega)$  [–]")
     ax.set_title(f"Doublet-element transfer function: weighting {result.modes[mi]}, "
                  f"motion {result.modes[ni]}", fontsize=9)
     ax.grid(True, alpha=0.3)
@@ -291,8 +296,8 @@ def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "
     ax.plot(w, a_ref[order].real, "o", markersize=4, mfc="none", color="tab:blue", label=f"Re, {labels[1]}")
     ax.plot(w, a_ref[order].imag, "s", markersize=4, mfc="none", color="tab:red", label=f"Im, {labels[1]}")
     ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("ω  [U/L]  (p = iω)")
-    ax.set_ylabel(f"A_{{{m + 1},{n + 1}}}(iω)  [-]")
+    ax.set_xlabel(r"$\omega$  [U/L]  ($p = i\omega$)")
+    ax.set_ylabel(rf"$A_{{{m + 1},{n + 1}}}(i\omega)$  [–]")
     ax.set_title("Transfer function, model against reference (Stark Fig. 4)", fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
