@@ -80,7 +80,7 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
     assert {"results.json", "report.md", "report.html", "fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png",
-            "flutter_vg.png", "flutter_vf.png", "flutter_locus.png"} <= names
+            "flutter_vg.png", "flutter_vf.png", "flutter_locus.png", "mode_shapes.png"} <= names
     results = json.loads((out / "results.json").read_text())
     assert results["indicial"]["grid"]["i_s"] == 12
     # Fig. 4 carries the phi models of both pressure schemes; the continuous one is the closer to the
@@ -92,13 +92,13 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     assert dev["continuous"] < dev["stark"]
     assert "continuous pressure scheme" in (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    assert page.count("<li>") == 2 and "<ul><li>stark pressure scheme" in page   # the two schemes, as a list
+    assert "<ul><li>stark pressure scheme" in page and "<li>continuous pressure scheme" in page  # a list
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
     # the report says which A(p) the flutter analysis used and why (the default, docs/validation.md)
     used = results["flutter_aero_model"]
     assert used["model"] == "phi_frequency" and "most accurate lag-free model" in used["why"]
     assert used["fit_error_max"] < 0.01 and len(used["fit_k"]) == 6
-    assert "## Aerodynamic model of the flutter analysis" in (out / "report.md").read_text()
+    assert "Aerodynamic model of the flutter analysis: `" in (out / "report.md").read_text()
 
 
 def test_pressure_scheme_reaches_the_indicial_json(tmp_path, capsys):
