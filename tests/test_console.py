@@ -83,8 +83,9 @@ def test_flutter_without_json_prints_both_goland_densities():
     p = run("flutter", "cases/goland.toml")
     assert p.returncode == 0, p.stderr
     rows = [line.split() for line in p.stdout.splitlines() if line.startswith("flutter ")]
-    # docs/validation.md: 171.6 m/s at 1.02 kg/m^3, 159.6 m/s at 1.225 kg/m^3
-    assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.6), ("1.225", 159.6)]
+    # the default A(p) (phi_frequency), pinned in tests/test_flutter_cases.py: 171.18 m/s at
+    # 1.02 kg/m^3, 159.20 m/s at 1.225 kg/m^3
+    assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.2), ("1.225", 159.2)]
     assert "root semichord L = 0.9144 m" in p.stdout
 
 
@@ -100,7 +101,7 @@ def test_json_dash_puts_only_json_on_stdout(tmp_path):
 
 def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
     """`flutter-analysis run cases/cropped_delta.toml` (README): the table on stdout, the same point as
-    results.json (README: 97.39 m/s, 13.41 Hz at sea level)."""
+    results.json (README: 97.81 m/s, 13.39 Hz at sea level)."""
     code, out, err = run_cli(["run", ROOT / "cases" / "cropped_delta.toml", "--out", tmp_path / "o"], capsys)
     assert code == 0, err
     row = _row(out, "flutter")
