@@ -1,0 +1,977 @@
+"""Time responses of the flutter equation by Laplace inversion, checked in the time domain.
+
+At one airspeed and density, with zero initial state, the generalized coordinates answer an
+input f(t) through (docs/response.md)
+
+    T(s) q^(s) = f^(s),     q(t) = (1/2 pi i) int_{c - i inf}^{c + i inf} e^(st) T(s)^-1 f^(s) ds,
+
+T(s) = M s^2 + C s + K + q_dyn S L A(sL/U) (``flutter.problem``). For a prescribed control-surface
+motion delta(t) of coordinate j the unknowns are the others, u, and f^ = -T_uj(s) delta^(s).
+
+``METHODS`` maps a name to a function with one contract,
+
+    method(system: ResponseSystem, times: ndarray, **options) -> ResponseResult
+
+    bromwich          the trapezoidal rule on Re s = c to the right of every singularity, after
+                      subtracting the response of the quadratic Q(s) = M_e s^2 + C_e s + K_e that
+                      matches T at infinity (its inverse is a residue sum in closed form)
+    residues_contour  residues v w^H/(w^H T' v) of the roots to the right of a contour Gamma
+                      (parabola, hyperbola or Talbot around the cut, ``flutter.response_contours``)
+                      plus the trapezoidal rule on Gamma, Gamma chosen per window of times
+                      [t0, Lambda t0]; the enclosed roots are certified by the winding number of
+                      det T on Gamma closed by an arc
+    residues          rational models: the residue sum over every pole (structural and lag roots,
+                      and the poles of the input); the path integral is zero
+    state_space       rational models: python-control's simulation of flutter.statespace's model
+    time_marching     no transform: Newmark with the aerodynamic convolutions of Stark's Eq. 10
+                      (``flutter.response_march``), Richardson-extrapolated over two or more steps
+
+``response(problem, excitation, duration_s, n_times, method, **options)`` builds the system,
+the output times t_i = i duration/(n_times - 1) and calls the method; the delays of a pulse are
+superposed in the time domain (``flutter.response_inputs``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .nep import ContourError, winding_number
+from .options import FlutterOptions
+from .region import region_for
+from .response_contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
+                                closed_contour)
+from .response_inputs import Excitation, ResponseInputError
+from .response_march import MarchError, march, raw_indicial_aero, time_domain_aero
+from .roots import natural_frequencies
+
+__all__ = ["ResponseError", "ResponseSystem", "ResponseResult", "BromwichLine", "Roots", "METHODS",
+           "RATIONAL_METHODS", "response", "response_system", "find_roots", "is_rational",
+           "lag_roots", "Excitation"]
+
+
+class ResponseError(ValueError):
+    """A response request that breaks a rule, or a check that failed (names the field)."""
+
+
+# ----------------------------------------------------------------------------- the system
+
+
+def is_rational(aero) -> bool:
+    """True for a rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (no branch cut)."""
+    return all(hasattr(aero, k) for k in ("A0", "A1", "A2", "D", "R", "E"))
+
+
+def _aero_index(problem):
+    return list(range(problem.n)) if problem.index is None else list(problem.index)
+
+
+def _asymptotic(problem):
+    """(A2, A1, A0) with A(p) = A2 p^2 + A1 p + A0 + O(1/p) for large |p| off the cut."""
+    from aero.transfer import AeroModel, TheodorsenModel
+
+    aero, idx = problem.aero, _aero_index(problem)
+    sub = lambda a: np.asarray(a, float)[np.ix_(idx, idx)]
+    if isinstance(aero, (AeroModel, TheodorsenModel)):
+        # Phi(p) = 1 + phi1/p + ...: phi1 = -k/T (pT F_k(pT)), -1/4 (2(1 - C(-ip)))
+        phi1 = -aero.k / aero.T if isinstance(aero, AeroModel) else -0.25
+        C1, C2 = sub(aero.C1_0), sub(aero.C2_0)
+        return sub(aero.D2), sub(aero.K2_inf) + sub(aero.D1) - C2, sub(aero.K1_inf) - C1 - phi1 * C2
+    if is_rational(aero):
+        D, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.E, float)[:, idx]
+        return sub(aero.A2), sub(aero.A1), sub(aero.A0) + D @ E
+    P = 1e3 * 2.0 ** np.arange(6)
+    Ap = problem.A(P.astype(complex)).real
+    basis = np.stack([P * P, P, np.ones_like(P), 1.0 / P, 1.0 / P ** 2], axis=1)
+    coef = np.linalg.lstsq(basis, Ap.reshape(P.size, -1), rcond=None)[0]
+    n = problem.n
+    return coef[0].reshape(n, n), coef[1].reshape(n, n), coef[2].reshape(n, n)
+
+
+@dataclass(frozen=True, eq=False)
+class ResponseSystem:
+    """T_uu(s) q_u^ = B(s) b^(s): the unknowns u, the input map B and the base signal b.
+
+    Satisfies the ``flutter.nep`` problem contract (``n``, ``T``, ``dT``) for the unknowns.
+
+    Attributes
+    ----------
+    problem : FlutterProblem
+    excitation : Excitation
+    unknown : tuple of int
+        Indices of the unknown coordinates in ``problem``.
+    flap : int or None
+        The prescribed coordinate (control-surface input).
+    force : (n_u,) ndarray
+        a e: the generalized-force amplitudes on the unknowns (zero for a control input).
+    """
+
+    problem: object
+    excitation: Excitation
+    unknown: tuple
+    flap: int | None
+    force: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.unknown)
+
+    @property
+    def names(self) -> tuple:
+        return tuple(self.problem.names[i] for i in self.unknown)
+
+    @property
+    def flap_amplitude(self) -> float:
+        return self.excitation.amplitude[0] if self.flap is not None else 0.0
+
+    def _uu(self, X):
+        u = np.asarray(self.unknown)
+        return X[..., u[:, None], u[None, :]]
+
+    def T(self, s):
+        return self._uu(self.problem.T(s))
+
+    def dT(self, s):
+        return self._uu(self.problem.dT(s))
+
+    def rhs(self, s):
+        """B(s) (..., n_u): the force amplitudes, or -a T_uj(s) for the flap."""
+        s = np.asarray(s, dtype=complex)
+        if self.flap is None:
+            return np.broadcast_to(self.force.astype(complex), s.shape + (self.n,))
+        return -self.flap_amplitude * self.problem.T(s)[..., np.asarray(self.unknown), self.flap]
+
+    def F(self, s, derivative: bool = False):
+        """q_u^(s) = T_uu^-1 B(s) b^(s), times s for qdot; s (...) -> (..., n_u)."""
+        s = np.asarray(s, dtype=complex)
+        Tm = self.problem.T(s)
+        u = np.asarray(self.unknown)
+        Tuu = Tm[..., u[:, None], u[None, :]]
+        B = self.force.astype(complex) if self.flap is None else -self.flap_amplitude * Tm[..., u, self.flap]
+        B = np.broadcast_to(B, s.shape + (self.n,))
+        x = np.linalg.solve(Tuu, B[..., None])[..., 0] * self.excitation.base.transform(s)[..., None]
+        return x * s[..., None] if derivative else x
+
+    # ---------------------------------------------------------------- the quadratic at infinity
+    def quadratic(self):
+        """(M_e, C_e, K_e) of all coordinates: T(s) = M_e s^2 + C_e s + K_e + O(1/s)."""
+        P = self.problem
+        A2, A1, A0 = _asymptotic(P)
+        qSL, r = P.q_dyn * P.S * P.L, P.L / P.U
+        return P.M + qSL * r * r * A2, P.C + qSL * r * A1, P.K + qSL * A0
+
+
+def response_system(problem, excitation: Excitation) -> ResponseSystem:
+    """The ``ResponseSystem`` of a problem and an excitation (checks the coordinates)."""
+    names = tuple(problem.names)
+    excitation.check_coordinates(names)
+    if excitation.is_control:
+        flap = names.index(excitation.coordinate[0])
+        if problem.n < 2:
+            raise ResponseInputError("`coordinate`: a control-surface input needs at least one other coordinate")
+        unknown = tuple(i for i in range(problem.n) if i != flap)
+        force = np.zeros(len(unknown))
+    else:
+        flap, unknown = None, tuple(range(problem.n))
+        force = np.zeros(problem.n)
+        for c, a in zip(excitation.coordinate, excitation.amplitude):
+            force[names.index(c)] = a
+    force.setflags(write=False)
+    return ResponseSystem(problem, excitation, unknown, flap, force)
+
+
+# ----------------------------------------------------------------------------- roots
+
+
+@dataclass(frozen=True, eq=False)
+class Roots:
+    """Roots of det T_uu found by Beyn + Newton in the search region, with conjugates.
+
+    Attributes
+    ----------
+    s : (m,) complex
+        Roots [rad/s] (complex pairs both listed, real roots once).
+    V, W : (n_u, m) complex
+        Right and left eigenvectors.
+    residuals : (m,) float
+    count : int
+        Winding number of det T on the search region (upper half plane and real axis).
+    found : int
+        Roots found inside that region (must equal ``count``).
+    """
+
+    s: np.ndarray
+    V: np.ndarray
+    W: np.ndarray
+    residuals: np.ndarray
+    count: int
+    found: int
+
+    def residue_vectors(self, system: ResponseSystem):
+        """r_j = v w^H B(lambda) b^(lambda) / (w^H T'(lambda) v), (m, n_u)."""
+        if self.s.size == 0:
+            return np.zeros((0, system.n), complex)
+        dT = system.dT(self.s)
+        denom = np.einsum("am,mab,bm->m", self.W.conj(), dT, self.V)
+        B = system.rhs(self.s) * system.excitation.base.transform(self.s)[:, None]
+        wB = np.einsum("am,ma->m", self.W.conj(), B)
+        return (self.V * (wB / denom)).T
+
+
+def _scaled_upper(problem_like):
+    class _P:
+        n = problem_like.n
+        T = staticmethod(problem_like.T)
+        dT = staticmethod(problem_like.dT)
+    return _P()
+
+
+def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_nodes: int = 128,
+               tol: float = 1e-12) -> Roots:
+    """All roots of det T_uu in the search region of ``flutter.region`` (band times the natural
+    frequencies of the unknowns, damping down to g_min), refined by Newton, with conjugates."""
+    from .tracking import contour_roots
+
+    u = np.asarray(system.unknown)
+    w = natural_frequencies(system.problem.M[np.ix_(u, u)], system.problem.K[np.ix_(u, u)])
+    w = w[w > 1e-8 * max(w.max(), 1e-300)]
+    if w.size == 0:
+        raise ResponseError("`structure`: the unknown coordinates have no nonzero natural frequency")
+    region = region_for(band[0] * w.min(), band[1] * w.max(), g_min)
+    options = FlutterOptions(n_nodes=n_nodes, tol=tol)
+    roots, (count, resolved, _f), reg = contour_roots(_scaled_upper(system), region, options)
+    s, V, W, real = roots["s"], roots["V"], roots["W"], roots["real"]
+    cx = ~real
+    found = int(np.count_nonzero(real) + 2 * np.count_nonzero(cx & reg.contains(np.conj(s))) +
+                np.count_nonzero(cx & ~reg.contains(np.conj(s))))
+    s_all = np.concatenate([s, np.conj(s[cx])])
+    V_all = np.concatenate([V, np.conj(V[:, cx])], axis=1)
+    W_all = np.concatenate([W, np.conj(W[:, cx])], axis=1)
+    res = np.concatenate([roots["residuals"], roots["residuals"][cx]])
+    if not resolved or count != found:
+        raise ResponseError(f"roots: the winding count {count} of det T on the search region does not match "
+                            f"the {found} roots found; widen `root_band` or lower `root_g_min`")
+    order = np.lexsort((s_all.imag, s_all.real))
+    return Roots(s_all[order], V_all[:, order], W_all[:, order], res[order], int(count), found)
+
+
+def lag_roots(problem) -> np.ndarray:
+    """The poles of a rational A(p) in the s-plane, s = (U/L) p_j [rad/s] (empty for cut models)."""
+    aero = problem.aero
+    if not is_rational(aero):
+        return np.zeros(0, complex)
+    R = np.asarray(aero.R, float)
+    return np.linalg.eigvals(R).astype(complex) * (problem.U / problem.L) if R.size else np.zeros(0, complex)
+
+
+# ----------------------------------------------------------------------------- result
+
+
+@dataclass(frozen=True)
+class BromwichLine:
+    """The Bromwich line Re s = c, trapezoidal nodes omega_k = k h, 0 <= k h <= omega_max."""
+
+    c: float
+    h: float
+    omega_max: float
+
+    @property
+    def n_nodes(self) -> int:
+        return int(round(self.omega_max / self.h)) + 1
+
+    def curve(self, n: int = 2):
+        return self.c + 1j * np.linspace(-self.omega_max, self.omega_max, n)
+
+    def to_dict(self) -> dict:
+        return {"shape": "bromwich", "c_rad_s": self.c, "h_rad_s": self.h, "omega_max_rad_s": self.omega_max,
+                "n_nodes": self.n_nodes}
+
+
+@dataclass(frozen=True, eq=False)
+class ResponseResult:
+    """A time response q(t) and how it was computed.
+
+    Attributes
+    ----------
+    method : str
+    times : (n_t,) ndarray
+        [s].
+    q, qdot : (n_t, n_u) ndarray
+        Unknown coordinates [-] (rad for rotations) and their rates [1/s].
+    names : tuple of str
+        Names of the unknown coordinates.
+    roots : (m,) complex
+        Roots whose residues were summed [rad/s] (both of a pair).
+    residues : (m, n_u) complex
+        Their residue vectors r_j (q(t) contains e^(lambda_j t) r_j).
+    contours : tuple
+        ``InversionContour`` per window, or one ``BromwichLine``, or () for methods without one.
+    error_estimate : (n_t,) ndarray
+        Estimated absolute error of q (max over coordinates).
+    checks : tuple of dict
+        Certifications (window, winding count, roots enclosed) and convergence tables.
+    excitation : Excitation
+    speed_m_s, density_kg_m3 : float
+    model : str
+        Description of the aerodynamic model.
+    lag_roots : (l,) complex
+        Poles of a rational model [rad/s].
+    all_roots : (k,) complex
+        Every root found (for the s-plane figure).
+    message : str
+    """
+
+    method: str
+    times: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    names: tuple
+    roots: np.ndarray
+    residues: np.ndarray
+    contours: tuple
+    error_estimate: np.ndarray
+    checks: tuple
+    excitation: Excitation
+    speed_m_s: float
+    density_kg_m3: float
+    model: str
+    lag_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    all_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    message: str = "ok"
+
+    def __post_init__(self):
+        for name in ("times", "q", "qdot", "roots", "residues", "error_estimate", "lag_roots", "all_roots"):
+            a = np.array(getattr(self, name))
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    def coordinate(self, name: str) -> np.ndarray:
+        """q of one coordinate by name."""
+        if name not in self.names:
+            raise ResponseError(f"`coordinate` {name!r} is not an unknown of this response; valid: "
+                                f"{', '.join(self.names)}")
+        return self.q[:, self.names.index(name)]
+
+    @property
+    def max_error_estimate(self) -> float:
+        return float(np.max(self.error_estimate)) if self.error_estimate.size else 0.0
+
+    def plot(self, ax=None, coordinates=None):
+        """Time histories of the unknowns; returns (fig, ax)."""
+        from .plots_response import plot_response
+
+        return plot_response(self, ax=ax, coordinates=coordinates)
+
+    def plot_contour(self, ax=None):
+        """The s-plane: contour(s), enclosed roots, other roots, lag roots and the cut."""
+        from .plots_response import plot_splane
+
+        return plot_splane(self, ax=ax)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: times_s, q (name -> list), qdot, method, contour, roots [[re, im]], ..."""
+        pair = lambda z: [[float(np.real(x)), float(np.imag(x))] for x in np.atleast_1d(z)]
+        contour = self.contours[0].to_dict() if len(self.contours) == 1 else (
+            {"shape": self.contours[0].shape, "windows": [c.to_dict() for c in self.contours]}
+            if self.contours else None)
+        return {"method": self.method, "model": self.model, "speed_m_s": self.speed_m_s,
+                "density_kg_m3": self.density_kg_m3, "input": self.excitation.to_dict(),
+                "times_s": self.times.tolist(),
+                "q": {nm: self.q[:, i].tolist() for i, nm in enumerate(self.names)},
+                "qdot": {nm: self.qdot[:, i].tolist() for i, nm in enumerate(self.names)},
+                "contour": contour, "roots": pair(self.roots), "lag_roots": pair(self.lag_roots),
+                "max_error_estimate": self.max_error_estimate, "checks": list(self.checks),
+                "message": self.message}
+
+
+# ----------------------------------------------------------------------------- shared pieces
+
+
+def _model_name(problem) -> str:
+    aero = problem.aero
+    return str(getattr(aero, "method", None) or type(aero).__name__)
+
+
+def _pole_terms(system: ResponseSystem, poles, res, derivative=False):
+    """Terms e^(pi t) T_uu(pi)^-1 B(pi) rho of the input's poles pi (residues rho of b^)."""
+    if len(poles) == 0:
+        return np.zeros(0, complex), np.zeros((0, system.n), complex)
+    poles = np.asarray(poles, complex)
+    x = np.linalg.solve(system.T(poles), system.rhs(poles)[..., None])[..., 0] * np.asarray(res)[:, None]
+    return poles, x * poles[:, None] if derivative else x
+
+
+def _evaluate(lam, vec, t):
+    """sum_j e^(lambda_j t) vec_j, real part; t (n_t,) -> (n_t, n_u)."""
+    if len(lam) == 0:
+        return np.zeros((t.size, vec.shape[1] if vec.ndim == 2 else 0))
+    return np.real(np.exp(np.outer(t, lam)) @ vec)
+
+
+def _superpose(system: ResponseSystem, times, base_response):
+    """q(t) = sum_k c_k g(t - tau_k) for the pieces of the excitation; base_response(tpos) ->
+    (q, qdot, err) of the base signal at positive times."""
+    times = np.asarray(times, float)
+    q = np.zeros((times.size, system.n))
+    qd = np.zeros_like(q)
+    err = np.zeros(times.size)
+    shifted, where = [], []
+    for tau, c in system.excitation.pieces:
+        on = times > tau
+        shifted.append(times[on] - tau)
+        where.append((on, c))
+    allt = np.concatenate(shifted)
+    uniq, inv = np.unique(allt, return_inverse=True)
+    gq, gqd, gerr = base_response(uniq)
+    pos = 0
+    for (on, c), ts in zip(where, shifted):
+        k = inv[pos:pos + ts.size]
+        pos += ts.size
+        q[on] += c * gq[k]
+        qd[on] += c * gqd[k]
+        err[on] += abs(c) * gerr[k]
+    return q, qd, err
+
+
+def _initial_rate(system: ResponseSystem):
+    """qdot(0+): M_e,uu^-1 a for an impulse, 0 otherwise."""
+    if system.excitation.kind != "impulse":
+        return np.zeros(system.n)
+    Me = system.quadratic()[0]
+    u = np.asarray(system.unknown)
+    return np.linalg.solve(Me[np.ix_(u, u)], system.force)
+
+
+def _fill_zero_time(system, times, q, qd):
+    at0 = times <= 0.0
+    q[at0] = 0.0
+    qd[at0] = _initial_rate(system)
+    return q, qd
+
+
+def _result(system, method, times, q, qd, roots=(), residues=None, contours=(), err=None, checks=(),
+            all_roots=(), message="ok"):
+    P = system.problem
+    residues = np.zeros((0, system.n), complex) if residues is None else residues
+    return ResponseResult(method=method, times=times, q=q, qdot=qd, names=system.names,
+                          roots=np.asarray(roots, complex), residues=residues, contours=tuple(contours),
+                          error_estimate=np.zeros(times.size) if err is None else err, checks=tuple(checks),
+                          excitation=system.excitation, speed_m_s=P.U, density_kg_m3=P.rho, model=_model_name(P),
+                          lag_roots=lag_roots(P), all_roots=np.asarray(all_roots, complex), message=message)
+
+
+# ----------------------------------------------------------------------------- quadratic part
+
+
+def _quadratic_poles(system: ResponseSystem):
+    """Poles mu_j and residue matrices of Q_uu(s)^-1 (companion linearization)."""
+    Me, Ce, Ke = system.quadratic()
+    u = np.asarray(system.unknown)
+    M, C, K = Me[np.ix_(u, u)], Ce[np.ix_(u, u)], Ke[np.ix_(u, u)]
+    n = u.size
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    mu, Y, X = scipy.linalg.eig(A, left=True, right=True)
+    Bq = np.vstack([np.zeros((n, n)), Mi])
+    scale = np.einsum("aj,aj->j", Y.conj(), X)
+    Rm = np.einsum("aj,jb->jab", X[:n], Y.conj().T @ Bq) / scale[:, None, None]
+    return mu, Rm, (Me, Ce, Ke)
+
+
+def _quadratic_response(system: ResponseSystem, t, derivative=False):
+    """Inverse transform of G(s) = Q_uu^-1 B_Q(s) b^(s) by residues (exact), and G itself."""
+    mu, Rm, (Me, Ce, Ke) = _quadratic_poles(system)
+    u = np.asarray(system.unknown)
+    base = system.excitation.base
+
+    def BQ(s):
+        s = np.asarray(s, complex)
+        if system.flap is None:
+            return np.broadcast_to(system.force.astype(complex), s.shape + (system.n,))
+        j = system.flap
+        return -system.flap_amplitude * (Me[u, j] * s[..., None] ** 2 + Ce[u, j] * s[..., None] + Ke[u, j])
+
+    def Qinv_B(s):
+        s = np.asarray(s, complex)
+        Q = Me[np.ix_(u, u)] * s[..., None, None] ** 2 + Ce[np.ix_(u, u)] * s[..., None, None] + Ke[np.ix_(u, u)]
+        return np.linalg.solve(Q, BQ(s)[..., None])[..., 0]
+
+    vec = np.einsum("jab,jb->ja", Rm, BQ(mu)) * base.transform(mu)[:, None]
+    pp, pr = base.poles()
+    pvec = Qinv_B(pp) * pr[:, None] if pp.size else np.zeros((0, system.n), complex)
+    lam = np.concatenate([mu, pp])
+    allv = np.concatenate([vec, pvec])
+    if derivative:
+        allv = allv * lam[:, None]
+    G = lambda s: Qinv_B(s) * base.transform(s)[..., None] * (np.asarray(s, complex)[..., None] if derivative else 1.0)
+    return _evaluate(lam, allv, t), G, mu
+
+
+# ----------------------------------------------------------------------------- bromwich
+
+
+def _bromwich_nodes(system, tmax, sigma, tol, max_nodes):
+    kappa = 2.0
+    c = max(sigma, 0.0) + kappa / tmax
+    Tp = (math.log(1.0 / tol) + 2.0) / (c - max(sigma, 0.0))
+    h = 2.0 * math.pi / max(Tp, 2.0 * tmax)
+    return c, h
+
+
+
+def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots | None = None,
+             max_nodes: int = 400_000, chunk: int = 4096, **_ignored) -> ResponseResult:
+    """Trapezoidal rule on the Bromwich line Re s = c (module docstring).
+
+    q(t) = q_G(t) + (h e^(ct)/pi) Re sum'_k e^(i w_k t) [F - G](c + i w_k),  w_k = k h,
+
+    G the quadratic part (exact inverse q_G), F - G = O(s^-5) for an impulse. c = sigma + 2/t_max,
+    sigma the largest real part of the roots found, of the quadratic's poles, of the lag roots
+    and 0; h = 2 pi/T_p with exp(-(c - sigma) T_p) = tol e^-2 (aliasing); nodes are added in
+    chunks until the tail bound |F - G|(w_max) w_max e^(c t_max)/pi is below tol times max|q_G|.
+    """
+    times = np.asarray(times, float)
+    roots = find_roots(system) if roots is None else roots
+    mu = _quadratic_poles(system)[0]
+    tmax = float(times.max())
+    sigma = max([0.0, *np.real(roots.s), *np.real(mu), *np.real(lag_roots(system.problem))])
+    c, h = _bromwich_nodes(system, tmax, sigma, tol, max_nodes)
+    reach = {"omega_max": 0.0, "converged": True}
+
+    def base_response(t):
+        qG, G, _ = _quadratic_response(system, t, False)
+        qdG, Gd, _ = _quadratic_response(system, t, True)
+        scale = max(float(np.max(np.abs(qG))) if qG.size else 0.0, 1e-300)
+        acc = np.zeros((2, t.size, system.n), complex)
+        k0 = 0
+        while True:
+            k = np.arange(k0, k0 + chunk)
+            w = k * h
+            s = c + 1j * w
+            Fs = system.F(s)
+            D = np.stack([Fs - G(s), Fs * s[:, None] - Gd(s)])
+            D[:, k == 0] *= 0.5
+            E = np.exp(1j * np.outer(t, w))
+            acc += np.einsum("tk,xka->xta", E, D)
+            k0 += chunk
+            tail = float(np.max(np.abs(D[0, -1]))) * w[-1] / math.pi
+            if tail * math.exp(c * tmax) <= tol * scale:
+                break
+            if k0 >= max_nodes:
+                reach["converged"] = False
+                break
+        reach["omega_max"] = max(reach["omega_max"], float(w[-1]))
+        grow = (h / math.pi) * np.exp(c * t)[:, None]
+        q, qd = qG + grow * acc[0].real, qdG + grow * acc[1].real
+        alias = math.exp(-(c - sigma) * 2.0 * math.pi / h) * np.exp(sigma * t) * float(np.max(np.abs(q)))
+        return q, qd, tail * np.exp(c * t) + alias
+
+    q, qd, err = _superpose(system, times, base_response)
+    q, qd = _fill_zero_time(system, times, q, qd)
+    line = BromwichLine(c, h, reach["omega_max"])
+    msg = "ok" if reach["converged"] else f"the tail bound did not reach tol={tol:g} within {max_nodes} nodes"
+    return _result(system, "bromwich", times, q, qd, contours=(line,), err=err, all_roots=roots.s,
+                   checks=({"check": "bromwich_line", "c_rad_s": c, "h_rad_s": h, "sigma_rad_s": sigma,
+                            "omega_max_rad_s": reach["omega_max"], "converged": reach["converged"]},),
+                   message=msg)
+
+
+# ----------------------------------------------------------------------------- residues + contour
+
+
+class _OverS2:
+    """det(T_uu(s)/(s + a)^2) has the zeros of det T_uu right of Gamma (-a < 0 lies outside)."""
+
+    def __init__(self, system, a):
+        self.system, self.a, self.n = system, a, system.n
+
+    def T(self, s):
+        s = np.asarray(s, complex)
+        return self.system.T(s) / ((s + self.a) ** 2)[..., None, None]
+
+
+def _windows(times, ratio):
+    """[t0, ratio t0] windows covering the positive times."""
+    tpos = np.unique(times[times > 0])
+    out = []
+    lo = tpos[0]
+    while lo <= tpos[-1]:
+        hi = lo * ratio
+        sel = tpos[(tpos >= lo) & (tpos < hi)]
+        if sel.size:
+            out.append((float(sel[0]), float(sel[-1]), sel))
+        lo = hi
+    return out
+
+
+def _certify(system, gamma, enclosed, window):
+    closed = closed_contour(gamma)
+    wc = winding_number(_OverS2(system, gamma.mu), closed, 128)
+    ok = wc.resolved and wc.count == enclosed
+    return ok, {"check": "enclosed_roots", "window_s": list(window), "winding_count": int(wc.count),
+                "roots_enclosed": int(enclosed), "resolved": bool(wc.resolved), "radius_rad_s": gamma.radius}
+
+
+def _contour_integral(system, gamma, t, deriv):
+    s, w = gamma.nodes()
+    Fs = system.F(s, deriv)
+    return np.real(np.exp(np.outer(t, s)) @ (Fs * w[:, None]))
+
+
+def _given_contour(shape, window, spec, singular, tol):
+    """The user's contour parameters for a window, checked against the roots and the cut."""
+    t0, t1 = window
+    auto, d = choose_contour(shape, t0, t1, singular, tol=tol)
+    mu = spec.get("mu_rad_s", auto.mu)
+    th = spec.get("theta_max", auto.theta_max)
+    n = spec.get("n_nodes", auto.n_nodes)
+    g = InversionContour(shape, mu, th, n, (t0, t1))
+    pts = np.concatenate([np.asarray(singular, complex), [0j]])
+    dist = g.distance(pts)
+    if np.any(dist < 1e-3):
+        z = pts[np.argmin(dist)]
+        what = "the branch point s = 0 (the cut)" if z == 0 else f"the root s = {z:.6g}"
+        raise ContourChoiceError(f"`contour`: the {shape} with mu = {mu:g} rad/s crosses {what}; "
+                                 "change mu_rad_s or theta_max")
+    return g
+
+
+def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola", tol: float = 1e-10,
+                     window_ratio: float = 4.0, roots: Roots | None = None, contour_parameters=None,
+                     certify: bool = True, max_nodes: int = 8192, **_ignored) -> ResponseResult:
+    """Residues of the roots right of Gamma plus the trapezoidal rule on Gamma (module docstring).
+
+    For each window [t0, t1], t1 < window_ratio t0, Gamma = ``choose_contour`` (or the user's
+    ``contour_parameters`` {mu_rad_s, theta_max, n_nodes}); N is doubled until two node sets agree
+    to tol times the scale of the residue part (the difference is the error estimate). The roots
+    right of Gamma (and within R = |s(Theta)|) must equal the winding number of det T on Gamma
+    closed by the arc |s| = R, else ResponseError.
+    """
+    if contour not in CONTOURS:
+        raise ContourChoiceError(f"`contour` must be one of {sorted(CONTOURS)}, got {contour!r}")
+    times = np.asarray(times, float)
+    roots = find_roots(system) if roots is None else roots
+    rvec = roots.residue_vectors(system)
+    pp, pr = system.excitation.base.poles()
+    ppos, pvec = _pole_terms(system, pp[pp != 0], pr[pp != 0])
+    singular = np.concatenate([roots.s, ppos])
+    contours, checks, used = [], [], np.zeros(roots.s.size, bool)
+    tpos = np.unique(times[times > 0])
+    res_part = _evaluate(roots.s, rvec, tpos)
+    scale = max(float(np.max(np.abs(res_part))) if res_part.size else 0.0, 1e-300)
+
+    def base_response(t):
+        q = np.zeros((t.size, system.n))
+        qd = np.zeros_like(q)
+        err = np.zeros(t.size)
+        for t0, t1, _sel in _windows(t, window_ratio):
+            on = (t >= t0) & (t <= t1)
+            tw = t[on]
+            if contour_parameters:
+                g = _given_contour(contour, (t0, t1), dict(contour_parameters), singular, tol)
+            else:
+                g = choose_contour(contour, t0, t1, singular, tol=tol)[0]
+            inside = g.right_of(roots.s)
+            pin = g.right_of(ppos)
+            if certify:
+                ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1))
+                checks.append(chk)
+                if not ok:
+                    raise ResponseError(f"`contour`: the winding count {chk['winding_count']} of det T on the "
+                                        f"closed {contour} for t in [{t0:g}, {t1:g}] s does not match the "
+                                        f"{chk['roots_enclosed']} roots found inside; widen `root_band`")
+            used[inside] = True
+            lam = np.concatenate([roots.s[inside], ppos[pin]])
+            vec = np.concatenate([rvec[inside], pvec[pin]])
+            base_q, base_qd = _evaluate(lam, vec, tw), _evaluate(lam, vec * lam[:, None], tw)
+            Iq = _contour_integral(system, g, tw, False)
+            while True:
+                g2 = g.refined()
+                Iq2 = _contour_integral(system, g2, tw, False)
+                e = np.max(np.abs(Iq2 - Iq), axis=1)
+                g, Iq = g2, Iq2
+                if np.max(e) <= tol * scale or g.n_nodes >= max_nodes:
+                    break
+            Iqd = _contour_integral(system, g, tw, True)
+            q[on], qd[on], err[on] = base_q + Iq, base_qd + Iqd, e
+            contours.append(g)
+        return q, qd, err
+
+    q, qd, err = _superpose(system, times, base_response)
+    q, qd = _fill_zero_time(system, times, q, qd)
+    msg = "ok" if np.max(err, initial=0.0) <= 10 * tol * scale else \
+        f"the contour integral did not reach tol={tol:g} (estimate {np.max(err):.2g})"
+    return _result(system, "residues_contour", times, q, qd, roots=roots.s[used], residues=rvec[used],
+                   contours=_unique_contours(contours), err=err, checks=checks, all_roots=roots.s, message=msg)
+
+
+def _unique_contours(contours):
+    out, seen = [], set()
+    for g in sorted(contours, key=lambda g: g.t_window):
+        key = (g.t_window, g.n_nodes)
+        if key not in seen:
+            seen.add(key)
+            out.append(g)
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------- rational models
+
+
+def _require_rational(system, method):
+    if not is_rational(system.problem.aero):
+        raise ResponseError(f"`method` = {method!r} needs a rational aerodynamic model (`model` = a method of "
+                            f"[approximations]), got {_model_name(system.problem)}")
+
+
+def rational_state_space(system: ResponseSystem):
+    """States z = (q_u, qdot_u, x) of a rational model with the unknowns u (docs/response.md):
+
+        M_r qdd_u = f_u - C_r qd_u - K_r q_u - q S L D_u x - [M_r,uj dd + C_r,uj d. + K_r,uj d]
+        x. = (U/L) R x + E_u qd_u + E_j d.
+
+    M_r = M + qSL (L/U)^2 A2, C_r = C + qSL (L/U) A1, K_r = K + qSL A0. Returns (A, B(s), C_q):
+    (sI - A) z^ = B(s) b^(s) for the excitation, q_u = C_q z."""
+    P, aero = system.problem, system.problem.aero
+    idx = np.asarray(_aero_index(P))
+    sub = lambda a: np.asarray(a, float)[np.ix_(idx, idx)]
+    qSL, r = P.q_dyn * P.S * P.L, P.L / P.U
+    Mr, Cr, Kr = P.M + qSL * r * r * sub(aero.A2), P.C + qSL * r * sub(aero.A1), P.K + qSL * sub(aero.A0)
+    D, R, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.R, float), np.asarray(aero.E, float)[:, idx]
+    u = np.asarray(system.unknown)
+    n, m = u.size, R.shape[0]
+    Mi = np.linalg.inv(Mr[np.ix_(u, u)])
+    A = np.zeros((2 * n + m, 2 * n + m))
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -Mi @ Kr[np.ix_(u, u)]
+    A[n:2 * n, n:2 * n] = -Mi @ Cr[np.ix_(u, u)]
+    A[n:2 * n, 2 * n:] = -Mi @ (qSL * D[u])
+    A[2 * n:, n:2 * n] = E[:, u]
+    A[2 * n:, 2 * n:] = R / r
+    Cq = np.zeros((n, 2 * n + m))
+    Cq[:, :n] = np.eye(n)
+
+    def B(s):
+        s = np.asarray(s, complex)
+        out = np.zeros(s.shape + (2 * n + m,), complex)
+        if system.flap is None:
+            out[..., n:2 * n] = Mi @ system.force
+            return out
+        j, a = system.flap, system.flap_amplitude
+        col = Mr[u, j] * s[..., None] ** 2 + Cr[u, j] * s[..., None] + Kr[u, j]
+        out[..., n:2 * n] = -a * (col @ Mi.T)
+        out[..., 2 * n:] = a * E[:, j] * s[..., None]
+        return out
+
+    return A, B, Cq
+
+
+def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
+    """Residue sum over every pole of q^ (rational models): the eigenvalues lambda_j of the
+    state matrix (zeros of det T_uu, structural and lag roots) with C x_j y_j^H B(lambda_j)
+    b^(lambda_j)/(y_j^H x_j), and the poles of b^ with T_uu^-1 B rho. No path integral remains
+    (q^ -> 0 at infinity and there is no cut)."""
+    _require_rational(system, "residues")
+    times = np.asarray(times, float)
+    A, B, Cq = rational_state_space(system)
+    lam, Y, X = scipy.linalg.eig(A, left=True, right=True)
+    base = system.excitation.base
+    yB = np.einsum("aj,ja->j", Y.conj(), B(lam)) / np.einsum("aj,aj->j", Y.conj(), X)
+    vec = (Cq @ X * yB).T * base.transform(lam)[:, None]
+    pp, pr = base.poles()
+    ppv = _pole_terms(system, pp, pr)[1]
+    L = np.concatenate([lam, pp])
+    V = np.concatenate([vec, ppv])
+
+    def base_response(t):
+        return _evaluate(L, V, t), _evaluate(L, V * L[:, None], t), np.zeros(t.size)
+
+    q, qd, err = _superpose(system, times, base_response)
+    q, qd = _fill_zero_time(system, times, q, qd)
+    Tl = system.T(lam)
+    sv = np.linalg.svd(Tl, compute_uv=False)
+    rel = sv[:, -1] / sv[:, 0]
+    return _result(system, "residues", times, q, qd, roots=lam, residues=vec, all_roots=lam,
+                   checks=({"check": "state_matrix_roots", "n_roots": int(lam.size),
+                            "max_relative_smallest_singular_value": float(np.max(rel))},))
+
+
+def state_space(system: ResponseSystem, times, **_ignored) -> ResponseResult:
+    """python-control's simulation of ``flutter.statespace.aeroelastic_state_space`` (rational
+    models, force inputs): ``control.impulse_response`` for an impulse, ``forced_response`` of
+    the sampled force otherwise (piecewise linear between the output times)."""
+    _require_rational(system, "state_space")
+    if system.flap is not None:
+        raise ResponseError("`method` = 'state_space' takes generalized-force inputs; use `residues` or "
+                            "`time_marching` for a control_surface input")
+    import control
+
+    from . import statespace
+
+    times = np.asarray(times, float)
+    sys = statespace.aeroelastic_state_space(system.problem)
+    names = list(system.problem.names)
+    n = system.problem.n
+    out_q = _output_rows(sys, n)
+    if system.excitation.kind == "impulse":
+        y = np.zeros((times.size, 2 * n))
+        for i, a in enumerate(system.force):
+            if a != 0.0:
+                r = control.impulse_response(sys, times, input=i)
+                y += a * np.asarray(r.outputs)[out_q].T.reshape(times.size, -1)
+    else:
+        U = np.outer(system.force, system.excitation.signal(times))
+        r = control.forced_response(sys, times, U)
+        y = np.asarray(r.outputs)[out_q].T.reshape(times.size, -1)
+    q, qd = y[:, :n], y[:, n:2 * n]
+    return _result(system, "state_space", times, q, qd,
+                   checks=({"check": "state_space", "n_states": int(sys.nstates), "outputs": names},))
+
+
+def _output_rows(sys, n):
+    """Rows of q and qdot among the outputs (C = I on the states (q, qdot, x), or q and qdot only)."""
+    return np.arange(2 * n)
+
+
+# ----------------------------------------------------------------------------- time marching
+
+
+def _march_levels(system, td, duration, n_out, step, levels):
+    P = system.problem
+    u = list(system.unknown)
+    exc = system.excitation
+
+    def force(t):
+        F = np.zeros((t.size, P.n))
+        if system.flap is None:
+            F[:, u] = np.outer(exc.signal(t), system.force)
+        return F
+
+    def prescribed(t):
+        a = system.flap_amplitude
+        return tuple((a * exc.signal(t, d))[:, None] for d in (0, 1, 2))
+
+    v0 = _initial_rate(system) if exc.kind == "impulse" else None
+    m = max(1, int(math.ceil(duration / (n_out - 1) / step)))
+    out = []
+    for lev in range(levels):
+        mm = m * 2 ** lev
+        res = march(P, td, u, duration, (n_out - 1) * mm, force, prescribed if system.flap is not None else None,
+                    v0)
+        out.append((duration / ((n_out - 1) * mm), res.q[::mm][:, u], res.v[::mm][:, u]))
+    return out
+
+
+def time_marching(system: ResponseSystem, times, *, step_s: float | None = None, levels: int = 2,
+                  omega_h: float = 0.02, indicial=None, **_ignored) -> ResponseResult:
+    """Newmark with the aerodynamic convolutions (``flutter.response_march``), ``levels`` steps
+    h_0, h_0/2, ... (h_0 = ``step_s`` or 2^(levels-1) omega_h/omega_max, omega_max the largest
+    |pole| of the quadratic at infinity), Richardson-extrapolated from the two finest:
+    q = q_f + (q_f - q_c)/3, error estimate |q_f - q_c|/3. ``times`` must be equispaced from 0.
+
+    With ``indicial`` (an ``aero.indicial.IndicialResult`` of the phi model's run) the same
+    marching with the raw deficiency functions over t <= t_last L/U is compared with the phi
+    model; the difference is reported in ``checks``.
+    """
+    times = np.asarray(times, float)
+    n_out = times.size
+    if n_out < 2 or times[0] != 0.0 or not np.allclose(np.diff(times), times[1] - times[0], rtol=1e-9, atol=0):
+        raise ResponseError("`times`: time marching needs equispaced output times starting at 0")
+    if levels < 2:
+        raise ResponseError(f"`levels` must be >= 2 (Richardson extrapolation), got {levels!r}")
+    duration = float(times[-1])
+    P = system.problem
+    try:
+        td = time_domain_aero(P.aero, _aero_index(P))
+    except MarchError as exc:
+        raise ResponseError(str(exc)) from None
+    mu = _quadratic_poles(system)[0]
+    wmax = float(np.max(np.abs(mu)))
+    h0 = step_s if step_s is not None else omega_h / wmax * 2 ** (levels - 1)
+    runs = _march_levels(system, td, duration, n_out, h0, levels)
+    (hc, qc, vc), (hf, qf, vf) = runs[-2], runs[-1]
+    q = qf + (qf - qc) / 3.0
+    qd = vf + (vf - vc) / 3.0
+    err = np.max(np.abs(qf - qc), axis=1) / 3.0
+    diffs = [float(np.max(np.abs(runs[i + 1][1] - runs[i][1]))) for i in range(levels - 1)]
+    orders = [math.log2(diffs[i] / diffs[i + 1]) if diffs[i + 1] > 0 else math.inf for i in range(len(diffs) - 1)]
+    checks = [{"check": "step_convergence", "steps_s": [r[0] for r in runs], "max_change": diffs,
+               "observed_order": orders, "richardson_error": float(np.max(err))}]
+    if indicial is not None:
+        checks.append(_indicial_check(system, td, indicial, times, runs[-1][0]))
+    return _result(system, "time_marching", times, q, qd, err=err, checks=checks,
+                   message="ok")
+
+
+def _indicial_check(system, td, indicial, times, h):
+    """Marching with the raw indicial deficiency functions against the phi model over the
+    time the indicial run covers."""
+    P = system.problem
+    idx = _aero_index(P)
+    raw = raw_indicial_aero(P.aero, indicial, idx)
+    t_end = float(indicial.t[-1]) * P.L / P.U
+    sel = times[times <= t_end]
+    n_out = sel.size
+    if n_out < 3:
+        return {"check": "raw_indicial", "t_end_s": t_end, "note": "indicial run shorter than two output steps"}
+    dur = float(sel[-1])
+    step = h
+    a = _march_levels(system, td, dur, n_out, step, 1)[-1][1]
+    b = _march_levels(system, raw, dur, n_out, step, 1)[-1][1]
+    scale = float(np.max(np.abs(a))) or 1.0
+    return {"check": "raw_indicial", "t_end_s": dur, "max_difference": float(np.max(np.abs(a - b))),
+            "relative_difference": float(np.max(np.abs(a - b)) / scale)}
+
+
+# ----------------------------------------------------------------------------- registry and driver
+
+#: Inversion methods: name -> function(system, times, **options) -> ResponseResult.
+METHODS = {
+    "bromwich": bromwich,
+    "residues_contour": residues_contour,
+    "residues": residues,
+    "state_space": state_space,
+    "time_marching": time_marching,
+}
+#: Methods that need a rational aerodynamic model.
+RATIONAL_METHODS = ("residues", "state_space")
+
+
+def output_times(duration_s, n_times) -> np.ndarray:
+    """t_i = i duration/(n_times - 1), i = 0..n_times-1 [s]."""
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float, np.floating)) or \
+            not math.isfinite(duration_s) or duration_s <= 0:
+        raise ResponseError(f"`duration_s` must be a finite number > 0, got {duration_s!r}")
+    if isinstance(n_times, bool) or not isinstance(n_times, (int, np.integer)) or n_times < 2:
+        raise ResponseError(f"`n_times` must be an integer >= 2, got {n_times!r}")
+    return np.linspace(0.0, float(duration_s), int(n_times))
+
+
+def response(problem, excitation: Excitation, duration_s: float, n_times: int = 501,
+             method: str = "residues_contour", **options) -> ResponseResult:
+    """The response of ``problem`` to ``excitation`` at its (U, rho) on [0, duration_s].
+
+    Parameters
+    ----------
+    problem : FlutterProblem
+    excitation : Excitation
+    duration_s : float
+        > 0 [s].
+    n_times : int
+        Output times (equispaced, from 0).
+    method : str
+        A key of ``METHODS``.
+    **options
+        Passed to the method (e.g. ``contour``, ``tol``, ``levels``, ``roots``).
+
+    Raises
+    ------
+    ResponseError, ResponseInputError, ContourChoiceError (all ValueError)
+    """
+    if method not in METHODS:
+        raise ResponseError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
+    times = output_times(duration_s, n_times)
+    system = response_system(problem, excitation)
+    return METHODS[method](system, times, **options)

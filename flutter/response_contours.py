@@ -1,0 +1,342 @@
+"""Inversion contours Gamma for the Laplace inversion of a response (docs/response.md).
+
+A contour is s(theta) = mu zeta(theta), -Theta <= theta <= Theta, traversed upwards, that
+crosses the positive real axis and opens to the left around the branch cut (-inf, 0] of the
+aerodynamic transfer functions. The shapes zeta are the optimized ones of Trefethen, Weideman
+and Schmelzer (BIT 46, 2006), for which mu = N/t with N nodes on theta in (-pi, pi) is optimal
+for a single time t:
+
+    parabola   zeta = 0.1309 - 0.1194 theta^2 + 0.2500 i theta
+    hyperbola  zeta = 2.246 [1 - sin(1.1721 - 0.3443 i theta)]
+    talbot     zeta = -0.6122 + 0.5017 theta cot(0.6407 theta) + 0.2645 i theta
+
+Im zeta grows monotonically with theta, so "to the right of Gamma" is decided in closed form.
+Here mu, Theta and N are free: ``choose_contour`` picks mu away from the roots and the cut,
+Theta so that the neglected ends are below the tolerance, and the response routine doubles N
+until two node sets agree.
+
+``closed_contour`` closes Gamma by the arc |s| = R = |s(Theta)| through the positive real axis:
+the argument-principle count of det T on it must equal the number of roots found inside.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["CONTOURS", "InversionContour", "ClosedContour", "choose_contour", "closed_contour",
+           "ContourChoiceError"]
+
+
+class ContourChoiceError(ValueError):
+    """Contour parameters that break a rule (crossing a root or the cut, bad values)."""
+
+
+# ------------------------------------------------------------------------- the shapes
+
+
+def _parabola(th):
+    return 0.1309 - 0.1194 * th * th + 0.25j * th
+
+
+def _dparabola(th):
+    return -0.2388 * th + 0.25j
+
+
+def _parabola_theta(im):
+    return im / 0.25
+
+
+_HA, _HB, _HC = 1.1721, 0.3443, 2.246
+
+
+def _hyperbola(th):
+    return _HC * (1.0 - np.sin(_HA - 1j * _HB * th))
+
+
+def _dhyperbola(th):
+    return _HC * 1j * _HB * np.cos(_HA - 1j * _HB * th)
+
+
+def _hyperbola_theta(im):
+    return np.arcsinh(im / (_HC * math.cos(_HA))) / _HB
+
+
+_TA, _TB, _TS, _TN = 0.6407, 0.5017, -0.6122, 0.2645
+
+
+def _talbot(th):
+    th = np.asarray(th, dtype=complex)
+    small = np.abs(th) < 1e-8
+    x = np.where(small, 1.0, _TA * th)
+    val = _TS + _TB * np.where(small, 1.0 / _TA, th / np.tan(x)) + 1j * _TN * th
+    return val
+
+
+def _dtalbot(th):
+    th = np.asarray(th, dtype=complex)
+    small = np.abs(th) < 1e-8
+    x = np.where(small, 1.0, _TA * th)
+    d = np.where(small, 0.0, 1.0 / np.tan(x) - x / np.sin(x) ** 2)
+    return _TB * d + 1j * _TN
+
+
+def _talbot_theta(im):
+    return im / _TN
+
+
+@dataclass(frozen=True)
+class _Shape:
+    zeta: object
+    dzeta: object
+    theta_of_imag: object     # real theta with Im zeta(theta) = y (Im zeta monotonic)
+    theta_limit: float        # largest admissible Theta
+
+
+#: The contour shapes: name -> shape (module docstring).
+CONTOURS = {
+    "parabola": _Shape(_parabola, _dparabola, _parabola_theta, math.inf),
+    "hyperbola": _Shape(_hyperbola, _dhyperbola, _hyperbola_theta, math.inf),
+    "talbot": _Shape(_talbot, _dtalbot, _talbot_theta, 0.995 * math.pi / _TA),
+}
+
+
+def _shape(name):
+    if name not in CONTOURS:
+        raise ContourChoiceError(f"`contour` must be one of {sorted(CONTOURS)}, got {name!r}")
+    return CONTOURS[name]
+
+
+# ------------------------------------------------------------------------- a contour
+
+
+@dataclass(frozen=True)
+class InversionContour:
+    """Gamma: s(theta) = mu zeta(theta), |theta| <= theta_max, upwards (module docstring).
+
+    Attributes
+    ----------
+    shape : str
+        A key of ``CONTOURS``.
+    mu : float
+        Scale [rad/s].
+    theta_max : float
+        Half range Theta of the parameter.
+    n_nodes : int
+        Trapezoidal intervals N on [-Theta, Theta] (even); N/2 + 1 evaluations (conjugate symmetry).
+    t_window : (float, float)
+        The times [s] the contour was chosen for.
+    """
+
+    shape: str
+    mu: float
+    theta_max: float
+    n_nodes: int
+    t_window: tuple = (0.0, 0.0)
+
+    def __post_init__(self):
+        sh = _shape(self.shape)
+        for name in ("mu", "theta_max"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v > 0):
+                raise ContourChoiceError(f"`contour.{name}` must be a finite number > 0, got {v!r}")
+        if self.theta_max > sh.theta_limit:
+            raise ContourChoiceError(f"`contour.theta_max` must be <= {sh.theta_limit:.4g} for the "
+                                     f"{self.shape} contour, got {self.theta_max!r}")
+        n = self.n_nodes
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 8 or n % 2:
+            raise ContourChoiceError(f"`contour.n_nodes` must be an even integer >= 8, got {n!r}")
+
+    def point(self, theta):
+        """s(theta) [rad/s]."""
+        return self.mu * _shape(self.shape).zeta(np.asarray(theta, dtype=complex))
+
+    def dpoint(self, theta):
+        """ds/dtheta [rad/s]."""
+        return self.mu * _shape(self.shape).dzeta(np.asarray(theta, dtype=complex))
+
+    def nodes(self):
+        """Upper-half nodes theta_k = k h, k = 0..N/2, h = 2 Theta/N, and the weights w_k with
+
+            (1/2 pi i) int_Gamma g(s) ds = Re sum_k w_k g(s_k)       for g(conj s) = conj g(s),
+
+        w_k = h s'(theta_k)/(pi i), halved at theta = 0 (the end nodes are negligible by the
+        choice of Theta)."""
+        h = 2.0 * self.theta_max / self.n_nodes
+        th = h * np.arange(self.n_nodes // 2 + 1)
+        s, ds = self.point(th), self.dpoint(th)
+        w = h * ds / (np.pi * 1j)
+        w[0] *= 0.5
+        return s, w
+
+    def refined(self) -> "InversionContour":
+        """The same contour with twice the nodes (every old node is a new one)."""
+        return InversionContour(self.shape, self.mu, self.theta_max, 2 * self.n_nodes, self.t_window)
+
+    @property
+    def radius(self) -> float:
+        """R = |s(Theta)| [rad/s]: where Gamma is truncated."""
+        return float(abs(self.point(self.theta_max)))
+
+    def right_of(self, z):
+        """True where z lies to the right of Gamma (extended by its formula) and |z| < R."""
+        z = np.asarray(z, dtype=complex)
+        sh = _shape(self.shape)
+        th = sh.theta_of_imag(z.imag / self.mu)
+        th = np.clip(th, -0.999 * sh.theta_limit, 0.999 * sh.theta_limit) if math.isfinite(sh.theta_limit) else th
+        edge = self.mu * sh.zeta(th.astype(complex)).real
+        return (z.real > edge) & (np.abs(z) < self.radius)
+
+    def preimage(self, z, iterations: int = 60):
+        """theta* with s(theta*) = z nearest the real theta axis: closed form for the parabola and
+        the hyperbola, Newton from the real theta of the same Im s for Talbot. |Im theta*| is
+        the distance that limits the trapezoidal rule; NaN where no preimage was found."""
+        z = np.atleast_1d(np.asarray(z, dtype=complex)) / self.mu
+        if self.shape == "parabola":
+            root = np.sqrt(-0.0625 - 4.0 * 0.1194 * (z - 0.1309) + 0j)
+            cand = np.stack([(0.25j + root) / 0.2388, (0.25j - root) / 0.2388])
+        elif self.shape == "hyperbola":
+            a = np.arcsin(1.0 - z / _HC + 0j)
+            phis = [a, np.pi - a, a + 2 * np.pi, a - 2 * np.pi, -np.pi - a, 3 * np.pi - a]
+            cand = np.stack([(_HA - ph) / (1j * _HB) for ph in phis])
+        else:
+            cand = self._newton(z, iterations)[None]
+        best = np.argmin(np.where(np.isfinite(cand), np.abs(cand.imag), np.inf), axis=0)
+        th = np.take_along_axis(cand, best[None], axis=0)[0]
+        ok = np.abs(_shape(self.shape).zeta(th) - z) <= 1e-9 * np.maximum(1.0, np.abs(z))
+        return np.where(ok, th, np.nan)
+
+    def _newton(self, z, iterations):
+        sh = _shape(self.shape)
+        lim = 0.999 * sh.theta_limit
+        th = np.clip(sh.theta_of_imag(z.imag), -0.9 * lim, 0.9 * lim).astype(complex)
+        for _ in range(iterations):
+            step = (sh.zeta(th) - z) / sh.dzeta(th)
+            step = np.where(np.abs(step) > 1.0, step / np.maximum(np.abs(step), 1e-300), step)
+            th = th - step
+            th = np.where(np.abs(th.real) > lim, np.sign(th.real) * lim + 1j * th.imag, th)
+        return th
+
+    def distance(self, z):
+        """|Im theta*| for each z (``preimage``); 0 where no preimage was found (taken as on it)."""
+        th = self.preimage(z)
+        return np.where(np.isfinite(th), np.abs(th.imag), 0.0)
+
+    def curve(self, n: int = 400):
+        """Points of Gamma for plots, (n,) complex."""
+        return self.point(np.linspace(-self.theta_max, self.theta_max, n))
+
+    def to_dict(self) -> dict:
+        return {"shape": self.shape, "mu_rad_s": self.mu, "theta_max": self.theta_max,
+                "n_nodes": int(self.n_nodes), "t_window_s": list(self.t_window), "radius_rad_s": self.radius}
+
+
+# ------------------------------------------------------------------------- closing and certifying
+
+
+@dataclass(frozen=True)
+class ClosedContour:
+    """Gamma (reversed) closed by the arc |s| = R through the positive real axis.
+
+    Counter-clockwise, 2 pi-periodic parameter (the ``flutter.nep`` contour contract for
+    ``winding_number``): theta in [0, pi) the arc from s(-Theta) to s(Theta), [pi, 2 pi) Gamma
+    back from s(Theta) to s(-Theta).
+    """
+
+    gamma: InversionContour
+
+    @property
+    def center(self) -> complex:
+        return complex(0.5 * self.gamma.radius)
+
+    @property
+    def scale(self) -> float:
+        return self.gamma.radius
+
+    def point(self, theta):
+        theta = np.mod(np.asarray(theta, dtype=float), 2.0 * np.pi)
+        g = self.gamma
+        end = g.point(g.theta_max)
+        a0 = -float(np.angle(end))                 # arg s(-Theta), in (-pi, 0)
+        arc = theta < np.pi
+        phi = a0 + (theta / np.pi) * (-2.0 * a0)
+        back = g.theta_max * (1.0 - 2.0 * (theta - np.pi) / np.pi)
+        return np.where(arc, g.radius * np.exp(1j * phi), g.point(np.where(arc, 0.0, back)))
+
+    def contains(self, z):
+        return self.gamma.right_of(z)
+
+
+def closed_contour(gamma: InversionContour) -> ClosedContour:
+    """The certification contour of ``gamma`` (``ClosedContour``)."""
+    return ClosedContour(gamma)
+
+
+# ------------------------------------------------------------------------- choosing the parameters
+
+
+def _theta_for_tail(shape, mu, t0, tol):
+    """Smallest Theta with exp(mu t0 Re zeta(Theta)) <= tol (the neglected ends)."""
+    sh = _shape(shape)
+    target = math.log(tol) / (mu * t0)
+    lo, hi = 0.5, 1.0
+    while sh.zeta(complex(hi)).real > target:
+        if hi >= sh.theta_limit:
+            return sh.theta_limit
+        lo, hi = hi, min(2.0 * hi, sh.theta_limit)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if sh.zeta(complex(mid)).real > target else (lo, mid)
+    return hi
+
+
+def _theta_for_radius(shape, mu, theta, radius):
+    """Theta grown until |s(Theta)| >= radius (within the shape's limit)."""
+    sh = _shape(shape)
+    while abs(mu * sh.zeta(complex(theta))) < radius and theta < sh.theta_limit:
+        theta = min(1.1 * theta, sh.theta_limit)
+    return theta
+
+
+def _cut_points(mu):
+    return -mu * np.array([0.0, 1e-3, 1e-2, 0.1, 1.0, 10.0]) + 0j
+
+
+def choose_contour(shape: str, t0: float, t1: float, singular=(), *, tol: float = 1e-10,
+                   growth: float = 12.0, n_mu: int = 41) -> tuple[InversionContour, float]:
+    """Parameters of Gamma for the times [t0, t1] [s].
+
+    mu is scanned over [N0/t1 e^-4, growth/(Re zeta(0) t1)] (N0 = 32): it keeps the amplification
+    exp(mu t1 Re zeta(0)) of rounding errors below exp(growth) and maximizes d/Theta, where d is
+    the smallest parameter distance |Im theta*| of the roots and poles ``singular`` and of the
+    cut from the real theta axis (the trapezoidal error goes like exp(-2 pi d/h), h = 2 Theta/N).
+    Theta makes the neglected ends exp(mu t0 Re zeta(Theta)) <= tol. N is the first even
+    number with exp(-2 pi d/h) <= tol (at least 32).
+
+    Returns
+    -------
+    (InversionContour, d) : the contour and its limiting distance d.
+    """
+    _shape(shape)
+    z0 = _shape(shape).zeta(0j).real
+    mu_hi = growth / (z0 * t1)
+    mus = mu_hi * np.exp(np.linspace(-6.0, 0.0, n_mu))
+    best = None
+    sing = np.asarray(list(singular), dtype=complex)
+    rmin = 2.0 * float(np.max(np.abs(sing))) if sing.size else 0.0
+    for mu in mus:
+        th = _theta_for_tail(shape, mu, t0, tol)
+        if rmin > 0:
+            th = _theta_for_radius(shape, mu, th, rmin)
+        g = InversionContour(shape, float(mu), float(th), 32, (t0, t1))
+        cut = g.preimage(_cut_points(mu))
+        cut = np.abs(cut[np.isfinite(cut)].imag)
+        d = min(float(np.min(g.distance(sing), initial=np.inf)), float(np.min(cut, initial=np.inf)))
+        score = d / th
+        if best is None or score > best[0]:
+            best = (score, g, d)
+    _, g, d = best
+    n = int(math.ceil(2.0 * g.theta_max * math.log(1.0 / tol) / (2.0 * math.pi * max(d, 1e-3))))
+    n = max(32, n + (n % 2))
+    return InversionContour(shape, g.mu, g.theta_max, min(n, 8192), (t0, t1)), d
