@@ -220,12 +220,32 @@ class Roots:
         return (self.V * (wB / denom)).T
 
 
-def _scaled_upper(problem_like):
-    class _P:
-        n = problem_like.n
-        T = staticmethod(problem_like.T)
-        dT = staticmethod(problem_like.dT)
-    return _P()
+class _Padded:
+    """diag(T(s), c) for a 1 x 1 T (the NEP solver's relative residual needs n >= 2); same roots,
+    eigenvectors (v, 0)."""
+
+    n = 2
+
+    def __init__(self, system, c):
+        self.system, self.c = system, c
+
+    def T(self, s):
+        t = self.system.T(s)[..., 0, 0]
+        out = np.zeros(np.shape(t) + (2, 2), complex)
+        out[..., 0, 0], out[..., 1, 1] = t, self.c
+        return out
+
+    def dT(self, s):
+        d = self.system.dT(s)[..., 0, 0]
+        out = np.zeros(np.shape(d) + (2, 2), complex)
+        out[..., 0, 0] = d
+        return out
+
+
+def _nep_view(system, w0):
+    if system.n > 1:
+        return system
+    return _Padded(system, float(abs(system.T(np.array([1j * w0]))[0, 0, 0])))
 
 
 def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_nodes: int = 128,
@@ -241,8 +261,8 @@ def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_
         raise ResponseError("`structure`: the unknown coordinates have no nonzero natural frequency")
     region = region_for(band[0] * w.min(), band[1] * w.max(), g_min)
     options = FlutterOptions(n_nodes=n_nodes, tol=tol)
-    roots, (count, resolved, _f), reg = contour_roots(_scaled_upper(system), region, options)
-    s, V, W, real = roots["s"], roots["V"], roots["W"], roots["real"]
+    roots, (count, resolved, _f), reg = contour_roots(_nep_view(system, float(w.max())), region, options)
+    s, V, W, real = roots["s"], roots["V"][:system.n], roots["W"][:system.n], roots["real"]
     cx = ~real
     found = int(np.count_nonzero(real) + 2 * np.count_nonzero(cx & reg.contains(np.conj(s))) +
                 np.count_nonzero(cx & ~reg.contains(np.conj(s))))
@@ -846,12 +866,12 @@ def _march_levels(system, td, duration, n_out, step, levels):
     def force(t):
         F = np.zeros((t.size, P.n))
         if system.flap is None:
-            F[:, u] = np.outer(exc.signal(t), system.force)
+            F[:, u] = np.outer(exc.signal(t, jumps="mean"), system.force)
         return F
 
     def prescribed(t):
         a = system.flap_amplitude
-        return tuple((a * exc.signal(t, d))[:, None] for d in (0, 1, 2))
+        return tuple((a * exc.signal(t, d, jumps="mean"))[:, None] for d in (0, 1, 2))
 
     v0 = _initial_rate(system) if exc.kind == "impulse" else None
     m = max(1, int(math.ceil(duration / (n_out - 1) / step)))
@@ -917,7 +937,7 @@ def _indicial_check(system, td, indicial, times, h):
     if n_out < 3:
         return {"check": "raw_indicial", "t_end_s": t_end, "note": "indicial run shorter than two output steps"}
     dur = float(sel[-1])
-    step = h
+    step = 2.0 * h      # a physical comparison (percent level): a coarser step suffices
     a = _march_levels(system, td, dur, n_out, step, 1)[-1][1]
     b = _march_levels(system, raw, dur, n_out, step, 1)[-1][1]
     scale = float(np.max(np.abs(a))) or 1.0

@@ -182,13 +182,21 @@ class Excitation:
     def is_control(self) -> bool:
         return self.kind == "control_surface"
 
-    def signal(self, t, derivative: int = 0):
-        """sum_k c_k b^(d)(t - tau_k) H(t - tau_k) at times t [s] (0 for the impulse)."""
+    def signal(self, t, derivative: int = 0, jumps: str = "right"):
+        """sum_k c_k b^(d)(t - tau_k) H(t - tau_k) at times t [s] (0 for the impulse).
+
+        ``jumps="mean"`` takes the mean of the left and right limits at t = tau_k > 0 (where
+        b^(d)(0) != 0 the piece switches on with a jump): the trapezoidal rule of a time
+        marching then stays second order."""
         t = np.asarray(t, dtype=float)
         out = np.zeros_like(t)
+        span = float(np.max(np.abs(t))) if t.size else 0.0
         for tau, c in self.pieces:
             on = t >= tau
             out[on] += c * self.base.value(t[on] - tau, derivative)
+            if jumps == "mean" and tau > 0:
+                at = np.abs(t - tau) <= 1e-12 * max(span, tau)
+                out[at] -= 0.5 * c * self.base.value(np.zeros(1), derivative)[0]
         return out
 
     def check_coordinates(self, names):

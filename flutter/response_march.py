@@ -46,13 +46,13 @@ class MarchError(ValueError):
 _WU = (math.log(1e-15), math.log(40.0), 1.0 / 16.0)
 
 
-def _wagner_rate_nodes():
-    u = np.arange(_WU[0], _WU[1] + _WU[2] / 2, _WU[2])
+def _wagner_rate_nodes(step=_WU[2], lo=1e-15):
+    u = np.arange(math.log(lo), _WU[1] + step / 2, step)
     x = np.exp(u)
     k0, k1 = special.kve(0, x), special.kve(1, x)
     i0, i1 = special.ive(0, x), special.ive(1, x)
     g = np.exp(-2.0 * x) / (x * x * ((k1 - k0) ** 2 * np.exp(-4.0 * x) + np.pi ** 2 * (i0 + i1) ** 2))
-    return x, _WU[2] * x * x * g          # d(ln x) x * (x g)
+    return x, step * x * x * g          # d(ln x) x * (x g)
 
 
 def wagner_rate(t):
@@ -82,9 +82,12 @@ class TimeDomainAero:
     ----------
     A0, A1, A2 : (n, n) real
         A0', A1', A2 (dimensionless).
-    kernel : callable
-        tau (N,) [L/U] -> ((c1 (K1, N), B1 (K1, n, n)), (c2 (K2, N), B2 (K2, n, n))):
-        G1(tau) = sum_k c1_k(tau) B1_k, G2 likewise (c may be complex; the force is real).
+    exponentials : tuple of (lam (L,), alpha (L,), B (n, n), r)
+        Kernel groups G_r(tau) += sum_l alpha_l e^(lam_l tau) B, r = 1 (acts on q) or 2 (on q')
+        [lam in U/L]; complex groups come with their conjugates (the force is the real part).
+    sampled : callable or None
+        tau (N,) -> ((c1 (K1, N), B1 (K1, n, n)), (c2 (K2, N), B2 (K2, n, n))) for kernels given as
+        tables (the raw indicial functions): G_r(tau) = sum_k c_k(tau) B_k.
     source : str
         "phi", "theodorsen", "rational" or "indicial".
     """
@@ -92,7 +95,8 @@ class TimeDomainAero:
     A0: np.ndarray
     A1: np.ndarray
     A2: np.ndarray
-    kernel: object
+    exponentials: tuple
+    sampled: object
     source: str
 
 
@@ -100,36 +104,40 @@ def _sub(a, idx):
     return a[np.ix_(idx, idx)]
 
 
-def _deficiency_aero(aero, idx, dphi, source):
+def _phi_rate_exponentials(T, k, step=0.5, y_range=(-16.0, 4.5)):
+    """phi'(tau) = -(k/T)(1 + tau/T)^-(k+1) as sum_l alpha_l e^(-lam_l tau):
+    (1 + x)^-m = (1/Gamma(m)) int e^(m y - e^y) e^(-e^y x) dy (u = e^y), trapezoidal in y (the
+    integrand is analytic in |Im y| < pi/2: error ~ exp(-pi^2/step) ~ 3e-9 relative)."""
+    m = k + 1
+    y = np.arange(y_range[0], y_range[1] + step / 2, step)
+    alpha = -(k / T) * step * np.exp(m * y - np.exp(y)) / math.gamma(m)
+    return -np.exp(y) / T, alpha
+
+
+def _wagner_rate_exponentials():
+    """phi'(tau) = -2 Phi_Wagner'(tau) as sum_l alpha_l e^(-x_l tau) (the cut integral of ``wagner_rate``)."""
+    x, w = _wagner_rate_nodes(step=0.125, lo=1e-12)
+    return -x, -2.0 * w
+
+
+def _deficiency_aero(aero, idx, lam, alpha, source):
     m = {k: _sub(np.asarray(getattr(aero, k), float), idx) for k in ("K1_inf", "K2_inf", "D1", "D2", "C1_0", "C2_0")}
-
-    def kernel(tau):
-        c = dphi(np.asarray(tau, float))[None, :]
-        return (c, -m["C1_0"][None]), (c, -m["C2_0"][None])
-
-    return TimeDomainAero(m["K1_inf"] - m["C1_0"], m["K2_inf"] + m["D1"] - m["C2_0"], m["D2"], kernel, source)
+    groups = ((lam, alpha, -m["C1_0"], 1), (lam, alpha, -m["C2_0"], 2))
+    return TimeDomainAero(m["K1_inf"] - m["C1_0"], m["K2_inf"] + m["D1"] - m["C2_0"], m["D2"], groups, None, source)
 
 
 def _rational_aero(aero, idx):
     idx = np.asarray(idx)
     A0, A1, A2 = (np.asarray(getattr(aero, k), float)[np.ix_(idx, idx)] for k in ("A0", "A1", "A2"))
     D, R, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.R, float), np.asarray(aero.E, float)[:, idx]
-    n = idx.size
     if R.size == 0:
-        empty = (np.zeros((0, 1)), np.zeros((0, n, n)))
-        return TimeDomainAero(A0, A1, A2, lambda tau: ((np.zeros((0, np.size(tau))), empty[1]),
-                                                        (np.zeros((0, np.size(tau))), empty[1])), "rational")
+        return TimeDomainAero(A0, A1, A2, (), None, "rational")
     lam, P = np.linalg.eig(R)
     Pinv = np.linalg.inv(P)
     left = (D @ R @ P).astype(complex)          # (n, m)
     right = (Pinv @ E).astype(complex)          # (m, n)
-    B1 = np.einsum("al,lb->lab", left, right)
-
-    def kernel(tau):
-        c1 = np.exp(np.outer(lam, np.asarray(tau, float)))
-        return (c1, B1), (np.zeros((0, c1.shape[1])), np.zeros((0, n, n)))
-
-    return TimeDomainAero(A0 + D @ E, A1, A2, kernel, "rational")
+    groups = tuple((np.array([lam[l]]), np.ones(1), np.outer(left[:, l], right[l]), 1) for l in range(lam.size))
+    return TimeDomainAero(A0 + D @ E, A1, A2, groups, None, "rational")
 
 
 def _is_rational(aero) -> bool:
@@ -155,10 +163,9 @@ def time_domain_aero(aero, index) -> TimeDomainAero:
 
     idx = list(index)
     if isinstance(aero, AeroModel):
-        T, k = aero.T, aero.k
-        return _deficiency_aero(aero, idx, lambda tau: -(k / T) * (1.0 + tau / T) ** (-k - 1), "phi")
+        return _deficiency_aero(aero, idx, *_phi_rate_exponentials(aero.T, aero.k), "phi")
     if isinstance(aero, TheodorsenModel):
-        return _deficiency_aero(aero, idx, lambda tau: -2.0 * wagner_rate(tau), "theodorsen")
+        return _deficiency_aero(aero, idx, *_wagner_rate_exponentials(), "theodorsen")
     if _is_rational(aero):
         return _rational_aero(aero, idx)
     raise MarchError(f"`model`: time marching needs a phi, Theodorsen or rational model, got {type(aero).__name__}")
@@ -189,7 +196,7 @@ def raw_indicial_aero(aero, indicial, index) -> TimeDomainAero:
         g = np.where(tau <= t[-1], g, 0.0)
         return (g[0].reshape(n * n, -1), units), (g[1].reshape(n * n, -1), units)
 
-    return TimeDomainAero(base.A0, base.A1, base.A2, kernel, "indicial")
+    return TimeDomainAero(base.A0, base.A1, base.A2, (), kernel, "indicial")
 
 
 # ----------------------------------------------------------------------------- Newmark
@@ -205,6 +212,9 @@ class _Marched:
 def march(problem, td: TimeDomainAero, unknown, duration, n_steps, force, prescribed=None,
           initial_velocity=None) -> _Marched:
     """Newmark (beta = 1/4, gamma = 1/2) with trapezoidal convolutions (module docstring).
+
+    Exponential kernel groups are convolved recursively (P_l <- e^(lam_l h) P_l + y_n, the
+    same trapezoidal sum in O(L) per step); sampled kernels by the direct sum.
 
     Parameters
     ----------
@@ -235,14 +245,24 @@ def march(problem, td: TimeDomainAero, unknown, duration, n_steps, force, prescr
     Me = problem.M + qSL * r * r * td.A2
     Ce = problem.C + qSL * r * td.A1
     Ke = problem.K + qSL * td.A0
-    (c1, B1), (c2, B2) = td.kernel(t / r)
-    c1 = c1 * (qSL / r)             # G1 in physical time (U/L) G1(t U/L), times q_dyn S L
-    c2 = c2 * qSL
-    K1 = Ke + 0.5 * h * np.real(np.einsum("k,kab->ab", c1[:, 0], B1))
-    C1 = Ce + 0.5 * h * np.real(np.einsum("k,kab->ab", c2[:, 0], B2))
+    # exponential groups in physical time, acting on y = (q, qdot): rate lam/r, weights
+    # alpha qSL/r on q and alpha qSL on qdot; groups with the same rates share one recursion
+    groups = _merged_groups(td.exponentials, n, r, qSL)
+    K1, C1 = Ke.astype(complex), Ce.astype(complex)
+    for lam, alpha, B in groups:
+        G0 = 0.5 * h * alpha.sum() * B
+        K1, C1 = K1 + G0[:, :n], C1 + G0[:, n:]
+    sampled = td.sampled(t / r) if td.sampled is not None else None
+    if sampled is not None:
+        (c1, B1), (c2, B2) = sampled
+        c1, c2 = c1 * (qSL / r), c2 * qSL
+        K1 = K1 + 0.5 * h * np.einsum("k,kab->ab", c1[:, 0], B1)
+        C1 = C1 + 0.5 * h * np.einsum("k,kab->ab", c2[:, 0], B2)
+    K1, C1 = K1.real, C1.real
     beta, gamma = 0.25, 0.5
-    S = Me[np.ix_(u, u)] + gamma * h * C1[np.ix_(u, u)] + beta * h * h * K1[np.ix_(u, u)]
-    lu = scipy.linalg.lu_factor(S)
+    uu, uj = np.ix_(u, u), np.ix_(u, j)
+    Sinv = np.linalg.inv(Me[uu] + gamma * h * C1[uu] + beta * h * h * K1[uu])
+    C1uu, K1uu, C1uj, K1uj, Meuj = C1[uu], K1[uu], C1[uj], K1[uj], Me[uj]
     F = np.asarray(force(t), float)
     Q = np.zeros((n_steps + 1, n))
     V = np.zeros((n_steps + 1, n))
@@ -252,23 +272,54 @@ def march(problem, td: TimeDomainAero, unknown, duration, n_steps, force, prescr
         Q[:, j], V[:, j], A[:, j] = pq, pv, pa
     if initial_velocity is not None:
         V[0, u] = initial_velocity
-    A[0, u] = np.linalg.solve(Me[np.ix_(u, u)], F[0, u] - Ce[u] @ V[0] - Ke[u] @ Q[0] - Me[np.ix_(u, j)] @ A[0, j])
+    A[0, u] = np.linalg.solve(Me[uu], F[0, u] - Ce[u] @ V[0] - Ke[u] @ Q[0] - Meuj @ A[0, j])
+    y0 = np.concatenate([Q[0], V[0]])
+    decay = [np.exp(lam * h)[:, None] for lam, _a, _B in groups]
+    wdecay = [alpha * np.exp(lam * h) for lam, alpha, _B in groups]
+    start = [(alpha * np.exp(np.outer(t, lam))).sum(axis=1) for lam, alpha, _B in groups]   # sum alpha e^(lam t_i)
+    run = [np.outer(np.ones(lam.size), y0).astype(complex) for lam, _a, _B in groups]
+    forced = F[:, u] - (A[:, j] @ Meuj.T if j.size else 0.0)
     for i in range(1, n_steps + 1):
-        hist = np.zeros(n)
-        if c1.shape[0]:
-            z1 = c1[:, i:0:-1] @ Q[:i] - 0.5 * np.outer(c1[:, i], Q[0])
-            hist += np.real(np.einsum("kab,kb->a", B1, z1))
-        if c2.shape[0]:
-            z2 = c2[:, i:0:-1] @ V[:i] - 0.5 * np.outer(c2[:, i], V[0])
-            hist += np.real(np.einsum("kab,kb->a", B2, z2))
-        hist *= h
+        hist = np.zeros(n, complex)
+        for g, (lam, alpha, B) in enumerate(groups):
+            hist += B @ (wdecay[g] @ run[g] - 0.5 * start[g][i] * y0)
+        if sampled is not None:
+            if c1.shape[0]:
+                hist += np.einsum("kab,kb->a", B1, c1[:, i:0:-1] @ Q[:i] - 0.5 * np.outer(c1[:, i], Q[0]))
+            if c2.shape[0]:
+                hist += np.einsum("kab,kb->a", B2, c2[:, i:0:-1] @ V[:i] - 0.5 * np.outer(c2[:, i], V[0]))
+        hist = h * hist.real
         qt = Q[i - 1, u] + h * V[i - 1, u] + (0.5 - beta) * h * h * A[i - 1, u]
         vt = V[i - 1, u] + (1.0 - gamma) * h * A[i - 1, u]
-        rhs = F[i, u] - C1[np.ix_(u, u)] @ vt - K1[np.ix_(u, u)] @ qt - hist[u]
+        rhs = forced[i] - C1uu @ vt - K1uu @ qt - hist[u]
         if j.size:
-            rhs -= Me[np.ix_(u, j)] @ A[i, j] + C1[np.ix_(u, j)] @ V[i, j] + K1[np.ix_(u, j)] @ Q[i, j]
-        a = scipy.linalg.lu_solve(lu, rhs)
+            rhs -= C1uj @ V[i, j] + K1uj @ Q[i, j]
+        a = Sinv @ rhs
         A[i, u] = a
         Q[i, u] = qt + beta * h * h * a
         V[i, u] = vt + gamma * h * a
+        if groups:
+            y = np.concatenate([Q[i], V[i]])
+            for g in range(len(groups)):
+                run[g] = decay[g] * run[g] + y
     return _Marched(t, Q, V)
+
+
+def _merged_groups(exponentials, n, r, qSL):
+    """Kernel groups in physical time on y = (q, qdot): (rates (L,), weights (L,), B (n, 2n))."""
+    out = []
+    for lam, alpha, B, which in exponentials:
+        lam_p = np.asarray(lam, complex) / r
+        w = np.asarray(alpha, complex) * (qSL / r if which == 1 else qSL)
+        Bb = np.zeros((n, 2 * n), complex)
+        Bb[:, :n] = B if which == 1 else 0.0
+        Bb[:, n:] = B if which == 2 else 0.0
+        for k, (l2, w2, B2) in enumerate(out):
+            if l2.shape == lam_p.shape and np.array_equal(l2, lam_p):
+                scale = w / w2
+                if np.allclose(scale, scale[0]):
+                    out[k] = (l2, w2, B2 + scale[0] * Bb)
+                    break
+        else:
+            out.append((lam_p, w, Bb))
+    return out

@@ -1,0 +1,269 @@
+"""Time responses (flutter.response): Laplace inversion on the Bromwich line and on contours around
+the cut, residue sums of rational models, python-control simulation and time marching, all on
+the same problems (docs/response.md). Tolerances are the acceptance limits of docs/response.md."""
+import numpy as np
+import pytest
+
+from aero.rfa import jones
+from aero.transfer import typical_section_model
+from flutter.problem import problem_from_models, reference_area_m2
+from flutter.response import (METHODS, Excitation, ResponseError, find_roots, response, response_system)
+from flutter.response_contours import CONTOURS, ContourChoiceError, InversionContour, closed_contour
+from flutter.response_inputs import ResponseInputError
+from flutter.nep import winding_number
+
+from conftest import ROOT
+
+U_SECTION, RHO = 150.0, 1.225
+PITCH_IMPULSE = Excitation("impulse", "pitch", 1.0)       # 1 N m s per metre of span
+
+
+@pytest.fixture(scope="session")
+def section():
+    from flutter.app import pipeline
+    from flutter.casefile import load_case
+
+    case = load_case(ROOT / "cases" / "typical_section.toml")
+    modal = pipeline.modal_model(case)
+    x_ea = case.sections["structure"].model.x_ea
+
+    def make(theory="theodorsen", U=U_SECTION):
+        exact = typical_section_model(x_ea, theory="theodorsen")
+        aero = {"theodorsen": exact, "phi": typical_section_model(x_ea, theory="phi"),
+                "jones": jones(exact, coefficients="rt_jones")}[theory]
+        return problem_from_models(modal, aero, reference_area_m2(case, modal), RHO, U)
+
+    return make
+
+
+@pytest.fixture(scope="session")
+def exact_responses(section):
+    """Theodorsen, U = 150 m/s: bromwich and residues_contour on each contour shape."""
+    P = section("theodorsen")
+    roots = find_roots(response_system(P, PITCH_IMPULSE))
+    out = {"bromwich": response(P, PITCH_IMPULSE, 0.5, 501, "bromwich", roots=roots, tol=1e-9)}
+    for shape in CONTOURS:
+        out[shape] = response(P, PITCH_IMPULSE, 0.5, 501, "residues_contour", contour=shape, roots=roots)
+    return out
+
+
+@pytest.fixture(scope="session")
+def jones_responses(section):
+    P = section("jones")
+    return {m: response(P, PITCH_IMPULSE, 0.5, 501, m, **({"tol": 1e-11} if m == "bromwich" else {}))
+            for m in ("residues", "state_space", "bromwich", "residues_contour")}
+
+
+@pytest.fixture(scope="session")
+def delta_problem(cropped_delta_case, cropped_delta_indicial):
+    from flutter.app import pipeline
+
+    P = pipeline.flutter_problem(cropped_delta_case, indicial_result=cropped_delta_indicial)
+    return P.at(U=0.8 * 97.39, rho=1.225)          # README: flutter at 97.39 m/s
+
+
+FLAP_PULSE = Excitation("control_surface", "flap_rotation", 0.01, pulse_s=0.05)
+
+
+def rel(a, b):
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+# ----------------------------------------------------------------------------- acceptance, 2-D
+
+
+@pytest.mark.parametrize("shape", sorted(CONTOURS))
+def test_contour_agrees_with_bromwich_exact_theodorsen(exact_responses, shape):
+    # acceptance: 1e-6 of max|theta| on 0 < t <= 0.5 s (measured ~4e-12)
+    ref = exact_responses["bromwich"].coordinate("pitch")
+    got = exact_responses[shape].coordinate("pitch")
+    assert rel(got, ref) < 1e-6
+    assert exact_responses[shape].roots.size == 4      # both structural pairs enclosed in some window
+    assert all(c["winding_count"] == c["roots_enclosed"] for c in exact_responses[shape].checks)
+
+
+def test_contour_error_estimate_is_honest(exact_responses):
+    r, ref = exact_responses["hyperbola"], exact_responses["bromwich"]
+    assert r.max_error_estimate < 1e-9 * np.max(np.abs(r.q))
+    assert np.max(np.abs(r.q - ref.q)) < 1e-6 * np.max(np.abs(r.q))
+
+
+def test_time_marching_converges_to_the_inversion(section, exact_responses):
+    P = section("theodorsen")
+    r = response(P, PITCH_IMPULSE, 0.5, 251, "time_marching", levels=3, omega_h=0.04)
+    ref = exact_responses["hyperbola"]
+    assert rel(r.coordinate("pitch"), ref.coordinate("pitch")[::2]) < 1e-3
+    conv = r.checks[0]
+    assert conv["max_change"][1] < conv["max_change"][0] / 3.5      # second order: ratio 4
+    assert abs(conv["observed_order"][0] - 2.0) < 0.1
+
+
+def test_jones_residues_state_space_bromwich_agree(jones_responses):
+    # acceptance 1e-8 (measured ~3e-15 and ~4e-12 for the contour)
+    ref = jones_responses["residues"].coordinate("pitch")
+    for m in ("state_space", "bromwich"):
+        assert rel(jones_responses[m].coordinate("pitch"), ref) < 1e-8, m
+    assert rel(jones_responses["residues_contour"].coordinate("pitch"), ref) < 1e-8
+    r = jones_responses["residues"]
+    assert r.roots.size == 6                      # 2 structural pairs + 2 lag roots (rank-1 lags)
+    assert np.sum(np.abs(r.roots.imag) < 1e-9) == 2
+
+
+def test_jones_against_exact_regression(jones_responses, exact_responses, section):
+    # regression pin (benchmarks/response.py): Jones's theta response differs from exact
+    # Theodorsen by 2.6 % of max|theta|, its structural roots by < 1 %
+    err = rel(jones_responses["residues"].coordinate("pitch"), exact_responses["hyperbola"].coordinate("pitch"))
+    assert 0.02 < err < 0.035
+    ex = np.sort_complex(exact_responses["hyperbola"].roots)
+    jr = jones_responses["residues"].roots
+    jr = np.sort_complex(jr[np.abs(jr.imag) > 1e-6])
+    assert np.max(np.abs(jr - ex) / np.abs(ex)) < 0.01
+
+
+# ----------------------------------------------------------------------------- acceptance, 3-D
+
+
+def test_cropped_delta_flap_pulse_contour_and_marching(delta_problem, cropped_delta_indicial):
+    rc = response(delta_problem, FLAP_PULSE, 1.0, 1001, "residues_contour")
+    rm = response(delta_problem, FLAP_PULSE, 1.0, 1001, "time_marching", omega_h=0.04,
+                  indicial=cropped_delta_indicial)
+    assert rc.names == ("plunge", "bending", "pitch", "pitch_bending")       # flap left the unknowns
+    scale = np.max(np.abs(rc.q), axis=0)
+    assert np.max(np.abs(rm.q - rc.q) / scale) < 1e-3                        # acceptance (measured 3e-4)
+    raw = rm.checks[-1]
+    assert raw["check"] == "raw_indicial" and 0.0 < raw["relative_difference"] < 0.05
+    assert raw["t_end_s"] == pytest.approx(cropped_delta_indicial.t[-1] / (0.8 * 97.39), rel=0.02)
+
+
+def test_above_flutter_growing_root_enclosed_and_envelope_rate(section):
+    P = section("phi", U=240.0)                  # README: typical_section flutters at 218.59 m/s
+    r = response(P, PITCH_IMPULSE, 2.0, 4001, "residues_contour")
+    grow = r.roots[r.roots.real > 0]
+    assert grow.size == 2                         # the pair, enclosed and summed
+    sigma = grow[0].real
+    th = r.coordinate("pitch")
+    late = r.times > 1.0
+    x, y = r.times[late], np.abs(th[late])
+    peak = (y[1:-1] > y[:-2]) & (y[1:-1] > y[2:])
+    slope = np.polyfit(x[1:-1][peak], np.log(y[1:-1][peak]), 1)[0]
+    assert abs(slope - sigma) < 0.01 * abs(sigma)
+
+
+# ----------------------------------------------------------------------------- contract and inputs
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_every_method_same_contract(section, method):
+    P = section("jones")
+    ex = Excitation("step", ("plunge", "pitch"), (10.0, 1.0))
+    r = response(P, ex, 0.2, 41, method)
+    assert r.method == method and r.q.shape == r.qdot.shape == (41, 2) and r.names == ("plunge", "pitch")
+    assert np.all(r.q[0] == 0.0) and np.all(np.isfinite(r.q))
+    d = r.to_dict()
+    assert set(d["q"]) == {"plunge", "pitch"} and len(d["times_s"]) == 41
+    ref = response(P, ex, 0.2, 41, "residues")
+    assert rel(r.q, ref.q) < 1e-3
+
+
+def test_step_tends_to_the_static_solution(section):
+    P = section("jones")
+    ex = Excitation("step", "pitch", 100.0)
+    r = response(P, ex, 8.0, 801, "residues")
+    static = np.linalg.solve(P.T(np.array([0j]))[0].real, [0.0, 100.0])
+    assert np.allclose(r.q[-1], static, rtol=1e-6)
+
+
+def test_sine_reaches_the_harmonic_steady_state(section):
+    P = section("theodorsen")
+    f = 5.0
+    ex = Excitation("sine", "pitch", 100.0, frequency_hz=f)
+    r = response(P, ex, 3.0, 3001, "residues_contour")
+    w = 2 * np.pi * f
+    H = np.linalg.solve(P.T(np.array([1j * w]))[0], [0.0, 100.0])
+    steady = np.imag(np.exp(1j * w * r.times)[:, None] * H[None, :])
+    late = r.times > 2.5
+    # what remains at t > 2.5 s is the decaying transient and the cut's algebraic tail (4e-5)
+    assert np.max(np.abs(r.q[late] - steady[late])) < 1e-4 * np.max(np.abs(steady))
+
+
+def test_force_pulse_and_smoothed_flap_step(section):
+    P = section("theodorsen")
+    pulse = Excitation("one_minus_cosine", "plunge", 200.0, pulse_s=0.03)
+    a = response(P, pulse, 0.3, 301, "residues_contour")
+    b = response(P, pulse, 0.3, 301, "time_marching")
+    assert rel(b.q, a.q) < 1e-3
+    flap = Excitation("control_surface", "pitch", 0.01, pulse_s=0.02, shape="smoothed_step")
+    c = response(P, flap, 0.3, 301, "residues_contour")
+    d = response(P, flap, 0.3, 301, "time_marching")
+    assert c.names == ("plunge",) and rel(d.q, c.q) < 1e-3
+    static = -np.linalg.solve(P.T(np.array([0j]))[0][:1, :1].real, P.T(np.array([0j]))[0][:1, 1:].real * 0.01)
+    assert np.sign(c.q[-1, 0]) == np.sign(static[0, 0])
+
+
+def test_rational_method_rejects_phi_model(section):
+    with pytest.raises(ResponseError, match="`method` = 'residues' needs a rational"):
+        response(section("phi"), PITCH_IMPULSE, 0.1, 11, "residues")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(duration_s=0.0), "`duration_s` must be a finite number > 0"),
+    (dict(duration_s=-1.0), "`duration_s` must be a finite number > 0"),
+    (dict(n_times=1), "`n_times` must be an integer >= 2"),
+    (dict(method="laplace"), "`method` must be one of bromwich, residues_contour"),
+])
+def test_bad_requests(section, kwargs, match):
+    args = dict(duration_s=0.1, n_times=11, method="residues_contour") | kwargs
+    with pytest.raises(ResponseError, match=match):
+        response(section("phi"), PITCH_IMPULSE, **args)
+
+
+def test_unknown_coordinate_and_bad_inputs(section):
+    with pytest.raises(ResponseInputError, match="`coordinate` 'flap' is not a coordinate"):
+        response(section("phi"), Excitation("impulse", "flap"), 0.1, 11)
+    with pytest.raises(ResponseInputError, match="`input` must be one of"):
+        Excitation("ramp", "pitch")
+    with pytest.raises(ResponseInputError, match="`pulse_s` must be a finite number > 0"):
+        Excitation("one_minus_cosine", "pitch", pulse_s=0.0)
+
+
+def test_contour_crossing_a_root_is_rejected(section):
+    P = section("theodorsen")
+    roots = find_roots(response_system(P, PITCH_IMPULSE))
+    lam = roots.s[np.argmax(roots.s.imag)]
+    # the parabola mu (0.1309 - 0.1194 th^2 + 0.25 i th) through the root x + iy:
+    # th = y/(0.25 mu) and 0.1309 mu - 0.1194 y^2/(0.0625 mu) = x
+    x, y = lam.real, lam.imag
+    mu = (x + np.sqrt(x * x + 4 * 0.1309 * 0.1194 * y * y / 0.0625)) / (2 * 0.1309)
+    assert abs(InversionContour("parabola", float(mu), 8.0, 64).distance(lam)[0]) < 1e-9
+    with pytest.raises(ContourChoiceError, match="crosses the root"):
+        response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                 contour_parameters={"mu_rad_s": float(mu)})
+    with pytest.raises(ContourChoiceError, match="`contour` must be one of"):
+        response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="circle", roots=roots)
+
+
+@pytest.mark.parametrize("shape", sorted(CONTOURS))
+def test_closed_contour_count_matches_right_of(shape):
+    # invariant: the argument principle on Gamma + arc counts exactly the points right_of says inside
+    g = InversionContour(shape, 20.0, 4.0 if shape == "talbot" else 6.0, 64)
+    pts = np.array([5.0 + 30j, -3.0 + 10j, 1.0 - 2j, -60.0 + 1j, 40.0 + 0j])
+
+    class P:
+        n = 1
+
+        @staticmethod
+        def T(s):
+            s = np.asarray(s, complex)
+            return np.prod([s - p for p in pts], axis=0)[..., None, None]
+
+    wc = winding_number(P, closed_contour(g), 128)
+    assert wc.resolved and wc.count == int(np.count_nonzero(g.right_of(pts)))
+    s = g.curve(50)
+    assert np.all(np.diff(s.imag) > 0)            # upwards
+
+
+def test_plots(exact_responses):
+    fig, ax = exact_responses["talbot"].plot()
+    assert len(ax.lines) == 2
+    fig, ax = exact_responses["talbot"].plot_contour()
+    assert len(ax.lines) >= len(exact_responses["talbot"].contours) + 2
