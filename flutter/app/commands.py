@@ -64,6 +64,26 @@ def _flutter_arguments(p):
                    help="override `flutter.method` of the case (default: the case's, else nonlinear)")
 
 
+def _response(args, Progress):
+    case = load_case(args.case)
+    if "response" not in case.sections:
+        raise pipeline.CaseError(case.path, "`response` is required: add a [response] table (docs/cases.md)")
+    result = pipeline.response(case)
+    payload = {**pipeline.header(case, "response", {"response": case.sections["response"].to_dict()}),
+               **result.to_dict()}
+    if args.csv:
+        rows = ["t_s," + ",".join(result.names)]
+        rows += [",".join(f"{v:.12g}" for v in (t, *q)) for t, q in zip(result.times, result.q)]
+        write_text(args.csv, "\n".join(rows) + "\n")
+    write_json(args.json, payload)
+    return 0
+
+
+def _response_arguments(p):
+    _json_argument(p)
+    p.add_argument("--csv", metavar="FILE", help="also write t and q of every coordinate as CSV to FILE")
+
+
 def _run(args, Progress):
     from . import report
 
@@ -80,6 +100,8 @@ def _run_arguments(p):
 
 
 COMMANDS = {
+    "response": Command("time response at the [response] speed: Laplace inversion (Bromwich line or residues + "
+                        "contour), rational residues, state space or time marching", _response_arguments, _response),
     "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run),
     "indicial": Command("indicial coefficients, steady limits, apparent masses and T", _json_argument, _indicial),
     "modes": Command("generalized mass, stiffness, damping and natural frequencies of the structure",

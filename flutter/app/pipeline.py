@@ -116,3 +116,58 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     problem = flutter_problem(case, aero, indicial_result)
     flight = case.sections["flight"]
     return analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
+
+
+def response_aero(case, model: str, indicial_result=None):
+    """The aerodynamic model a response uses: the case's own (``"case"``) or a rational fit of it
+    (``aero.rfa.fit``: 2-D from the case's A(p), 3-D from the indicial coefficients)."""
+    from aero.rfa import fit
+    from flutter.casefile import TWO_D_MODELS
+
+    own = aero_model(case, indicial_result)
+    if model == "case":
+        return own
+    if case.aero.model in TWO_D_MODELS:
+        return fit(model, own)
+    return fit(model, indicial_result if indicial_result is not None else indicial(case))
+
+
+def response_problem(case, model: str | None = None, indicial_result=None):
+    """FlutterProblem of a case at the ``[response]`` speed and density (``[flutter]`` modes)."""
+    opts = case.sections.get("response")
+    if opts is None:
+        raise CaseError(case.path, "`response` is required for a response (speed, input, duration)")
+    aero = response_aero(case, opts.model if model is None else model, indicial_result)
+    base = flutter_problem_at(case, aero)
+    return base.at(U=opts.speed_m_s, rho=opts.density_kg_m3)
+
+
+def flutter_problem_at(case, aero):
+    """FlutterProblem of the structure and ``aero`` for the ``[flutter]`` modes (any flight)."""
+    from flutter.casefile.flutter import check_modes
+    from flutter.options import FlutterOptions
+    from flutter.problem import problem_from_models, reference_area_m2
+
+    options = case.sections.get("flutter") or FlutterOptions()
+    modal = modal_model(case)
+    check_modes(case, modal.names)
+    try:
+        return problem_from_models(modal, aero, reference_area_m2(case, modal), 1.0, 1.0, modes=options.modes)
+    except ValueError as exc:
+        raise CaseError(case.path, str(exc)) from None
+
+
+def response(case, model: str | None = None, indicial_result=None, method: str | None = None):
+    """The ``[response]`` of a case -> flutter.response.ResponseResult (errors name `response.*`)."""
+    from flutter.response import response as run_response
+
+    opts = case.sections["response"] if "response" in case.sections else None
+    problem = response_problem(case, model, indicial_result)
+    m = opts.method if method is None else method
+    kw = opts.method_options() if m == opts.method else {}
+    try:
+        return run_response(problem, opts.excitation(), opts.duration_s, opts.n_times, m, **kw)
+    except ValueError as exc:
+        msg = str(exc)
+        raise CaseError(case.path, msg.replace("`", "`response.", 1) if msg.startswith("`") else
+                        f"`response`: {msg}") from None

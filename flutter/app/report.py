@@ -42,6 +42,13 @@ def run_all(case, folder: Path, Progress) -> list:
         files += figures
         results["flutter"] = flutter.to_dict()
         sections.append(section)
+    if "response" in case.sections and "structure" in case.sections:
+        from .report_response import response_outputs
+
+        extra, figures, section = response_outputs(case, folder, indicial)
+        results.update(extra)
+        files += figures
+        sections.append(section)
     files.append(write_json(folder / "results.json", results).name)
     text = _markdown(case, sections)
     files.append(write_text(folder / "report.md", text).name)

@@ -2,8 +2,9 @@
 
 The loader composes the section parsers explicitly, in the order in which later sections
 depend on earlier ones (``SECTIONS``): [aero], the geometry tables, then [structure] (which may
-supply the mode shapes), [flight] and [flutter] (whose mode subset is checked against the
-structure). The keys are documented in ``docs/cases.md``. Errors are ``CaseError`` (a
+supply the mode shapes), [flight], [flutter] (whose mode subset is checked against the
+structure) and [response] (whose coordinates are checked against both). The keys are
+documented in ``docs/cases.md``. Errors are ``CaseError`` (a
 ValueError) whose one-line message names the file, the field and the rule.
 """
 from __future__ import annotations
@@ -18,6 +19,7 @@ from .aero import TWO_D_MODELS, AeroOptions, parse_aero
 from .flight import parse_flight
 from .flutter import parse_flutter
 from .geometry import GridSpec, parse_control_surface, parse_grid, parse_mode, parse_planform
+from .response import parse_response
 from .structure import parse_structure
 from .validate import CaseError, Table
 
@@ -25,7 +27,8 @@ from .validate import CaseError, Table
 #: The optional top-level sections after the geometry, in the order they are parsed: each
 #: parser is ``f(Table, partial) -> object`` and sees the sections parsed before it in
 #: ``partial["sections"]``.
-SECTIONS = (("structure", parse_structure), ("flight", parse_flight), ("flutter", parse_flutter))
+SECTIONS = (("structure", parse_structure), ("flight", parse_flight), ("flutter", parse_flutter),
+            ("response", parse_response))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,58 @@
+"""`run` outputs of a case's [response]: overlaid time histories and the s-plane of the inversion."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from flutter.plots_response import plot_overlay
+
+from . import pipeline
+from .output import save_figure
+
+#: Rational fits overlaid by `run` (2-D: also the exact Theodorsen function).
+RUN_FITS = ("jones",)
+
+
+def _models(case):
+    from flutter.casefile import TWO_D_MODELS
+
+    models = [("case", "case")]
+    if case.aero.model == "typical_section_phi":
+        models.append(("exact", "typical_section_theodorsen"))
+    models += [(f, f) for f in RUN_FITS]
+    return models if case.sections["response"].compare else models[:1]
+
+
+def _exact(case):
+    from dataclasses import replace
+
+    return replace(case, aero=replace(case.aero, model="typical_section_theodorsen"))
+
+
+def response_outputs(case, folder: Path, indicial=None):
+    """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section)."""
+    opts = case.sections["response"]
+    runs, labels = [], []
+    for label, model in _models(case):
+        if label == "exact":
+            r = pipeline.response(_exact(case), "case", indicial)
+        else:
+            r = pipeline.response(case, model, indicial)
+        runs.append(r)
+        labels.append(f"{label}: {r.model}")
+    main = runs[0]
+    coord = main.names[0] if opts.input == "control_surface" or opts.coordinate[0] not in main.names \
+        else opts.coordinate[0]
+    fig, _ = plot_overlay(runs, coord, labels=labels)
+    files = [save_figure(fig, folder / "response.png").name]
+    fig, _ = main.plot_contour()
+    files.append(save_figure(fig, folder / "response_splane.png").name)
+    scale = float(abs(main.coordinate(coord)).max())
+    diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale) for lab, r in zip(labels, runs)}
+    lines = ["## Time response", "",
+             f"{opts.input} on {', '.join(opts.coordinate)} at U = {opts.speed_m_s:g} m/s, rho = {opts.density_kg_m3:g} "
+             f"kg/m^3, method {main.method} ({opts.contour if main.method == 'residues_contour' else ''}); "
+             f"{main.roots.size} roots summed, error estimate {main.max_error_estimate:.2g}.", ""]
+    lines += [f"- {lab}: max |{coord} - {coord}_case| / max |{coord}_case| = {d:.3g}" for lab, d in diffs.items()]
+    lines += ["", "![response](response.png)", "", "![s-plane](response_splane.png)", ""]
+    results = {"response": main.to_dict(), "response_comparison": diffs}
+    return results, files, "\n".join(lines)

@@ -1,0 +1,157 @@
+"""The ``[response]`` table of a case file -> ``ResponseOptions`` (docs/cases.md, docs/response.md).
+
+    [response]
+    speed_m_s = 150.0               # airspeed U [m/s] (required)
+    density_kg_m3 = 1.225           # rho [kg/m^3] (default: the first of [flight])
+    input = "impulse"               # impulse | step | sine | one_minus_cosine | control_surface
+    coordinate = "pitch"            # a coordinate name or a list (control_surface: the flap coordinate)
+    amplitude = 1.0                 # per coordinate: N m (x s for an impulse; per metre in 2-D), rad for a flap
+    frequency_hz = 5.0              # sine only
+    pulse_s = 0.05                  # one_minus_cosine, control_surface: pulse length or rise time [s]
+    shape = "one_minus_cosine"      # control_surface: one_minus_cosine | smoothed_step
+    duration_s = 0.5                # [s] (required)
+    n_times = 501                   # output times, equispaced from 0
+    method = "residues_contour"     # bromwich | residues_contour | residues | state_space | time_marching
+    contour = "hyperbola"           # residues_contour: parabola | hyperbola | talbot
+    mu_rad_s = 20.0                 # contour scale, theta_max and n_nodes (default: chosen per window)
+    theta_max = 6.0
+    n_nodes = 64
+    window_ratio = 4.0              # windows [t0, window_ratio t0]
+    tol = 1e-10                     # inversion tolerance (relative)
+    model = "case"                  # "case" or a fit of aero.rfa (jones, roger, minimum_state)
+    compare = true                  # `run`: overlay phi, exact (2-D) and each rational fit
+
+Parsed after ``[flutter]``: the coordinates are checked against the structure's modes (or the
+``[flutter]`` subset). A method that needs a rational model with ``model = "case"`` on a phi or
+Theodorsen case is rejected here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from flutter.response import METHODS, RATIONAL_METHODS
+from flutter.response_contours import CONTOURS
+from flutter.response_inputs import CONTROL_SHAPES, INPUTS
+
+from .flutter import structural_mode_names
+from .validate import Table
+
+__all__ = ["ResponseOptions", "parse_response", "MODEL_CHOICES"]
+
+#: ``response.model``: the case's own aerodynamics or a rational fit of it (aero.rfa.FITS names).
+MODEL_CHOICES = ("case", "jones", "roger", "minimum_state")
+
+
+@dataclass(frozen=True)
+class ResponseOptions:
+    """A validated ``[response]`` table (module docstring)."""
+
+    speed_m_s: float
+    density_kg_m3: float
+    input: str
+    coordinate: tuple
+    amplitude: tuple
+    duration_s: float
+    n_times: int = 501
+    method: str = "residues_contour"
+    contour: str = "hyperbola"
+    model: str = "case"
+    frequency_hz: float | None = None
+    pulse_s: float | None = None
+    shape: str = "one_minus_cosine"
+    contour_parameters: dict | None = None
+    window_ratio: float = 4.0
+    tol: float = 1e-10
+    compare: bool = True
+
+    def excitation(self):
+        from flutter.response_inputs import Excitation
+
+        return Excitation(self.input, self.coordinate, self.amplitude, frequency_hz=self.frequency_hz,
+                          pulse_s=self.pulse_s, shape=self.shape)
+
+    def method_options(self) -> dict:
+        if self.method == "residues_contour":
+            return {"contour": self.contour, "tol": self.tol, "window_ratio": self.window_ratio,
+                    "contour_parameters": self.contour_parameters}
+        if self.method == "bromwich":
+            return {"tol": self.tol}
+        return {}
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def _names(t: Table, key, partial):
+    raw = t.raw(key)
+    names = [raw] if isinstance(raw, str) else raw
+    if not isinstance(names, list) or not names or not all(isinstance(c, str) and c for c in names):
+        raise t.error(key, f"must be a coordinate name or a non-empty list of names, got {raw!r}")
+    flutter = partial.get("sections", {}).get("flutter")
+    known = (flutter.modes if flutter is not None and flutter.modes else None) or structural_mode_names(partial)
+    if known is not None:
+        bad = [c for c in names if c not in known]
+        if bad:
+            raise t.error(key, f"names {bad[0]!r}, not a coordinate of the response; valid: {', '.join(known)}")
+    return tuple(names)
+
+
+def _amplitudes(t: Table, n):
+    raw = t.raw("amplitude", 1.0)
+    vals = [raw] * n if isinstance(raw, (int, float)) and not isinstance(raw, bool) else raw
+    if not isinstance(vals, list) or len(vals) != n or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < float("inf") for v in vals):
+        raise t.error("amplitude", f"must be a finite number or a list of {n} numbers (one per coordinate), got {raw!r}")
+    return tuple(float(v) for v in vals)
+
+
+def _density(t: Table, partial):
+    flight = partial.get("sections", {}).get("flight")
+    default = flight.densities_kg_m3[0] if flight is not None else None
+    if default is None and not t.has("density_kg_m3"):
+        raise t.error("density_kg_m3", "is required when the case has no [flight] densities")
+    return t.number("density_kg_m3", default, low=0, low_open=True)
+
+
+def parse_response(t: Table, partial: dict) -> ResponseOptions:
+    """Validate ``[response]`` (module docstring) -> ResponseOptions."""
+    d = ResponseOptions
+    speed = t.number("speed_m_s", low=0, low_open=True)
+    density = _density(t, partial)
+    kind = t.string("input", choices=INPUTS)
+    coords = _names(t, "coordinate", partial)
+    if kind == "control_surface" and len(coords) != 1:
+        raise t.error("coordinate", f"of a control_surface input must be one flap coordinate, got {list(coords)}")
+    amps = _amplitudes(t, len(coords))
+    duration = t.number("duration_s", low=0, low_open=True)
+    n_times = t.integer("n_times", d.n_times, low=2, high=1_000_000)
+    method = t.string("method", d.method, choices=tuple(METHODS))
+    contour = t.string("contour", d.contour, choices=tuple(CONTOURS))
+    model = t.string("model", d.model, choices=MODEL_CHOICES)
+    if method in RATIONAL_METHODS and model == "case":
+        raise t.error("method", f"= {method!r} needs a rational aerodynamic model: set `response.model` to one of "
+                                f"{', '.join(MODEL_CHOICES[1:])}")
+    freq = t.number("frequency_hz", None, low=0, low_open=True)
+    if kind == "sine" and freq is None:
+        raise t.error("frequency_hz", "is required for a sine input")
+    pulse = t.number("pulse_s", None, low=0, low_open=True)
+    if kind in ("one_minus_cosine", "control_surface") and pulse is None:
+        raise t.error("pulse_s", f"is required for a {kind} input")
+    shape = t.string("shape", d.shape, choices=CONTROL_SHAPES)
+    params = {}
+    for key, low in (("mu_rad_s", 0), ("theta_max", 0)):
+        v = t.number(key, None, low=low, low_open=True)
+        if v is not None:
+            params[key] = v
+    nn = t.integer("n_nodes", None, low=8, high=8192)
+    if nn is not None:
+        if nn % 2:
+            raise t.error("n_nodes", f"must be even, got {nn}")
+        params["n_nodes"] = nn
+    opts = ResponseOptions(speed, density, kind, coords, amps, duration, n_times, method, contour, model, freq,
+                           pulse, shape, params or None,
+                           t.number("window_ratio", d.window_ratio, low=1, low_open=True, high=100),
+                           t.number("tol", d.tol, low=1e-14, high=1e-3),
+                           t.boolean("compare", True))
+    t.finish()
+    return opts
