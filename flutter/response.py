@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .nep import ContourError, winding_number
+from .nep import winding_number
 from .options import FlutterOptions
 from .region import region_for
 from .response_contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
@@ -532,7 +532,8 @@ def _quadratic_response(system: ResponseSystem, t, derivative=False):
 # ----------------------------------------------------------------------------- bromwich
 
 
-def _bromwich_nodes(system, tmax, sigma, tol, max_nodes):
+def _bromwich_nodes(tmax, sigma, tol):
+    """c = sigma+ + 2/t_max and h from exp(-(c - sigma+) T_p) = tol e^-2, T_p = 2 pi/h >= 2 t_max."""
     kappa = 2.0
     c = max(sigma, 0.0) + kappa / tmax
     Tp = (math.log(1.0 / tol) + 2.0) / (c - max(sigma, 0.0))
@@ -557,7 +558,7 @@ def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots 
     mu = _quadratic_poles(system)[0]
     tmax = float(times.max())
     sigma = max([0.0, *np.real(roots.s), *np.real(mu), *np.real(lag_roots(system.problem))])
-    c, h = _bromwich_nodes(system, tmax, sigma, tol, max_nodes)
+    c, h = _bromwich_nodes(tmax, sigma, tol)
     reach = {"omega_max": 0.0, "converged": True}
 
     def base_response(t):

@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from scipy import special
 
 __all__ = ["TimeDomainAero", "time_domain_aero", "raw_indicial_aero", "march", "wagner_rate",

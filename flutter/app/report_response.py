@@ -52,7 +52,8 @@ def response_outputs(case, folder: Path, indicial=None):
              f"{opts.input} on {', '.join(opts.coordinate)} at U = {opts.speed_m_s:g} m/s, rho = {opts.density_kg_m3:g} "
              f"kg/m^3, method {main.method} ({opts.contour if main.method == 'residues_contour' else ''}); "
              f"{main.roots.size} roots summed, error estimate {main.max_error_estimate:.2g}.", ""]
-    lines += [f"- {lab}: max |{coord} - {coord}_case| / max |{coord}_case| = {d:.3g}" for lab, d in diffs.items()]
+    lines.append(f"max |{coord} - {coord}_case| / max |{coord}_case|: " +
+                 "; ".join(f"{lab} {d:.3g}" for lab, d in diffs.items()) + ".")
     lines += ["", "![response](response.png)", "", "![s-plane](response_splane.png)", ""]
     results = {"response": main.to_dict(), "response_comparison": diffs}
     return results, files, "\n".join(lines)
