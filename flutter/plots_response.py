@@ -33,18 +33,21 @@ def plot_overlay(results, coordinate, ax=None, labels=None):
     return fig, ax
 
 
-def plot_splane(result, ax=None):
-    """The s-plane: contour(s) or Bromwich line, enclosed roots, other roots, lag roots, the cut."""
+def plot_splane(result, ax=None, others=()):
+    """The s-plane: contour(s) or Bromwich line, enclosed roots, other roots, lag poles, the cut.
+
+    ``others``: further results (e.g. rational fits) whose lag poles are drawn too."""
     fig, ax = axes(ax, (6.4, 5.4))
-    extent = max([1.0, *np.abs(result.all_roots), *np.abs(result.lag_roots)]) * 1.6
+    lag = [(result.model, result.lag_roots)] + [(r.model, r.lag_roots) for r in others if r.lag_roots.size]
+    extent = max([1.0, *np.abs(result.all_roots), *(abs(z) for _m, zs in lag for z in zs)]) * 1.6
     has_cut = result.lag_roots.size == 0
     if has_cut:
         ax.plot([-extent, 0.0], [0.0, 0.0], color="0.3", lw=3, alpha=0.5, label="branch cut")
     for k, c in enumerate(result.contours):
-        z = c.curve(600)
-        keep = np.abs(z) <= extent
-        ax.plot(z.real[keep], z.imag[keep], lw=0.9, color=f"C{k % 10}",
-                label=f"{getattr(c, 'shape', 'bromwich')} t in [{c.t_window[0]:.3g}, {c.t_window[1]:.3g}] s"
+        z = c.curve(4000)
+        off = " (off scale)" if np.min(np.abs(z)) > extent else ""
+        ax.plot(z.real, z.imag, lw=0.9, color=f"C{k % 10}",
+                label=f"{getattr(c, 'shape', 'bromwich')} t in [{c.t_window[0]:.3g}, {c.t_window[1]:.3g}] s{off}"
                 if hasattr(c, "t_window") else f"Re s = {c.c:.3g}")
     used = result.roots
     other = np.array([z for z in result.all_roots if not np.any(np.isclose(z, used))])
@@ -52,12 +55,14 @@ def plot_splane(result, ax=None):
         ax.plot(used.real, used.imag, "o", color="k", label="roots (residues summed)")
     if other.size:
         ax.plot(other.real, other.imag, "o", mfc="none", color="k", label="other roots")
-    if result.lag_roots.size:
-        ax.plot(result.lag_roots.real, result.lag_roots.imag, "x", color="C3", label="lag poles")
+    for k, (model, zs) in enumerate(lag):
+        if len(zs):
+            ax.plot(np.real(zs), np.imag(zs) + 0.02 * extent * k, "x", color=f"C{(3 + k) % 10}",
+                    label=f"{model} lag poles" + (" (offset up)" if k else ""))
     ax.set_xlim(-extent, 0.5 * extent)
     ax.set_ylim(-extent, extent)
     ax.set_xlabel("Re s [rad/s]")
     ax.set_ylabel("Im s [rad/s]")
     ax.set_title(f"{result.method}: inversion path and roots")
-    ax.legend(loc="best", fontsize=7)
+    ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7)
     return fig, ax

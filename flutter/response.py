@@ -384,11 +384,11 @@ class ResponseResult:
 
         return plot_response(self, ax=ax, coordinates=coordinates)
 
-    def plot_contour(self, ax=None):
-        """The s-plane: contour(s), enclosed roots, other roots, lag roots and the cut."""
+    def plot_contour(self, ax=None, others=()):
+        """The s-plane: contour(s), enclosed roots, other roots, lag poles (also of ``others``) and the cut."""
         from .plots_response import plot_splane
 
-        return plot_splane(self, ax=ax)
+        return plot_splane(self, ax=ax, others=others)
 
     def to_dict(self) -> dict:
         """JSON-ready: times_s, q (name -> list), qdot, method, contour, roots [[re, im]], ..."""
@@ -642,20 +642,18 @@ def _contour_integral(system, gamma, t, deriv):
 
 
 def _given_contour(shape, window, spec, singular, tol):
-    """The user's contour parameters for a window, checked against the roots and the cut."""
+    """The user's contour parameters for a window (the rest chosen), checked against the roots."""
     t0, t1 = window
     auto, d = choose_contour(shape, t0, t1, singular, tol=tol)
-    mu = spec.get("mu_rad_s", auto.mu)
-    th = spec.get("theta_max", auto.theta_max)
-    n = spec.get("n_nodes", auto.n_nodes)
-    g = InversionContour(shape, mu, th, n, (t0, t1))
-    pts = np.concatenate([np.asarray(singular, complex), [0j]])
-    dist = g.distance(pts)
-    if np.any(dist < 1e-3):
-        z = pts[np.argmin(dist)]
-        what = "the branch point s = 0 (the cut)" if z == 0 else f"the root s = {z:.6g}"
-        raise ContourChoiceError(f"`contour`: the {shape} with mu = {mu:g} rad/s crosses {what}; "
-                                 "change mu_rad_s or theta_max")
+    g = InversionContour(shape, spec.get("mu_rad_s", auto.mu), spec.get("theta_max", auto.theta_max),
+                         spec.get("n_nodes", auto.n_nodes), (t0, t1), spec.get("shift_rad_s", 0.0))
+    sing = np.asarray(singular, complex)
+    if sing.size:
+        dist = g.distance(sing)
+        if np.min(dist) < 1e-3:
+            z = sing[np.argmin(dist)]
+            raise ContourChoiceError(f"`contour`: the {shape} with mu = {g.mu:g} rad/s crosses the root "
+                                     f"s = {z:.6g}; change mu_rad_s, shift_rad_s or theta_max")
     return g
 
 
@@ -677,7 +675,7 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
     rvec = roots.residue_vectors(system)
     pp, pr = system.excitation.base.poles()
     ppos, pvec = _pole_terms(system, pp[pp != 0], pr[pp != 0])
-    singular = np.concatenate([roots.s, ppos])
+    singular = np.concatenate([roots.s, ppos, lag_roots(system.problem)])
     contours, checks, used = [], [], np.zeros(roots.s.size, bool)
     tpos = np.unique(times[times > 0])
     res_part = _evaluate(roots.s, rvec, tpos)
@@ -821,39 +819,36 @@ def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
 
 def state_space(system: ResponseSystem, times, **_ignored) -> ResponseResult:
     """python-control's simulation of ``flutter.statespace.aeroelastic_state_space`` (rational
-    models, force inputs): ``control.impulse_response`` for an impulse, ``forced_response`` of
-    the sampled force otherwise (piecewise linear between the output times)."""
+    models): ``control.impulse_response`` for an impulse, ``control.forced_response`` of the
+    sampled input otherwise (piecewise linear between the output times: second order in the
+    time step for a smooth input). A control-surface input drives the (delta, delta', delta'')
+    inputs of the system with the flap prescribed."""
     _require_rational(system, "state_space")
-    if system.flap is not None:
-        raise ResponseError("`method` = 'state_space' takes generalized-force inputs; use `residues` or "
-                            "`time_marching` for a control_surface input")
     import control
 
     from . import statespace
 
     times = np.asarray(times, float)
-    sys = statespace.aeroelastic_state_space(system.problem)
-    names = list(system.problem.names)
-    n = system.problem.n
-    out_q = _output_rows(sys, n)
-    if system.excitation.kind == "impulse":
+    P, exc = system.problem, system.excitation
+    flap = None if system.flap is None else P.names[system.flap]
+    sys = statespace.aeroelastic_state_space(P, flap=flap)
+    n = system.n
+    if exc.kind == "impulse":
         y = np.zeros((times.size, 2 * n))
         for i, a in enumerate(system.force):
             if a != 0.0:
                 r = control.impulse_response(sys, times, input=i)
-                y += a * np.asarray(r.outputs)[out_q].T.reshape(times.size, -1)
+                y += a * np.asarray(r.outputs).reshape(2 * n, -1).T
     else:
-        U = np.outer(system.force, system.excitation.signal(times))
-        r = control.forced_response(sys, times, U)
-        y = np.asarray(r.outputs)[out_q].T.reshape(times.size, -1)
-    q, qd = y[:, :n], y[:, n:2 * n]
-    return _result(system, "state_space", times, q, qd,
-                   checks=({"check": "state_space", "n_states": int(sys.nstates), "outputs": names},))
-
-
-def _output_rows(sys, n):
-    """Rows of q and qdot among the outputs (C = I on the states (q, qdot, x), or q and qdot only)."""
-    return np.arange(2 * n)
+        U = np.zeros((sys.ninputs, times.size))
+        if flap is None:
+            U[:n] = np.outer(system.force, exc.signal(times))
+        else:
+            U[n:n + 3] = [system.flap_amplitude * exc.signal(times, d, jumps="mean") for d in (0, 1, 2)]
+        y = np.asarray(control.forced_response(sys, times, U).outputs).reshape(2 * n, -1).T
+    return _result(system, "state_space", times, y[:, :n], y[:, n:2 * n],
+                   checks=({"check": "state_space", "n_states": int(sys.nstates), "inputs": list(sys.input_labels),
+                            "note": "no error estimate (python-control's discretization)"},))
 
 
 # ----------------------------------------------------------------------------- time marching

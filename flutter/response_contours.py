@@ -127,6 +127,9 @@ class InversionContour:
         Trapezoidal intervals N on [-Theta, Theta] (even); N/2 + 1 evaluations (conjugate symmetry).
     t_window : (float, float)
         The times [s] the contour was chosen for.
+    shift : float
+        sigma [rad/s]: s = sigma + mu zeta(theta) (0 unless given). The contour must cross the
+        real axis at s(0) = sigma + mu zeta(0) > 0, right of the cut (and of any lag pole).
     """
 
     shape: str
@@ -134,6 +137,7 @@ class InversionContour:
     theta_max: float
     n_nodes: int
     t_window: tuple = (0.0, 0.0)
+    shift: float = 0.0
 
     def __post_init__(self):
         sh = _shape(self.shape)
@@ -147,10 +151,17 @@ class InversionContour:
         n = self.n_nodes
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 8 or n % 2:
             raise ContourChoiceError(f"`contour.n_nodes` must be an even integer >= 8, got {n!r}")
+        if not (isinstance(self.shift, (int, float, np.floating)) and math.isfinite(self.shift)):
+            raise ContourChoiceError(f"`contour.shift` must be a finite number, got {self.shift!r}")
+        x0 = self.shift + self.mu * sh.zeta(0j).real
+        if x0 <= 0:
+            raise ContourChoiceError(f"`contour`: the {self.shape} with mu = {self.mu:g} rad/s and shift = "
+                                     f"{self.shift:g} rad/s crosses the negative real axis (the branch cut) at "
+                                     f"s = {x0:.6g}; it must cross the real axis at s > 0")
 
     def point(self, theta):
         """s(theta) [rad/s]."""
-        return self.mu * _shape(self.shape).zeta(np.asarray(theta, dtype=complex))
+        return self.shift + self.mu * _shape(self.shape).zeta(np.asarray(theta, dtype=complex))
 
     def dpoint(self, theta):
         """ds/dtheta [rad/s]."""
@@ -172,7 +183,7 @@ class InversionContour:
 
     def refined(self) -> "InversionContour":
         """The same contour with twice the nodes (every old node is a new one)."""
-        return InversionContour(self.shape, self.mu, self.theta_max, 2 * self.n_nodes, self.t_window)
+        return InversionContour(self.shape, self.mu, self.theta_max, 2 * self.n_nodes, self.t_window, self.shift)
 
     @property
     def radius(self) -> float:
@@ -185,14 +196,14 @@ class InversionContour:
         sh = _shape(self.shape)
         th = sh.theta_of_imag(z.imag / self.mu)
         th = np.clip(th, -0.999 * sh.theta_limit, 0.999 * sh.theta_limit) if math.isfinite(sh.theta_limit) else th
-        edge = self.mu * sh.zeta(th.astype(complex)).real
+        edge = self.shift + self.mu * sh.zeta(th.astype(complex)).real
         return (z.real > edge) & (np.abs(z) < self.radius)
 
     def preimage(self, z, iterations: int = 60):
         """theta* with s(theta*) = z nearest the real theta axis: closed form for the parabola and
         the hyperbola, Newton from the real theta of the same Im s for Talbot. |Im theta*| is
         the distance that limits the trapezoidal rule; NaN where no preimage was found."""
-        z = np.atleast_1d(np.asarray(z, dtype=complex)) / self.mu
+        z = (np.atleast_1d(np.asarray(z, dtype=complex)) - self.shift) / self.mu
         if self.shape == "parabola":
             root = np.sqrt(-0.0625 - 4.0 * 0.1194 * (z - 0.1309) + 0j)
             cand = np.stack([(0.25j + root) / 0.2388, (0.25j - root) / 0.2388])
@@ -228,7 +239,7 @@ class InversionContour:
         return self.point(np.linspace(-self.theta_max, self.theta_max, n))
 
     def to_dict(self) -> dict:
-        return {"shape": self.shape, "mu_rad_s": self.mu, "theta_max": self.theta_max,
+        return {"shape": self.shape, "mu_rad_s": self.mu, "shift_rad_s": self.shift, "theta_max": self.theta_max,
                 "n_nodes": int(self.n_nodes), "t_window_s": list(self.t_window), "radius_rad_s": self.radius}
 
 

@@ -267,3 +267,45 @@ def test_plots(exact_responses):
     assert len(ax.lines) == 2
     fig, ax = exact_responses["talbot"].plot_contour()
     assert len(ax.lines) >= len(exact_responses["talbot"].contours) + 2
+
+
+@pytest.fixture(scope="session")
+def flap_section(section):
+    """The typical section with a flap (hinge 1.6 semichords from the leading edge) and an
+    illustrative flap inertia 0.5 kg m^2 and hinge stiffness for 300 rad/s (not from a source)."""
+    from flutter.problem import FlutterProblem
+
+    from flutter.casefile import load_case
+
+    P = section("theodorsen")
+    x_ea = load_case(ROOT / "cases" / "typical_section.toml").sections["structure"].model.x_ea
+    M, K = np.zeros((3, 3)), np.zeros((3, 3))
+    M[:2, :2], K[:2, :2] = P.M, P.K
+    M[2, 2], K[2, 2] = 0.5, 0.5 * 300.0 ** 2
+    exact = typical_section_model(x_ea, 1.6, theory="theodorsen")
+
+    def make(theory):
+        aero = exact if theory == "theodorsen" else jones(exact, coefficients="rt_jones")
+        return FlutterProblem(M, None, K, aero, P.L, P.S, RHO, U_SECTION, names=("plunge", "pitch", "flap"))
+
+    return make
+
+
+@pytest.mark.parametrize("theory", ["theodorsen", "jones"])
+def test_flap_pulse_every_method_agrees(flap_section, theory):
+    P = flap_section(theory)
+    ex = Excitation("control_surface", "flap", 0.01, pulse_s=0.02)
+    methods = ["bromwich", "time_marching"] + (["residues", "state_space"] if theory == "jones" else [])
+    ref = response(P, ex, 0.3, 601, "residues_contour")
+    assert ref.names == ("plunge", "pitch")
+    for m in methods:
+        r = response(P, ex, 0.3, 601, m)
+        # measured: bromwich 2e-11, residues 2e-12, time_marching 2e-8; state_space 1.5e-3 (python-control's
+        # piecewise-linear input: the flap acceleration of a 1 - cos pulse jumps at its ends)
+        assert rel(r.q, ref.q) < (5e-3 if m == "state_space" else 1e-6), m
+
+
+def test_contour_crossing_the_cut_is_rejected(section):
+    with pytest.raises(ContourChoiceError, match="crosses the negative real axis"):
+        response(section("theodorsen"), PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="talbot",
+                 contour_parameters={"mu_rad_s": 10.0, "shift_rad_s": -5.0})

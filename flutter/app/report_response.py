@@ -9,7 +9,7 @@ from . import pipeline
 from .output import save_figure
 
 #: Rational fits overlaid by `run` (2-D: also the exact Theodorsen function).
-RUN_FITS = ("jones",)
+RUN_FITS = ("jones", "roger", "minimum_state")
 
 
 def _models(case):
@@ -17,8 +17,8 @@ def _models(case):
 
     models = [("case", "case")]
     if case.aero.model == "typical_section_phi":
-        models.append(("exact", "typical_section_theodorsen"))
-    models += [(f, f) for f in RUN_FITS]
+        models.append(("exact Theodorsen", "typical_section_theodorsen"))
+    models += [(f"{f} fit", f) for f in RUN_FITS]
     return models if case.sections["response"].compare else models[:1]
 
 
@@ -33,18 +33,18 @@ def response_outputs(case, folder: Path, indicial=None):
     opts = case.sections["response"]
     runs, labels = [], []
     for label, model in _models(case):
-        if label == "exact":
+        if model == "typical_section_theodorsen":
             r = pipeline.response(_exact(case), "case", indicial)
         else:
             r = pipeline.response(case, model, indicial)
         runs.append(r)
-        labels.append(f"{label}: {r.model}")
+        labels.append(f"{label} ({r.model})" if label == "case" else label)
     main = runs[0]
     coord = main.names[0] if opts.input == "control_surface" or opts.coordinate[0] not in main.names \
         else opts.coordinate[0]
     fig, _ = plot_overlay(runs, coord, labels=labels)
     files = [save_figure(fig, folder / "response.png").name]
-    fig, _ = main.plot_contour()
+    fig, _ = main.plot_contour(others=runs[1:])
     files.append(save_figure(fig, folder / "response_splane.png").name)
     scale = float(abs(main.coordinate(coord)).max())
     diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale) for lab, r in zip(labels, runs)}

@@ -13,7 +13,8 @@
     n_times = 501                   # output times, equispaced from 0
     method = "residues_contour"     # bromwich | residues_contour | residues | state_space | time_marching
     contour = "hyperbola"           # residues_contour: parabola | hyperbola | talbot
-    mu_rad_s = 20.0                 # contour scale, theta_max and n_nodes (default: chosen per window)
+    mu_rad_s = 20.0                 # contour s = shift + mu zeta(theta), |theta| <= theta_max, n_nodes
+    shift_rad_s = 0.0               #   (default: chosen per window, shift 0)
     theta_max = 6.0
     n_nodes = 64
     window_ratio = 4.0              # windows [t0, window_ratio t0]
@@ -139,10 +140,13 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
         raise t.error("pulse_s", f"is required for a {kind} input")
     shape = t.string("shape", d.shape, choices=CONTROL_SHAPES)
     params = {}
-    for key, low in (("mu_rad_s", 0), ("theta_max", 0)):
-        v = t.number(key, None, low=low, low_open=True)
+    for key in ("mu_rad_s", "theta_max"):
+        v = t.number(key, None, low=0, low_open=True)
         if v is not None:
             params[key] = v
+    shift = t.number("shift_rad_s", None)
+    if shift is not None:
+        params["shift_rad_s"] = shift
     nn = t.integer("n_nodes", None, low=8, high=8192)
     if nn is not None:
         if nn % 2:
