@@ -66,6 +66,19 @@ def main():
         print(f"  {name:5s}: response error {rel(r.coordinate('pitch'), exact.coordinate('pitch')):.4f}; root errors "
               + ", ".join(f"{z:.4f} ({e:.2e})" for z, e in zip(roots, err)))
     print("  exact roots: " + ", ".join(f"{z:.4f}" for z in ex_roots))
+    print("The same against airspeed (response error; root errors of the 42 and 88 rad/s branches):")
+    for U in (50.0, 100.0, 150.0, 200.0):
+        e = response(P.at(U=U), ex, 0.5, 501, "residues_contour")
+        er = np.sort_complex(e.roots[e.roots.imag > 0])
+        cells = []
+        for name in ("phi", "jones"):
+            Pm = section(name).at(U=U)
+            r = response(Pm, ex, 0.5, 501, "residues_contour")
+            rr = np.sort_complex(find_roots(response_system(Pm, ex)).s)
+            rr = rr[rr.imag > 0]
+            cells.append(f"{name} {rel(r.coordinate('pitch'), e.coordinate('pitch')):.4f} ("
+                         + ", ".join(f"{x:.1e}" for x in np.abs(rr - er) / np.abs(er)) + ")")
+        print(f"  U = {U:5.1f} m/s: " + "; ".join(cells))
     case = load_case("cases/cropped_delta.toml")
     ind = pipeline.indicial(case)
     Pd = pipeline.flutter_problem(case, indicial_result=ind).at(U=0.8 * 97.39, rho=1.225)

@@ -56,6 +56,12 @@ class ResponseError(ValueError):
     """A response request that breaks a rule, or a check that failed (names the field)."""
 
 
+#: Root search region of the inversion methods: |s| in ROOT_BAND times the natural frequencies of
+#: the unknowns, damping g = 2 Re s/Im s >= ROOT_G_MIN (``flutter.region``).
+ROOT_BAND = (0.05, 6.0)
+ROOT_G_MIN = -2.0
+
+
 # ----------------------------------------------------------------------------- the system
 
 
@@ -248,7 +254,7 @@ def _nep_view(system, w0):
     return _Padded(system, float(abs(system.T(np.array([1j * w0]))[0, 0, 0])))
 
 
-def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_nodes: int = 128,
+def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN, n_nodes: int = 128,
                tol: float = 1e-12) -> Roots:
     """All roots of det T_uu in the search region of ``flutter.region`` (band times the natural
     frequencies of the unknowns, damping down to g_min), refined by Newton, with conjugates."""
@@ -259,7 +265,10 @@ def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_
     w = w[w > 1e-8 * max(w.max(), 1e-300)]
     if w.size == 0:
         raise ResponseError("`structure`: the unknown coordinates have no nonzero natural frequency")
-    region = region_for(band[0] * w.min(), band[1] * w.max(), g_min)
+    try:
+        region = region_for(band[0] * w.min(), band[1] * w.max(), g_min)
+    except ValueError as exc:
+        raise ResponseError(f"`root_g_min`: {exc}") from None
     options = FlutterOptions(n_nodes=n_nodes, tol=tol)
     roots, (count, resolved, _f), reg = contour_roots(_nep_view(system, float(w.max())), region, options)
     s, V, W, real = roots["s"], roots["V"][:system.n], roots["W"][:system.n], roots["real"]
@@ -271,8 +280,8 @@ def find_roots(system: ResponseSystem, band=(0.05, 6.0), g_min: float = -2.0, n_
     W_all = np.concatenate([W, np.conj(W[:, cx])], axis=1)
     res = np.concatenate([roots["residuals"], roots["residuals"][cx]])
     if not resolved or count != found:
-        raise ResponseError(f"roots: the winding count {count} of det T on the search region does not match "
-                            f"the {found} roots found; widen `root_band` or lower `root_g_min`")
+        raise ResponseError(f"`root_band`: the winding count {count} of det T on the root search region does not "
+                            f"match the {found} roots found; widen `root_band` or lower `root_g_min`")
     order = np.lexsort((s_all.imag, s_all.real))
     return Roots(s_all[order], V_all[:, order], W_all[:, order], res[order], int(count), found)
 
@@ -543,7 +552,8 @@ def _bromwich_nodes(tmax, sigma, tol):
 
 
 def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots | None = None,
-             max_nodes: int = 400_000, chunk: int = 4096, **_ignored) -> ResponseResult:
+             max_nodes: int = 400_000, chunk: int = 4096, root_band=ROOT_BAND, root_g_min: float = ROOT_G_MIN,
+             **_ignored) -> ResponseResult:
     """Trapezoidal rule on the Bromwich line Re s = c (module docstring).
 
     q(t) = q_G(t) + (h e^(ct)/pi) Re sum'_k e^(i w_k t) [F - G](c + i w_k),  w_k = k h,
@@ -554,7 +564,7 @@ def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots 
     chunks until the tail bound |F - G|(w_max) w_max e^(c t_max)/pi is below tol times max|q_G|.
     """
     times = np.asarray(times, float)
-    roots = find_roots(system) if roots is None else roots
+    roots = find_roots(system, root_band, root_g_min) if roots is None else roots
     mu = _quadratic_poles(system)[0]
     tmax = float(times.max())
     sigma = max([0.0, *np.real(roots.s), *np.real(mu), *np.real(lag_roots(system.problem))])
@@ -659,7 +669,8 @@ def _given_contour(shape, window, spec, singular, tol):
 
 def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola", tol: float = 1e-10,
                      window_ratio: float = 4.0, roots: Roots | None = None, contour_parameters=None,
-                     certify: bool = True, max_nodes: int = 8192, **_ignored) -> ResponseResult:
+                     certify: bool = True, max_nodes: int = 8192, root_band=ROOT_BAND,
+                     root_g_min: float = ROOT_G_MIN, **_ignored) -> ResponseResult:
     """Residues of the roots right of Gamma plus the trapezoidal rule on Gamma (module docstring).
 
     For each window [t0, t1], t1 < window_ratio t0, Gamma = ``choose_contour`` (or the user's
@@ -671,7 +682,7 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
     if contour not in CONTOURS:
         raise ContourChoiceError(f"`contour` must be one of {sorted(CONTOURS)}, got {contour!r}")
     times = np.asarray(times, float)
-    roots = find_roots(system) if roots is None else roots
+    roots = find_roots(system, root_band, root_g_min) if roots is None else roots
     rvec = roots.residue_vectors(system)
     pp, pr = system.excitation.base.poles()
     ppos, pvec = _pole_terms(system, pp[pp != 0], pr[pp != 0])

@@ -51,3 +51,15 @@ def test_errors_exit_2_with_one_line(tmp_path, capsys, keys, match):
     assert code == 2
     assert match in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.parametrize("keys, match", [
+    (dict(root_band="[2.0, 3.0]"), "`response.root_band` must be [low, high] with low < 1 < high"),
+    (dict(root_g_min=-10.0), "`response.root_g_min`:"),
+    (dict(input='"sine"'), "`response.frequency_hz` is required for a sine input"),
+    (dict(input='"control_surface"', pulse_s=0.02, coordinate='["plunge", "pitch"]'),
+     "`response.coordinate` of a control_surface input must be one flap coordinate"),
+])
+def test_more_errors_exit_2(tmp_path, capsys, keys, match):
+    code, _out, err = run_cli(["response", case_with(tmp_path, **keys), "--json", tmp_path / "r.json"], capsys)
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1

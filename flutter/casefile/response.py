@@ -21,6 +21,8 @@
     tol = 1e-10                     # inversion tolerance (relative)
     model = "case"                  # "case" or a fit of aero.rfa (jones, roger, minimum_state)
     compare = true                  # `run`: overlay phi, exact (2-D) and each rational fit
+    root_band = [0.05, 6.0]         # root search: |s| in this band times the natural frequencies ...
+    root_g_min = -2.0               # ... and damping g = 2 Re s/Im s >= root_g_min
 
 Parsed after ``[flutter]``: the coordinates are checked against the structure's modes (or the
 ``[flutter]`` subset). A method that needs a rational model with ``model = "case"`` on a phi or
@@ -64,6 +66,8 @@ class ResponseOptions:
     window_ratio: float = 4.0
     tol: float = 1e-10
     compare: bool = True
+    root_band: tuple = (0.05, 6.0)
+    root_g_min: float = -2.0
 
     def excitation(self):
         from flutter.response_inputs import Excitation
@@ -72,11 +76,12 @@ class ResponseOptions:
                           pulse_s=self.pulse_s, shape=self.shape)
 
     def method_options(self) -> dict:
+        roots = {"root_band": self.root_band, "root_g_min": self.root_g_min}
         if self.method == "residues_contour":
             return {"contour": self.contour, "tol": self.tol, "window_ratio": self.window_ratio,
-                    "contour_parameters": self.contour_parameters}
+                    "contour_parameters": self.contour_parameters, **roots}
         if self.method == "bromwich":
-            return {"tol": self.tol}
+            return {"tol": self.tol, **roots}
         return {}
 
     def to_dict(self) -> dict:
@@ -152,10 +157,14 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
         if nn % 2:
             raise t.error("n_nodes", f"must be even, got {nn}")
         params["n_nodes"] = nn
+    band = tuple(t.numbers("root_band", list(d.root_band), min_len=2, low=0, low_open=True))
+    if len(band) != 2 or not band[0] < 1 < band[1]:
+        raise t.error("root_band", f"must be [low, high] with low < 1 < high (times the natural frequencies), got {list(band)}")
     opts = ResponseOptions(speed, density, kind, coords, amps, duration, n_times, method, contour, model, freq,
                            pulse, shape, params or None,
                            t.number("window_ratio", d.window_ratio, low=1, low_open=True, high=100),
                            t.number("tol", d.tol, low=1e-14, high=1e-3),
-                           t.boolean("compare", True))
+                           t.boolean("compare", True), band,
+                           t.number("root_g_min", d.root_g_min, high=0, high_open=True))
     t.finish()
     return opts
