@@ -66,7 +66,7 @@ def main():
         print(f"  {name:5s}: response error {rel(r.coordinate('pitch'), exact.coordinate('pitch')):.4f}; root errors "
               + ", ".join(f"{z:.4f} ({e:.2e})" for z, e in zip(roots, err)))
     print("  exact roots: " + ", ".join(f"{z:.4f}" for z in ex_roots))
-    print("The same against airspeed (response error; root errors of the 42 and 88 rad/s branches):")
+    print("The same against airspeed (response error; root errors of the lower and upper structural branch):")
     for U in (50.0, 100.0, 150.0, 200.0):
         e = response(P.at(U=U), ex, 0.5, 501, "residues_contour")
         er = np.sort_complex(e.roots[e.roots.imag > 0])

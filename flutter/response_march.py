@@ -103,10 +103,10 @@ def _sub(a, idx):
     return a[np.ix_(idx, idx)]
 
 
-def _phi_rate_exponentials(T, k, step=0.5, y_range=(-16.0, 4.5)):
+def _phi_rate_exponentials(T, k, step=0.25, y_range=(-20.0, 5.0)):
     """phi'(tau) = -(k/T)(1 + tau/T)^-(k+1) as sum_l alpha_l e^(-lam_l tau):
-    (1 + x)^-m = (1/Gamma(m)) int e^(m y - e^y) e^(-e^y x) dy (u = e^y), trapezoidal in y (the
-    integrand is analytic in |Im y| < pi/2: error ~ exp(-pi^2/step) ~ 3e-9 relative)."""
+    (1 + x)^-m = (1/Gamma(m)) int e^(m y - e^y) e^(-e^y x) dy (u = e^y), trapezoidal in y
+    (101 terms; measured <= 1e-12 relative for k = 1, 3 and 0 <= tau <= 60 T)."""
     m = k + 1
     y = np.arange(y_range[0], y_range[1] + step / 2, step)
     alpha = -(k / T) * step * np.exp(m * y - np.exp(y)) / math.gamma(m)

@@ -309,3 +309,25 @@ def test_contour_crossing_the_cut_is_rejected(section):
     with pytest.raises(ContourChoiceError, match="crosses the negative real axis"):
         response(section("theodorsen"), PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="talbot",
                  contour_parameters={"mu_rad_s": 10.0, "shift_rad_s": -5.0})
+
+
+def test_time_domain_kernels_match_their_closed_forms():
+    # invariants of the marcher's exponential sums: phi' of Stark's phi (k = 1, 3) to 1e-12 (measured), and
+    # Wagner's rate against central differences of aero.theodorsen.wagner (cut integral, ~1e-13)
+    from aero.theodorsen import wagner
+    from flutter.response_march import _phi_rate_exponentials, _wagner_rate_exponentials, wagner_rate
+
+    tau = np.linspace(0.0, 60.0, 301)
+    for T, k in ((4.0, 1), (2.6, 3)):
+        lam, alpha = _phi_rate_exponentials(T, k)
+        approx = np.exp(np.outer(tau, lam)) @ alpha
+        exact = -(k / T) * (1.0 + tau / T) ** (-k - 1)
+        assert np.max(np.abs(approx - exact) / np.abs(exact)) < 1e-11
+    t = np.linspace(0.5, 40.0, 80)
+    h = 1e-4
+    fd = (wagner(t + h) - wagner(t - h)) / (2 * h)
+    assert np.max(np.abs(wagner_rate(t) - fd)) < 1e-7
+    lam, alpha = _wagner_rate_exponentials()
+    assert np.max(np.abs(np.exp(np.outer(t, lam)) @ alpha + 2.0 * wagner_rate(t))) < 1e-9
+    fd0 = (wagner(np.array([2e-4])) - wagner(np.array([1e-4])))[0] / 1e-4
+    assert wagner_rate(np.array([0.0]))[0] == pytest.approx(fd0, rel=1e-3)     # Phi(s) ~ 1/2 + s/8
