@@ -637,12 +637,15 @@ def _windows(times, ratio):
     return out
 
 
-def _certify(system, gamma, enclosed, window):
+def _certify(system, gamma, enclosed, window, lag_inside=0):
+    """Winding number of det(T_uu/(s + mu)^2) on Gamma closed by the arc: zeros minus poles inside
+    (lag poles of a rational model, each with its rank) must equal enclosed - lag_inside."""
     closed = closed_contour(gamma)
     wc = winding_number(_OverS2(system, gamma.mu), closed, 128)
-    ok = wc.resolved and wc.count == enclosed
+    ok = wc.resolved and wc.count == enclosed - lag_inside
     return ok, {"check": "enclosed_roots", "window_s": list(window), "winding_count": int(wc.count),
-                "roots_enclosed": int(enclosed), "resolved": bool(wc.resolved), "radius_rad_s": gamma.radius}
+                "roots_enclosed": int(enclosed), "lag_poles_enclosed": int(lag_inside),
+                "resolved": bool(wc.resolved), "radius_rad_s": gamma.radius}
 
 
 def _contour_integral(system, gamma, t, deriv):
@@ -686,7 +689,8 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
     rvec = roots.residue_vectors(system)
     pp, pr = system.excitation.base.poles()
     ppos, pvec = _pole_terms(system, pp[pp != 0], pr[pp != 0])
-    singular = np.concatenate([roots.s, ppos, lag_roots(system.problem)])
+    lags = lag_roots(system.problem)
+    singular = np.concatenate([roots.s, ppos, lags])
     contours, checks, used = [], [], np.zeros(roots.s.size, bool)
     tpos = np.unique(times[times > 0])
     res_part = _evaluate(roots.s, rvec, tpos)
@@ -705,8 +709,13 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
                 g = choose_contour(contour, t0, t1, singular, tol=tol)[0]
             inside = g.right_of(roots.s)
             pin = g.right_of(ppos)
+            lag_in = int(np.count_nonzero(g.right_of(lags)))
+            if lag_in and system.flap is not None:
+                raise ResponseError(f"`contour`: the {contour} for t in [{t0:g}, {t1:g}] s encloses lag poles of the "
+                                    "rational model, whose residues a control-surface input would need; use "
+                                    "`method` = 'residues' for rational models")
             if certify:
-                ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1))
+                ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1), lag_in)
                 checks.append(chk)
                 if not ok:
                     raise ResponseError(f"`contour`: the winding count {chk['winding_count']} of det T on the "

@@ -331,3 +331,20 @@ def test_time_domain_kernels_match_their_closed_forms():
     assert np.max(np.abs(np.exp(np.outer(t, lam)) @ alpha + 2.0 * wagner_rate(t))) < 1e-9
     fd0 = (wagner(np.array([2e-4])) - wagner(np.array([1e-4])))[0] / 1e-4
     assert wagner_rate(np.array([0.0]))[0] == pytest.approx(fd0, rel=1e-3)     # Phi(s) ~ 1/2 + s/8
+
+
+@pytest.mark.parametrize("name", ["roger", "minimum_state"])
+def test_cropped_delta_rational_fits_every_method(cropped_delta_case, cropped_delta_indicial, name):
+    # 3-D rational fits of aero.rfa (lag poles with residues of rank up to 5): residues, contour,
+    # state space agree (measured <= 7e-11), for a force and for a flap input
+    from aero.rfa import fit
+    from flutter.app import pipeline
+
+    A = fit(name, cropped_delta_indicial)
+    P = pipeline.flutter_problem(cropped_delta_case, aero=A).at(U=0.8 * 97.39, rho=1.225)
+    for ex, methods in ((PITCH_IMPULSE, ("residues_contour", "state_space")), (FLAP_PULSE, ("residues_contour",))):
+        ref = response(P, ex, 0.3, 301, "residues")
+        assert ref.roots.size == 2 * ref.q.shape[1] + A.n_lag      # every eigenvalue of the state matrix
+        scale = np.max(np.abs(ref.q), axis=0)
+        for m in methods:
+            assert np.max(np.abs(response(P, ex, 0.3, 301, m).q - ref.q) / scale) < 1e-8, (name, ex.kind, m)
