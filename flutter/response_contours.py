@@ -318,12 +318,13 @@ def choose_contour(shape: str, t0: float, t1: float, singular=(), *, tol: float 
                    growth: float = 12.0, n_mu: int = 41) -> tuple[InversionContour, float]:
     """Parameters of Gamma for the times [t0, t1] [s].
 
-    mu is scanned over [N0/t1 e^-4, growth/(Re zeta(0) t1)] (N0 = 32): it keeps the amplification
-    exp(mu t1 Re zeta(0)) of rounding errors below exp(growth) and maximizes d/Theta, where d is
-    the smallest parameter distance |Im theta*| of the roots and poles ``singular`` and of the
-    cut from the real theta axis (the trapezoidal error goes like exp(-2 pi d/h), h = 2 Theta/N).
-    Theta makes the neglected ends exp(mu t0 Re zeta(Theta)) <= tol. N is the first even
-    number with exp(-2 pi d/h) <= tol (at least 32).
+    mu is scanned on ``n_mu`` logarithmic values of [mu_hi e^-6, mu_hi], mu_hi = growth/(Re zeta(0) t1)
+    (the amplification exp(mu t1 Re zeta(0)) of rounding errors stays below exp(growth)), and the
+    value with the largest d/Theta is kept, d the smallest parameter distance |Im theta*| of the
+    roots and poles ``singular`` and of the branch point from the real theta axis (the
+    trapezoidal error goes like exp(-2 pi d/h), h = 2 Theta/N). Theta makes the neglected ends
+    exp(mu t0 Re zeta(Theta)) <= tol and |s(Theta)| >= 2 max |singular|. N is the first even
+    number with exp(-2 pi d/h) <= tol (at least 32, at most 8192).
 
     Returns
     -------

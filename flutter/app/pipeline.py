@@ -164,7 +164,7 @@ def response(case, model: str | None = None, indicial_result=None, method: str |
     opts = case.sections["response"] if "response" in case.sections else None
     problem = response_problem(case, model, indicial_result)
     m = opts.method if method is None else method
-    kw = opts.method_options() if m == opts.method else {}
+    kw = opts.method_options(m)
     try:
         return run_response(problem, opts.excitation(), opts.duration_s, opts.n_times, m, **kw)
     except ValueError as exc:

@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flutter.plots_response import plot_overlay
+from flutter.response import RATIONAL_METHODS
 
 from . import pipeline
 from .output import save_figure
@@ -13,13 +14,17 @@ RUN_FITS = ("jones", "roger", "minimum_state")
 
 
 def _models(case):
-    from flutter.casefile import TWO_D_MODELS
-
-    models = [("case", "case")]
+    """(label, model) of the responses drawn: the [response] model first, then the case's own,
+    exact Theodorsen (2-D phi cases) and the rational fits of ``RUN_FITS``."""
+    chosen = case.sections["response"].model
+    models = [(chosen if chosen == "case" else f"{chosen} fit", chosen)]
+    if not case.sections["response"].compare:
+        return models
+    if chosen != "case":
+        models.append(("case", "case"))
     if case.aero.model == "typical_section_phi":
         models.append(("exact Theodorsen", "typical_section_theodorsen"))
-    models += [(f"{f} fit", f) for f in RUN_FITS]
-    return models if case.sections["response"].compare else models[:1]
+    return models + [(f"{f} fit", f) for f in RUN_FITS if f != chosen]
 
 
 def _exact(case):
@@ -33,10 +38,12 @@ def response_outputs(case, folder: Path, indicial=None):
     opts = case.sections["response"]
     runs, labels = [], []
     for label, model in _models(case):
+        rational = model not in ("case", "typical_section_theodorsen")
+        method = opts.method if rational or opts.method not in RATIONAL_METHODS else "residues_contour"
         if model == "typical_section_theodorsen":
-            r = pipeline.response(_exact(case), "case", indicial)
+            r = pipeline.response(_exact(case), "case", indicial, method)
         else:
-            r = pipeline.response(case, model, indicial)
+            r = pipeline.response(case, model, indicial, method)
         runs.append(r)
         labels.append(f"{label} ({r.model})" if label == "case" else label)
     main = runs[0]
@@ -47,13 +54,15 @@ def response_outputs(case, folder: Path, indicial=None):
     fig, _ = main.plot_contour(others=runs[1:])
     files.append(save_figure(fig, folder / "response_splane.png").name)
     scale = float(abs(main.coordinate(coord)).max())
-    diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale) for lab, r in zip(labels, runs)}
+    diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale)
+             for lab, r in zip(labels[1:], runs[1:])}
     lines = ["## Time response", "",
              f"{opts.input} on {', '.join(opts.coordinate)} at U = {opts.speed_m_s:g} m/s, rho = {opts.density_kg_m3:g} "
-             f"kg/m^3, method {main.method} ({opts.contour if main.method == 'residues_contour' else ''}); "
+             f"kg/m^3, method {main.method}{f' ({opts.contour})' if main.method == 'residues_contour' else ''}; "
              f"{main.roots.size} roots summed, error estimate {main.max_error_estimate:.2g}.", ""]
-    lines.append(f"max |{coord} - {coord}_case| / max |{coord}_case|: " +
-                 "; ".join(f"{lab} {d:.3g}" for lab, d in diffs.items()) + ".")
+    if diffs:
+        lines.append(f"max |{coord} - {coord}_main| / max |{coord}_main| against the {labels[0]} response: " +
+                     "; ".join(f"{lab} {d:.3g}" for lab, d in diffs.items()) + ".")
     lines += ["", "![response](response.png)", "", "![s-plane](response_splane.png)", ""]
     results = {"response": main.to_dict(), "response_comparison": diffs}
     return results, files, "\n".join(lines)

@@ -75,12 +75,14 @@ class ResponseOptions:
         return Excitation(self.input, self.coordinate, self.amplitude, frequency_hz=self.frequency_hz,
                           pulse_s=self.pulse_s, shape=self.shape)
 
-    def method_options(self) -> dict:
+    def method_options(self, method: str | None = None) -> dict:
+        """Keyword options of ``flutter.response.METHODS[method]`` (default: this table's method)."""
+        method = self.method if method is None else method
         roots = {"root_band": self.root_band, "root_g_min": self.root_g_min}
-        if self.method == "residues_contour":
+        if method == "residues_contour":
             return {"contour": self.contour, "tol": self.tol, "window_ratio": self.window_ratio,
                     "contour_parameters": self.contour_parameters, **roots}
-        if self.method == "bromwich":
+        if method == "bromwich":
             return {"tol": self.tol, **roots}
         return {}
 
