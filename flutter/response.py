@@ -761,8 +761,8 @@ def _unique_contours(contours):
 
 def _require_rational(system, method):
     if not is_rational(system.problem.aero):
-        raise ResponseError(f"`method` = {method!r} needs a rational aerodynamic model (`model` = a method of "
-                            f"[approximations]), got {_model_name(system.problem)}")
+        raise ResponseError(f"`method` = {method!r} needs a rational aerodynamic model (`model` = jones, roger or "
+                            f"minimum_state: an aero.rfa fit), got {_model_name(system.problem)}")
 
 
 def rational_state_space(system: ResponseSystem):
