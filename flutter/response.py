@@ -942,22 +942,28 @@ def time_marching(system: ResponseSystem, times, *, step_s: float | None = None,
 
 
 def _indicial_check(system, td, indicial, times, h):
-    """Marching with the raw indicial deficiency functions against the phi model over the
-    time the indicial run covers."""
+    """Marching with the raw indicial deficiency functions against Stark's phi model of the same
+    indicial run (Eq. 34, its fitted T), over the time the indicial run covers."""
+    from aero.transfer import AeroModel
+
     P = system.problem
-    idx = _aero_index(P)
-    raw = raw_indicial_aero(P.aero, indicial, idx)
+    names = [P.aero.names[i] for i in _aero_index(P)] if getattr(P.aero, "names", None) else list(P.names)
+    missing = [nm for nm in names if nm not in indicial.modes]
+    if missing:
+        raise ResponseError(f"`indicial`: the indicial run has no mode(s) {missing}; modes: {list(indicial.modes)}")
+    phi = AeroModel.from_indicial(indicial)
+    idx = [list(indicial.modes).index(nm) for nm in names]
+    smooth = time_domain_aero(phi, idx)
+    raw = raw_indicial_aero(phi, indicial, idx)
     t_end = float(indicial.t[-1]) * P.L / P.U
     sel = times[times <= t_end]
-    n_out = sel.size
-    if n_out < 3:
+    if sel.size < 3:
         return {"check": "raw_indicial", "t_end_s": t_end, "note": "indicial run shorter than two output steps"}
-    dur = float(sel[-1])
-    step = 2.0 * h      # a physical comparison (percent level): a coarser step suffices
-    a = _march_levels(system, td, dur, n_out, step, 1)[-1][1]
-    b = _march_levels(system, raw, dur, n_out, step, 1)[-1][1]
+    dur, step = float(sel[-1]), 2.0 * h      # a physical comparison (percent level): a coarser step suffices
+    a = _march_levels(system, smooth, dur, sel.size, step, 1)[-1][1]
+    b = _march_levels(system, raw, dur, sel.size, step, 1)[-1][1]
     scale = float(np.max(np.abs(a))) or 1.0
-    return {"check": "raw_indicial", "t_end_s": dur, "max_difference": float(np.max(np.abs(a - b))),
+    return {"check": "raw_indicial", "t_end_s": dur, "T_phi": phi.T, "max_difference": float(np.max(np.abs(a - b))),
             "relative_difference": float(np.max(np.abs(a - b)) / scale)}
 
 

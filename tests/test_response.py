@@ -56,9 +56,12 @@ def jones_responses(section):
 
 @pytest.fixture(scope="session")
 def delta_problem(cropped_delta_case, cropped_delta_indicial):
+    """Stark's phi model of the paper's indicial run (Eq. 34), the case's [flutter] coordinates."""
+    from aero.transfer import AeroModel
     from flutter.app import pipeline
 
-    P = pipeline.flutter_problem(cropped_delta_case, indicial_result=cropped_delta_indicial)
+    phi = AeroModel.from_indicial(cropped_delta_indicial)
+    P = pipeline.flutter_problem(cropped_delta_case, aero=phi)
     return P.at(U=0.8 * 97.39, rho=1.225)          # README: flutter at 97.39 m/s
 
 

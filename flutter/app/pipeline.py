@@ -56,18 +56,27 @@ def header(case, command: str, options: dict | None = None) -> dict:
             "aero_model": case.aero.model,
             "T": case.aero.T,
             "pressure": case.aero.pressure,
+            "transfer": case.aero.transfer,
             **(options or {}),
         },
     }
 
 
 def aero_model(case, indicial_result=None):
-    """A(p) of the case (Stark Eq. 34) -> aero.transfer.AeroModel or TheodorsenModel.
+    """The A(p) a flutter analysis of the case uses (docs/rfa.md, docs/validation.md).
 
     2-D (``aero.model`` = typical_section_phi / typical_section_theodorsen): Theodorsen's section
     about the structure's elastic axis x_axis = 1 + a (and flap hinge 1 + c), with phi(t) of
-    ``aero.T`` and ``aero.phi_exponent`` or the exact C(k). 3-D: Eq. 34 from the indicial
-    coefficients (``indicial_result``, computed when not given), T = ``aero.T`` or the fit.
+    ``aero.T`` and ``aero.phi_exponent`` or the exact C(k) -> AeroModel or TheodorsenModel.
+    3-D, by ``aero.transfer``:
+
+    * "phi_frequency" (default): Eq. 34 with A0, A1, A2, B0, B1 and T (``aero.T`` if given)
+      fitted to the oscillating solver's A(ik) on the case's grid at 6 values of k
+      (``aero.rfa.phi_frequency``) -> PhiFrequencyModel (an AeroModel);
+    * "phi": Eq. 34 from the indicial coefficients (``indicial_result``, computed when not
+      given) of ``aero.pressure``, T = ``aero.T`` or the fit -> AeroModel;
+    * "roger", "minimum_state": the rational fit with 4 lags to the oscillating solver
+      -> aero.rfa.RationalModel.
     """
     from aero.transfer import AeroModel, typical_section_model
 
@@ -77,8 +86,25 @@ def aero_model(case, indicial_result=None):
         theory = "phi" if case.aero.model == "typical_section_phi" else "theodorsen"
         return typical_section_model(section.x_ea, hinge, theory=theory, T=case.aero.T or 4.0,
                                      k=case.aero.phi_exponent)
-    result = indicial_result if indicial_result is not None else indicial(case)
-    return AeroModel.from_indicial(result, T=case.aero.T)
+    if case.aero.transfer == "phi":
+        result = indicial_result if indicial_result is not None else indicial(case)
+        return AeroModel.from_indicial(result, T=case.aero.T)
+    return frequency_fit(case, case.aero.transfer)
+
+
+def oscillating_source(case):
+    """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rfa)."""
+    from aero.rfa import OscillatingSource
+
+    return OscillatingSource(case.make_grid(), aero_modes(case), case.aero.symmetry)
+
+
+def frequency_fit(case, method: str):
+    """``aero.rfa.fit(method, ...)`` of the oscillating solver's A(ik) with the case's phi exponent
+    and T (phi_frequency) and 4 lags (rational methods)."""
+    from aero import rfa
+
+    return rfa.fit(method, oscillating_source(case), k=case.aero.phi_exponent, T=case.aero.T, n_lags=4)
 
 
 def flutter_problem(case, aero=None, indicial_result=None):
@@ -116,58 +142,3 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     problem = flutter_problem(case, aero, indicial_result)
     flight = case.sections["flight"]
     return analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
-
-
-def response_aero(case, model: str, indicial_result=None):
-    """The aerodynamic model a response uses: the case's own (``"case"``) or a rational fit of it
-    (``aero.rfa.fit``: 2-D from the case's A(p), 3-D from the indicial coefficients)."""
-    from aero.rfa import fit
-    from flutter.casefile import TWO_D_MODELS
-
-    own = aero_model(case, indicial_result)
-    if model == "case":
-        return own
-    if case.aero.model in TWO_D_MODELS:
-        return fit(model, own)
-    return fit(model, indicial_result if indicial_result is not None else indicial(case))
-
-
-def response_problem(case, model: str | None = None, indicial_result=None):
-    """FlutterProblem of a case at the ``[response]`` speed and density (``[flutter]`` modes)."""
-    opts = case.sections.get("response")
-    if opts is None:
-        raise CaseError(case.path, "`response` is required for a response (speed, input, duration)")
-    aero = response_aero(case, opts.model if model is None else model, indicial_result)
-    base = flutter_problem_at(case, aero)
-    return base.at(U=opts.speed_m_s, rho=opts.density_kg_m3)
-
-
-def flutter_problem_at(case, aero):
-    """FlutterProblem of the structure and ``aero`` for the ``[flutter]`` modes (any flight)."""
-    from flutter.casefile.flutter import check_modes
-    from flutter.options import FlutterOptions
-    from flutter.problem import problem_from_models, reference_area_m2
-
-    options = case.sections.get("flutter") or FlutterOptions()
-    modal = modal_model(case)
-    check_modes(case, modal.names)
-    try:
-        return problem_from_models(modal, aero, reference_area_m2(case, modal), 1.0, 1.0, modes=options.modes)
-    except ValueError as exc:
-        raise CaseError(case.path, str(exc)) from None
-
-
-def response(case, model: str | None = None, indicial_result=None, method: str | None = None):
-    """The ``[response]`` of a case -> flutter.response.ResponseResult (errors name `response.*`)."""
-    from flutter.response import response as run_response
-
-    opts = case.sections["response"] if "response" in case.sections else None
-    problem = response_problem(case, model, indicial_result)
-    m = opts.method if method is None else method
-    kw = opts.method_options(m)
-    try:
-        return run_response(problem, opts.excitation(), opts.duration_s, opts.n_times, m, **kw)
-    except ValueError as exc:
-        msg = str(exc)
-        raise CaseError(case.path, msg.replace("`", "`response.", 1) if msg.startswith("`") else
-                        f"`response`: {msg}") from None

@@ -6,10 +6,10 @@ from pathlib import Path
 from flutter.plots_response import plot_overlay
 from flutter.response import RATIONAL_METHODS
 
-from . import pipeline
+from .responses import fitted_models, response
 from .output import save_figure
 
-#: Rational fits overlaid by `run` (2-D: also the exact Theodorsen function).
+#: Fits overlaid by `run` when the case has no [approximations] (else that table's methods).
 RUN_FITS = ("jones", "roger", "minimum_state")
 
 
@@ -24,7 +24,9 @@ def _models(case):
         models.append(("case", "case"))
     if case.aero.model == "typical_section_phi":
         models.append(("exact Theodorsen", "typical_section_theodorsen"))
-    return models + [(f"{f} fit", f) for f in RUN_FITS if f != chosen]
+    approx = case.sections.get("approximations")
+    fits = approx.methods if approx is not None else RUN_FITS
+    return models + [(f"{f} fit", f) for f in fits if f != chosen]
 
 
 def _exact(case):
@@ -37,13 +39,15 @@ def response_outputs(case, folder: Path, indicial=None):
     """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section)."""
     opts = case.sections["response"]
     runs, labels = [], []
-    for label, model in _models(case):
+    models = _models(case)
+    fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
+    for label, model in models:
         rational = model not in ("case", "typical_section_theodorsen")
         method = opts.method if rational or opts.method not in RATIONAL_METHODS else "residues_contour"
         if model == "typical_section_theodorsen":
-            r = pipeline.response(_exact(case), "case", indicial, method)
+            r = response(_exact(case), "case", indicial, method)
         else:
-            r = pipeline.response(case, model, indicial, method)
+            r = response(case, model, indicial, method, aero=fits.get(model))
         runs.append(r)
         labels.append(f"{label} ({r.model})" if label == "case" else label)
     main = runs[0]

@@ -16,6 +16,7 @@ from pathlib import Path
 from aero.grid import GridError, Planform, make_grid
 
 from .aero import TWO_D_MODELS, AeroOptions, parse_aero
+from .approximations import parse_approximations
 from .flight import parse_flight
 from .flutter import parse_flutter
 from .geometry import GridSpec, parse_control_surface, parse_grid, parse_mode, parse_planform
@@ -28,7 +29,7 @@ from .validate import CaseError, Table
 #: parser is ``f(Table, partial) -> object`` and sees the sections parsed before it in
 #: ``partial["sections"]``.
 SECTIONS = (("structure", parse_structure), ("flight", parse_flight), ("flutter", parse_flutter),
-            ("response", parse_response))
+            ("approximations", parse_approximations), ("response", parse_response))
 
 
 @dataclass(frozen=True)

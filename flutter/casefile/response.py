@@ -19,7 +19,8 @@
     n_nodes = 64
     window_ratio = 4.0              # windows [t0, window_ratio t0]
     tol = 1e-10                     # inversion tolerance (relative)
-    model = "case"                  # "case" or a fit of aero.rfa (jones, roger, minimum_state)
+    model = "case"                  # "case" or a method of [approximations] (without that table:
+                                    #   jones, roger, minimum_state, phi_frequency with aero.rfa's defaults)
     compare = true                  # `run`: overlay phi, exact (2-D) and each rational fit
     root_band = [0.05, 6.0]         # root search: |s| in this band times the natural frequencies ...
     root_g_min = -2.0               # ... and damping g = 2 Re s/Im s >= root_g_min
@@ -36,13 +37,15 @@ from flutter.response import METHODS, RATIONAL_METHODS
 from flutter.response_contours import CONTOURS
 from flutter.response_inputs import CONTROL_SHAPES, INPUTS
 
+from .aero import TWO_D_MODELS
 from .flutter import structural_mode_names
 from .validate import Table
 
 __all__ = ["ResponseOptions", "parse_response", "MODEL_CHOICES"]
 
-#: ``response.model``: the case's own aerodynamics or a rational fit of it (aero.rfa.FITS names).
-MODEL_CHOICES = ("case", "jones", "roger", "minimum_state")
+#: ``response.model`` without an [approximations] table: the case's own aerodynamics or a fit of
+#: ``aero.rfa`` with its defaults; with the table: "case" or one of its methods.
+MODEL_CHOICES = ("case", "jones", "roger", "minimum_state", "phi_frequency")
 
 
 @dataclass(frozen=True)
@@ -135,10 +138,16 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
     n_times = t.integer("n_times", d.n_times, low=2, high=1_000_000)
     method = t.string("method", d.method, choices=tuple(METHODS))
     contour = t.string("contour", d.contour, choices=tuple(CONTOURS))
-    model = t.string("model", d.model, choices=MODEL_CHOICES)
-    if method in RATIONAL_METHODS and model == "case":
+    approx = partial.get("sections", {}).get("approximations")
+    choices = MODEL_CHOICES if approx is None else ("case", *approx.methods)
+    model = t.string("model", d.model, choices=choices)
+    rational = tuple(m for m in choices[1:] if m != "phi_frequency")
+    aero = partial.get("aero")
+    own_rational = aero is not None and getattr(aero, "transfer", None) in ("roger", "minimum_state") and \
+        aero.model not in TWO_D_MODELS
+    if method in RATIONAL_METHODS and model not in rational and not (model == "case" and own_rational):
         raise t.error("method", f"= {method!r} needs a rational aerodynamic model: set `response.model` to one of "
-                                f"{', '.join(MODEL_CHOICES[1:])}")
+                                f"{', '.join(rational)}")
     freq = t.number("frequency_hz", None, low=0, low_open=True)
     if kind == "sine" and freq is None:
         raise t.error("frequency_hz", "is required for a sine input")
