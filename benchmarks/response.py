@@ -81,7 +81,10 @@ def main():
         print(f"  U = {U:5.1f} m/s: " + "; ".join(cells))
     case = load_case("cases/cropped_delta.toml")
     ind = pipeline.indicial(case)
-    Pd = pipeline.flutter_problem(case, indicial_result=ind).at(U=0.8 * 97.39, rho=1.225)
+    from aero.transfer import AeroModel
+
+    # Stark's phi model of the paper's indicial run (the case's default 3-D A(p) is phi_frequency)
+    Pd = pipeline.flutter_problem(case, aero=AeroModel.from_indicial(ind)).at(U=0.8 * 97.39, rho=1.225)
     flap = Excitation("control_surface", "flap_rotation", 0.01, pulse_s=0.05)
     t0 = time.perf_counter()
     rc = response(Pd, flap, 1.0, 1001, "residues_contour")
