@@ -92,6 +92,56 @@ def _flutter_arguments(p):
                    help="override `flutter.method` of the case (default: the case's, else nonlinear)")
 
 
+def _response(args, Progress):
+    from .responses import response
+
+    case = load_case(args.case)
+    if "response" not in case.sections:
+        raise pipeline.CaseError(case.path, "`response` is required: add a [response] table (docs/cases.md)")
+    result = response(case)
+    payload = {**pipeline.header(case, "response", {"response": case.sections["response"].to_dict()}),
+               **result.to_dict()}
+    if args.csv:
+        rows = ["t_s," + ",".join(result.names)]
+        rows += [",".join(f"{v:.12g}" for v in (t, *q)) for t, q in zip(result.times, result.q)]
+        write_text(args.csv, "\n".join(rows) + "\n")
+    write_json(args.json, payload)
+    return 0
+
+
+def _response_arguments(p):
+    _json_argument(p)
+    p.add_argument("--csv", metavar="FILE", help="also write t and q of every coordinate as CSV to FILE")
+def _rfa(args, Progress):
+    from .approximations import approximations, export_state_spaces, rfa_payload
+
+    if args.export is None and (args.speed is not None or args.density is not None):
+        raise InputError("--speed and --density need --export DIR")
+    if args.export is not None and args.speed is None:
+        raise InputError("--export needs --speed (the airspeed [m/s] of the exported state space)")
+    for name in ("speed", "density"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"--{name} must be > 0, got {value}")
+    case = load_case(args.case)
+    approx = approximations(case)
+    if args.export is not None:
+        rho = args.density if args.density is not None else case.sections["flight"].densities_kg_m3[0]
+        with staged_directory(Path(args.export)) as stage:
+            export_state_spaces(approx, stage, args.speed, rho)
+    write_json(args.json, rfa_payload(case, approx))
+    return 0
+
+
+def _rfa_arguments(p):
+    _json_argument(p)
+    p.add_argument("--export", metavar="DIR", help="write each rational fit's state-space matrices to DIR "
+                                                   "(.npz and MATLAB .mat)")
+    p.add_argument("--speed", type=float, metavar="U", help="airspeed [m/s] of the exported state space")
+    p.add_argument("--density", type=float, metavar="RHO",
+                   help="density [kg/m^3] of the exported state space (default: the first of [flight])")
+
+
 def _run(args, Progress):
     from . import report
 
@@ -115,6 +165,12 @@ def _run_arguments(p):
 
 
 COMMANDS = {
+    "response": Command("time response at the [response] speed: Laplace inversion (Bromwich line or residues + "
+                        "contour), rational residues, state space or time marching", _response_arguments, _response,
+                        _epilog("  FILE (--json): times_s, q (coordinate -> values), qdot, method, contour, the roots\n"
+                                "               summed (rad/s), residues, error estimates (docs/response.md)\n"
+                                "  --csv FILE: one row per output time, one column per coordinate",
+                                "flutter-analysis response cases/typical_section.toml --json response.json")),
     "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run,
                    _epilog("  stdout: the flutter and divergence summary table, then the files written\n"
                            "  stderr: progress and warnings\n"
@@ -137,4 +193,10 @@ COMMANDS = {
                                "  --json FILE: every branch at every speed and the points (docs/results.md)\n"
                                "  --csv FILE: one row per branch and speed",
                                "flutter-analysis flutter cases/goland.toml --json goland.json --csv goland.csv")),
+    "rfa": Command("rational approximations of A(p) ([approximations]): fits, state-space roots against speed "
+                   "with their aerodynamic-lag roots, flutter and divergence points", _rfa_arguments, _rfa,
+                   _epilog("  FILE (--json): fits (method, poles [U/L], fit_error, roots per speed with their kind\n"
+                           "               structural or lag), flutter and divergence per fit (docs/statespace.md)\n"
+                           "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
+                           "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
 }

@@ -125,8 +125,35 @@ def flutter_step(run: Run) -> None:
     run.results.update(pipeline.flutter_entries(case, result))
 
 
+def approximations_step(run: Run) -> None:
+    """Cases with [approximations]: the rational fits, their state-space roots against speed with the
+    lag roots, and the root-locus comparison with the case's model (flutter.app.approximations)."""
+    if "approximations" not in run.case.sections:
+        return
+    from .approximations import report_outputs
+
+    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"))
+    run.files += figures
+    run.results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
+                                                              "flutter_table")}
+    run.contributed["approximations"] = (section, list(figures))
+
+
+def response_step(run: Run) -> None:
+    """Cases with [response] and a structure: the time histories of the case's model (and exact
+    Theodorsen in 2-D, and each rational fit) and the s-plane picture of the inversion contour."""
+    if not ("response" in run.case.sections and "structure" in run.case.sections):
+        return
+    from .report_response import response_outputs
+
+    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"))
+    run.results.update(extra)
+    run.files += figures
+    run.contributed["responses"] = (section, list(figures))
+
+
 #: The analyses of ``run``, in order (module docstring).
-STEPS = [indicial_step, structure_step, flutter_step]
+STEPS = [indicial_step, structure_step, flutter_step, approximations_step, response_step]
 
 
 # ----------------------------------------------------------------------------- sections
