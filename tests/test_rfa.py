@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aero import rfa
 from aero.transfer import AeroModel, check_transfer_model, typical_section_model
@@ -118,6 +120,34 @@ def test_minimal_form_reproduces_the_unreduced_sum(fits):
             assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max(), name
 
 
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), ranks=st.lists(st.integers(0, 5), min_size=1, max_size=4))
+def test_minimal_realization_of_random_lag_sums(seed, n, ranks):
+    """Any sum of lag terms with residues of given ranks: one state per rank, the same A(p)."""
+    rng = np.random.default_rng(seed)
+    ranks = [min(r, n) for r in ranks]
+    lags = np.cumsum(rng.uniform(0.05, 1.0, len(ranks)))               # distinct, > 0
+    mats = np.array([rng.standard_normal((n, r)) @ rng.standard_normal((r, n)) for r in ranks])
+    D, R, E, b, M = rfa.minimal_realization(lags, mats)
+    model = rfa.RationalModel(method="roger", names=None, A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                              D=D, R=R, E=E, lags=b, lag_matrices=M)
+    assert model.n_lag == sum(ranks)
+    assert model.pole_ranks == tuple(r for r in ranks if r > 0)
+    p = P_TEST
+    A, B = model.A(p), model.unreduced_A(p)
+    assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max()
+
+
+def test_fit_takes_one_option_set_for_every_method(section):
+    """The option set a case section would pass (statespace/rfa command) drives every method."""
+    options = dict(n_lags=2, lags=None, k_min=0.01, k_max=2.0, n_k=12, coefficients=None, match_static=True,
+                   apparent_mass=False, T=None, k=1)
+    for method in rfa.FITS:
+        model = rfa.fit(method, section, **options)
+        assert model.fit_error.max() < 0.03, method
+        assert np.abs(model.A(0.0) - section.K1_inf).max() < 1e-12
+
+
 def test_two_dimensional_lag_terms_have_rank_one(section):
     """The 2-D circulatory part is R Q(p)^T: every Jones residue has rank 1, as many states as poles."""
     for coefficients in rfa.JONES_COEFFICIENTS:
@@ -212,6 +242,10 @@ def test_subset_matches_rows_and_columns(fits):
     idx = [model.index(s) for s in keep]
     np.testing.assert_allclose(sub.A(P_TEST), model.A(P_TEST)[:, idx][:, :, idx], rtol=1e-12, atol=1e-14)
     assert sub.names == keep and sum(sub.pole_ranks) == sub.n_lag <= 3 * model.lags.size
+    phi = fits["phi_frequency 3-D"]
+    psub = phi.subset(keep)
+    np.testing.assert_allclose(psub.A(P_TEST), phi.A(P_TEST)[:, idx][:, :, idx], rtol=1e-12, atol=1e-14)
+    np.testing.assert_array_equal(psub.fit_error, phi.fit_error[np.ix_(idx, idx)])
 
 
 def test_variable_projection_recovers_known_exponentials():
@@ -344,6 +378,39 @@ def test_default_transfer_is_grid_converged_on_goland():
         assert abs(fine[rho].frequency_hz / coarse[rho].frequency_hz - 1) < 0.003
 
 
+@pytest.mark.parametrize("name, rho, k_range, U_ref", [
+    ("goland", 1.02, (0.25, 0.6), 171.147),
+    ("cropped_delta", 1.225, (0.6, 1.2), 97.852),
+])
+def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
+    """Acceptance: roger (4 lags), minimum_state (4 states) and phi_frequency (6 k), each through the
+    nonlinear solver, give the flutter speed and frequency of the k-method on the oscillating
+    solver's A(ik) within 0.3 % (measured in speed: Goland +0.02, -0.11, +0.02 %; cropped delta
+    +0.01, -0.03, -0.04 %; docs/validation.md section 8). The k-method runs on a k range around
+    the flutter point and finds the point of its full grid (U_ref, benchmarks/rfa.py --flutter)."""
+    import dataclasses
+    from pathlib import Path
+
+    from flutter.app import pipeline
+    from flutter.casefile import load_case
+    from flutter.classical import k_method
+    from flutter.options import FlutterOptions
+
+    case = load_case(Path(__file__).resolve().parents[1] / "cases" / f"{name}.toml")
+    src = pipeline.oscillating_source(case)
+    options = dataclasses.replace(case.sections.get("flutter") or FlutterOptions(), k_min=k_range[0],
+                                  k_max=k_range[1], n_k=30)
+    ref = k_method(pipeline.flutter_problem(case, aero=src), case.sections["flight"].speeds_m_s, (rho,),
+                   options).first_flutter(rho)
+    assert ref.speed_m_s == pytest.approx(U_ref, abs=0.01)
+    for method in ("roger", "minimum_state", "phi_frequency"):
+        model = rfa.fit(method, src, n_lags=4, k=3)
+        pt = pipeline.flutter(case, aero=model).first_flutter(rho)
+        assert pt.branch == ref.branch
+        assert abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.003, method
+        assert abs(pt.frequency_hz / ref.frequency_hz - 1) < 0.003, method
+
+
 def test_transfer_phi_keeps_stark_phi_model():
     """`aero.transfer` = "phi" is the former default (regression pin of Goland at rho = 1.02 with
     Stark's phi model, tests/test_flutter_cases.py before the switch: 171.6013495163 m/s)."""
@@ -410,6 +477,10 @@ def test_model_and_data_bad_inputs(section):
     with pytest.raises(rfa.RFAError, match="Re < 0"):
         rfa.RationalModel(method="roger", names=("a", "b"), A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
                           D=np.ones((n, 1)), R=[[0.1]], E=np.ones((1, n)), lags=[-0.1], lag_matrices=np.ones((1, n, n)))
+    with pytest.raises(rfa.RFAError, match="`lag_matrices` must hold one"):
+        rfa.RationalModel(method="roger", names=("a", "b"), A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                          D=np.ones((n, 1)), R=[[-0.1]], E=np.ones((1, n)), lags=[0.1, 0.2],
+                          lag_matrices=np.ones((1, n, n)))
     with pytest.raises(rfa.RFAError, match="`k` must be finite, >= 0 and increasing"):
         rfa.FrequencyData([1.0, 0.5], np.ones((2, 1, 1)))
     with pytest.raises(rfa.RFAError, match="match_static` needs A\\(0\\)"):

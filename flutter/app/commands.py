@@ -4,6 +4,7 @@ Later parts of the tool register further commands in ``COMMANDS``.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -22,6 +23,15 @@ class Command:
     help: str
     arguments: Callable
     run: Callable
+    epilog: str = ""   # the --help text after the options: outputs, exit status, an example
+
+
+EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule);\n"
+        "             1 internal failure")
+
+
+def _epilog(outputs: str, example: str) -> str:
+    return f"outputs:\n{outputs}\n\n{EXIT}\n\nexample:\n  {example}\n"
 
 
 def _json_argument(p):
@@ -48,22 +58,60 @@ def _modes(args, Progress):
 
 
 def _flutter(args, Progress):
+    import json
+    import sys
+
+    from . import console
+    from .output import to_jsonable
+
     case = load_case(args.case)
     result = pipeline.flutter(case, Progress("flutter speeds"), method=args.method)
-    payload = {**pipeline.header(case, "flutter", {"flutter": result.options}), **result.to_dict()}
+    payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
+               **pipeline.flutter_json(case, result)}
     if args.csv:
         write_text(args.csv, result.csv_text())
-    write_json(args.json, payload)
+    to_stdout = args.json == "-"
+    if args.json and not to_stdout:
+        write_json(args.json, payload)
+    for line in console.warnings(result):
+        print(line, file=sys.stderr)
+    flight = case.sections["flight"]
+    text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
+    # with `--json -` stdout carries the JSON only; the summary then goes to stderr
+    print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
+    if to_stdout:
+        sys.stdout.write(json.dumps(to_jsonable(payload), indent=1, allow_nan=False) + "\n")
     return 0
 
 
 def _flutter_arguments(p):
-    _json_argument(p)
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE (docs/results.md); "
+                   "`--json -` writes the JSON to stdout and the summary to stderr")
     p.add_argument("--csv", metavar="FILE", help="also write one row per branch and speed as CSV to FILE")
     p.add_argument("--method", choices=("nonlinear", "k", "pk"),
                    help="override `flutter.method` of the case (default: the case's, else nonlinear)")
 
 
+def _response(args, Progress):
+    from .responses import response
+
+    case = load_case(args.case)
+    if "response" not in case.sections:
+        raise pipeline.CaseError(case.path, "`response` is required: add a [response] table (docs/cases.md)")
+    result = response(case)
+    payload = {**pipeline.header(case, "response", {"response": case.sections["response"].to_dict()}),
+               **result.to_dict()}
+    if args.csv:
+        rows = ["t_s," + ",".join(result.names)]
+        rows += [",".join(f"{v:.12g}" for v in (t, *q)) for t, q in zip(result.times, result.q)]
+        write_text(args.csv, "\n".join(rows) + "\n")
+    write_json(args.json, payload)
+    return 0
+
+
+def _response_arguments(p):
+    _json_argument(p)
+    p.add_argument("--csv", metavar="FILE", help="also write t and q of every coordinate as CSV to FILE")
 def _rfa(args, Progress):
     from .approximations import approximations, export_state_spaces, rfa_payload
 
@@ -100,22 +148,55 @@ def _run(args, Progress):
     case = load_case(args.case)
     out = Path(args.out) if args.out else Path("out") / case.name
     with staged_directory(out) as stage:
-        files = report.run_all(case, stage, Progress)
+        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, axis=args.axis)
+    for line in warnings:
+        print(line, file=sys.stderr)
+    if summary:
+        print(summary)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")
     return 0
 
 
 def _run_arguments(p):
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<case name>)")
+    p.add_argument("--axis", choices=("speed", "k", "1/k"), default="speed",
+                   help="horizontal axis of the V-g and V-f figures: airspeed (default), reduced frequency "
+                        "k = omega b_ref/U or 1/k")
 
 
 COMMANDS = {
-    "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run),
-    "indicial": Command("indicial coefficients, steady limits, apparent masses and T", _json_argument, _indicial),
+    "response": Command("time response at the [response] speed: Laplace inversion (Bromwich line or residues + "
+                        "contour), rational residues, state space or time marching", _response_arguments, _response,
+                        _epilog("  FILE (--json): times_s, q (coordinate -> values), qdot, method, contour, the roots\n"
+                                "               summed (rad/s), residues, error estimates (docs/response.md)\n"
+                                "  --csv FILE: one row per output time, one column per coordinate",
+                                "flutter-analysis response cases/typical_section.toml --json response.json")),
+    "run": Command("run the whole pipeline and write figures, results.json and a report", _run_arguments, _run,
+                   _epilog("  stdout: the flutter and divergence summary table, then the files written\n"
+                           "  stderr: progress and warnings\n"
+                           "  DIR/report.html (self-contained), report.md, results.json (docs/results.md),\n"
+                           "  DIR/*.png: Stark's Figs. 2-4 (3-D cases), mode shapes, V-g, V-f, root locus",
+                           "flutter-analysis run cases/cropped_delta.toml --out out/cropped_delta")),
+    "indicial": Command("indicial coefficients, steady limits, apparent masses and T", _json_argument, _indicial,
+                        _epilog("  FILE (--json): the indicial coefficients K(t), K(inf), C(0), D and T",
+                                "flutter-analysis indicial cases/cropped_delta.toml --json indicial.json")),
     "modes": Command("generalized mass, stiffness, damping and natural frequencies of the structure",
-                     _json_argument, _modes),
+                     _json_argument, _modes,
+                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes",
+                             "flutter-analysis modes cases/goland.toml --json modes.json")),
     "flutter": Command("roots against speed (nonlinear eigenvalue solver, k or p-k), flutter and divergence points",
-                       _flutter_arguments, _flutter),
+                       _flutter_arguments, _flutter,
+                       _epilog("  stdout: the flutter and divergence summary (speed TAS and EAS, frequency, reduced\n"
+                               "          frequency, dynamic pressure, mode); with `--json -` the JSON instead and\n"
+                               "          the summary on stderr\n"
+                               "  stderr: progress and warnings (lost roots, count mismatches, flags)\n"
+                               "  --json FILE: every branch at every speed and the points (docs/results.md)\n"
+                               "  --csv FILE: one row per branch and speed",
+                               "flutter-analysis flutter cases/goland.toml --json goland.json --csv goland.csv")),
     "rfa": Command("rational approximations of A(p) ([approximations]): fits, state-space roots against speed "
-                   "with their aerodynamic-lag roots, flutter and divergence points", _rfa_arguments, _rfa),
+                   "with their aerodynamic-lag roots, flutter and divergence points", _rfa_arguments, _rfa,
+                   _epilog("  FILE (--json): fits (method, poles [U/L], fit_error, roots per speed with their kind\n"
+                           "               structural or lag), flutter and divergence per fit (docs/statespace.md)\n"
+                           "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
+                           "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
 }

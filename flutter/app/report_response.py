@@ -1,0 +1,72 @@
+"""`run` outputs of a case's [response]: overlaid time histories and the s-plane of the inversion."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from flutter.plots_response import plot_overlay
+from flutter.response import RATIONAL_METHODS
+
+from .responses import fitted_models, response
+from .output import save_figure
+
+#: Fits overlaid by `run` when the case has no [approximations] (else that table's methods).
+RUN_FITS = ("jones", "roger", "minimum_state")
+
+
+def _models(case):
+    """(label, model) of the responses drawn: the [response] model first, then the case's own,
+    exact Theodorsen (2-D phi cases) and the rational fits of ``RUN_FITS``."""
+    chosen = case.sections["response"].model
+    models = [(chosen if chosen == "case" else f"{chosen} fit", chosen)]
+    if not case.sections["response"].compare:
+        return models
+    if chosen != "case":
+        models.append(("case", "case"))
+    if case.aero.model == "typical_section_phi":
+        models.append(("exact Theodorsen", "typical_section_theodorsen"))
+    approx = case.sections.get("approximations")
+    fits = approx.methods if approx is not None else RUN_FITS
+    return models + [(f"{f} fit", f) for f in fits if f != chosen]
+
+
+def _exact(case):
+    from dataclasses import replace
+
+    return replace(case, aero=replace(case.aero, model="typical_section_theodorsen"))
+
+
+def response_outputs(case, folder: Path, indicial=None):
+    """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section)."""
+    opts = case.sections["response"]
+    runs, labels = [], []
+    models = _models(case)
+    fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
+    for label, model in models:
+        rational = model not in ("case", "typical_section_theodorsen")
+        method = opts.method if rational or opts.method not in RATIONAL_METHODS else "residues_contour"
+        if model == "typical_section_theodorsen":
+            r = response(_exact(case), "case", indicial, method)
+        else:
+            r = response(case, model, indicial, method, aero=fits.get(model))
+        runs.append(r)
+        labels.append(f"{label} ({r.model})" if label == "case" else label)
+    main = runs[0]
+    coord = main.names[0] if opts.input == "control_surface" or opts.coordinate[0] not in main.names \
+        else opts.coordinate[0]
+    fig, _ = plot_overlay(runs, coord, labels=labels)
+    files = [save_figure(fig, folder / "response.png").name]
+    fig, _ = main.plot_contour(others=runs[1:])
+    files.append(save_figure(fig, folder / "response_splane.png").name)
+    scale = float(abs(main.coordinate(coord)).max())
+    diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale)
+             for lab, r in zip(labels[1:], runs[1:])}
+    lines = ["## Time response", "",
+             f"{opts.input} on {', '.join(opts.coordinate)} at U = {opts.speed_m_s:g} m/s, rho = {opts.density_kg_m3:g} "
+             f"kg/m^3, method {main.method}{f' ({opts.contour})' if main.method == 'residues_contour' else ''}; "
+             f"{main.roots.size} roots summed, error estimate {main.max_error_estimate:.2g}.", ""]
+    if diffs:
+        lines.append(f"max |{coord} - {coord}_main| / max |{coord}_main| against the {labels[0]} response: " +
+                     "; ".join(f"{lab} {d:.3g}" for lab, d in diffs.items()) + ".")
+    lines += ["", "![response](response.png)", "", "![s-plane](response_splane.png)", ""]
+    results = {"response": main.to_dict(), "response_comparison": diffs}
+    return results, files, "\n".join(lines)
