@@ -4,7 +4,9 @@ import re
 from flutter.app import report
 from tests.conftest import ROOT, run_cli, write_case
 
-SECTION = (ROOT / "cases" / "typical_section.toml").read_text().replace("n_speeds = 80", "n_speeds = 30")
+# the bundled typical section without its [approximations] and [response] tables
+SECTION = (ROOT / "cases" / "typical_section.toml").read_text().split("\n[approximations]")[0] \
+    .replace("n_speeds = 80", "n_speeds = 30")
 
 
 def test_sections_are_in_the_documented_order():
