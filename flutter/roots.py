@@ -126,9 +126,10 @@ def describe(result, problem):
     for rho in result.densities_kg_m3:
         mine = [b for b in result.branches if b.density_kg_m3 == rho]
 
-        def key(b):
+        def key(b):  # aerodynamic-lag branches of rational models ("lag:1", ...) after the structural ones
             j = b.lowest
-            return (np.inf, np.inf) if j is None else (b.speeds_m_s[j], abs(b.s[j]))
+            lag = b.name.startswith("lag:")
+            return (lag, np.inf, np.inf) if j is None else (lag, b.speeds_m_s[j], abs(b.s[j]))
 
         rank = {id(b): i + 1 for i, b in enumerate(sorted(mine, key=key))}
         for b in mine:

@@ -41,7 +41,7 @@ from .nep import beyn, winding_number
 from .options import FlutterOptions
 from .realization import is_rational, lag_realization
 from .result import Branch, Crossing, FlutterResult, unstable_at_start
-from .roots import check_densities, check_speeds, divergence_crossings, find_humps, name_roots
+from .roots import check_densities, check_speeds, describe, divergence_crossings, find_humps, name_roots
 from .tracking import refine_crossing
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
@@ -653,11 +653,11 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
         if progress is not None:
             progress(d + 1, len(dens))
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
-    return FlutterResult(method="state_space", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
-                         branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
-                         humps=tuple(humps), count_checks=(), modes=problem.names,
-                         methods=dict(STATE_SPACE_METHODS), options=options.to_dict(), flags=tuple(flags),
-                         region=None, unstable_at_start=unstable_at_start(branches, speeds))
+    return describe(FlutterResult(method="state_space", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
+                                  branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
+                                  humps=tuple(humps), count_checks=(), modes=problem.names,
+                                  methods=dict(STATE_SPACE_METHODS), options=options.to_dict(), flags=tuple(flags),
+                                  region=None, unstable_at_start=unstable_at_start(branches, speeds)), problem)
 
 
 # ----------------------------------------------------------------------------- NEP consistency

@@ -122,3 +122,29 @@ def test_help_lists_outputs_exit_status_and_an_example(command, capsys):
     text = capsys.readouterr().out
     assert "outputs:" in text and "exit status: 0 success; 2 bad input" in text
     assert f"example:\n  flutter-analysis {command} cases/" in text
+
+
+def test_rfa_summary_lists_each_fit_with_its_poles_and_flutter_point():
+    payload = {"case": "c", "fits": [
+        {"method": "jones", "n_lag": 2, "fit_error_max": 0.00909, "poles": [[-0.0455, 0.0], [-0.3, 0.0]],
+         "flutter": [{"speed_m_s": 217.036, "frequency_hz": 10.2549, "density_kg_m3": 1.225, "onset": True}]},
+        {"method": "phi_frequency", "n_lag": 0, "fit_error_max": None, "poles": [], "flutter": []}]}
+    text = console.rfa_summary(payload)
+    lines = text.splitlines()
+    assert lines[4].split()[:4] == ["jones", "2", "0.909", "%"] and "217.04 m/s 10.255 Hz (rho 1.225)" in lines[4]
+    assert lines[5].strip() == "poles p [U/L]: -0.0455, -0.3"
+    assert lines[6].split()[:3] == ["phi_frequency", "0", "-"] and lines[6].endswith("no flutter in the speed range")
+
+
+def test_response_summary_gives_each_coordinate_peak():
+    import numpy as np
+    from types import SimpleNamespace
+
+    t = np.linspace(0.0, 1.0, 11)
+    r = SimpleNamespace(speed_m_s=150.0, density_kg_m3=1.225, model="AeroModel", method="bromwich",
+                        roots=np.array([1j, -1j]), max_error_estimate=1e-12, names=("plunge", "pitch"),
+                        times=t, q=np.column_stack([np.sin(3 * t), -2 * t]))
+    lines = console.response_summary(r).splitlines()
+    assert "method bromwich, 2 roots summed" in lines[0]
+    assert lines[2].split() == ["plunge", "max", "|q|", "=", f"{abs(np.sin(3 * 0.5)):.6g}", "at", "t", "=", "0.5", "s"]
+    assert lines[3].split()[4] == "2" and lines[3].split()[-2] == "1"

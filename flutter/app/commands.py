@@ -106,6 +106,9 @@ def _response(args, Progress):
         rows += [",".join(f"{v:.12g}" for v in (t, *q)) for t, q in zip(result.times, result.q)]
         write_text(args.csv, "\n".join(rows) + "\n")
     write_json(args.json, payload)
+    from . import console
+
+    print(console.response_summary(result), end="")
     return 0
 
 
@@ -129,7 +132,11 @@ def _rfa(args, Progress):
         rho = args.density if args.density is not None else case.sections["flight"].densities_kg_m3[0]
         with staged_directory(Path(args.export)) as stage:
             export_state_spaces(approx, stage, args.speed, rho)
-    write_json(args.json, rfa_payload(case, approx))
+    payload = rfa_payload(case, approx)
+    write_json(args.json, payload)
+    from . import console
+
+    print(console.rfa_summary(payload), end="")
     return 0
 
 

@@ -165,3 +165,43 @@ def warnings(result) -> list:
     if len(out) > MAX_WARNINGS:
         out = out[:MAX_WARNINGS] + [f"warning: ... and {len(out) - MAX_WARNINGS} more (the JSON's `flags`)"]
     return out
+
+
+# ----------------------------------------------------------------------------- rfa and response
+
+
+def rfa_summary(payload: dict) -> str:
+    """The `rfa` command's console table: per fit its lag states, poles, largest fit error and the
+    first flutter and divergence point per density (the JSON's ``fits``, docs/statespace.md)."""
+    lines = [f"Rational approximations: {payload.get('case', '')}", "",
+             f"{'method':14s} {'lag states':>10s} {'max fit error':>13s}  {'flutter [m/s, Hz] per density':s}",
+             f"{'-' * 14} {'-' * 10} {'-' * 13}  {'-' * 30}"]
+    for fit in payload["fits"]:
+        err = fit.get("fit_error_max")
+        err = "-" if err is None else f"{100 * err:.3f} %"
+        n_lag = fit.get("n_lag")
+        points = [f"{p['speed_m_s']:.2f} m/s {p['frequency_hz']:.3f} Hz (rho {p['density_kg_m3']:g})"
+                  for p in fit.get("flutter", []) if p.get("onset", True)]
+        lines.append(f"{fit['method']:14s} {'-' if n_lag is None else n_lag:>10} {err:>13s}  "
+                     f"{'; '.join(points) or 'no flutter in the speed range'}")
+        poles = fit.get("poles") or []
+        if poles:
+            z = [complex(*x) if isinstance(x, (list, tuple)) else complex(x) for x in poles]
+            lines.append(f"{'':14s} poles p [U/L]: " + ", ".join(f"{x.real:.4g}" + (f"{x.imag:+.4g}i" if x.imag else "")
+                                                               for x in z))
+    return "\n".join(lines) + "\n"
+
+
+def response_summary(result) -> str:
+    """The `response` command's console lines: model, method, the roots summed, the peak of every
+    coordinate and when it occurs, and the error estimate (docs/response.md)."""
+    import numpy as np
+
+    lines = [f"Response at U = {result.speed_m_s:g} m/s, rho = {result.density_kg_m3:g} kg/m^3: model "
+             f"{result.model}, method {result.method}, {len(result.roots)} roots summed, error estimate "
+             f"{result.max_error_estimate:.2g}", ""]
+    for j, name in enumerate(result.names):
+        q = np.asarray(result.q)[:, j]
+        i = int(np.argmax(np.abs(q)))
+        lines.append(f"  {name:16s} max |q| = {abs(q[i]):.6g} at t = {result.times[i]:.4g} s")
+    return "\n".join(lines) + "\n"
