@@ -33,13 +33,13 @@ def test_indicial_json_has_the_documented_fields(tmp_path, capsys, stark_tables)
 
 BAD_CASES = [
     ("taper = 0.17", "taper = 1.7", r"`planform.taper` must be in \(0, 1\], got 1.7"),
-    ("aspect_ratio = 2.4", "aspect_ratio = -2.4", r"`planform.aspect_ratio` must be > 0"),
+    ("aspect_ratio = 2.4", "aspect_ratio = -2.4", r"`planform.aspect_ratio` must be in \[0.05, 50\]"),
     ("x_hinge = 1.75", "x_hinge = 0.5", r"`control_surfaces.flap.x_hinge` .* outside the wing"),
     ("eta_outer = 0.64197530864197530", "eta_outer = 1.3", r"`control_surfaces.flap.eta_inner`/`eta_outer` must"),
     ("eta_inner = 0.24691358024691357", "eta_inner = 0.62", r"too coarse to hold the control surface"),
     ('rule = "leading_edge"', 'rule = "diagonal"', r"`grid.rule` must be one of 'trailing_edge', 'leading_edge'"),
     ("i_s = 24", "i_s = 30", r"`grid.i_s` = 30 puts the trailing edge .* use i_s = 24"),
-    ("steps = 100", "steps = 100\nstep = 3", r"unknown key `grid.step`"),
+    ("steps = 100", "steps = 100\nstep = 3", r"`grid.step` is not a key of \[grid\]; did you mean `steps`\?"),
     ("i_s = 24", 'i_s = "24"', r"`grid.i_s` must be an integer, got '24'"),
     ("symmetry = 1 ", "symmetry = 2 ", r"`aero.symmetry` must be 1 \(symmetric\) or -1"),
     ('region = "flap"\nterms = [[0, 0, 1.0]]', 'region = "slat"\nterms = [[0, 0, 1.0]]', r"`modes\[4\].region` must be one of"),

@@ -118,7 +118,7 @@ def test_indicial_of_a_two_dimensional_case_is_a_clear_input_error(tmp_path, cap
     ("speed_range_m_s = [5.0, 400.0]", "speed_range_m_s = [5, 7, 9]", r"`flight.speed_range_m_s` must be \[start"),
     ("n_speeds = 80", "n_speeds = 1", r"`flight.n_speeds` must be >= 2"),
     ("speed_range_m_s = [5.0, 400.0]", "speed_range_m_s = [0.0, 400.0]", r"`flight.speed_range_m_s` must be > 0"),
-    ("n_speeds = 80", "n_speed = 80", r"unknown key `flight.n_speed`"),
+    ("n_speeds = 80", "n_speed = 80", r"`flight.n_speed` is not a key of \[flight\]; did you mean `n_speeds`"),
 ])
 def test_bad_flight_conditions(tmp_path, old, new, match):
     with pytest.raises(CaseError, match=match):
@@ -156,7 +156,7 @@ BAD = [
      "`structure.mass_matrix` must be positive definite"),
     ("negative areal density", DELTA, "areal_density_kg_m2 = 15.0", "areal_density_kg_m2 = -15.0",
      "`structure.areal_density_kg_m2` must be > 0"),
-    ("unknown key", GOLAND, "elements = 20", "element = 20", "unknown key `structure.element`"),
+    ("unknown key", GOLAND, "elements = 20", "element = 20", "`structure.element` is not a key of [structure]; did you mean `elements`?"),
     ("unknown kind", GOLAND, 'kind = "beam"', 'kind = "shell"', "`structure.kind` must be one of"),
     ("missing section stiffness", TYPICAL, "pitch_frequency_rad_s = 100.0", "",
      "`structure.pitch_frequency_rad_s` is required"),

@@ -1,18 +1,32 @@
 """Command-line interface: ``flutter-analysis COMMAND CASE.toml [options]``.
 
-Exit status: 0 on success; 2 for bad input (one line on stderr naming the file, the field and
-the rule); 1 for an internal failure. Outputs are written atomically.
+Exit status: 0 on success; 2 for bad input or an environment that cannot hold the work (one
+line on stderr naming the file or argument, the field and the rule: a bad case file, an output
+path that cannot be written, an estimate over the resource caps, memory exhausted); 130 after
+SIGINT and 143 after SIGTERM (one line, previous results intact, no staging folder left); 1 for
+an internal failure. Outputs are written atomically.
 """
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 
 from aero import __version__
 
-from . import commands
-from flutter.casefile import CaseError
+from . import budget, commands
+from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
+from .output import OutputError, check_output_arguments, check_output_dir
+from flutter.casefile import CaseError, load_case
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that staging folders are cleaned up on the way out."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
 
 
 class Progress:
@@ -49,30 +63,87 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("case", help="case file (TOML)")
         command.arguments(p)
+        _limit_arguments(p)
     return parser
+
+
+def _limit_arguments(p):
+    limits = p.add_argument_group("resource limits (docs/limits.md)")
+    limits.add_argument("--force", action="store_true",
+                        help="go on when the resource estimate exceeds the caps (the estimate is printed)")
+    limits.add_argument("--max-memory-gb", type=_positive, metavar="GB",
+                        help=f"memory cap of the estimate (default: FLUTTER_MAX_MEMORY_GB, else {DEFAULT_MEMORY_GB:g})")
+    limits.add_argument("--max-hours", type=_positive, metavar="H",
+                        help=f"time cap of the estimate (default: FLUTTER_MAX_HOURS, else {DEFAULT_HOURS:g})")
+
+
+def _positive(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return value
+
+
+def prepare(args) -> None:
+    """Before any computation: the output paths, the case file and its resource estimate."""
+    check_output_arguments(args)
+    case = load_case(args.case)
+    if getattr(args, "out", "") is None:
+        check_output_dir(commands.default_out(case))
+    caps = budget.Caps.from_settings(args.max_memory_gb, args.max_hours)
+    parts = budget.check(case, args.command, caps, force=args.force)
+    if args.force:
+        print(f"flutter-analysis: {budget.describe(parts)} (--force)", file=sys.stderr)
 
 
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = _install_signals()
     try:
         command = commands.COMMANDS[args.command]
+        prepare(args)
         return int(command.run(args, Progress) or 0)
-    except CaseError as exc:
-        print(f"flutter-analysis: {exc}", file=sys.stderr)
-        return 2
-    except commands.InputError as exc:
-        print(f"flutter-analysis: {exc}", file=sys.stderr)
-        return 2
+    except (CaseError, commands.InputError, OutputError, BudgetError) as exc:
+        return _fail(str(exc), 2)
+    except MemoryError:
+        return _fail("out of memory: the case needs more memory than this machine gives it "
+                     "(see the resource estimate, docs/limits.md)", 2)
     except KeyboardInterrupt:
-        print("flutter-analysis: interrupted", file=sys.stderr)
-        return 1
+        return _fail("interrupted (SIGINT); no results written", 130)
+    except Terminated:
+        return _fail("terminated (SIGTERM); no results written", 143)
+    except OSError as exc:  # the environment: disk full, permissions changed during the run
+        where = f" {exc.filename}" if exc.filename else ""
+        return _fail(f"cannot write{where}: {exc.strerror or exc}", 2)
     except Exception as exc:  # an internal failure: say what and where, exit 1
         import traceback
 
         traceback.print_exc()
         print(f"flutter-analysis: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _fail(message: str, code: int) -> int:
+    print(f"flutter-analysis: {' '.join(message.split())}", file=sys.stderr)
+    return code
+
+
+def _install_signals():
+    """SIGINT raises KeyboardInterrupt (even where a parent shell ignored it) and SIGTERM
+    ``Terminated`` (main thread only); returns the previous SIGTERM handler or None."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    return signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 if __name__ == "__main__":

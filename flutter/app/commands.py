@@ -153,7 +153,7 @@ def _run(args, Progress):
     from . import report
 
     case = load_case(args.case)
-    out = Path(args.out) if args.out else Path("out") / case.name
+    out = Path(args.out) if args.out else default_out(case)
     with staged_directory(out) as stage:
         files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, axis=args.axis)
     for line in warnings:
@@ -162,6 +162,11 @@ def _run(args, Progress):
         print(summary)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")
     return 0
+
+
+def default_out(case) -> Path:
+    """``run``'s output folder when ``--out`` is not given: out/<case.name>."""
+    return Path("out") / case.name
 
 
 def _run_arguments(p):

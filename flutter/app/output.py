@@ -1,19 +1,44 @@
-"""Writing results: JSON with complex numbers as [re, im], atomic files and directories.
+"""Writing results: JSON with complex numbers as [re, im], atomic files and output folders.
 
-Every file is written under a temporary name in its destination folder and renamed into place,
-so a failed run never leaves a half-written file behind.
+* Output paths are checked before any computation (``check_output_file``, ``check_output_dir``):
+  an existing directory, a device or a symlink to anything but a regular file is refused with
+  an ``OutputError`` naming the argument; ``-`` writes to stdout.
+* Every file is written under a temporary name in its destination folder and renamed into
+  place, so a failed run never leaves a half-written file behind. Files get the permissions of
+  a newly created file (0666 masked by the umask: 0644 under the usual umask 022), like figures.
+* ``run`` writes into a staging folder and moves its files into the output folder at the end.
+  The output folder keeps a marker (``MARKER``) listing the files the tool wrote there; the
+  next run into the same folder replaces exactly those (stale figures of a previous run go),
+  and never deletes or overwrites a file it did not write (``--out .`` is safe).
+* Staging folders and temporary files carry the process id of their writer; a later run into
+  the same place removes those whose process is no longer alive (left by a killed run).
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import math
 import os
+import re
 import shutil
+import stat
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+
+#: The marker file of a folder written by ``run``: JSON {"tool": ..., "files": [names]}.
+MARKER = ".flutter-analysis.json"
+_TOOL = "flutter-analysis"
+_STAGE = ".flutter-stage-"
+#: File names ``run`` may write; an unmarked folder holding one of them is not replaced.
+RUN_FILE_PATTERNS = ("results.json", "report.md", "report.html", "*.png", "*.csv")
+
+
+class OutputError(ValueError):
+    """An output location that cannot be written (exit status 2, one line)."""
 
 
 def to_jsonable(obj):
@@ -36,20 +61,148 @@ def to_jsonable(obj):
     return obj
 
 
+# ------------------------------------------------------------------------------ path checks
+
+#: Command-line destinations of output files and folders: argparse dest -> option.
+FILE_ARGUMENTS = {"json": "--json", "csv": "--csv"}
+DIR_ARGUMENTS = {"out": "--out"}
+
+
+def check_output_arguments(args) -> None:
+    """``check_output_file``/``check_output_dir`` for every output option given in ``args``,
+    and no two options naming the same file (or both stdout)."""
+    seen = {}
+    for dest, flag in FILE_ARGUMENTS.items():
+        value = getattr(args, dest, None)
+        if value is None:
+            continue
+        check_output_file(value, flag)
+        key = "-" if str(value) == "-" else os.path.realpath(value)
+        if key in seen:
+            raise OutputError(f"{flag} {value}: names the same output as {seen[key]}")
+        seen[key] = flag
+    for dest, flag in DIR_ARGUMENTS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            check_output_dir(value, flag)
+
+
+def check_output_file(path, argument: str) -> None:
+    """Refuse an output file path that cannot be written, before any work is done.
+
+    ``-`` (stdout) is accepted. Otherwise the path must not be empty, must not be (or lead
+    through a symlink to) a directory, device, FIFO or socket, and its nearest existing parent
+    must be a directory the process may write into.
+
+    Raises
+    ------
+    OutputError
+        Naming ``argument`` (e.g. ``--json``) and the rule.
+    """
+    if str(path) == "-":
+        return
+    text = os.fspath(path)
+    if not text or "\0" in text:
+        raise OutputError(f"{argument} {text!r}: must name a file (or '-' for stdout)")
+    if text.endswith(os.sep):
+        raise OutputError(f"{argument} {text}: names a folder; give a file name")
+    target = Path(text)
+    kind = _kind(target)
+    if kind is None:
+        if target.is_symlink():
+            raise OutputError(f"{argument} {text}: is a symlink to nothing (a dangling symlink); give a file name")
+        _check_parent(target.parent, argument, text)
+        return
+    if kind != "a regular file":
+        hint = " (use '-' to write to stdout)" if kind in ("a character device", "a FIFO", "a socket") else ""
+        raise OutputError(f"{argument} {text}: is {kind}, not a regular file{hint}")
+    _check_parent(target.resolve().parent, argument, text)
+
+
+def check_output_dir(path, argument: str = "--out") -> None:
+    """Refuse an output folder that cannot be written, before any work is done.
+
+    It must be a directory (or not exist, with a writable nearest existing parent); an existing
+    folder without the tool's marker must not hold files ``run`` writes (they would be replaced).
+    """
+    text = os.fspath(path)
+    if not text or "\0" in text:
+        raise OutputError(f"{argument} {text!r}: must name a folder")
+    folder = Path(text)
+    if folder.exists():
+        if not folder.is_dir():
+            raise OutputError(f"{argument} {text}: is {_kind(folder)}, not a folder")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise OutputError(f"{argument} {text}: no permission to write into this folder")
+        _check_unmarked(folder, argument)
+        return
+    _check_parent(folder.parent, argument, text)
+
+
+def _check_unmarked(folder: Path, argument: str) -> None:
+    if (folder / MARKER).is_file():
+        return
+    clash = sorted({p.name for pattern in RUN_FILE_PATTERNS for p in folder.glob(pattern)})
+    if clash:
+        raise OutputError(f"{argument} {folder}: holds {', '.join(clash[:3])}{' ...' if len(clash) > 3 else ''} "
+                          f"not written by {_TOOL} (no {MARKER}); choose another folder or remove them")
+
+
+def _check_parent(parent: Path, argument: str, text: str) -> None:
+    """The nearest existing ancestor of ``parent`` must be a writable directory."""
+    ancestor = Path(os.path.abspath(parent))
+    while not ancestor.exists() and not ancestor.is_symlink():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"{argument} {text}: {ancestor} is {_kind(ancestor)}, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise OutputError(f"{argument} {text}: no permission to write into {ancestor}")
+
+
+def _kind(path: Path) -> str | None:
+    """What ``path`` is (following symlinks), as words; None when nothing is there."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"not accessible ({exc.strerror})"
+    for test, name in ((stat.S_ISREG, "a regular file"), (stat.S_ISDIR, "a directory"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+# ------------------------------------------------------------------------------ writing
+
+
 def write_json(path, payload: dict) -> Path:
-    """Write ``payload`` as JSON atomically; returns the path."""
+    """Write ``payload`` as JSON atomically (``-``: to stdout); returns the path."""
     text = json.dumps(to_jsonable(payload), indent=1, allow_nan=False)
     return write_text(path, text + "\n")
 
 
 def write_text(path, text: str) -> Path:
-    """Write text atomically (temporary file in the same folder, then rename)."""
+    """Write text atomically (temporary file in the same folder, then rename); ``-``: stdout.
+
+    A symlink to a regular file is written through (the link stays, its target is replaced).
+    """
+    if str(path) == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return Path("-")
     path = Path(path)
+    if path.is_symlink():
+        path = path.resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    remove_stale(path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -58,19 +211,148 @@ def write_text(path, text: str) -> Path:
     return path
 
 
+def _file_mode() -> int:
+    """0666 masked by the process umask (what open() gives a new file, e.g. a figure)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+# ------------------------------------------------------------------------------ staging
+
+
+_STAGE_NAME = re.compile(r"^\.flutter-stage-(\d+)-")
+_TEMP_NAME = re.compile(r"^\..+\.(\d+)\.\w+\.tmp$")
+_LOCK = ".lock"
+
+
+def _pid_of(name: str) -> int | None:
+    """The writer's process id encoded in a staging folder or temporary file name."""
+    match = _STAGE_NAME.match(name) or _TEMP_NAME.match(name)
+    return int(match.group(1)) if match else None
+
+
+def _stage_in_use(stage: Path) -> bool:
+    """Whether the run that made ``stage`` still holds its lock (a run killed by any signal,
+    SIGKILL included, releases it); without a lock file, whether its process is alive."""
+    try:
+        fd = os.open(stage / _LOCK, os.O_RDONLY)
+    except FileNotFoundError:
+        pid = _pid_of(stage.name)
+        return pid is not None and _alive(pid)
+    except OSError:
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale(folder: Path) -> list:
+    """Remove staging folders and temporary files in ``folder`` left by processes that are
+    no longer alive; returns what was removed."""
+    removed = []
+    try:
+        entries = list(Path(folder).iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        name, pid = entry.name, _pid_of(entry.name)
+        if pid is None or entry.is_symlink():
+            continue
+        if _STAGE_NAME.match(name) and entry.is_dir():
+            if not _stage_in_use(entry):
+                shutil.rmtree(entry, ignore_errors=True)
+                removed.append(name)
+        elif _TEMP_NAME.match(name) and entry.is_file() and pid != os.getpid() and not _alive(pid):
+            entry.unlink(missing_ok=True)
+            removed.append(name)
+    return removed
+
+
 @contextmanager
 def staged_directory(out_dir):
-    """Yield a temporary folder; on success move its files into ``out_dir``, on failure delete it."""
+    """Yield a staging folder; on success its files replace the previous results in ``out_dir``.
+
+    The staging folder lives inside ``out_dir`` when it exists, else beside it (then it is
+    renamed to ``out_dir`` as a whole); it is removed on any failure or interruption. On
+    success the files listed in ``out_dir``'s marker that the new run did not write are
+    deleted, and the marker lists the new files. Files not listed in a marker are never
+    deleted; one the run would overwrite stops the move with an ``OutputError``.
+    """
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    exists = out_dir.is_dir()
+    home = out_dir if exists else Path(os.path.abspath(out_dir)).parent
+    home.mkdir(parents=True, exist_ok=True)
+    remove_stale(home)
+    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{os.getpid()}-", dir=home))
+    lock = os.open(stage / _LOCK, os.O_WRONLY | os.O_CREAT, 0o600)
     try:
+        fcntl.flock(lock, fcntl.LOCK_EX)
         yield stage
-        out_dir.mkdir(exist_ok=True)
-        for item in sorted(stage.iterdir()):
-            os.replace(item, out_dir / item.name)
+        os.unlink(stage / _LOCK)
+        written = sorted(p.name for p in stage.iterdir())
+        _write_marker(stage, written)
+        if exists:
+            _replace_results(out_dir, stage, written)
+        else:
+            os.chmod(stage, 0o777 & ~_umask())
+            os.replace(stage, out_dir)
     finally:
+        os.close(lock)
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _write_marker(folder: Path, names) -> None:
+    path = folder / MARKER
+    path.write_text(json.dumps({"tool": _TOOL, "files": list(names)}, indent=1) + "\n")
+    os.chmod(path, _file_mode())
+
+
+def previous_results(out_dir: Path) -> list:
+    """Names the marker of ``out_dir`` lists as written by the tool (plain names only)."""
+    try:
+        data = json.loads((Path(out_dir) / MARKER).read_text())
+    except (OSError, ValueError):
+        return []
+    files = data.get("files", []) if isinstance(data, dict) and data.get("tool") == _TOOL else []
+    return [n for n in files if isinstance(n, str) and n and "/" not in n and n not in (".", "..", MARKER)]
+
+
+def _replace_results(out_dir: Path, stage: Path, written) -> None:
+    old = set(previous_results(out_dir))
+    for name in written:
+        target = out_dir / name
+        if (target.exists() or target.is_symlink()) and name not in old:
+            raise OutputError(f"--out {out_dir}: {name} exists and was not written by {_TOOL}; "
+                              f"nothing was replaced (remove it or choose another folder)")
+    for name in sorted(old - set(written)):
+        target = out_dir / name
+        if target.is_file() and not target.is_symlink():
+            target.unlink()
+    for name in written:
+        if name != MARKER:
+            os.replace(stage / name, out_dir / name)
+    os.replace(stage / MARKER, out_dir / MARKER)
 
 
 def save_figure(fig, path) -> Path:

@@ -169,6 +169,11 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
         options = replace(options, method=method)
     problem = flutter_problem(case, aero, indicial_result)
     flight = case.sections["flight"]
+    if options.method == "k":
+        grids = ([flight.true_airspeeds_m_s(rho) for rho in flight.densities_kg_m3] if flight.equivalent
+                 else [flight.speeds_m_s])
+        for speeds in grids:
+            check_k_range(case, problem, options, speeds)
     if flight.equivalent:
         dens = flight.densities_kg_m3
         parts = []
@@ -179,3 +184,24 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     else:
         result = analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
     return replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required)
+
+
+def check_k_range(case, problem, options, speeds) -> None:
+    """``flutter.k_min``/``k_max`` given alone must lie on the right side of the default of the
+    other (docs/flutter.md: k_max = 1.5 w_max L/U_first, k_min = 0.3 w_min L/U_last)."""
+    import numpy as np
+
+    from flutter.roots import natural_frequencies
+
+    w = natural_frequencies(problem.M, problem.K)
+    w = w[w > 1e-8 * max(w.max(), 1e-300)]
+    if options.k_min is not None and options.k_max is None:
+        default = 1.5 * w.max() * problem.L / float(np.min(speeds))
+        if not options.k_min < default:
+            raise CaseError(case.path, f"`flutter.k_min` = {options.k_min:g} must be < the default `flutter.k_max` "
+                                       f"= {default:.4g} (1.5 w_max L/U at the first speed); give `flutter.k_max`")
+    if options.k_max is not None and options.k_min is None:
+        default = 0.3 * w.min() * problem.L / float(np.max(speeds))
+        if not options.k_max > default:
+            raise CaseError(case.path, f"`flutter.k_max` = {options.k_max:g} must be > the default `flutter.k_min` "
+                                       f"= {default:.4g} (0.3 w_min L/U at the last speed); give `flutter.k_min`")

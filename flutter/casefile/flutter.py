@@ -81,6 +81,8 @@ def structural_mode_names(partial):
     """Mode names of the case's structure (or explicit [[modes]]), None when not known yet."""
     section = partial.get("sections", {}).get("structure")
     if section is not None:
+        if not section.cheap:
+            return None  # checked when the model is built (pipeline.flutter_problem)
         try:
             return tuple(section.modal_model().names)
         except CaseError:

@@ -74,6 +74,35 @@ def parse_control_surface(t: Table, planform: Planform, file: str) -> ControlSur
     return cs
 
 
+#: Highest power of x or eta in a polynomial mode: x reaches 2 L, and 2^20 ~ 1e6 already makes
+#: the other terms round-off; higher powers overflow the quadrature (docs/limits.md).
+MAX_POWER = 20
+#: Largest |coefficient| of a polynomial term (shapes are normalized; docs/limits.md).
+MAX_COEFFICIENT = 1e6
+
+
+def _terms(t: Table) -> tuple:
+    """``terms`` of a polynomial mode: [x_power, eta_power, coefficient] triples."""
+    terms = t.raw("terms")
+    if not isinstance(terms, list) or not terms or not all(isinstance(x, list) and len(x) == 3 for x in terms):
+        raise t.error("terms", f"must be a non-empty list of [x_power, eta_power, coefficient], got {_short(terms)}")
+    out = []
+    for a, b, c in terms:
+        for power in (a, b):
+            if isinstance(power, bool) or not isinstance(power, int) or not 0 <= power <= MAX_POWER:
+                raise t.error("terms", f"powers must be integers in [0, {MAX_POWER}], got {_short([a, b, c])}")
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not abs(c) <= MAX_COEFFICIENT:
+            raise t.error("terms", f"coefficients must be numbers with |c| <= {MAX_COEFFICIENT:g} "
+                                   f"(not strings or booleans), got {_short([a, b, c])}")
+        out.append((a, b, float(c)))
+    return tuple(out)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def parse_mode(t: Table, surfaces, file: str):
     name = t.string("name")
     kind = t.string("type", "polynomial", choices=("polynomial", "tabulated"))
@@ -81,10 +110,7 @@ def parse_mode(t: Table, surfaces, file: str):
     region = t.string("region", "wing", choices=regions)
     try:
         if kind == "polynomial":
-            terms = t.raw("terms")
-            if not isinstance(terms, list) or not all(isinstance(x, list) and len(x) == 3 for x in terms):
-                raise t.error("terms", "must be a list of [x_power, eta_power, coefficient]")
-            mode = PolynomialMode(name, tuple(tuple(x) for x in terms), region, t.number("x_shift", 0.0))
+            mode = PolynomialMode(name, _terms(t), region, t.number("x_shift", 0.0, low=-10.0, high=10.0))
         else:
             mode = TabulatedMode(name, t.numbers("x", min_len=2), t.numbers("eta", min_len=2),
                                  t.matrix("values"), region)

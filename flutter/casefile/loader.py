@@ -9,6 +9,8 @@ ValueError) whose one-line message names the file, the field and the rule.
 """
 from __future__ import annotations
 
+import os
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,18 +68,72 @@ def load_case(path) -> Case:
     Raises
     ------
     CaseError
-        For a missing or unreadable file, bad TOML, unknown keys, wrong types or values.
+        For a missing, unreadable or non-UTF-8 file, bad TOML, nesting deeper than Python's
+        parser can follow, unknown keys, wrong types or values.
     """
-    path = Path(path)
     file = str(path)
+    text = read_case_text(path)
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise CaseError(file, "file not found") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(file, f"is not valid TOML: {exc}") from None
-    return parse_case(data, file)
+    except RecursionError:
+        raise CaseError(file, "nests arrays or tables too deeply to be read") from None
+    try:
+        return parse_case(data, file)
+    except RecursionError:
+        raise CaseError(file, "nests arrays or tables too deeply to be read") from None
+
+
+#: The largest case file read [bytes]: case files are a few kB; anything this big is not one.
+MAX_CASE_BYTES = 16 * 2**20
+
+
+def read_case_text(path) -> str:
+    """The text of a case file: a readable regular file of at most ``MAX_CASE_BYTES``, UTF-8
+    (TOML's encoding; a leading byte-order mark is allowed).
+
+    Raises
+    ------
+    CaseError
+        Naming the file and what is wrong with it (missing, a directory or device, no read
+        permission, too large, not UTF-8).
+    """
+    file = str(path)
+    try:
+        if stat.S_ISDIR(os.stat(path).st_mode):
+            raise IsADirectoryError(path)
+        # O_NONBLOCK: a FIFO given as the case must not block the open
+        with os.fdopen(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb") as fh:
+            info = os.fstat(fh.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise CaseError(file, "is not a regular file (a case file is a TOML text file)")
+            if info.st_size > MAX_CASE_BYTES:
+                raise CaseError(file, f"is {info.st_size} bytes; a case file is at most {MAX_CASE_BYTES} bytes")
+            raw = fh.read(MAX_CASE_BYTES + 1)
+    except FileNotFoundError:
+        raise CaseError(file, "file not found") from None
+    except IsADirectoryError:
+        raise CaseError(file, "is a directory, not a case file") from None
+    except PermissionError:
+        raise CaseError(file, "cannot be read: permission denied") from None
+    except OSError as exc:
+        raise CaseError(file, f"cannot be read: {exc.strerror or exc}") from None
+    return decode_case_bytes(raw, file)
+
+
+def decode_case_bytes(raw: bytes, file: str) -> str:
+    """UTF-8 text of a case file (TOML is UTF-8); a UTF-8 byte-order mark is dropped."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise CaseError(file, "is UTF-16 encoded; TOML case files must be UTF-8 (save it as UTF-8)")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise CaseError(file, f"is not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}); "
+                              f"TOML case files must be UTF-8") from None
 
 
 def parse_case(data: dict, file: str = "<case>") -> Case:
@@ -85,7 +141,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     top = Table(data, "", file)
     meta = top.table("case", {})
     meta = meta if isinstance(meta, Table) else Table(meta, "case", file)
-    name = meta.string("name", Path(file).stem)
+    name = _plain_name(meta, Path(file).stem)
     source = meta.string("source", "")
     description = meta.string("description", "")
     meta.finish()
@@ -109,7 +165,10 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     partial["sections"] = sections  # the tables parsed so far (in SECTIONS order)
     for key, parser in SECTIONS:
         if top.has(key):
-            sections[key] = parser(top.table(key), partial)
+            try:
+                sections[key] = parser(top.table(key), partial)
+            except CaseError as exc:  # a misspelt key explains an error better than its symptom
+                raise top.misspelling() or exc from None
     top.finish()
     if not modes and "structure" not in sections:
         raise CaseError(file, "`modes` is required (or a [structure] that supplies the mode shapes)")
@@ -119,6 +178,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
                 reference_length_m=L, control_surfaces=surfaces, grid=grid, aero=aero, modes=modes,
                 sections=sections)
     if planform is not None:
+        _check_grid_size(grid, file)
         try:
             case.make_grid()
         except GridError as exc:
@@ -126,3 +186,24 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     return case
 
 
+
+
+#: Most elements (i_s x j_s) a grid may ask for: the wing matrix alone takes 8 N^2 bytes, 8 TB at
+#: this bound; the resource estimate (docs/limits.md) refuses far smaller grids on most machines.
+MAX_GRID_ELEMENTS = 10**6
+
+
+def _check_grid_size(grid: GridSpec, file: str) -> None:
+    if grid.i_s * grid.j_s > MAX_GRID_ELEMENTS:
+        raise CaseError(file, f"`grid.i_s` x `grid.j_s` = {grid.i_s * grid.j_s} must be <= {MAX_GRID_ELEMENTS} "
+                              f"(the wing matrix alone would need {8e-12 * (grid.i_s * grid.j_s) ** 2:.3g} TB)")
+
+
+def _plain_name(meta: Table, default: str) -> str:
+    """``case.name``: a plain file name (it names the output folder out/<name>)."""
+    name = meta.string("name", default)
+    if (not name or name in (".", "..") or "/" in name or "\\" in name or "\0" in name
+            or any(ord(c) < 32 for c in name) or len(name.encode("utf-8", "surrogateescape")) > 200):
+        raise meta.error("name", f"must be a plain file name (no '/', '\\', control characters or NUL; "
+                                 f"not '.' or '..'; at most 200 bytes), got {name!r}")
+    return name

@@ -63,6 +63,18 @@ class StructureSection:
     file: str = "<case>"
 
     @property
+    def cheap(self) -> bool:
+        """Whether the modal model is cheap enough to build while the case is read (to check
+        it at once); a large beam or quadrature is built later, after the resource estimate."""
+        if self.kind == "beam":
+            beam = self.model
+            return (beam.beam.n_elements <= 1000
+                    and beam.beam.n_elements * beam.stations_per_element * beam.n_modes <= 10**6)
+        if self.kind == "plate":
+            return (self.model.quadrature_points or 0) <= 64
+        return True
+
+    @property
     def reference_length_m(self) -> float:
         """L [m] of the shapes: b for a typical section, the planform's L otherwise."""
         if self.kind == "typical_section":
@@ -113,8 +125,26 @@ def parse_structure(t: Table, partial: dict) -> StructureSection:
     t.finish()
     section = StructureSection(kind=kind, model=model, modes=modes if kind in ("plate", "matrices") else (),
                                damping=damping, file=file)
-    section.modal_model()  # validate M, K, C and the damping now (cheap), so bad input fails at load
+    if section.cheap:  # validate M, K, C and the damping now, so bad input fails at load
+        _check_frequencies(t, section.modal_model())
     return section
+
+
+#: The field named when a structure has no stiffness at all, by kind.
+_STIFFNESS_FIELD = {"typical_section": "pitch_stiffness_n", "plate": "flexural_rigidity_n_m",
+                    "beam": "bending_stiffness_n_m2", "matrices": "stiffness_matrix"}
+
+
+def _check_frequencies(t: Table, model: ModalModel) -> None:
+    """A flutter analysis needs a natural frequency above zero (the search band is built on them)."""
+    freqs = np.asarray(model.natural_frequencies_hz, float)
+    if not np.any(freqs > 1e-9 * max(1.0, float(np.max(np.abs(freqs))))):
+        kind = t.data.get("kind")
+        field = _STIFFNESS_FIELD.get(kind, "kind")
+        if kind == "typical_section" and "mass_ratio" in t.data:
+            field = "pitch_frequency_rad_s"
+        raise t.error(field, "leaves the structure without a nonzero natural frequency "
+                             "(every stiffness is zero); give a stiffness > 0")
 
 
 def _check_combination(t: Table, kind, aero_model, modes, partial):

@@ -2,13 +2,51 @@
 
 A ``Table`` wraps one TOML table and its dotted path. Each accessor checks one key's type and
 rule and remembers that the key was read; ``finish()`` rejects any key that was not read, so a
-misspelt key is an error rather than a silently ignored setting.
+misspelt key is an error rather than a silently ignored setting, reported with the closest valid name. A key that is not
+read and resembles a key the parser asked for (read, or tested with ``has``) is reported the
+same way before any other error of its table ("`flight.altitudes` is not a key of [flight];
+did you mean `altitudes_m`?"), so a misspelling is not hidden behind "is required".
+
+``PHYSICAL_RANGES`` bounds fields by their dotted name (list indices dropped) wherever they are
+read, for every section: the documented range in which the analyses are meaningful
+(docs/limits.md).
 """
 from __future__ import annotations
 
+import difflib
 import math
+import re
 
 _REQUIRED = object()
+
+#: Physical or numerical range of a field, by dotted name without list indices:
+#: name -> (low, high), both inclusive (docs/limits.md says why each bound is there).
+PHYSICAL_RANGES = {
+    "aero.phi_exponent": (1, 15),
+    "aero.T": (1e-3, 1e3),
+    "planform.aspect_ratio": (0.05, 50.0),
+    "planform.reference_length_m": (1e-3, 1e3),
+    "planform.semispan_m": (1e-3, 1e4),
+    "planform.root_chord_m": (1e-3, 1e4),
+    "grid.i_s": (2, 100_000),
+    "grid.j_s": (1, 100_000),
+    "grid.steps": (2, 100_000_000),
+    "flight.densities_kg_m3": (1e-6, 2000.0),
+    "flight.speed_range_m_s": (0.01, 1e4),
+    "flight.n_speeds": (2, 100_000_000),
+    "structure.reference_density_kg_m3": (1e-6, 2000.0),
+    "structure.semichord_m": (1e-3, 1e3),
+    "structure.pitch_frequency_rad_s": (1e-3, 1e6),
+    "structure.elements": (1, 10_000_000),
+    "structure.n_modes": (1, 1000),
+    "structure.stations_per_element": (1, 10_000_000),
+    "structure.quadrature_points": (1, 100_000),
+    "flutter.n_nodes": (16, 100_000_000),
+    "flutter.n_k": (10, 1_000_000_000),
+    "flutter.sweep_every": (0, 1_000_000),
+    "flutter.maxit": (2, 10_000),
+    "flutter.pk_maxit": (2, 10_000),
+}
 
 
 class CaseError(ValueError):
@@ -36,19 +74,25 @@ class Table:
         if not isinstance(data, dict):
             raise CaseError(file, f"`{path}` must be a table, got {type(data).__name__}")
         self.data, self.path, self.file = data, path, file
-        self._seen: set[str] = set()
+        self._seen: set[str] = set()      # keys read
+        self._asked: set[str] = set()     # keys read or tested with has()
+        self._children: list[Table] = []
 
     def field(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
 
     def error(self, key: str, rule: str) -> CaseError:
-        return CaseError(self.file, f"`{self.field(key)}` {rule}")
+        """The error for ``key`` breaking ``rule``, unless a misspelt key of this table (or of
+        a table read from it) explains it better (``misspelling``)."""
+        return self.misspelling() or CaseError(self.file, f"`{self.field(key)}` {rule}")
 
     def has(self, key: str) -> bool:
+        self._asked.add(key)
         return key in self.data
 
     def _get(self, key, default):
         self._seen.add(key)
+        self._asked.add(key)
         if key not in self.data:
             if default is _REQUIRED:
                 raise self.error(key, "is required")
@@ -65,6 +109,7 @@ class Table:
         if not math.isfinite(value):
             raise self.error(key, f"must be finite, got {value}")
         _check_bounds(self, key, float(value), low, high, low_open, high_open)
+        _check_range(self, key, float(value))
         return float(value)
 
     def integer(self, key, default=_REQUIRED, *, low=None, high=None):
@@ -74,6 +119,7 @@ class Table:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"must be an integer, got {_show(value)}")
         _check_bounds(self, key, value, low, high, False, False)
+        _check_range(self, key, value)
         return value
 
     def string(self, key, default=_REQUIRED, *, choices=None):
@@ -106,6 +152,7 @@ class Table:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise self.error(key, f"must hold finite numbers only, got {_show(v)}")
             _check_bounds(self, key, float(v), low, None, low_open, False)
+            _check_range(self, key, float(v))
             out.append(float(v))
         return out
 
@@ -132,7 +179,11 @@ class Table:
         value = self._get(key, default)
         if value is default and key not in self.data:
             return value
-        return Table(value, self.field(key), self.file)
+        return self._child(Table(value, self.field(key), self.file))
+
+    def _child(self, table):
+        self._children.append(table)
+        return table
 
     def tables(self, key, default=_REQUIRED):
         """An array of tables ([[key]] in TOML)."""
@@ -141,15 +192,60 @@ class Table:
             return value
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise self.error(key, "must be an array of tables ([[...]])")
-        return [Table(v, f"{self.field(key)}[{i}]", self.file) for i, v in enumerate(value)]
+        return [self._child(Table(v, f"{self.field(key)}[{i}]", self.file)) for i, v in enumerate(value)]
 
     def finish(self) -> None:
-        """Reject keys that were never read."""
+        """Reject keys that were never read, naming the closest valid key."""
         unknown = sorted(set(self.data) - self._seen)
         if unknown:
-            where = f"`{self.path}`" if self.path else "the top level"
-            raise CaseError(self.file, f"unknown key `{self.field(unknown[0])}` in {where}"
-                            + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
+            raise self._unknown(unknown[0], len(unknown) - 1)
+
+    def misspelling(self):
+        """A CaseError for a key of this table (or of the tables read from it) that was not read
+        and resembles a key the parser asked for but did not find, else None."""
+        for key in sorted(set(self.data) - self._asked):
+            if _closest(key, [k for k in self._asked if k not in self.data]):
+                return self._unknown(key, 0)
+        for child in self._children:
+            found = child.misspelling()
+            if found is not None:
+                return found
+        return None
+
+    def _unknown(self, key, more: int) -> CaseError:
+        where = f"[{_unindexed(self.path)}]" if self.path else "the top level"
+        valid = sorted(self._asked)
+        close = _closest(key, valid)
+        hint = (f"; did you mean `{close}`?" if close else
+                f"; valid keys: {', '.join(valid)}" if valid else "")
+        extra = f" (and {more} more unknown)" if more else ""
+        return CaseError(self.file, f"`{self.field(key)}` is not a key of {where}{hint}{extra}")
+
+
+def _closest(key: str, candidates) -> str | None:
+    """The candidate most like ``key`` (difflib ratio >= 0.6, or one a prefix of the other)."""
+    candidates = sorted(candidates)
+    match = difflib.get_close_matches(key, candidates, n=1, cutoff=0.6)
+    if match:
+        return match[0]
+    prefixed = [c for c in candidates if len(key) >= 3 and (c.startswith(key) or key.startswith(c))]
+    return prefixed[0] if prefixed else None
+
+
+def _unindexed(path: str) -> str:
+    return re.sub(r"\[\d+\]", "", path)
+
+
+def _check_range(table, key, value):
+    """The field's ``PHYSICAL_RANGES`` entry, if any."""
+    bounds = PHYSICAL_RANGES.get(_unindexed(table.field(key)))
+    if bounds is None:
+        return
+    low, high = bounds
+    if not low <= value <= high:
+        shown = value if isinstance(value, int) else f"{value:g}"
+        raise table.error(key, f"must be in [{low:g}, {high:g}] (the range the analyses are meant for, "
+                               f"docs/limits.md), got {shown}")
 
 
 def _check_bounds(table, key, value, low, high, low_open, high_open):

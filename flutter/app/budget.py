@@ -1,0 +1,286 @@
+"""Resource estimate of a case before any work starts: peak memory and a rough time per step.
+
+Every step of a command has an estimator ``f(case) -> [Part]``; a part is the share of one step
+that one field (or product of fields) drives, with its memory [bytes] and time [s]. The formulas
+and their constants are in docs/limits.md, measured by benchmarks/budget.py (the constants below
+are those measurements, on the 2-core development machine; a faster machine finishes sooner).
+
+``check(case, command, caps, force)`` refuses a case whose estimate exceeds the caps with a
+``BudgetError`` (exit status 2) naming the field that drives it and the estimate. Caps: memory
+``DEFAULT_MEMORY_GB`` and time ``DEFAULT_HOURS`` unless set by the command line
+(``--max-memory-gb``, ``--max-hours``) or the environment (``FLUTTER_MAX_MEMORY_GB``,
+``FLUTTER_MAX_HOURS``); ``--force`` goes on and prints the estimate.
+
+Further sections (approximations, responses) register their estimators in ``ESTIMATORS`` and
+name their steps in ``COMMAND_STEPS``.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+DEFAULT_MEMORY_GB = 4.0
+DEFAULT_HOURS = 1.0
+#: Interpreter, numpy, scipy and matplotlib [bytes], added once to the largest step.
+BASE_BYTES = 150e6
+
+# Measured constants (benchmarks/budget.py; docs/limits.md gives the formulas).
+INDICIAL_DENSE_COPIES = 5.5      # peak of the wing-matrix build and its factorizations, in 8 N^2 bytes
+INDICIAL_CUBIC_S = 4.5e-11       # LU of W and the steady solve [s / N^3]
+INDICIAL_SQUARE_S = 2.5e-7       # building W, residual norms [s / N^2]
+MARCH_S = 4.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s^2 R)]
+OSCILLATING_FREQUENCIES = 21     # Fig. 4 of ``run``
+BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
+BEAM_CUBIC_S = 3e-10             # dense symmetric-definite eigenproblem [s / n^3]
+SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
+QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
+QUADRATURE_S = 2e-7              # per Gauss point and mode pair [s]
+CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
+NODE_S = 6e-5                    # per contour node and speed (winding count or sweep) [s / n^2]
+SPEED_S = 2e-3                   # per speed: Newton on every branch, assignment [s / n^2]
+K_POINT_BYTES = 600.0            # per reduced frequency and matrix entry of the k-method [bytes]
+K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
+PK_S = 5e-4                      # per speed, branch and p-k iteration [s / n]
+
+
+class BudgetError(ValueError):
+    """A case whose estimate exceeds the resource caps (exit status 2)."""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One step's share driven by one field: ``memory_bytes`` (peak), ``seconds``."""
+
+    step: str
+    field: str
+    value: str
+    memory_bytes: float
+    seconds: float
+
+
+@dataclass(frozen=True)
+class Caps:
+    memory_bytes: float = DEFAULT_MEMORY_GB * 1e9
+    seconds: float = DEFAULT_HOURS * 3600.0
+
+    @classmethod
+    def from_settings(cls, memory_gb=None, hours=None, environ=None) -> "Caps":
+        """Caps from explicit values, else the environment, else the defaults."""
+        env = os.environ if environ is None else environ
+        memory_gb = memory_gb if memory_gb is not None else _env_number(env, "FLUTTER_MAX_MEMORY_GB", DEFAULT_MEMORY_GB)
+        hours = hours if hours is not None else _env_number(env, "FLUTTER_MAX_HOURS", DEFAULT_HOURS)
+        return cls(memory_bytes=memory_gb * 1e9, seconds=hours * 3600.0)
+
+
+def _env_number(env, name, default):
+    text = env.get(name)
+    if text is None or text == "":
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise BudgetError(f"environment variable {name} must be a number > 0, got {text!r}")
+    return value
+
+
+# ------------------------------------------------------------------------------ sizes
+
+
+def _two_d(case) -> bool:
+    return case.planform is None
+
+
+def _aero_mode_count(case) -> int:
+    if case.modes:
+        return len(case.modes)
+    section = case.sections.get("structure")
+    return int(getattr(section.model, "n_modes", 2)) if section is not None else 2
+
+
+def _flutter_mode_count(case) -> int:
+    options = case.sections.get("flutter")
+    if options is not None and options.modes is not None:
+        return len(options.modes)
+    section = case.sections.get("structure")
+    if section is not None and section.kind == "typical_section":
+        return 3 if section.model.flap is not None else 2
+    return _aero_mode_count(case)
+
+
+def _grid_sizes(case):
+    grid = case.make_grid()
+    return grid.n_elements, grid.n_cols, grid.j_s
+
+
+# ------------------------------------------------------------------------------ estimators
+
+
+def indicial_parts(case, schemes: int = 1) -> list:
+    """The indicial run (docs/limits.md): the wing matrix (N^2, N^3) and the march (steps)."""
+    if _two_d(case):
+        return []
+    N, C, J = _grid_sizes(case)
+    nm, S = _aero_mode_count(case), case.grid.steps
+    R, n_out = 2 * nm, J + (2 + schemes) * nm
+    dense = 8.0 * N * N * INDICIAL_DENSE_COPIES
+    march_bytes = 8.0 * ((C + S + 1) * J * (J + R) + (S + 1) * n_out * R + 40 * S * nm * nm)
+    elements = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)"
+    return [Part("indicial run", "grid.i_s x grid.j_s", elements, dense,
+                 INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2),
+            Part("indicial run", "grid.steps", str(S), march_bytes, MARCH_S * S * (C + S / 2) * J * J * R)]
+
+
+def oscillating_parts(case) -> list:
+    """The oscillating solver of ``run``'s Fig. 4 on the same grid (OSCILLATING_FREQUENCIES values)."""
+    if _two_d(case):
+        return []
+    N, C, J = _grid_sizes(case)
+    F = OSCILLATING_FREQUENCIES
+    elements = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)"
+    return [Part("oscillating solver", "grid.i_s x grid.j_s", elements,
+                 8.0 * N * N * INDICIAL_DENSE_COPIES + 16.0 * 3 * F * C * J * J,
+                 INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2 + 1e-8 * F * (C * J * J + N * J))]
+
+
+def structure_parts(case) -> list:
+    """The structural model: beam finite elements and shapes, plate quadrature."""
+    section = case.sections.get("structure")
+    if section is None:
+        return []
+    if section.kind == "beam":
+        model = section.model
+        n = 3 * model.beam.n_elements
+        stations = model.beam.n_elements * model.stations_per_element + 1
+        return [Part("structure", "structure.elements", str(model.beam.n_elements),
+                     8.0 * n * n * BEAM_DENSE_COPIES, BEAM_CUBIC_S * n**3),
+                Part("structure", "structure.stations_per_element", str(model.stations_per_element),
+                     SHAPE_BYTES * stations * model.n_modes, 2e-7 * stations * model.n_modes)]
+    if section.kind == "plate":
+        q = section.model.quadrature_points or 16
+        pieces = 1 + len(case.control_surfaces) * 4
+        points = pieces * q * q
+        nm = len(case.modes)
+        return [Part("structure", "structure.quadrature_points", str(q), QUADRATURE_BYTES * points * nm,
+                     QUADRATURE_S * points * nm * nm)]
+    return []
+
+
+def flutter_parts(case) -> list:
+    """The flutter analysis: contour sweeps and counts (n_nodes), the speed loop (n_speeds per
+    density), the k-method grid (n_k) and the p-k iterations."""
+    flight, options = case.sections.get("flight"), case.sections.get("flutter")
+    if flight is None or case.sections.get("structure") is None:
+        return []
+    from flutter.options import FlutterOptions
+
+    options = options or FlutterOptions()
+    n, D = _flutter_mode_count(case), len(flight.densities_kg_m3)
+    V = _speed_count(flight)
+    if options.method == "k":
+        return [Part("k-method", "flutter.n_k", str(options.n_k), K_POINT_BYTES * options.n_k * n * n,
+                     D * K_POINT_S * options.n_k * n * n)]
+    if options.method == "pk":
+        return [Part("p-k speed loop", "flight.n_speeds", str(V), 2000.0 * V * n * n,
+                     D * PK_S * V * n * options.pk_maxit)]
+    return [Part("contour sweeps", "flutter.n_nodes", str(options.n_nodes),
+                 CONTOUR_BYTES * options.n_nodes * n * n, D * V * NODE_S * options.n_nodes * n * n),
+            Part("speed loop", "flight.n_speeds", str(V), 4000.0 * D * V * n * n, D * V * SPEED_S * n * n)]
+
+
+def _speed_count(flight) -> int:
+    """Speeds per density, without building a computed grid (``speeds_m_s`` as a property)."""
+    if isinstance(getattr(type(flight), "speeds_m_s", None), property) and hasattr(flight, "n_speeds"):
+        return int(flight.n_speeds)
+    speeds = getattr(flight, "speeds_m_s", None)
+    try:
+        return int(len(speeds))
+    except TypeError:
+        return int(getattr(flight, "n_speeds", 50))
+
+
+#: Step name -> estimator ``f(case) -> [Part]``.
+ESTIMATORS = {
+    "indicial": indicial_parts,
+    "indicial (both pressure schemes)": lambda case: indicial_parts(case, schemes=2),
+    "oscillating": oscillating_parts,
+    "structure": structure_parts,
+    "flutter": flutter_parts,
+}
+
+#: Command -> the steps it runs (unknown commands: every step).
+COMMAND_STEPS = {
+    "indicial": ("indicial",),
+    "modes": ("structure",),
+    "flutter": ("indicial", "structure", "flutter"),
+    "run": ("indicial (both pressure schemes)", "oscillating", "structure", "flutter"),
+}
+
+
+def estimate(case, command: str) -> list:
+    """The parts of every step ``command`` runs on ``case``."""
+    steps = COMMAND_STEPS.get(command, tuple(k for k in ESTIMATORS if k != "indicial"))
+    return [part for step in steps if step in ESTIMATORS for part in ESTIMATORS[step](case)]
+
+
+def totals(parts) -> tuple:
+    """(peak memory [bytes], time [s]): steps run one after the other, so the memory is the
+    largest step's (its parts together) plus ``BASE_BYTES``, the time the sum."""
+    by_step = {}
+    for p in parts:
+        by_step[p.step] = by_step.get(p.step, 0.0) + p.memory_bytes
+    memory = BASE_BYTES + max(by_step.values(), default=0.0)
+    return memory, sum(p.seconds for p in parts)
+
+
+def describe(parts) -> str:
+    """One line: the estimate and its largest parts."""
+    memory, seconds = totals(parts)
+    big = sorted(parts, key=lambda p: -p.seconds)[:2]
+    detail = "; ".join(f"{p.step} ({p.field} = {p.value}): {_bytes(p.memory_bytes)}, {_time(p.seconds)}" for p in big)
+    return f"estimate {_bytes(memory)} peak memory, {_time(seconds)}" + (f" ({detail})" if detail else "")
+
+
+def check(case, command: str, caps: Caps | None = None, force: bool = False) -> list:
+    """Refuse ``case`` when its estimate for ``command`` exceeds ``caps`` (unless ``force``).
+
+    Raises
+    ------
+    BudgetError
+        Naming the case file, the field that drives the excess and the estimate.
+    """
+    caps = caps or Caps.from_settings()
+    parts = estimate(case, command)
+    memory, seconds = totals(parts)
+    if force:
+        return parts
+    if memory > caps.memory_bytes:
+        top = max(parts, key=lambda p: p.memory_bytes)
+        raise BudgetError(f"{case.path}: `{top.field}` = {top.value} needs about {_bytes(memory)} of memory "
+                          f"for the {top.step} (cap {_bytes(caps.memory_bytes)}); lower it, raise the cap "
+                          f"(--max-memory-gb, FLUTTER_MAX_MEMORY_GB) or give --force (docs/limits.md)")
+    if seconds > caps.seconds:
+        top = max(parts, key=lambda p: p.seconds)
+        raise BudgetError(f"{case.path}: `{top.field}` = {top.value} needs about {_time(seconds)} "
+                          f"for the {top.step} (cap {_time(caps.seconds)}); lower it, raise the cap "
+                          f"(--max-hours, FLUTTER_MAX_HOURS) or give --force (docs/limits.md)")
+    return parts
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def _time(s: float) -> str:
+    if s >= 86400:
+        return f"{s / 86400:.3g} days"
+    if s >= 3600:
+        return f"{s / 3600:.3g} h"
+    if s >= 60:
+        return f"{s / 60:.3g} min"
+    return f"{s:.2g} s"

@@ -1,0 +1,394 @@
+"""Malformed inputs: one case file per rule in tests/malformed/, each refused with exit status 2.
+
+Every file is a complete case that breaks exactly one rule; its header says what the single
+stderr line must match and, optionally, the command and extra arguments::
+
+    # expect: <regex searched in the one stderr line, naming the field>
+    # command: flutter     (default; indicial, modes, flutter, run, rfa, response)
+    # args: --method k     (optional)
+
+The runner adds the output option (``--out`` for ``run``, ``--json`` otherwise) into an empty
+temporary folder and asserts: exit status 2, exactly one non-empty stderr line matching
+``expect``, no traceback, nothing written there, within 5 s. The files run in-process through
+``flutter.app.cli.main`` (each is refused while the case is read or checked, before any
+computation). Inputs that are not text files (other encodings, directories, deep nesting, an
+unreadable file) are generated here, as are the output-path rules, the signals and the caps
+under an address-space limit.
+"""
+import os
+import re
+import resource
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT
+
+MALFORMED = Path(__file__).resolve().parent / "malformed"
+FILES = sorted(MALFORMED.glob("*.toml"))
+COMMANDS = ("indicial", "modes", "flutter", "run", "rfa", "response")
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def header(path: Path) -> dict:
+    """The ``# key: value`` lines at the top of a malformed case file."""
+    out = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        match = re.match(r"#\s*(expect|command|args):\s?(.*)$", line)
+        if not match:
+            if line.startswith("#"):
+                continue
+            break
+        out[match.group(1)] = match.group(2).strip()
+    return out
+
+
+def cli_args(command: str, case, out_dir: Path, extra: str = "") -> list:
+    """Arguments of one refused run: the output goes into ``out_dir``."""
+    output = ["--out", str(out_dir / "out")] if command == "run" else ["--json", str(out_dir / "out.json")]
+    return [command, str(case), *output, *shlex.split(extra)]
+
+
+def run_main(args, capsys):
+    from flutter.app.cli import main
+
+    start = time.perf_counter()
+    code = main(args)
+    elapsed = time.perf_counter() - start
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err, elapsed
+
+
+def assert_refused(code, out, err, elapsed, expect, out_dir):
+    assert "Traceback" not in err + out, err
+    assert code == 2, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert re.search(expect, lines[0]), lines[0]
+    assert elapsed < 5.0, f"refused after {elapsed:.1f} s"
+    assert list(out_dir.iterdir()) == [], "something was written"
+
+
+def test_the_suite_holds_one_file_per_rule():
+    assert len(FILES) >= 60
+    for path in FILES:
+        head = header(path)
+        assert "expect" in head and head["expect"], path.name
+        assert head.get("command", "flutter") in COMMANDS, path.name
+        assert re.fullmatch(r"[a-z_]+__[A-Za-z0-9_]+\.toml", path.name), path.name
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_malformed_case_is_refused_in_one_line(path, tmp_path, capsys):
+    head = header(path)
+    command = head.get("command", "flutter")
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err, elapsed = run_main(cli_args(command, path, out_dir, head.get("args", "")), capsys)
+    assert_refused(code, out, err, elapsed, head["expect"], out_dir)
+    assert str(path) in err  # the file is named
+
+
+# ----------------------------------------------------------------- inputs that are not case text
+
+VALID = (ROOT / "cases" / "typical_section.toml").read_text()
+
+
+def _odd_inputs(tmp_path):
+    deep_arrays = "a = " + "[" * 100_000 + "]" * 100_000 + "\n"
+    deep_tables = "a = " + "{b = " * 100_000 + "1" + "}" * 100_000 + "\n"
+    return {
+        "latin1": (VALID.replace("pitch-plunge", "tangage-pilonnement é").encode("latin-1"), r"is not UTF-8 text"),
+        "utf16": (VALID.encode("utf-16"), r"is UTF-16 encoded; TOML case files must be UTF-8"),
+        "random": (bytes(range(128, 256)) * 20, r"is not UTF-8 text"),
+        "deep_arrays": (deep_arrays.encode(), r"nests arrays or tables too deeply"),
+        "deep_tables": (deep_tables.encode(), r"nests arrays or tables too deeply"),
+        "bad_toml": (b"[planform\n", r"is not valid TOML"),
+    }
+
+
+@pytest.mark.parametrize("kind", ["latin1", "utf16", "random", "deep_arrays", "deep_tables", "bad_toml"])
+def test_unreadable_text_is_refused_in_one_line(kind, tmp_path, capsys):
+    data, expect = _odd_inputs(tmp_path)[kind]
+    case = tmp_path / "case.toml"
+    case.write_bytes(data)
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err, elapsed = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, elapsed, expect, out_dir)
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
+    from flutter.casefile import load_case
+
+    case = tmp_path / "case.toml"
+    case.write_bytes(b"\xef\xbb\xbf" + VALID.encode())
+    assert load_case(case).name == "typical_section"
+
+
+@pytest.mark.parametrize("kind", ["directory", "missing", "fifo"])
+def test_a_case_path_that_is_not_a_file_is_refused(kind, tmp_path, capsys):
+    case = tmp_path / "case.toml"
+    expect = {"directory": r"is a directory, not a case file", "missing": r"file not found",
+              "fifo": r"is not a regular file"}[kind]
+    if kind == "directory":
+        case.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(case)   # opening it for reading would block without the check
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err, elapsed = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, elapsed, expect, out_dir)
+
+
+def test_an_unreadable_case_file_is_refused(tmp_path):
+    """Without read permission: exit 2, one line. Root reads any file, so as root the process
+    drops to an unprivileged user after its imports (the refusal needs no further import)."""
+    work = tmp_path / "work"
+    work.mkdir()
+    work.chmod(0o777)
+    case = work / "case.toml"
+    case.write_text(VALID)
+    case.chmod(0)
+    drop = "os.setgid(65534); os.setuid(65534); " if os.geteuid() == 0 else ""
+    code = ("import os, sys; import flutter.app.cli as cli; " + drop +
+            f"sys.exit(cli.main(['flutter', {str(case)!r}, '--json', '-']))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and done.stdout == "", done.stderr
+    assert "cannot be read: permission denied" in lines[0] and str(case) in lines[0]
+    assert sorted(p.name for p in work.iterdir()) == ["case.toml"]
+
+
+# ----------------------------------------------------------------- output paths, before any work
+
+
+def _output_cases(tmp_path):
+    (tmp_path / "afile").write_text("not a folder")
+    (tmp_path / "adir").mkdir()
+    os.symlink("/dev/null", tmp_path / "to_device")
+    os.symlink(tmp_path / "nowhere", tmp_path / "dangling")
+    return {
+        "out_is_a_file": (["run", "--out", "afile"], r"--out afile: is a regular file, not a folder"),
+        "out_under_a_file": (["run", "--out", "afile/sub"], r"--out afile/sub: .*afile is a regular file, not a folder"),
+        "json_is_a_directory": (["flutter", "--json", "adir"], r"--json adir: is a directory"),
+        "csv_is_a_directory": (["flutter", "--json", "x.json", "--csv", "adir"], r"--csv adir: is a directory"),
+        "json_empty": (["flutter", "--json", ""], r"--json '': must name a file \(or '-' for stdout\)"),
+        "json_to_a_device": (["flutter", "--json", "to_device"], r"--json to_device: is a character device.*use '-'"),
+        "json_dangling_link": (["flutter", "--json", "dangling"], r"--json dangling: is a symlink to nothing"),
+        "json_and_csv_same": (["flutter", "--json", "x.json", "--csv", "./x.json"], r"--csv ./x.json: names the same output as --json"),
+        "json_folder_name": (["flutter", "--json", "new/"], r"--json new/: names a folder"),
+    }
+
+
+@pytest.mark.parametrize("kind", ["out_is_a_file", "out_under_a_file", "json_is_a_directory", "csv_is_a_directory",
+                                  "json_empty", "json_to_a_device", "json_dangling_link", "json_and_csv_same",
+                                  "json_folder_name"])
+def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monkeypatch):
+    args, expect = _output_cases(tmp_path)[kind]
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    command, *rest = args
+    code, out, err, elapsed = run_main([command, str(ROOT / "cases" / "cropped_delta.toml"), *rest], capsys)
+    assert "Traceback" not in err and code == 2, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and re.search(expect, lines[0]), err
+    assert elapsed < 2.0   # refused before the indicial run of the paper grid (several seconds)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert os.readlink(tmp_path / "to_device") == "/dev/null"
+
+
+def test_json_dash_writes_to_stdout_only(tmp_path, capsys):
+    import json
+
+    code, out, err, _ = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json", "-"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["command"] == "modes"
+
+
+def test_json_through_a_symlink_to_a_file_keeps_the_link(tmp_path, capsys):
+    target = tmp_path / "real.json"
+    target.write_text("{}")
+    os.symlink(target, tmp_path / "link.json")
+    code, _, err, _ = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json",
+                                str(tmp_path / "link.json")], capsys)
+    assert code == 0, err
+    assert (tmp_path / "link.json").is_symlink() and '"modes"' in target.read_text()
+    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# ----------------------------------------------------------------- caps under an address-space limit
+
+
+def _limited(args, limit_bytes, timeout=60):
+    """The CLI in a subprocess whose address space is limited to ``limit_bytes``."""
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+    env = {**ENV, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "flutter", *map(str, args)], capture_output=True, text=True,
+                          env=env, preexec_fn=limit, timeout=timeout)
+    return done, time.perf_counter() - start
+
+
+OVERSIZED = ["grid__elements_over_memory_cap", "grid__steps_over_time_cap", "grid__steps_over_memory_cap",
+             "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap",
+             "structure__beam_elements_over_memory_cap", "structure__quadrature_over_memory_cap",
+             "structure__stations_over_memory_cap"]
+
+
+def test_oversized_cases_are_refused_under_a_2_gb_address_space(tmp_path):
+    """Each oversized case is refused by the estimate without allocating (the process could not
+    hold 2 GB) and well within 5 s."""
+    procs = []
+    for name in OVERSIZED:
+        path = MALFORMED / f"{name}.toml"
+        head = header(path)
+        def limit():
+            resource.setrlimit(resource.RLIMIT_AS, (2 * 10**9, 2 * 10**9))
+        env = {**ENV, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        args = cli_args(head.get("command", "flutter"), path, tmp_path, head.get("args", ""))
+        procs.append((name, head, time.perf_counter(), subprocess.Popen(
+            [sys.executable, "-m", "flutter", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=env, preexec_fn=limit)))
+    for name, head, start, proc in procs:
+        out, err = proc.communicate(timeout=60)
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert proc.returncode == 2 and len(lines) == 1 and re.search(head["expect"], lines[0]), (name, err)
+        assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_force_prints_the_estimate_and_memory_exhaustion_is_one_line(tmp_path):
+    """With --force the 300 x 300 grid goes on and cannot get its 20 GB wing matrix under a 2 GB
+    address space: MemoryError ends with exit status 2 and one line, not a traceback."""
+    case = MALFORMED / "grid__elements_over_memory_cap.toml"
+    done, elapsed = _limited(["indicial", case, "--json", tmp_path / "o.json", "--force"], 2 * 10**9)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    assert len(lines) == 2 and re.search(r"estimate .* peak memory, .*\(--force\)", lines[0]), done.stderr
+    assert "out of memory" in lines[1]
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_caps_are_settable_from_the_environment_and_the_command_line(tmp_path, capsys, monkeypatch):
+    case = ROOT / "cases" / "typical_section.toml"
+    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "a.json"), "--max-hours", "1e-9"], capsys)
+    assert code == 2 and re.search(r"`.*` = .* needs about .* \(cap 3\.6e-06 s\)", err), err
+    monkeypatch.setenv("FLUTTER_MAX_MEMORY_GB", "0.001")
+    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "b.json")], capsys)
+    assert code == 2 and "of memory" in err and "cap 1 MB" in err, err
+    monkeypatch.setenv("FLUTTER_MAX_MEMORY_GB", "lots")
+    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "c.json")], capsys)
+    assert code == 2 and "FLUTTER_MAX_MEMORY_GB must be a number > 0, got 'lots'" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_legal_large_case_passes_the_estimate():
+    """The 96 x 80 grid with 400 steps needs no --force (measured: 17 s, 0.87 GB peak)."""
+    from dataclasses import replace
+
+    from flutter.app import budget
+    from flutter.casefile import load_case
+
+    case = load_case(ROOT / "cases" / "cropped_delta.toml")
+    case = replace(case, grid=replace(case.grid, i_s=96, j_s=80, steps=400, rule="trailing_edge"))
+    for command in ("indicial", "flutter", "run"):
+        parts = budget.check(case, command)
+        memory, seconds = budget.totals(parts)
+        assert 0.5e9 < memory < 2.5e9 and 5 < seconds < 600, (command, memory, seconds)
+
+
+# ----------------------------------------------------------------- signals and killed runs
+
+
+RUN_CASE = (ROOT / "cases" / "typical_section.toml").read_text().replace("n_speeds = 80", "n_speeds = 4000")
+
+
+def _previous_results(out: Path):
+    """A folder written by an earlier run (marker and files)."""
+    import json
+
+    out.mkdir()
+    (out / "results.json").write_text('{"previous": true}\n')
+    (out / "report.md").write_text("previous report\n")
+    (out / ".flutter-analysis.json").write_text(json.dumps({"tool": "flutter-analysis",
+                                                             "files": ["results.json", "report.md"]}))
+    return {p.name: p.read_text() for p in out.iterdir()}
+
+
+def _start_run(tmp_path, out):
+    case = tmp_path / "slow.toml"
+    case.write_text(RUN_CASE)
+    proc = subprocess.Popen([sys.executable, "-m", "flutter", "run", str(case), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
+    deadline = time.time() + 60
+    while not any(p.name.startswith(".flutter-stage-") for p in out.iterdir()):
+        assert proc.poll() is None and time.time() < deadline, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(0.3)
+    return proc
+
+
+def _stages(*folders):
+    return [p for f in folders for p in f.iterdir() if p.name.startswith(".flutter-stage-")]
+
+
+@pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_ends_the_run_in_one_line_and_keeps_the_previous_results(tmp_path, signum, code, word):
+    out = tmp_path / "out"
+    before = _previous_results(out)
+    proc = _start_run(tmp_path, out)
+    proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr
+    message = [line for line in stderr.splitlines() if line.startswith("flutter-analysis:")]
+    assert len(message) == 1 and word in message[0], stderr
+    assert {p.name: p.read_text() for p in out.iterdir()} == before
+    assert _stages(out, tmp_path) == []
+
+
+def test_a_killed_run_leaves_a_stage_that_the_next_run_removes(tmp_path):
+    from flutter.app.output import remove_stale, staged_directory
+
+    out = tmp_path / "out"
+    before = _previous_results(out)
+    proc = _start_run(tmp_path, out)
+    proc.kill()
+    proc.communicate(timeout=30)
+    left = _stages(out)
+    assert len(left) == 1   # SIGKILL cannot be handled
+    assert {p.name: p.read_text() for p in out.iterdir() if p not in left} == before
+    with staged_directory(out) as stage:   # the next run into the same folder
+        assert _stages(out) == [stage]
+        (stage / "results.json").write_text("{}\n")
+    assert _stages(out) == [] and remove_stale(out) == []
+    assert sorted(p.name for p in out.iterdir()) == [".flutter-analysis.json", "results.json"]
+
+
+def test_the_stage_of_a_live_run_is_kept(tmp_path):
+    from flutter.app.output import remove_stale
+
+    out = tmp_path / "out"
+    _previous_results(out)
+    proc = _start_run(tmp_path, out)
+    try:
+        assert remove_stale(out) == [] and len(_stages(out)) == 1
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    assert len(remove_stale(out)) == 1 and _stages(out) == []
