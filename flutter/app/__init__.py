@@ -4,7 +4,8 @@
 * ``commands``: one function per sub-command;
 * ``pipeline``: the analysis steps of a case (indicial run, A(p), structure, flutter problem);
 * ``report``, ``report_flutter``: the figures, results.json and report.md/report.html of ``run``;
-* ``output``: JSON conversion and writing under a temporary name, then renaming.
+* ``output``: output-path checks, JSON conversion, atomic writing, staging folders and their marker;
+* ``budget``: the resource estimate of a case and its caps (docs/limits.md).
 
 This is the only layer that reads case files or writes files; it imports everything below it
 (``flutter.casefile``, the analyses, ``aero``, ``structures``).

@@ -28,20 +28,23 @@ BASE_BYTES = 150e6
 # Measured constants (benchmarks/budget.py; docs/limits.md gives the formulas).
 INDICIAL_DENSE_COPIES = 5.5      # peak of the wing-matrix build and its factorizations, in 8 N^2 bytes
 INDICIAL_CUBIC_S = 4.5e-11       # LU of W and the steady solve [s / N^3]
-INDICIAL_SQUARE_S = 2.5e-7       # building W, residual norms [s / N^2]
+INDICIAL_SQUARE_S = 6e-7         # building W, residual norms [s / N^2]
 MARCH_S = 4.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s^2 R)]
+INDICIAL_FIXED_S = 0.3           # mode arrays, kernels, fits of T [s]
+INDICIAL_STEP_S = 1e-3           # per step: the interpreter loop and the gathers [s]
 OSCILLATING_FREQUENCIES = 21     # Fig. 4 of ``run``
 BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
-BEAM_CUBIC_S = 3e-10             # dense symmetric-definite eigenproblem [s / n^3]
+BEAM_CUBIC_S = 8e-10             # dense symmetric-definite eigenproblem [s / n^3]
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
 QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
 QUADRATURE_S = 2e-7              # per Gauss point and mode pair [s]
 CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
-NODE_S = 6e-5                    # per contour node and speed (winding count or sweep) [s / n^2]
-SPEED_S = 2e-3                   # per speed: Newton on every branch, assignment [s / n^2]
-K_POINT_BYTES = 600.0            # per reduced frequency and matrix entry of the k-method [bytes]
-K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
-PK_S = 5e-4                      # per speed, branch and p-k iteration [s / n]
+NODE_S = 2e-6                    # per contour node and speed (winding count or sweep) [s / n^2]
+SPEED_S = 0.04                   # per speed: Newton on every branch, assignment, steps [s]
+BRANCH_BYTES = 600.0             # stored per speed and branch, plus 64 n [bytes]
+K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the k-method [bytes]
+K_POINT_S = 4e-4                 # per reduced frequency [s / n^2]
+PK_S = 1e-4                      # per speed, branch and p-k iteration [s / n]
 
 
 class BudgetError(ValueError):
@@ -130,7 +133,8 @@ def indicial_parts(case, schemes: int = 1) -> list:
     elements = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)"
     return [Part("indicial run", "grid.i_s x grid.j_s", elements, dense,
                  INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2),
-            Part("indicial run", "grid.steps", str(S), march_bytes, MARCH_S * S * (C + S / 2) * J * J * R)]
+            Part("indicial run", "grid.steps", str(S), march_bytes,
+                 INDICIAL_FIXED_S + INDICIAL_STEP_S * S + MARCH_S * S * (C + S / 2) * J * J * R)]
 
 
 def oscillating_parts(case) -> list:
@@ -183,11 +187,11 @@ def flutter_parts(case) -> list:
         return [Part("k-method", "flutter.n_k", str(options.n_k), K_POINT_BYTES * options.n_k * n * n,
                      D * K_POINT_S * options.n_k * n * n)]
     if options.method == "pk":
-        return [Part("p-k speed loop", "flight.n_speeds", str(V), 2000.0 * V * n * n,
+        return [Part("p-k speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n),
                      D * PK_S * V * n * options.pk_maxit)]
     return [Part("contour sweeps", "flutter.n_nodes", str(options.n_nodes),
                  CONTOUR_BYTES * options.n_nodes * n * n, D * V * NODE_S * options.n_nodes * n * n),
-            Part("speed loop", "flight.n_speeds", str(V), 4000.0 * D * V * n * n, D * V * SPEED_S * n * n)]
+            Part("speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n), D * V * SPEED_S)]
 
 
 def _speed_count(flight) -> int:

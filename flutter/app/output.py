@@ -33,8 +33,9 @@ import numpy as np
 MARKER = ".flutter-analysis.json"
 _TOOL = "flutter-analysis"
 _STAGE = ".flutter-stage-"
-#: File names ``run`` may write; an unmarked folder holding one of them is not replaced.
-RUN_FILE_PATTERNS = ("results.json", "report.md", "report.html", "*.png", "*.csv")
+#: Files every ``run`` writes: an existing folder without the marker that holds one of them is
+#: refused before the work (any other name the run would overwrite stops the final move).
+RUN_FILES = ("results.json", "report.md", "report.html")
 
 
 class OutputError(ValueError):
@@ -142,7 +143,7 @@ def check_output_dir(path, argument: str = "--out") -> None:
 def _check_unmarked(folder: Path, argument: str) -> None:
     if (folder / MARKER).is_file():
         return
-    clash = sorted({p.name for pattern in RUN_FILE_PATTERNS for p in folder.glob(pattern)})
+    clash = [name for name in RUN_FILES if (folder / name).exists() or (folder / name).is_symlink()]
     if clash:
         raise OutputError(f"{argument} {folder}: holds {', '.join(clash[:3])}{' ...' if len(clash) > 3 else ''} "
                           f"not written by {_TOOL} (no {MARKER}); choose another folder or remove them")
@@ -150,11 +151,12 @@ def _check_unmarked(folder: Path, argument: str) -> None:
 
 def _check_parent(parent: Path, argument: str, text: str) -> None:
     """The nearest existing ancestor of ``parent`` must be a writable directory."""
-    ancestor = Path(os.path.abspath(parent))
-    while not ancestor.exists() and not ancestor.is_symlink():
+    ancestor = Path(parent)
+    while _kind(ancestor) is None and not ancestor.is_symlink() and ancestor != ancestor.parent:
         ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise OutputError(f"{argument} {text}: {ancestor} is {_kind(ancestor)}, not a folder")
+    kind = _kind(ancestor)
+    if kind != "a directory":
+        raise OutputError(f"{argument} {text}: {ancestor} is {kind}, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise OutputError(f"{argument} {text}: no permission to write into {ancestor}")
 
@@ -221,8 +223,8 @@ def _file_mode() -> int:
 # ------------------------------------------------------------------------------ staging
 
 
-_STAGE_NAME = re.compile(r"^\.flutter-stage-(\d+)-")
-_TEMP_NAME = re.compile(r"^\..+\.(\d+)\.\w+\.tmp$")
+_STAGE_NAME = re.compile(r"^\.flutter-stage-(\d+)-[a-z0-9_]{8}$")      # tempfile.mkdtemp's 8 characters
+_TEMP_NAME = re.compile(r"^\..+\.(\d+)\.[a-z0-9_]{8}\.tmp$")
 _LOCK = ".lock"
 
 

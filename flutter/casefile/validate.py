@@ -243,9 +243,12 @@ def _check_range(table, key, value):
         return
     low, high = bounds
     if not low <= value <= high:
-        shown = value if isinstance(value, int) else f"{value:g}"
-        raise table.error(key, f"must be in [{low:g}, {high:g}] (the range the analyses are meant for, "
-                               f"docs/limits.md), got {shown}")
+        raise table.error(key, f"must be in [{_number(low)}, {_number(high)}] (the range the analyses are "
+                               f"meant for, docs/limits.md), got {_number(value)}")
+
+
+def _number(value) -> str:
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def _check_bounds(table, key, value, low, high, low_open, high_open):

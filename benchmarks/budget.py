@@ -1,0 +1,102 @@
+"""The resource estimate (flutter.app.budget, docs/limits.md) against measured runs.
+
+For each step and a few sizes: the estimated peak memory and time next to the measured peak of
+the Python-level allocations (tracemalloc, which numpy reports to) and the wall time. A ratio
+estimate/measured above 1 is on the safe side. Run: ``python benchmarks/budget.py [--quick]``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import tracemalloc
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from flutter.app import budget, pipeline  # noqa: E402
+from flutter.casefile import load_case  # noqa: E402
+from flutter.casefile.loader import parse_case  # noqa: E402
+
+
+def measure(fn):
+    """(peak traced bytes, seconds) of ``fn()``."""
+    tracemalloc.start()
+    start = time.perf_counter()
+    fn()
+    seconds = time.perf_counter() - start
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return peak, seconds
+
+
+def row(label, parts, peak, seconds):
+    est_mem = sum(p.memory_bytes for p in parts)
+    est_s = sum(p.seconds for p in parts)
+    print(f"{label:44s} memory {est_mem / 1e6:9.1f} MB est / {peak / 1e6:9.1f} MB measured ({est_mem / max(peak, 1):5.2f})"
+          f"   time {est_s:8.2f} s est / {seconds:8.2f} s measured ({est_s / max(seconds, 1e-9):5.2f})", flush=True)
+
+
+def indicial_rows(sizes):
+    delta = load_case(ROOT / "cases" / "cropped_delta.toml")
+    for i_s, j_s, steps in sizes:
+        case = replace(delta, grid=replace(delta.grid, i_s=i_s, j_s=j_s, steps=steps, rule="trailing_edge"))
+        peak, seconds = measure(lambda: pipeline.indicial(case))
+        row(f"indicial {i_s} x {j_s}, {steps} steps ({case.make_grid().n_elements} el.)",
+            budget.indicial_parts(case), peak, seconds)
+
+
+def _with(text: str, old: str, new: str, file: str):
+    import tomllib
+
+    assert old in text, old
+    return parse_case(tomllib.loads(text.replace(old, new, 1)), file)
+
+
+def structure_rows(elements, points):
+    goland = (ROOT / "cases" / "goland.toml").read_text()
+    for n in elements:
+        case = _with(goland, "elements = 20", f"elements = {n}", "goland")
+        peak, seconds = measure(lambda: pipeline.modal_model(case))
+        row(f"beam, {n} elements", budget.structure_parts(case), peak, seconds)
+    delta = (ROOT / "cases" / "cropped_delta.toml").read_text()
+    for q in points:
+        case = _with(delta, "poisson_ratio = 0.3", f"poisson_ratio = 0.3\nquadrature_points = {q}", "delta")
+        peak, seconds = measure(lambda: pipeline.modal_model(case))
+        row(f"plate, {q} quadrature points", budget.structure_parts(case), peak, seconds)
+
+
+def flutter_rows(settings):
+    section = (ROOT / "cases" / "typical_section.toml").read_text()
+    for label, extra, n_speeds in settings:
+        text = section.replace("n_speeds = 80", f"n_speeds = {n_speeds}") + extra
+        import tomllib
+
+        case = parse_case(tomllib.loads(text), "section")
+        peak, seconds = measure(lambda: pipeline.flutter(case))
+        row(f"typical section, {label}, {n_speeds} speeds", budget.flutter_parts(case), peak, seconds)
+    delta = load_case(ROOT / "cases" / "cropped_delta.toml")
+    small = replace(delta, grid=replace(delta.grid, i_s=12, j_s=10, steps=50))
+    indicial = pipeline.indicial(small)
+    peak, seconds = measure(lambda: pipeline.flutter(small, indicial_result=indicial))
+    row("cropped delta (5 modes), nonlinear, 79 speeds", budget.flutter_parts(small), peak, seconds)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="smaller sizes only")
+    args = parser.parse_args(argv)
+    sizes = [(24, 20, 100), (48, 40, 100), (24, 20, 800)] if args.quick else \
+        [(24, 20, 100), (48, 40, 100), (64, 50, 100), (24, 20, 800), (96, 80, 400)]
+    indicial_rows(sizes)
+    structure_rows([20, 400] if args.quick else [20, 400, 1000], [16, 64] if args.quick else [16, 64, 200])
+    flutter_rows([("nonlinear, 128 nodes", "", 80), ("nonlinear, 512 nodes", "\n[flutter]\nn_nodes = 512\n", 80),
+                  ("nonlinear, 128 nodes", "", 400), ("k-method, 400 k", '\n[flutter]\nmethod = "k"\n', 80),
+                  ("k-method, 20000 k", '\n[flutter]\nmethod = "k"\nn_k = 20000\n', 80),
+                  ("p-k", '\n[flutter]\nmethod = "pk"\n', 400)])
+
+
+if __name__ == "__main__":
+    main()
