@@ -33,6 +33,10 @@ MARCH_S = 4.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s
 INDICIAL_FIXED_S = 0.3           # mode arrays, kernels, fits of T [s]
 INDICIAL_STEP_S = 1e-3           # per step: the interpreter loop and the gathers [s]
 OSCILLATING_FREQUENCIES = 21     # Fig. 4 of ``run``
+OSCILLATING_S = 3e-7             # oscillating solver per frequency [s / (n_cols j_s^2)]
+FIT_FREQUENCIES = 24             # the fit grid of the rational A(p) of ``aero.transfer``
+RESPONSE_BYTES = {"bromwich": 48.0 * 4096, "residues_contour": 48.0 * 128, "time_marching": 1e4}
+RESPONSE_S = {"bromwich": 1.6e-3, "residues_contour": 2e-5, "time_marching": 1e-4}
 BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
 BEAM_CUBIC_S = 8e-10             # dense symmetric-definite eigenproblem [s / n^3]
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
@@ -137,16 +141,28 @@ def indicial_parts(case, schemes: int = 1) -> list:
                  INDICIAL_FIXED_S + INDICIAL_STEP_S * S + MARCH_S * S * (C + S / 2) * J * J * R)]
 
 
-def oscillating_parts(case) -> list:
-    """The oscillating solver of ``run``'s Fig. 4 on the same grid (OSCILLATING_FREQUENCIES values)."""
+def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: str = "oscillating solver",
+                      field: str = "grid.i_s x grid.j_s") -> list:
+    """The oscillating solver on the case's grid at ``n_frequencies`` values of p at once."""
     if _two_d(case):
         return []
     N, C, J = _grid_sizes(case)
-    F = OSCILLATING_FREQUENCIES
-    elements = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)"
-    return [Part("oscillating solver", "grid.i_s x grid.j_s", elements,
-                 8.0 * N * N * INDICIAL_DENSE_COPIES + 16.0 * 3 * F * C * J * J,
-                 INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2 + 1e-8 * F * (C * J * J + N * J))]
+    F = n_frequencies
+    value = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)" if field.startswith("grid") else str(F - 1)
+    return [Part(step, field, value, 8.0 * N * N * INDICIAL_DENSE_COPIES + 3 * 16.0 * F * C * J * J,
+                 INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2 + OSCILLATING_S * F * C * J * J)]
+
+
+def transfer_parts(case) -> list:
+    """The A(p) of a 3-D flutter analysis (``aero.transfer``): the indicial run for "phi", else
+    a fit to the oscillating solver (6 values of k for phi_frequency, the fit grid otherwise)."""
+    if _two_d(case):
+        return []
+    transfer = getattr(case.aero, "transfer", "phi")
+    if transfer == "phi":
+        return indicial_parts(case)
+    n = 6 if transfer == "phi_frequency" else FIT_FREQUENCIES
+    return oscillating_parts(case, n + 1, step="A(p) fit to the oscillating solver")
 
 
 def structure_parts(case) -> list:
@@ -205,27 +221,61 @@ def _speed_count(flight) -> int:
         return int(getattr(flight, "n_speeds", 50))
 
 
+def approximation_parts(case) -> list:
+    """``[approximations]``: the oscillating solver on the fit grid (3-D), and the roots of every
+    model against speed (one speed loop per model, ``flutter_parts``)."""
+    opts = case.sections.get("approximations")
+    if opts is None:
+        return []
+    parts = []
+    if not _two_d(case) and getattr(opts, "source", "oscillating") == "oscillating":
+        parts += oscillating_parts(case, int(opts.n_k) + 1, step="approximations", field="approximations.n_k")
+    models = 1 + len(getattr(opts, "methods", ()))
+    for p in flutter_parts(case):
+        parts.append(Part("approximations", p.field, p.value, p.memory_bytes, models * p.seconds))
+    return parts
+
+
+def response_parts(case) -> list:
+    """``[response]``: the inversion at ``response.n_times`` output times (per method: the
+    Bromwich line's chunks of 4096 nodes, the contour's nodes, the time march)."""
+    opts = case.sections.get("response")
+    if opts is None:
+        return []
+    method, n = getattr(opts, "method", "residues_contour"), int(opts.n_times)
+    models = 2 if getattr(opts, "compare", False) else 1
+    return [Part("response", "response.n_times", str(n), RESPONSE_BYTES.get(method, 2e3) * n,
+                 models * RESPONSE_S.get(method, 2e-5) * n)]
+
+
 #: Step name -> estimator ``f(case) -> [Part]``.
 ESTIMATORS = {
     "indicial": indicial_parts,
     "indicial (both pressure schemes)": lambda case: indicial_parts(case, schemes=2),
     "oscillating": oscillating_parts,
+    "transfer": transfer_parts,
     "structure": structure_parts,
     "flutter": flutter_parts,
+    "approximations": approximation_parts,
+    "approximations (indicial)": lambda case: indicial_parts(case) if "approximations" in case.sections else [],
+    "response": response_parts,
 }
 
 #: Command -> the steps it runs (unknown commands: every step).
 COMMAND_STEPS = {
     "indicial": ("indicial",),
     "modes": ("structure",),
-    "flutter": ("indicial", "structure", "flutter"),
-    "run": ("indicial (both pressure schemes)", "oscillating", "structure", "flutter"),
+    "flutter": ("transfer", "structure", "flutter"),
+    "rfa": ("approximations (indicial)", "structure", "approximations"),
+    "response": ("transfer", "structure", "response"),
+    "run": ("indicial (both pressure schemes)", "oscillating", "transfer", "structure", "flutter", "approximations",
+            "response"),
 }
 
 
 def estimate(case, command: str) -> list:
     """The parts of every step ``command`` runs on ``case``."""
-    steps = COMMAND_STEPS.get(command, tuple(k for k in ESTIMATORS if k != "indicial"))
+    steps = COMMAND_STEPS.get(command, COMMAND_STEPS["run"])
     return [part for step in steps if step in ESTIMATORS for part in ESTIMATORS[step](case)]
 
 

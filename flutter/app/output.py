@@ -66,7 +66,7 @@ def to_jsonable(obj):
 
 #: Command-line destinations of output files and folders: argparse dest -> option.
 FILE_ARGUMENTS = {"json": "--json", "csv": "--csv"}
-DIR_ARGUMENTS = {"out": "--out"}
+DIR_ARGUMENTS = {"out": "--out", "export": "--export"}
 
 
 def check_output_arguments(args) -> None:

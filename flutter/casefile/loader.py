@@ -165,10 +165,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     partial["sections"] = sections  # the tables parsed so far (in SECTIONS order)
     for key, parser in SECTIONS:
         if top.has(key):
-            try:
-                sections[key] = parser(top.table(key), partial)
-            except CaseError as exc:  # a misspelt key explains an error better than its symptom
-                raise top.misspelling() or exc from None
+            sections[key] = parser(top.table(key), partial)
     top.finish()
     if not modes and "structure" not in sections:
         raise CaseError(file, "`modes` is required (or a [structure] that supplies the mode shapes)")

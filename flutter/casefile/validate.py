@@ -2,9 +2,9 @@
 
 A ``Table`` wraps one TOML table and its dotted path. Each accessor checks one key's type and
 rule and remembers that the key was read; ``finish()`` rejects any key that was not read, so a
-misspelt key is an error rather than a silently ignored setting, reported with the closest valid name. A key that is not
-read and resembles a key the parser asked for (read, or tested with ``has``) is reported the
-same way before any other error of its table ("`flight.altitudes` is not a key of [flight];
+misspelt key is an error rather than a silently ignored setting, reported with the closest valid
+name. When a key the parser asks for is absent ("is required", "give one of"), a key that was
+not read and resembles it is reported instead ("`flight.altitudes` is not a key of [flight];
 did you mean `altitudes_m`?"), so a misspelling is not hidden behind "is required".
 
 ``PHYSICAL_RANGES`` bounds fields by their dotted name (list indices dropped) wherever they are
@@ -34,6 +34,11 @@ PHYSICAL_RANGES = {
     "flight.densities_kg_m3": (1e-6, 2000.0),
     "flight.speed_range_m_s": (0.01, 1e4),
     "flight.n_speeds": (2, 100_000_000),
+    "flight.speeds_m_s": (0.01, 1e4),
+    "response.speed_m_s": (0.01, 1e4),
+    "response.density_kg_m3": (1e-6, 2000.0),
+    "approximations.n_k": (4, 100_000),
+    "approximations.n_lags": (0, 100),
     "structure.reference_density_kg_m3": (1e-6, 2000.0),
     "structure.semichord_m": (1e-3, 1e3),
     "structure.pitch_frequency_rad_s": (1e-3, 1e6),
@@ -82,9 +87,11 @@ class Table:
         return f"{self.path}.{key}" if self.path else key
 
     def error(self, key: str, rule: str) -> CaseError:
-        """The error for ``key`` breaking ``rule``, unless a misspelt key of this table (or of
-        a table read from it) explains it better (``misspelling``)."""
-        return self.misspelling() or CaseError(self.file, f"`{self.field(key)}` {rule}")
+        """The error for ``key`` breaking ``rule``; when ``key`` is absent (a "required" or "give
+        one of" rule), a misspelt key of this table or of a table read from it that explains it
+        is reported instead (``misspelling``)."""
+        found = self.misspelling() if key not in self.data else None
+        return found or CaseError(self.file, f"`{self.field(key)}` {rule}")
 
     def has(self, key: str) -> bool:
         self._asked.add(key)
