@@ -70,7 +70,7 @@ def test_rfa_flutter_of_rt_jones_within_one_percent_of_exact_theodorsen(rfa_run)
 
 def test_export_writes_npz_and_mat_with_the_state_space(rfa_run):
     _, exp = rfa_run
-    names = sorted(p.name for p in exp.iterdir())
+    names = sorted(p.name for p in exp.iterdir() if p.name != ".flutter-analysis.json")   # the output marker
     assert names == ["jones_rt_jones.mat", "jones_rt_jones.npz", "minimum_state.mat", "minimum_state.npz",
                      "roger.mat", "roger.npz"]
     npz = np.load(exp / "jones_rt_jones.npz")
