@@ -22,11 +22,13 @@ from flutter.casefile.loader import parse_case  # noqa: E402
 
 
 def measure(fn):
-    """(peak traced bytes, seconds) of ``fn()``."""
-    tracemalloc.start()
+    """(peak traced bytes, seconds) of ``fn()``: the time of a run without tracing (tracemalloc
+    slows interpreter-heavy loops many times), the memory of a second, traced run."""
     start = time.perf_counter()
     fn()
     seconds = time.perf_counter() - start
+    tracemalloc.start()
+    fn()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return peak, seconds
@@ -84,6 +86,33 @@ def flutter_rows(settings):
     row("cropped delta (5 modes), nonlinear, 79 speeds", budget.flutter_parts(small), peak, seconds)
 
 
+def oscillating_rows(sizes):
+    import numpy as np
+
+    from aero.oscillating import oscillating_transfer
+
+    delta = load_case(ROOT / "cases" / "cropped_delta.toml")
+    for i_s, j_s, n_p in sizes:
+        case = replace(delta, grid=replace(delta.grid, i_s=i_s, j_s=j_s, rule="trailing_edge"))
+        grid, modes = case.make_grid(), pipeline.aero_modes(case)
+        peak, seconds = measure(lambda: oscillating_transfer(grid, modes, 1j * np.linspace(0.0, 2.0, n_p), 1))
+        row(f"oscillating {i_s} x {j_s}, {n_p} frequencies", budget.oscillating_parts(case, n_p), peak, seconds)
+
+
+def response_rows(settings):
+    import tomllib
+
+    from flutter.app.responses import response
+
+    section = (ROOT / "cases" / "typical_section.toml").read_text()
+    for method, n_times in settings:
+        text = section.replace("n_times = 501", f"n_times = {n_times}").replace(
+            'method = "residues_contour"', f'method = "{method}"')
+        case = parse_case(tomllib.loads(text), "section")
+        peak, seconds = measure(lambda: response(case))
+        row(f"response, {method}, {n_times} times", budget.response_parts(case), peak, seconds)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="smaller sizes only")
@@ -91,6 +120,9 @@ def main(argv=None):
     sizes = [(24, 20, 100), (48, 40, 100), (24, 20, 800)] if args.quick else \
         [(24, 20, 100), (48, 40, 100), (64, 50, 100), (24, 20, 800), (96, 80, 400)]
     indicial_rows(sizes)
+    oscillating_rows([(24, 20, 21), (48, 40, 60)] if args.quick else [(24, 20, 21), (48, 40, 60), (64, 50, 25)])
+    response_rows([("residues_contour", 501), ("residues_contour", 20000), ("time_marching", 20000),
+                   ("bromwich", 501), ("bromwich", 5000 if args.quick else 20000)])
     structure_rows([20, 400] if args.quick else [20, 400, 1000], [16, 64] if args.quick else [16, 64, 200])
     flutter_rows([("nonlinear, 128 nodes", "", 80), ("nonlinear, 512 nodes", "\n[flutter]\nn_nodes = 512\n", 80),
                   ("nonlinear, 128 nodes", "", 400), ("k-method, 400 k", '\n[flutter]\nmethod = "k"\n', 80),

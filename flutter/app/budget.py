@@ -3,7 +3,8 @@
 Every step of a command has an estimator ``f(case) -> [Part]``; a part is the share of one step
 that one field (or product of fields) drives, with its memory [bytes] and time [s]. The formulas
 and their constants are in docs/limits.md, measured by benchmarks/budget.py (the constants below
-are those measurements, on the 2-core development machine; a faster machine finishes sooner).
+are those measurements, on the 2-core development machine, with a margin of about 1.5; a faster
+machine finishes sooner).
 
 ``check(case, command, caps, force)`` refuses a case whose estimate exceeds the caps with a
 ``BudgetError`` (exit status 2) naming the field that drives it and the estimate. Caps: memory
@@ -28,27 +29,27 @@ BASE_BYTES = 150e6
 # Measured constants (benchmarks/budget.py; docs/limits.md gives the formulas).
 INDICIAL_DENSE_COPIES = 5.5      # peak of the wing-matrix build and its factorizations, in 8 N^2 bytes
 INDICIAL_CUBIC_S = 4.5e-11       # LU of W and the steady solve [s / N^3]
-INDICIAL_SQUARE_S = 6e-7         # building W, residual norms [s / N^2]
+INDICIAL_SQUARE_S = 2e-7         # building W, residual norms [s / N^2]
 MARCH_S = 4.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s^2 R)]
-INDICIAL_FIXED_S = 0.3           # mode arrays, kernels, fits of T [s]
-INDICIAL_STEP_S = 1e-3           # per step: the interpreter loop and the gathers [s]
+INDICIAL_FIXED_S = 0.05          # mode arrays, kernels, fits of T [s]
+INDICIAL_STEP_S = 3e-4           # per step: the interpreter loop and the gathers [s]
 OSCILLATING_FREQUENCIES = 21     # Fig. 4 of ``run``
 OSCILLATING_S = 3e-7             # oscillating solver per frequency [s / (n_cols j_s^2)]
 FIT_FREQUENCIES = 24             # the fit grid of the rational A(p) of ``aero.transfer``
 RESPONSE_BYTES = {"bromwich": 48.0 * 4096, "residues_contour": 48.0 * 128, "time_marching": 1e4}
-RESPONSE_S = {"bromwich": 1.6e-3, "residues_contour": 2e-5, "time_marching": 1e-4}
+RESPONSE_S = {"bromwich": 1.8e-3, "residues_contour": 1e-5, "time_marching": 1e-4}
 BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
-BEAM_CUBIC_S = 8e-10             # dense symmetric-definite eigenproblem [s / n^3]
+BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^3]
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
 QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
-QUADRATURE_S = 2e-7              # per Gauss point and mode pair [s]
+QUADRATURE_S = 2e-8              # per Gauss point and mode pair [s]
 CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
-NODE_S = 2e-6                    # per contour node and speed (winding count or sweep) [s / n^2]
-SPEED_S = 0.04                   # per speed: Newton on every branch, assignment, steps [s]
+NODE_S = 5e-7                    # per contour node and speed (winding count or sweep) [s / n^2]
+SPEED_S = 0.01                   # per speed: Newton on every branch, assignment, steps [s]
 BRANCH_BYTES = 600.0             # stored per speed and branch, plus 64 n [bytes]
 K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the k-method [bytes]
-K_POINT_S = 4e-4                 # per reduced frequency [s / n^2]
-PK_S = 1e-4                      # per speed, branch and p-k iteration [s / n]
+K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
+PK_S = 2e-5                      # per speed, branch and p-k iteration [s / n]
 
 
 class BudgetError(ValueError):
