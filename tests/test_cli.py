@@ -93,7 +93,7 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys):
     assert "continuous pressure scheme" in (out / "report.md").read_text()
     page = (out / "report.html").read_text()
     assert "<ul><li>stark pressure scheme" in page and "<li>continuous pressure scheme" in page  # a list
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]   # staging folder removed
+    assert not [p for p in tmp_path.rglob(".flutter-stage-*")]   # staging folder removed
     # the report says which A(p) the flutter analysis used and why (the default, docs/validation.md)
     used = results["flutter_aero_model"]
     assert used["model"] == "phi_frequency" and "most accurate lag-free model" in used["why"]

@@ -26,8 +26,9 @@ class Command:
     epilog: str = ""   # the --help text after the options: outputs, exit status, an example
 
 
-EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule);\n"
-        "             1 internal failure")
+EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule;\n"
+        "             also a bad output path, an estimate over the resource caps, memory exhausted);\n"
+        "             130 SIGINT; 143 SIGTERM; 1 internal failure (docs/limits.md)")
 
 
 def _epilog(outputs: str, example: str) -> str:
