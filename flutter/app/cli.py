@@ -9,24 +9,18 @@ an internal failure. Outputs are written atomically.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
 
 from aero import __version__
 
-from . import budget, commands
+from . import budget, commands, signals
 from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
 from .output import OutputError, check_output_arguments, check_output_dir
+from .signals import Terminated
 from flutter.casefile import CaseError, load_case
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised in the main thread so that staging folders are cleaned up on the way out."""
-
-
-def _on_sigterm(signum, frame):
-    raise Terminated()
 
 
 class Progress:
@@ -39,6 +33,7 @@ class Progress:
         self.last_fraction = 0.0
 
     def __call__(self, k: int, n: int) -> None:
+        signals.check()   # a safe point for a signal received during an import or a finalizer
         elapsed = time.perf_counter() - self.start
         if elapsed < self.min_seconds:
             return
@@ -102,11 +97,13 @@ def prepare(args) -> None:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    previous = _install_signals()
+    previous = signals.install()
     try:
         command = commands.COMMANDS[args.command]
         prepare(args)
-        return int(command.run(args, Progress) or 0)
+        code = int(command.run(args, Progress) or 0)
+        signals.check()
+        return code
     except (CaseError, commands.InputError, OutputError, BudgetError) as exc:
         return _fail(str(exc), 2)
     except MemoryError:
@@ -126,24 +123,12 @@ def main(argv=None) -> int:
         print(f"flutter-analysis: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        signals.restore(previous)
 
 
 def _fail(message: str, code: int) -> int:
     print(f"flutter-analysis: {' '.join(message.split())}", file=sys.stderr)
     return code
-
-
-def _install_signals():
-    """SIGINT raises KeyboardInterrupt (even where a parent shell ignored it) and SIGTERM
-    ``Terminated`` (main thread only); returns the previous SIGTERM handler or None."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    return signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 if __name__ == "__main__":

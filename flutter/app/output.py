@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import signals
+
 #: The marker file of a folder written by ``run``: JSON {"tool": ..., "files": [names]}.
 MARKER = ".flutter-analysis.json"
 _TOOL = "flutter-analysis"
@@ -305,6 +307,7 @@ def staged_directory(out_dir):
     try:
         fcntl.flock(lock, fcntl.LOCK_EX)
         yield stage
+        signals.check()   # a signal deferred during the run ends it here, before anything is replaced
         os.unlink(stage / _LOCK)
         written = sorted(p.name for p in stage.iterdir())
         _write_marker(stage, written)

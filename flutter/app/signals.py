@@ -1,0 +1,68 @@
+"""SIGINT and SIGTERM: end the run in one line, with the previous results intact.
+
+A signal handler runs between two bytecodes of the main thread, wherever it is. Raising there is
+safe in our own code (staging folders are removed on the way out), but not while a module is
+being imported (an extension module's initialization fails half-way: matplotlib's ft2font was
+seen to) or inside a finalizer (the exception is printed and dropped). So the handler raises at
+once only outside such frames; inside them it records the signal, and ``check()``, called at
+safe points (every progress report, before the results are moved into place, when a command
+ends), raises it there.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+__all__ = ["Terminated", "install", "restore", "check"]
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that staging folders are cleaned up on the way out."""
+
+
+_pending: list = []   # signals received at an unsafe point, raised by check()
+
+
+def _exception(signum):
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated()
+
+
+def _unsafe(frame) -> bool:
+    """True inside an import (importlib's frozen bootstrap) or a finalizer (``__del__``)."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_filename.startswith("<frozen importlib") or code.co_name == "__del__":
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _handler(signum, frame):
+    if _unsafe(frame):
+        _pending.append(signum)
+        return
+    _pending.clear()
+    raise _exception(signum)
+
+
+def check() -> None:
+    """Raise the signal recorded at an unsafe point, if any (KeyboardInterrupt or Terminated)."""
+    if _pending:
+        signum = _pending[0]
+        _pending.clear()
+        raise _exception(signum)
+
+
+def install():
+    """Install the handlers for SIGINT and SIGTERM (main thread only); returns the previous
+    handlers for ``restore``, or None off the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    _pending.clear()
+    return {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+
+
+def restore(previous) -> None:
+    if previous:
+        for s, h in previous.items():
+            signal.signal(s, h)
