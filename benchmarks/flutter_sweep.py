@@ -39,18 +39,23 @@ def best_of(fn, repeat):
     return min(times), float(np.median(times)), out
 
 
+def six_coordinate_problem():
+    """The benchmark model: the cropped delta with all six coordinates of Eq. 27 (the case's
+    [flutter] table keeps five: no flap plunge) and the case's A(p) -> (case, FlutterProblem)."""
+    case = load_case(ROOT / "cases" / "cropped_delta.toml")
+    six = replace(case.sections["flutter"], modes=None)
+    case = replace(case, sections={**case.sections, "flutter": six})
+    return case, pipeline.flutter_problem(case)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--speeds", type=int, default=200)
     args = ap.parse_args(argv)
 
-    case = load_case(ROOT / "cases" / "cropped_delta.toml")
-    # all six coordinates of Eq. 27 (the case's [flutter] table keeps five: no flap plunge)
-    six = replace(case.sections["flutter"], modes=None)
-    case = replace(case, sections={**case.sections, "flutter": six})
     t = time.perf_counter()
-    problem = pipeline.flutter_problem(case)
+    case, problem = six_coordinate_problem()
     t_setup = time.perf_counter() - t
     speeds = np.linspace(5.0, 200.0, args.speeds)
     rho = [1.225]

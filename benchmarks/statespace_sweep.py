@@ -21,27 +21,15 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
 from aero.rfa import minimum_state, roger
-from flutter.app import pipeline
-from flutter.casefile import load_case
+from flutter_sweep import best_of, six_coordinate_problem  # benchmarks/ is the script's folder
 from flutter.options import FlutterOptions
 from flutter.statespace import rational_parts, root_kind, state_space_sweep
 from flutter.tracking import METHODS
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def best_of(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), float(np.median(times)), out
 
 
 def main(argv=None):
@@ -51,10 +39,7 @@ def main(argv=None):
     ap.add_argument("--lags", type=int, default=4)
     args = ap.parse_args(argv)
 
-    case = load_case(ROOT / "cases" / "cropped_delta.toml")
-    six = replace(case.sections["flutter"], modes=None)  # all six coordinates, as flutter_sweep.py
-    case = replace(case, sections={**case.sections, "flutter": six})
-    problem = pipeline.flutter_problem(case)
+    case, problem = six_coordinate_problem()  # the model of flutter_sweep.py
     speeds = np.linspace(5.0, 200.0, args.speeds)
     rho = [1.225]
     opts = FlutterOptions()
