@@ -4,7 +4,7 @@ The model: Stark's cropped delta (cases/cropped_delta.toml) with all six modes o
 indicial solver (phi = 1/(1 + t/T)^3, T fitted), the illustrative plate structure of the case,
 rho = 1.225 kg/m^3. The sweep: 200 speeds from 5 to 200 m/s.
 
-1. The nonlinear method (``flutter.tracking.nonlinear``) with a winding-number count at every
+1. The nonlinear method (``flutter.sweep.tracking.nonlinear``) with a winding-number count at every
    speed and a full Beyn sweep every 20 speeds: total time, time per speed, how the count
    checks and residuals went (best of ``--repeat`` runs).
 2. The p-k method on the same speeds and model, and the ratio of the two times.
@@ -25,7 +25,7 @@ import numpy as np
 from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.options import FlutterOptions
-from flutter.tracking import METHODS
+from flutter.sweep.tracking import METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
 

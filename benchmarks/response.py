@@ -6,13 +6,13 @@ import time
 
 import numpy as np
 
-from aero.rfa import jones
+from aero.rational import jones
 from aero.transfer import typical_section_model
 from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.problem import problem_from_models, reference_area_m2
 from flutter.response import Excitation, find_roots, response, response_system
-from flutter.response_contours import CONTOURS
+from flutter.response.contours import CONTOURS
 
 
 def rel(a, b):

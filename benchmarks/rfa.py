@@ -1,4 +1,4 @@
-"""Rational and frequency-domain fits of A(p) (aero/rfa.py): fit errors, timings, accuracy table.
+"""Rational and frequency-domain fits of A(p) (aero/rational/): fit errors, timings, accuracy table.
 
 Prints markdown (copied into docs/validation.md, section "Which A(p) a flutter run uses"):
 
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aero import rfa
+from aero import rational as rfa
 from aero.transfer import AeroModel
 from flutter.app import pipeline
 from flutter.casefile import load_case
@@ -161,7 +161,7 @@ def first_points(result):
 
 
 def flutter_section(case_name, case, models, src):
-    from flutter.classical import k_method
+    from flutter.sweep.classical import k_method
     from flutter.options import FlutterOptions
 
     flight = case.sections["flight"]

@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-import aero.rfa as rfa
+import aero.rational as rfa
 from aero.transfer import typical_section_model
 from flutter.app import pipeline
 from flutter.casefile import load_case
-from flutter.classical import k_method
-from flutter.comparison import AxisModel, Comparison, compare_models
+from flutter.sweep.classical import k_method
+from flutter.statespace.comparison import AxisModel, Comparison, compare_models
 from flutter.nep import Circle
 from flutter.options import FlutterOptions
 from flutter.statespace import contour_check, state_space_roots
@@ -134,7 +134,7 @@ def three_d(name):
     axis = AxisModel(src)
     Pk = pipeline.flutter_problem(case, aero=axis)
     kopts = replace(opts, n_k=200)
-    from flutter.classical import _k_grid
+    from flutter.sweep.classical import _k_grid
 
     axis.prefetch(1j * _k_grid(Pk, flight.speeds_m_s, kopts))
     ref = k_method(Pk, flight.speeds_m_s, flight.densities_kg_m3, kopts)

@@ -4,10 +4,10 @@ The model and speeds of ``benchmarks/flutter_sweep.py``: Stark's cropped delta
 (cases/cropped_delta.toml) with all six coordinates of Eq. 27, the case's A(p)
 (``flutter.app.pipeline.aero_model``), rho = 1.225 kg/m^3, 200 speeds from 5 to 200 m/s.
 
-1. The nonlinear method (``flutter.tracking.nonlinear``) on that A(p): contour roots, count
+1. The nonlinear method (``flutter.sweep.tracking.nonlinear``) on that A(p): contour roots, count
    checks, continuation (best of ``--repeat``).
-2. A Roger fit with 4 lags and a minimum-state fit with 4 states (``aero.rfa``) to the same
-   model's A(ik), k in [0.01, 2], made once (not timed), and ``flutter.statespace.state_space_sweep``
+2. A Roger fit with 4 lags and a minimum-state fit with 4 states (``aero.rational``) to the same
+   model's A(ik), k in [0.01, 2], made once (not timed), and ``flutter.sweep.state_space.state_space_sweep``
    on each:
    all eigenvalues of the state matrix at every speed, their eigenvectors (coordinate part),
    the branch assignment (MAC + predicted distance, linear_sum_assignment), labels, residuals,
@@ -24,11 +24,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from aero.rfa import minimum_state, roger
+from aero.rational import minimum_state, roger
 from flutter_sweep import best_of, six_coordinate_problem  # benchmarks/ is the script's folder
 from flutter.options import FlutterOptions
-from flutter.statespace import rational_parts, root_kind, state_space_sweep
-from flutter.tracking import METHODS
+from flutter.statespace import rational_parts, root_kind
+from flutter.sweep import state_space_sweep
+from flutter.sweep.tracking import METHODS
 
 
 

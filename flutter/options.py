@@ -8,7 +8,7 @@ __all__ = ["FlutterOptions"]
 
 @dataclass(frozen=True)
 class FlutterOptions:
-    """Options of ``flutter.tracking.METHODS`` (all have defaults).
+    """Options of ``flutter.sweep.tracking.METHODS`` (all have defaults).
 
     Attributes
     ----------
@@ -22,7 +22,7 @@ class FlutterOptions:
         The search band of |s| is [band_low * w_min, band_high * w_max], w the nonzero natural
         frequencies of the structure [rad/s].
     stretch : float
-        Semi-axis of the zeta-ellipse over the half-span of the band (flutter.region).
+        Semi-axis of the zeta-ellipse over the half-span of the band (flutter.sweep.region).
     n_nodes : int
         Trapezoidal nodes of the contour (Beyn and winding count).
     sweep_every : int

@@ -198,9 +198,9 @@ class FlutterProblem:
     def aero_poles(self):
         """Poles of T(s) [rad/s] and the rank of each residue, for rational aerodynamics.
 
-        A rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rfa``) has poles
+        A rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rational``) has poles
         s_j = p_j U/L at the eigenvalues p_j of R; the rank of T's residue there is that of the
-        lag term's residue restricted to the problem's coordinates (``flutter.realization``).
+        lag term's residue restricted to the problem's coordinates (``flutter.statespace.realization``).
         Complex poles are listed with their conjugates. Models with a branch cut (phi,
         Theodorsen, the oscillating solver) have no poles: empty arrays.
 
@@ -208,7 +208,7 @@ class FlutterProblem:
         -------
         s : (J,) complex [rad/s], ranks : (J,) int
         """
-        from .realization import is_rational, lag_realization
+        from flutter.statespace.realization import is_rational, lag_realization
 
         if not is_rational(self.aero):
             return np.zeros(0, complex), np.zeros(0, int)

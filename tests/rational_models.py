@@ -1,4 +1,4 @@
-"""Hand-built rational aerodynamic models for the state-space tests (not aero.rfa).
+"""Hand-built rational aerodynamic models for the state-space tests (not aero.rational).
 
 ``HandRational`` is the form A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p of the agreed
 rational-model interface, evaluated directly. ``jones_section`` writes the 2-D typical section

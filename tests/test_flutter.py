@@ -13,10 +13,10 @@ import pytest
 from aero.transfer import typical_section_model
 from flutter.options import FlutterOptions
 from flutter.problem import FlutterProblem
-from flutter.region import region_for
-from flutter.result import FlutterResult
-from flutter.roots import divergence_points, real_root_near_zero
-from flutter.tracking import METHODS, analyze, contour_roots, default_region, nonlinear
+from flutter.sweep.region import region_for
+from flutter.sweep.result import FlutterResult
+from flutter.sweep.roots import divergence_points, real_root_near_zero
+from flutter.sweep.tracking import METHODS, analyze, contour_roots, default_region, nonlinear
 
 from flutter_models import hodges_pierce_structure, section_model
 
@@ -171,7 +171,7 @@ def assert_no_swaps(r, mac_min=0.8):
 
 def test_derivative_used_by_continuation_matches_difference():
     from flutter.nep import newton
-    from flutter.tracking import _tangents
+    from flutter.sweep.tracking import _tangents
 
     P = section_problem("phi")
     lam, v, w, res, it, conv = newton(P, -5.0 + 70.0j)

@@ -78,19 +78,16 @@ def test_import_flutter_nep_stands_alone():
     assert done.stdout.strip() == "[]"
 
 
-def test_deprecated_paths_resolve_to_the_new_modules():
-    code = ("import warnings; warnings.simplefilter('error')\n"
-            "import flutter.app.pipeline as new\n"
-            "try:\n    import flutter.pipeline\nexcept DeprecationWarning as w:\n    print('warned', w)\n"
-            "warnings.simplefilter('ignore')\n"
-            "import flutter.pipeline as old, flutter.case as case, flutter.nep_contour as nc\n"
-            "import flutter.casefile, flutter.nep.contours\n"
-            "print(old is new, case is flutter.casefile, nc is flutter.nep.contours, callable(case.load_case))")
+def test_old_flat_module_paths_are_gone():
+    """The 0.1 shims (flutter.pipeline, flutter.tracking, aero.rfa, ...) were removed with the rooms."""
+    code = ("import importlib\n"
+            "for name in ('flutter.pipeline', 'flutter.case', 'flutter.nep_contour', 'flutter.tracking',\n"
+            "             'flutter.response_march', 'flutter.plots_rfa', 'aero.rfa'):\n"
+            "    try:\n        importlib.import_module(name)\n        print('found', name)\n"
+            "    except ModuleNotFoundError:\n        print('gone')\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr
-    lines = done.stdout.splitlines()
-    assert lines[0].startswith("warned `flutter.pipeline` is deprecated; import `flutter.app.pipeline`")
-    assert lines[1] == "True True True True"
+    assert done.stdout.split() == ["gone"] * 7
 
 
 def test_public_api_lists_resolve():

@@ -6,7 +6,7 @@ import pytest
 import scipy.linalg
 
 from flutter.casefile import parse_case
-from flutter.roots import (branch_label, coordinates_are_natural, energy_fractions, natural_fractions)
+from flutter.sweep.roots import (branch_label, coordinates_are_natural, energy_fractions, natural_fractions)
 from tests.conftest import ROOT
 
 SECTION = (ROOT / "cases" / "typical_section.toml").read_text()

@@ -4,12 +4,12 @@ the same problems (docs/response.md). Tolerances are the acceptance limits of do
 import numpy as np
 import pytest
 
-from aero.rfa import jones
+from aero.rational import jones
 from aero.transfer import typical_section_model
 from flutter.problem import problem_from_models, reference_area_m2
 from flutter.response import (METHODS, Excitation, ResponseError, find_roots, response, response_system)
-from flutter.response_contours import CONTOURS, ContourChoiceError, InversionContour, closed_contour
-from flutter.response_inputs import ResponseInputError
+from flutter.response.contours import CONTOURS, ContourChoiceError, InversionContour, closed_contour
+from flutter.response.inputs import ResponseInputError
 from flutter.nep import winding_number
 
 from conftest import ROOT
@@ -318,7 +318,7 @@ def test_time_domain_kernels_match_their_closed_forms():
     # invariants of the marcher's exponential sums: phi' of Stark's phi (k = 1, 3) to 1e-12 (measured), and
     # Wagner's rate against central differences of aero.theodorsen.wagner (cut integral, ~1e-13)
     from aero.theodorsen import wagner
-    from flutter.response_march import _phi_rate_exponentials, _wagner_rate_exponentials, wagner_rate
+    from flutter.response.march import _phi_rate_exponentials, _wagner_rate_exponentials, wagner_rate
 
     tau = np.linspace(0.0, 60.0, 301)
     for T, k in ((4.0, 1), (2.6, 3)):
@@ -338,9 +338,9 @@ def test_time_domain_kernels_match_their_closed_forms():
 
 @pytest.mark.parametrize("name", ["roger", "minimum_state"])
 def test_cropped_delta_rational_fits_every_method(cropped_delta_case, cropped_delta_indicial, name):
-    # 3-D rational fits of aero.rfa (lag poles with residues of rank up to 5): residues, contour,
+    # 3-D rational fits of aero.rational (lag poles with residues of rank up to 5): residues, contour,
     # state space agree (measured <= 7e-11), for a force and for a flap input
-    from aero.rfa import fit
+    from aero.rational import fit
     from flutter.app import pipeline
 
     A = fit(name, cropped_delta_indicial)

@@ -1,4 +1,4 @@
-"""Rational approximations of A(p) (aero/rfa.py, docs/rfa.md): contract, identities, acceptance.
+"""Rational approximations of A(p) (aero/rational/, docs/rfa.md): contract, identities, acceptance.
 
 Tiers: (b) every method of ``FITS`` through the TransferModel contract, conjugate symmetry, the
 minimal realization against the unreduced sum, exactness where the fit is exact by
@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aero import rfa
+from aero import rational as rfa
 from aero.transfer import AeroModel, check_transfer_model, typical_section_model
 
 # off the imaginary axis, in both half planes, away from the lag poles (real, negative)
@@ -393,7 +393,7 @@ def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
 
     from flutter.app import pipeline
     from flutter.casefile import load_case
-    from flutter.classical import k_method
+    from flutter.sweep.classical import k_method
     from flutter.options import FlutterOptions
 
     case = load_case(Path(__file__).resolve().parents[1] / "cases" / f"{name}.toml")

@@ -2,7 +2,7 @@
 with the nonlinear eigenvalue solver (docs/statespace.md).
 
 The rational models are built by hand in tests/rational_models.py (the typical section of
-cases/typical_section.toml with R. T. Jones's Wagner approximation), independent of aero.rfa.
+cases/typical_section.toml with R. T. Jones's Wagner approximation), independent of aero.rational.
 """
 from __future__ import annotations
 
@@ -16,11 +16,11 @@ from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.nep import Circle
 from flutter.options import FlutterOptions
-from flutter.realization import lag_realization
+from flutter.statespace.realization import lag_realization
 from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, rational_parts, root_kind,
-                                signal_names, state_matrix_stack, state_space_matrices, state_space_roots,
-                                state_space_sweep)
-from flutter.tracking import METHODS, contour_roots, count_roots, default_region, found_in_region, poles_inside
+                                signal_names, state_matrix_stack, state_space_matrices, state_space_roots)
+from flutter.sweep import state_space_sweep
+from flutter.sweep.tracking import METHODS, contour_roots, count_roots, default_region, found_in_region, poles_inside
 from flutter.problem import FlutterProblem
 
 from rational_models import RT_JONES, WP_JONES, jones_section, with_complex_pole
@@ -325,13 +325,13 @@ def test_ambiguous_steps_are_halved_and_flagged(section):
         np.testing.assert_allclose(strict.branch(b.name).s, b.s, rtol=1e-12)
 
 
-# ----------------------------------------------------------------------------- with aero.rfa
+# ----------------------------------------------------------------------------- with aero.rational
 
 
 def test_rfa_jones_models_through_the_state_space(section):
-    """aero.rfa's R. T. Jones model (the registry's, not the hand-built one): the same roots as the
+    """aero.rational's R. T. Jones model (the registry's, not the hand-built one): the same roots as the
     hand-built model at 150 m/s, the NEP solver agreeing to 1e-10 on a circle over both lag roots."""
-    from aero import rfa
+    from aero import rational as rfa
     from aero.transfer import typical_section_model
 
     problem, x_ea = section
@@ -347,8 +347,8 @@ def test_rfa_jones_models_through_the_state_space(section):
         assert np.min(np.abs(cc.roots.eigenvalues - s)) <= 1e-10 * abs(s)
 
 
-# Regression pins: the k-method (flutter.classical.k_method, 200 k) on the oscillating solver's A(ik)
-# (aero.rfa.OscillatingSource, the bundled grids), printed by benchmarks/rfa_flutter.py (2026-12).
+# Regression pins: the k-method (flutter.sweep.classical.k_method, 200 k) on the oscillating solver's A(ik)
+# (aero.rational.OscillatingSource, the bundled grids), printed by benchmarks/rfa_flutter.py (2026-12).
 # Each pin is checked below: T(i omega_F; U_F) of the oscillating solver is singular at it.
 K_METHOD_OSCILLATING = {
     "cropped_delta": {1.225: ("pitch_bending", 97.8515504781316, 13.386210675545922)},
@@ -361,9 +361,9 @@ K_METHOD_OSCILLATING = {
 def oscillating_fits(request):
     """Roger (4 lags), minimum_state (4 states) and phi_frequency (6 k) fitted to the oscillating
     solver on k in [0.01, 2] (every 4th of 97 geometric k), as in benchmarks/rfa_flutter.py."""
-    from aero import rfa
+    from aero import rational as rfa
 
-    from flutter.comparison import AxisModel
+    from flutter.statespace.comparison import AxisModel
 
     case = load_case(ROOT / "cases" / f"{request.param}.toml")
     src = rfa.OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
@@ -413,7 +413,7 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
     from matplotlib.collections import PolyCollection
 
     from aero.transfer import typical_section_model
-    from flutter.comparison import compare_models
+    from flutter.statespace.comparison import compare_models
 
     problem, x_ea = section
     models = {"theodorsen": typical_section_model(x_ea, theory="theodorsen"), "phi": problem.aero,

@@ -1,7 +1,7 @@
 """The ``[approximations]`` part of the tool: fits, their roots against speed, JSON, export, report.
 
 ``approximations(case)`` fits every method of the case's ``[approximations]`` table
-(``aero.rfa``) to its source and solves every model against speed (``flutter.comparison``:
+(``aero.rational``) to its source and solves every model against speed (``flutter.statespace.comparison``:
 rational fits by their state space, phi, phi_frequency and exact Theodorsen by the nonlinear
 solver). ``rfa_payload`` is the JSON of ``flutter-analysis rfa``; ``export_state_spaces`` writes
 the state-space matrices of each rational fit at one speed and density as .npz and MATLAB .mat;
@@ -28,9 +28,9 @@ class Approximations:
 
     options : ApproximationOptions
     source_label : str, what was fitted
-    fits : dict label -> fitted model (aero.rfa.RationalModel or PhiFrequencyModel)
+    fits : dict label -> fitted model (aero.rational.RationalModel or PhiFrequencyModel)
     methods : dict label -> registry name
-    comparison : flutter.comparison.Comparison (fits, phi and, in 2-D, exact Theodorsen)
+    comparison : flutter.statespace.comparison.Comparison (fits, phi and, in 2-D, exact Theodorsen)
     problem : FlutterProblem (the case's structure, first density and last speed)
     """
 
@@ -54,7 +54,7 @@ def _section_models(case):
 
 def _oscillating_data(case, opts):
     """A(ik) of the oscillating solver on k = 0 and the fit grid (one vectorized solve)."""
-    from aero.rfa import FrequencyData, OscillatingSource
+    from aero.rational import FrequencyData, OscillatingSource
 
     src = OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
     k = np.concatenate([[0.0], np.geomspace(opts.k_min, opts.k_max, opts.n_k)])
@@ -68,7 +68,7 @@ def _phi_k(data_k, n=6):
 
 def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
     """label -> fitted model for every method of ``opts`` (module docstring); and label -> method."""
-    from aero import rfa
+    from aero import rational as rfa
 
     source = {"phi": phi, "theodorsen": theodorsen}.get(opts.source)
     data = _oscillating_data(case, opts) if opts.source == "oscillating" else None
@@ -101,7 +101,7 @@ def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
 
 def approximations(case, indicial_result=None) -> Approximations:
     """Fit the case's ``[approximations]`` and solve every model against speed -> Approximations."""
-    from flutter.comparison import compare_models
+    from flutter.statespace.comparison import compare_models
     from flutter.options import FlutterOptions
 
     opts = case.sections.get("approximations")
@@ -132,7 +132,7 @@ def approximations(case, indicial_result=None) -> Approximations:
 
 
 def _coefficients(model) -> dict:
-    from aero.rfa import RationalModel
+    from aero.rational import RationalModel
 
     if isinstance(model, RationalModel):
         return {k: getattr(model, k) for k in ("A0", "A1", "A2", "D", "R", "E")} | {
@@ -205,7 +205,7 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 
     import scipy.io
 
-    from flutter.realization import is_rational
+    from flutter.statespace.realization import is_rational
     from flutter.statespace import default_flap, signal_names, state_space_matrices
 
     files = []

@@ -71,11 +71,11 @@ def aero_model(case, indicial_result=None):
 
     * "phi_frequency" (default): Eq. 34 with A0, A1, A2, B0, B1 and T (``aero.T`` if given)
       fitted to the oscillating solver's A(ik) on the case's grid at 6 values of k
-      (``aero.rfa.phi_frequency``) -> PhiFrequencyModel (an AeroModel);
+      (``aero.rational.phi_frequency``) -> PhiFrequencyModel (an AeroModel);
     * "phi": Eq. 34 from the indicial coefficients (``indicial_result``, computed when not
       given) of ``aero.pressure``, T = ``aero.T`` or the fit -> AeroModel;
     * "roger", "minimum_state": the rational fit with 4 lags to the oscillating solver
-      -> aero.rfa.RationalModel.
+      -> aero.rational.RationalModel.
     """
     from aero.transfer import AeroModel, typical_section_model
 
@@ -92,16 +92,16 @@ def aero_model(case, indicial_result=None):
 
 
 def oscillating_source(case):
-    """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rfa)."""
-    from aero.rfa import OscillatingSource
+    """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rational)."""
+    from aero.rational import OscillatingSource
 
     return OscillatingSource(case.make_grid(), aero_modes(case), case.aero.symmetry)
 
 
 def frequency_fit(case, method: str):
-    """``aero.rfa.fit(method, ...)`` of the oscillating solver's A(ik) with the case's phi exponent
+    """``aero.rational.fit(method, ...)`` of the oscillating solver's A(ik) with the case's phi exponent
     and T (phi_frequency) and 4 lags (rational methods)."""
-    from aero import rfa
+    from aero import rational as rfa
 
     return rfa.fit(method, oscillating_source(case), k=case.aero.phi_exponent, T=case.aero.T, n_lags=4)
 
@@ -153,16 +153,16 @@ def reference_length_name(case) -> str:
 
 def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     """Roots against speed for every density of ``[flight]`` with the ``[flutter]`` options
-    (``method`` overrides ``flutter.method``) -> flutter.result.FlutterResult.
+    (``method`` overrides ``flutter.method``) -> flutter.sweep.result.FlutterResult.
 
     Speeds given as equivalent airspeed (``flight.airspeed = "equivalent"``) are a different
     true-airspeed grid at each density: one analysis per density, merged
-    (``flutter.result.merge``)."""
+    (``flutter.sweep.result.merge``)."""
     from dataclasses import replace
 
     from flutter.options import FlutterOptions
-    from flutter.result import merge
-    from flutter.tracking import analyze
+    from flutter.sweep.result import merge
+    from flutter.sweep.tracking import analyze
 
     options = case.sections.get("flutter") or FlutterOptions()
     if method is not None:
@@ -191,7 +191,7 @@ def check_k_range(case, problem, options, speeds) -> None:
     other (docs/flutter.md: k_max = 1.5 w_max L/U_first, k_min = 0.3 w_min L/U_last)."""
     import numpy as np
 
-    from flutter.roots import natural_frequencies
+    from flutter.sweep.roots import natural_frequencies
 
     w = natural_frequencies(problem.M, problem.K)
     w = w[w > 1e-8 * max(w.max(), 1e-300)]

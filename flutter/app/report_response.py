@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from flutter.plots_response import plot_overlay
+from flutter.plots.response import plot_overlay
 from flutter.response import RATIONAL_METHODS
 
 from .responses import fitted_models, response

@@ -3,7 +3,7 @@
 ``response_aero`` gives the model that responds: the case's own A(p) (``model = "case"``) or
 one method of the case's ``[approximations]`` fitted with that table's options
 (``flutter.app.approximations.fit_models``); without an ``[approximations]`` table a fit of
-``aero.rfa`` with its defaults (2-D: to exact Theodorsen, R. T. Jones's coefficients for
+``aero.rational`` with its defaults (2-D: to exact Theodorsen, R. T. Jones's coefficients for
 "jones"; 3-D: to the indicial coefficients).
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ def _sources(case, indicial_result):
 
 def fitted_models(case, methods, indicial_result=None) -> dict:
     """method -> fitted model for ``methods`` (module docstring), each fitted once."""
-    from aero import rfa
+    from aero import rational as rfa
 
     from .approximations import fit_models
 

@@ -1,10 +1,10 @@
 """The ``[approximations]`` table of a case file -> ``ApproximationOptions`` (docs/cases.md).
 
-Rational approximations of A(p) (``aero.rfa``), their state-space roots against speed and the
+Rational approximations of A(p) (``aero.rational``), their state-space roots against speed and the
 comparison with the phi model (``flutter-analysis rfa``, ``run``). Every key is optional::
 
     [approximations]
-    methods = ["jones", "roger", "minimum_state", "phi_frequency"]   # registry names (aero.rfa.FITS)
+    methods = ["jones", "roger", "minimum_state", "phi_frequency"]   # registry names (aero.rational.FITS)
     n_lags = 4               # lag terms (roger), lag states (minimum_state), exponentials (jones fit)
     lags = [0.1, 0.4, 1.0]   # given beta_j > 0 [U/L] instead of optimized ones (length = n_lags)
     k_min = 0.01             # reduced-frequency range of the fits, k_min < k_max
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from aero.rfa import FITS, JONES_COEFFICIENTS
+from aero.rational import FITS, JONES_COEFFICIENTS
 
 from .aero import TWO_D_MODELS
 from .validate import Table
@@ -33,7 +33,7 @@ NEEDS_LAGS = ("roger", "minimum_state")
 class ApproximationOptions:
     """Options of the rational approximations (module docstring).
 
-    methods : tuple of registry names of ``aero.rfa.FITS``
+    methods : tuple of registry names of ``aero.rational.FITS``
     n_lags : int, lag terms / states / exponentials
     lags : tuple of float or None, given beta_j [U/L]
     k_min, k_max : float, reduced frequencies of the fits [U/L]

@@ -8,7 +8,7 @@ Every key is optional::
     g_min = -2.0                # search region: damping g down to g_min ...
     band_low = 0.2              # ... for |s| in [band_low w_min, band_high w_max]
     band_high = 3.0
-    stretch = 1.5               # zeta-ellipse semi-axis / half band (flutter.region)
+    stretch = 1.5               # zeta-ellipse semi-axis / half band (flutter.sweep.region)
     n_nodes = 128               # contour nodes (Beyn and winding count)
     sweep_every = 20            # full contour sweep every this many speeds
     tol = 1e-12                 # Newton relative residual
@@ -92,7 +92,7 @@ def structural_mode_names(partial):
 
 
 def _check_region(t: Table, opts: FlutterOptions):
-    from flutter.region import region_for
+    from flutter.sweep.region import region_for
 
     try:
         region_for(1.0, 10.0, opts.g_min, opts.stretch)

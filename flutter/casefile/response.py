@@ -20,7 +20,7 @@
     window_ratio = 4.0              # windows [t0, window_ratio t0]
     tol = 1e-10                     # inversion tolerance (relative)
     model = "case"                  # "case" or a method of [approximations] (without that table:
-                                    #   jones, roger, minimum_state, phi_frequency with aero.rfa's defaults)
+                                    #   jones, roger, minimum_state, phi_frequency with aero.rational's defaults)
     compare = true                  # `run`: overlay phi, exact (2-D) and each rational fit
     root_band = [0.05, 6.0]         # root search: |s| in this band times the natural frequencies ...
     root_g_min = -2.0               # ... and damping g = 2 Re s/Im s >= root_g_min
@@ -34,8 +34,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from flutter.response import METHODS, RATIONAL_METHODS
-from flutter.response_contours import CONTOURS
-from flutter.response_inputs import CONTROL_SHAPES, INPUTS
+from flutter.response.contours import CONTOURS
+from flutter.response.inputs import CONTROL_SHAPES, INPUTS
 
 from .aero import TWO_D_MODELS
 from .flutter import structural_mode_names
@@ -44,7 +44,7 @@ from .validate import Table
 __all__ = ["ResponseOptions", "parse_response", "MODEL_CHOICES"]
 
 #: ``response.model`` without an [approximations] table: the case's own aerodynamics or a fit of
-#: ``aero.rfa`` with its defaults; with the table: "case" or one of its methods.
+#: ``aero.rational`` with its defaults; with the table: "case" or one of its methods.
 MODEL_CHOICES = ("case", "jones", "roger", "minimum_state", "phi_frequency")
 
 
@@ -73,7 +73,7 @@ class ResponseOptions:
     root_g_min: float = -2.0
 
     def excitation(self):
-        from flutter.response_inputs import Excitation
+        from flutter.response.inputs import Excitation
 
         return Excitation(self.input, self.coordinate, self.amplitude, frequency_hz=self.frequency_hz,
                           pulse_s=self.pulse_s, shape=self.shape)

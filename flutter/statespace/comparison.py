@@ -1,10 +1,10 @@
 """Roots against speed of several aerodynamic models of one flutter problem, compared branch by
 branch (docs/statespace.md, "Root loci of phi against the fits").
 
-Each model is solved by the method that suits it: a rational model (``aero.rfa.RationalModel``)
-by its state space (``flutter.statespace.state_space_sweep``: all roots, lag roots included),
+Each model is solved by the method that suits it: a rational model (``aero.rational.RationalModel``)
+by its state space (``flutter.sweep.state_space.state_space_sweep``: all roots, lag roots included),
 a model with a branch cut (Stark's phi, exact Theodorsen, ``phi_frequency``) by the nonlinear
-eigenvalue solver (``flutter.tracking.nonlinear``). Structural branches carry the names of the
+eigenvalue solver (``flutter.sweep.tracking.nonlinear``). Structural branches carry the names of the
 structural mode they start from, so the same branch of two models is found by name.
 
 Against a reference model (exact Theodorsen in 2-D) every structural branch of every other model
@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .options import FlutterOptions
-from .realization import is_rational
-from .statespace import root_kind, state_space_sweep
-from .tracking import nonlinear
+from flutter.options import FlutterOptions
+from flutter.statespace.realization import is_rational
+from flutter.statespace.model import root_kind
+from flutter.sweep.state_space import state_space_sweep
+from flutter.sweep.tracking import nonlinear
 
 __all__ = ["ModelRoots", "Comparison", "compare_models", "branch_distance", "ANGLE_BINS", "AxisModel"]
 
@@ -32,7 +33,7 @@ ANGLE_BINS = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 90.0)
 
 @dataclass(frozen=True, eq=False)
 class AxisModel:
-    """A(p) known on the imaginary axis only (e.g. ``aero.rfa.OscillatingSource``), for the k-method.
+    """A(p) known on the imaginary axis only (e.g. ``aero.rational.OscillatingSource``), for the k-method.
 
     The k-method needs A(ik) alone; ``dA`` exists for the FlutterProblem contract and refuses:
     Newton's method and the continuation of the nonlinear solver are not for this model.
@@ -66,7 +67,7 @@ class AxisModel:
         return np.array(flat).reshape(p.shape + (self.n, self.n))
 
     def dA(self, p, side=None):
-        raise NotImplementedError("AxisModel has A(ik) only: use the k-method (flutter.classical.k_method)")
+        raise NotImplementedError("AxisModel has A(ik) only: use the k-method (flutter.sweep.classical.k_method)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,8 +179,8 @@ class Comparison:
         return rows
 
     def plot(self, ax=None, **kwargs):
-        """Root loci of every model in one s-plane figure (flutter.plots_rfa.plot_root_loci); (fig, ax)."""
-        from .plots_rfa import plot_root_loci
+        """Root loci of every model in one s-plane figure (flutter.plots.comparison.plot_root_loci); (fig, ax)."""
+        from flutter.plots.comparison import plot_root_loci
 
         return plot_root_loci(self, ax=ax, **kwargs)
 

@@ -19,7 +19,7 @@ def _model_colors(comparison):
 
 
 def plot_root_loci(comparison, ax=None, density_kg_m3=None, lag=True):
-    """Roots against speed of every model of a ``flutter.comparison.Comparison``; (fig, axes).
+    """Roots against speed of every model of a ``flutter.statespace.comparison.Comparison``; (fig, axes).
 
     Structural branches are lines (the reference model, exact Theodorsen in 2-D, thick grey;
     state-space solutions solid, nonlinear-solver ones dashed), a dot at the first speed and an

@@ -3,7 +3,7 @@
 For each density:
 
 1. **Initial roots.** At the first speed, Beyn's contour method on the search region
-   (``flutter.region``: an ellipse in zeta = log(-i s/w0), upper half plane plus the positive
+   (``flutter.sweep.region``: an ellipse in zeta = log(-i s/w0), upper half plane plus the positive
    real axis, clear of the branch cut), refined by bordered Newton. Its N evaluations of T
    also give the winding number of det T, the number of roots inside.
 2. **Continuation** from speed to speed: predictor lambda + h lambda' + h^2/2 lambda'' and
@@ -32,12 +32,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .classical import k_method, pk_method
-from .nep import ContourError, beyn, eigenvalue_derivative, newton_many, winding_number
-from .options import FlutterOptions
-from .region import SearchRegion, region_for
-from .result import RESIDUAL_LIMIT, Branch, CountCheck, Crossing, FlutterResult, unstable_at_start
-from .roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
+from flutter.sweep.classical import k_method, pk_method
+from flutter.nep import ContourError, beyn, eigenvalue_derivative, newton_many, winding_number
+from flutter.options import FlutterOptions
+from flutter.sweep.region import SearchRegion, region_for
+from flutter.sweep.result import RESIDUAL_LIMIT, Branch, CountCheck, Crossing, FlutterResult, unstable_at_start
+from flutter.sweep.roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
                     name_roots, natural_frequencies)
 
 __all__ = ["METHODS", "analyze", "nonlinear", "default_region", "contour_roots", "refine_crossing",

@@ -1,6 +1,6 @@
 """Minimal realization of the lag part of a rational transfer matrix (docs/statespace.md).
 
-A rational aerodynamic model (``aero.rfa.RationalModel``) is
+A rational aerodynamic model (``aero.rational.RationalModel``) is
 
     A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p,                      p [U/L]
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .nep import Ellipse
+from flutter.nep import Ellipse
 
 __all__ = ["SearchRegion", "MappedProblem", "region_for"]
 

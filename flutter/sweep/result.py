@@ -1,6 +1,6 @@
 """Result objects of the flutter analyses: branches of roots against speed, crossings, checks.
 
-Every method of ``flutter.tracking.METHODS`` returns a ``FlutterResult``:
+Every method of ``flutter.sweep.tracking.METHODS`` returns a ``FlutterResult``:
 
 * ``branches``: one ``Branch`` per root followed against airspeed and density, named after
   the structural mode it starts from (largest modal participation), with s [rad/s] at each of
@@ -8,7 +8,7 @@ Every method of ``flutter.tracking.METHODS`` returns a ``FlutterResult``:
   damping_g = 2 Re s/Im s and reduced frequency k = |Im s| L/U; each also carries its
   ``index`` (1, 2, ... by frequency at the lowest speed, per density), its kinetic-energy
   ``participation`` and a ``label`` such as "mode 3 (14.9 Hz at 5 m/s): 62 % pitch, 30 % bending"
-  (``flutter.roots.describe``, docs/flutter.md §7);
+  (``flutter.sweep.roots.describe``, docs/flutter.md §7);
 * ``flutter`` and ``divergence``: ``Crossing`` points (speed, frequency, reduced frequency,
   branch, density, eigenvector, participation and, for flutter, the branches that coalesce);
 * ``humps``: branches whose damping rises towards zero and recedes;
@@ -58,7 +58,7 @@ class Branch:
     flags : tuple of str
     index : int
         1, 2, ... in the order of frequency at the lowest speed among the branches of its density
-        (0 until ``flutter.roots.describe`` has run).
+        (0 until ``flutter.sweep.roots.describe`` has run).
     label : str
         "mode 3 (14.9 Hz at 5 m/s): 62 % pitch, 30 % bending" (docs/flutter.md §7).
     participation : dict
@@ -153,7 +153,7 @@ class Crossing:
     check : for divergence, ((U, x), ...): the smallest positive real root x [rad/s] of det T
         at speeds just past U_D, which must tend to 0 as U -> U_D (a real root through s = 0).
     vector : (n,) complex or None, the eigenvector at the point.
-    reduced_frequency : k = omega b_ref/U at the point (``flutter.roots.describe``).
+    reduced_frequency : k = omega b_ref/U at the point (``flutter.sweep.roots.describe``).
     branch_label, branch_index : the label and index of the branch (``Branch``).
     participation, natural_participation : kinetic-energy fractions of ``vector`` (docs/flutter.md §7).
     coalescing : for flutter, the names of the branches that coalesce: this branch and the other
@@ -242,7 +242,7 @@ class FlutterResult:
     Attributes
     ----------
     method : str
-        Key of ``flutter.tracking.METHODS``.
+        Key of ``flutter.sweep.tracking.METHODS``.
     speeds_m_s : (N,) float
         The requested speed grid [m/s].
     densities_kg_m3 : tuple of float
@@ -398,7 +398,7 @@ class FlutterResult:
 
         V-g and V-f take ``x="speed" | "k" | "1/k"`` (the horizontal axis), V-g also ``g_required``
         (default ``self.g_required``); see ``flutter.plots``."""
-        from .plots import PLOTS
+        from flutter.plots import PLOTS
 
         if kind not in PLOTS:
             raise ValueError(f"`kind` must be one of {sorted(PLOTS)}, got {kind!r}")

@@ -16,7 +16,7 @@ motion delta(t) of coordinate j the unknowns are the others, u, and f^ = -T_uj(s
                       subtracting the response of the quadratic Q(s) = M_e s^2 + C_e s + K_e that
                       matches T at infinity (its inverse is a residue sum in closed form)
     residues_contour  residues v w^H/(w^H T' v) of the roots to the right of a contour Gamma
-                      (parabola, hyperbola or Talbot around the cut, ``flutter.response_contours``)
+                      (parabola, hyperbola or Talbot around the cut, ``flutter.response.contours``)
                       plus the trapezoidal rule on Gamma, Gamma chosen per window of times
                       [t0, Lambda t0]; the enclosed roots are certified by the winding number of
                       det T on Gamma closed by an arc
@@ -24,11 +24,11 @@ motion delta(t) of coordinate j the unknowns are the others, u, and f^ = -T_uj(s
                       and the poles of the input); the path integral is zero
     state_space       rational models: python-control's simulation of flutter.statespace's model
     time_marching     no transform: Newmark with the aerodynamic convolutions of Stark's Eq. 10
-                      (``flutter.response_march``), Richardson-extrapolated over two or more steps
+                      (``flutter.response.march``), Richardson-extrapolated over two or more steps
 
 ``response(problem, excitation, duration_s, n_times, method, **options)`` builds the system,
 the output times t_i = i duration/(n_times - 1) and calls the method; the delays of a pulse are
-superposed in the time domain (``flutter.response_inputs``).
+superposed in the time domain (``flutter.response.inputs``).
 """
 from __future__ import annotations
 
@@ -38,14 +38,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .nep import winding_number
-from .options import FlutterOptions
-from .region import region_for
-from .response_contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
+from flutter.nep import winding_number
+from flutter.options import FlutterOptions
+from flutter.sweep.region import region_for
+from flutter.response.contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
                                 closed_contour)
-from .response_inputs import Excitation, ResponseInputError
-from .response_march import MarchError, march, raw_indicial_aero, time_domain_aero
-from .roots import natural_frequencies
+from flutter.response.inputs import Excitation, ResponseInputError
+from flutter.response.march import MarchError, march, raw_indicial_aero, time_domain_aero
+from flutter.sweep.roots import natural_frequencies
 
 __all__ = ["ResponseError", "ResponseSystem", "ResponseResult", "BromwichLine", "Roots", "METHODS",
            "RATIONAL_METHODS", "response", "response_system", "find_roots", "is_rational",
@@ -57,7 +57,7 @@ class ResponseError(ValueError):
 
 
 #: Root search region of the inversion methods: |s| in ROOT_BAND times the natural frequencies of
-#: the unknowns, damping g = 2 Re s/Im s >= ROOT_G_MIN (``flutter.region``).
+#: the unknowns, damping g = 2 Re s/Im s >= ROOT_G_MIN (``flutter.sweep.region``).
 ROOT_BAND = (0.05, 6.0)
 ROOT_G_MIN = -2.0
 
@@ -256,9 +256,9 @@ def _nep_view(system, w0):
 
 def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN, n_nodes: int = 128,
                tol: float = 1e-12) -> Roots:
-    """All roots of det T_uu in the search region of ``flutter.region`` (band times the natural
+    """All roots of det T_uu in the search region of ``flutter.sweep.region`` (band times the natural
     frequencies of the unknowns, damping down to g_min), refined by Newton, with conjugates."""
-    from .tracking import contour_roots
+    from flutter.sweep.tracking import contour_roots
 
     u = np.asarray(system.unknown)
     w = natural_frequencies(system.problem.M[np.ix_(u, u)], system.problem.K[np.ix_(u, u)])
@@ -389,13 +389,13 @@ class ResponseResult:
 
     def plot(self, ax=None, coordinates=None):
         """Time histories of the unknowns; returns (fig, ax)."""
-        from .plots_response import plot_response
+        from flutter.plots.response import plot_response
 
         return plot_response(self, ax=ax, coordinates=coordinates)
 
     def plot_contour(self, ax=None, others=()):
         """The s-plane: contour(s), enclosed roots, other roots, lag poles (also of ``others``) and the cut."""
-        from .plots_response import plot_splane
+        from flutter.plots.response import plot_splane
 
         return plot_splane(self, ax=ax, others=others)
 
@@ -762,7 +762,7 @@ def _unique_contours(contours):
 def _require_rational(system, method):
     if not is_rational(system.problem.aero):
         raise ResponseError(f"`method` = {method!r} needs a rational aerodynamic model (`model` = jones, roger or "
-                            f"minimum_state: an aero.rfa fit), got {_model_name(system.problem)}")
+                            f"minimum_state: an aero.rational fit), got {_model_name(system.problem)}")
 
 
 def rational_state_space(system: ResponseSystem):
@@ -846,7 +846,7 @@ def state_space(system: ResponseSystem, times, **_ignored) -> ResponseResult:
     _require_rational(system, "state_space")
     import control
 
-    from . import statespace
+    from flutter import statespace
 
     times = np.asarray(times, float)
     P, exc = system.problem, system.excitation
@@ -902,7 +902,7 @@ def _march_levels(system, td, duration, n_out, step, levels):
 
 def time_marching(system: ResponseSystem, times, *, step_s: float | None = None, levels: int = 2,
                   omega_h: float = 0.02, indicial=None, **_ignored) -> ResponseResult:
-    """Newmark with the aerodynamic convolutions (``flutter.response_march``), ``levels`` steps
+    """Newmark with the aerodynamic convolutions (``flutter.response.march``), ``levels`` steps
     h_0, h_0/2, ... (h_0 = ``step_s`` or 2^(levels-1) omega_h/omega_max, omega_max the largest
     |pole| of the quadratic at infinity), Richardson-extrapolated from the two finest:
     q = q_f + (q_f - q_c)/3, error estimate |q_f - q_c|/3. ``times`` must be equispaced from 0.

@@ -21,7 +21,7 @@ the root nearest the current estimate gives the next k (secant iteration on
 k - Im(s(k)) L/U = 0). On Re s = 0 it is the true equation, so the flutter speed agrees with
 the nonlinear method's; off the axis its damping is an approximation.
 
-Both return a ``FlutterResult`` (the contract of ``flutter.tracking.METHODS``).
+Both return a ``FlutterResult`` (the contract of ``flutter.sweep.tracking.METHODS``).
 """
 from __future__ import annotations
 
@@ -29,9 +29,9 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from .options import FlutterOptions
-from .result import Branch, Crossing, FlutterResult, unstable_at_start
-from .roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
+from flutter.options import FlutterOptions
+from flutter.sweep.result import Branch, Crossing, FlutterResult, unstable_at_start
+from flutter.sweep.roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
                     name_roots, natural_frequencies, sign_changes)
 
 __all__ = ["k_method", "pk_method", "k_eigen", "pk_roots", "K_METHODS", "PK_METHODS"]

@@ -7,7 +7,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from .result import Crossing, Hump
+from flutter.sweep.result import Crossing, Hump
 
 __all__ = ["mac_matrix", "participation", "energy_fractions", "natural_fractions", "coordinates_are_natural",
            "branch_label", "describe", "name_roots", "natural_frequencies", "divergence_points",

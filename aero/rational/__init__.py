@@ -1,0 +1,113 @@
+"""Rational function approximations of A(p): Jones, Roger (Vepa), minimum-state; Eq. 34 fitted in k.
+
+Units are Stark's: lengths [L], time [L/U], the Laplace variable p [U/L], generalized forces
+[q S] per unit q_n; rows m are weighting modes, columns n motion modes (docs/rfa.md).
+
+Every rational method returns a frozen ``RationalModel``
+
+    A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p,                                    (1)
+
+which satisfies the ``aero.transfer.TransferModel`` contract (``n``, ``names``, ``A(p)``, ``dA(p)``)
+and has no branch cut: its singularities are the lag poles p_j = -beta_j, eigenvalues of R. Sums
+of lag terms sum_j A_{j+2} p/(p + beta_j) are stored in minimal form: per pole the residue matrix
+A_{j+2} = U_j V_j^T (SVD truncated at ``RANK_TOL``, rank r_j), D = [U_1 .. U_J],
+E = [V_1^T; ..; V_J^T], R = blockdiag(-beta_j I_{r_j}), so the number of lag states is the sum
+of the ranks.
+
+Methods (``FITS``; ``fit(method, source, ...)`` dispatches and rejects unknown names):
+
+* ``jones``: the normalized deficiency phi(t) of Eq. 30 replaced by sum_l a_l exp(-t/t_l),
+  sum_l a_l = 1, fitted by variable projection to the indicial solver's normalized deficiencies
+  (one set shared by all pairs), to Stark's phi(t) = (1 + t/T)^-k, or to the exact 2-D deficiency
+  2(1 - Phi_Wagner(t)); or R. T. Jones's, W. P. Jones's or a fitted set of Wagner coefficients
+  by name (``JONES_COEFFICIENTS``). Then pL{phi} = sum_l a_l p/(p + 1/t_l) and
+
+      A(p) = K1 + (K2 + D1 - C2 sum a_l) p + D2 p^2 - sum_l a_l (C1 - C2/t_l) p/(p + 1/t_l).
+
+* ``roger``: A0 + A1 p + A2 p^2 + sum_j A_{j+2} p/(p + beta_j) by linear least squares on A(ik)
+  over a k grid, the lags given or optimized by variable projection (nonlinear least squares
+  over log beta with the linear solve inside).
+* ``minimum_state``: Karpel's form (1) with R = diag(-beta_i), n_lag states in all, by
+  alternating least squares (D with E fixed, then E with D fixed), the lags given, or those of
+  the optimal Roger fit with as many lags, optionally optimized further in an outer loop.
+* ``phi_frequency``: the constants of Eq. 34 (A0 = K1(inf), A1 = K2(inf) + D1, A2 = D2,
+  B0 = C1(0), B1 = C2(0)) by linear least squares on A(ik) at a few k, T given or found by a 1-D
+  search; it returns an ``aero.transfer.AeroModel`` (Stark's phi, no lag poles).
+
+Sources of A(ik): any ``TransferModel`` (the phi model ``aero.transfer.AeroModel``, the exact 2-D
+``aero.transfer.TheodorsenModel``), ``OscillatingSource`` (``aero.oscillating.oscillating_transfer``
+on a grid), ``FrequencyData`` (samples), or an ``aero.indicial.IndicialResult`` (its phi model).
+
+Fit errors (``entry_errors``) are per entry (m, n), max over k of |A_fit - A_ref| scaled by the
+entry's max over k of |A_ref|.
+"""
+from __future__ import annotations
+
+import inspect
+from types import MappingProxyType
+
+
+from .frequency_fit import default_lags
+from .jones import JONES_COEFFICIENTS, fit_exponentials, jones, wagner_fit_coefficients
+from .minimum_state import minimum_state
+from .model import RANK_TOL, RFAError, RationalModel, minimal_realization
+from .phi_frequency import PhiFrequencyModel, phi_frequency
+from .roger import roger
+from .sources import FrequencyData, OscillatingSource, entry_errors, held_out_k, k_grid
+
+__all__ = [
+    "RFAError", "RationalModel", "FrequencyData", "OscillatingSource", "PhiFrequencyModel",
+    "FITS", "fit", "jones", "roger", "minimum_state", "phi_frequency",
+    "JONES_COEFFICIENTS", "fit_exponentials", "entry_errors", "k_grid", "held_out_k",
+    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL",
+]
+
+# ----------------------------------------------------------------------------------------------
+# registry
+
+#: Fitting methods: name -> function(source, **options). rational ones return RationalModel,
+#: ``phi_frequency`` an AeroModel (``PhiFrequencyModel``).
+FITS = MappingProxyType({"jones": jones, "roger": roger, "minimum_state": minimum_state,
+                         "phi_frequency": phi_frequency})
+
+#: Methods that return a RationalModel (with lag poles).
+RATIONAL_METHODS = ("jones", "roger", "minimum_state")
+
+
+def _options_of(func):
+    return tuple(name for name, p in inspect.signature(func).parameters.items() if p.kind == p.KEYWORD_ONLY)
+
+
+def fit(method: str, source, **options):
+    """Fit ``source`` with the registry method ``method``.
+
+    Parameters
+    ----------
+    method : str
+        A key of ``FITS``: "jones", "roger", "minimum_state", "phi_frequency".
+    source
+        See the method.
+    **options
+        Keyword options of any method (n_lags, lags, k_min, k_max, n_k, coefficients,
+        match_static, apparent_mass, T, k, ...). Options the chosen method does not take are
+        ignored (so one option set can drive several methods); a name that no method takes is
+        rejected. Call the method itself for strict checking.
+
+    Returns
+    -------
+    RationalModel or PhiFrequencyModel
+
+    Raises
+    ------
+    RFAError
+        Unknown method (the message lists the valid names) or option.
+    """
+    if method not in FITS:
+        raise RFAError(f"`method` must be one of {', '.join(FITS)}, got {method!r}")
+    known = set().union(*(_options_of(f) for f in FITS.values()))
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise RFAError(f"unknown fit option(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+    func = FITS[method]
+    accepted = _options_of(func)
+    return func(source, **{k: v for k, v in options.items() if k in accepted})

@@ -1,0 +1,365 @@
+"""Aeroelastic state-space models of a flutter problem with rational aerodynamics (docs/statespace.md).
+
+With A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p (``aero.rational.RationalModel``), p = s L/U and
+q_dyn = rho U^2/2 the flutter equation T(s) q = f (flutter.problem) is exactly
+
+    Mb q'' + Cb q' + Kb q + Dl x = f,        x' = (U/L) R x + E q',
+
+    Mb = M + (rho S L^3/2) A2,   Cb = C + (rho U S L^2/2) A1,   Kb = K + q_dyn S L A0,
+    Dl = q_dyn S L D,
+
+the lag states x [-] being the Laplace inverse of (p I - R)^-1 E p q. With the state
+z = (q, q', x) this is z' = A z + B u, y = C z + D u (outputs q and q'), a real system of order
+2n + m whose eigenvalues are the zeros of det T(s): det(sI - A) = det T(s) det(sI - (U/L) R)/det Mb.
+The lag part is reduced to a minimal realization first (``flutter.statespace.realization``: per pole as
+many states as the rank of its residue), so every eigenvalue is a root of the flutter equation;
+those beyond the 2n structural ones are the aerodynamic-lag roots (near s = (U/L) p_j).
+
+Inputs: the generalized forces f [N m] on the free coordinates and, when a coordinate ``flap`` is
+prescribed, its motion delta, delta', delta'' (entering through the p, p^2 terms of A and the
+structural coupling column M_qf, C_qf, K_qf, and driving the lag states through E_f delta'), or,
+with ``actuator=(omega_a, zeta_a)``, the command delta_c of the actuator
+delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a delta' (delta, delta' then states).
+
+The state matrix is A(U) = S0 + U S1 + U^2 S2 at fixed rho with Mb independent of U, so a sweep
+over speeds is one stacked eigendecomposition; roots are followed from speed to speed by the
+rules of the nonlinear method (flutter.sweep.tracking): predicted eigenvalue distance (the tangent
+dlambda/dU = l^H A'(U) r at the first speed, secants after it) plus (1 - MAC) of the coordinate
+part of the eigenvectors, optimal assignment (``linear_sum_assignment``), the interval halved
+when the assignment is ambiguous (docs/statespace.md section 2). Each root is
+labelled "structural" or "lag" by its lag participation sum_{k in lag} conj(l_k) r_k at the first
+speed (left and right eigenvectors with l^H r = 1): above 1/2 it is a lag root.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from flutter.nep import beyn, winding_number
+from flutter.statespace.realization import is_rational, lag_realization
+
+__all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
+           "aeroelastic_state_space", "state_space_roots", "state_matrix_stack",
+           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS",
+           "LAG_PREFIX"]
+
+LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
+LAG_SHARE = 0.5       # lag participation above which a root is an aerodynamic-lag root
+REAL_TOL = 1e-9
+NULL_SHIFT = 1e-14    # relative diagonal shift of the inverse iteration for the eigenvectors
+CLUSTER_TOL = 1e-6    # eigenvalues within this relative distance are one degenerate group in the assignment
+
+STATE_SPACE_METHODS = {
+    "eigensolver": "all 2n + m eigenvalues of the real state matrix (LAPACK geev on the stacked speeds), "
+                   "minimal realization of the lag part (one state per unit of residue rank)",
+    "tracking": "predicted eigenvalue (dlambda/dU = l^H dA/dU r) distance + (1 - MAC) of the coordinate part, "
+                "scipy linear_sum_assignment, speed interval halved when ambiguous",
+    "labels": "lag participation sum_lag conj(l_k) r_k > 1/2 at the first speed: aerodynamic-lag root",
+    "flutter_points": "Newton on Re lambda(U) = 0 with dlambda/dU on T(s) of the rational model (bracketed)",
+    "divergence": "generalized eigenproblem det(K + q S L A(0)) = 0 in q",
+}
+
+
+class StateSpaceMatrices(NamedTuple):
+    """z' = A z + B u, y = C z + D u; ``state_names`` of z (q_i, dq_i, x_k[, delta, ddelta])."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple
+
+
+class StateSpaceRoots(NamedTuple):
+    """Eigenvalues of the free system at one speed (all 2n + m, in LAPACK's order).
+
+    s : (ns,) complex [rad/s]
+    right : (ns, ns) complex, unit right eigenvectors (columns); right[:n] is T(s)'s right vector
+    left : (ns, ns) complex, left eigenvectors with left^H right = I
+    kinds : tuple of "structural" | "lag"
+    lag_participation : (ns,) float, Re sum_{k in lag} conj(l_k) r_k
+    residues : (ns, n, n) complex, Res_{s = lambda} T(s)^-1 = r_q l_dq^H Mb^-1
+    """
+
+    s: np.ndarray
+    right: np.ndarray
+    left: np.ndarray
+    kinds: tuple
+    lag_participation: np.ndarray
+    residues: np.ndarray
+
+
+class RationalParts(NamedTuple):
+    """A0, A1, A2 (n, n) of the kept coordinates and the minimal lag realization (D, R, E)."""
+
+    A0: np.ndarray
+    A1: np.ndarray
+    A2: np.ndarray
+    D: np.ndarray
+    R: np.ndarray
+    E: np.ndarray
+    poles: np.ndarray
+    ranks: np.ndarray
+
+
+def rational_parts(problem) -> RationalParts:
+    """The rational form of ``problem.aero`` on the problem's coordinates, lag part minimal.
+
+    Raises
+    ------
+    ValueError
+        The aerodynamic model is not rational (no A0, A1, A2, D, R, E): a model with a branch
+        cut (phi, Theodorsen, the oscillating solver) has no finite state space.
+    """
+    aero = problem.aero
+    if not is_rational(aero):
+        raise ValueError(f"`aero` must be a rational model (A0, A1, A2, D, R, E) for a state space, "
+                         f"got {type(aero).__name__}: fit it first (aero.rational)")
+    idx = np.arange(np.asarray(aero.A0).shape[0]) if problem.index is None else np.asarray(problem.index)
+    sub = np.ix_(idx, idx)
+    lag = lag_realization(aero.D, aero.R, aero.E, idx)
+    return RationalParts(np.asarray(aero.A0, float)[sub], np.asarray(aero.A1, float)[sub],
+                         np.asarray(aero.A2, float)[sub], lag.D, lag.R, lag.E, lag.poles, lag.ranks)
+
+
+def default_flap(names):
+    """The control-surface coordinate of a problem ("flap" or "flap_rotation"), or None."""
+    for cand in ("flap", "flap_rotation"):
+        if cand in names:
+            return cand
+    return None
+
+
+def root_kind(name: str) -> str:
+    """"lag" for an aerodynamic-lag branch name, else "structural"."""
+    return "lag" if name.startswith(LAG_PREFIX) else "structural"
+
+
+# ----------------------------------------------------------------------------- matrices
+
+
+def _split(problem, flap):
+    names = problem.names
+    if flap is None:
+        return np.arange(problem.n), np.zeros(0, int)
+    if flap not in names:
+        raise ValueError(f"`flap` must name a coordinate of the problem {list(names)}, got {flap!r}")
+    f = names.index(flap)
+    return np.array([i for i in range(problem.n) if i != f]), np.array([f])
+
+
+def _coefficients(problem, parts=None):
+    """U-independent pieces at the problem's density: Mb, C, K, c0 A0 (x U^2), c1 A1 (x U), c0 D."""
+    parts = parts or rational_parts(problem)
+    rho, S, L = problem.rho, problem.S, problem.L
+    Mb = problem.M + 0.5 * rho * S * L**3 * parts.A2
+    return dict(Mb=Mb, C=np.asarray(problem.C, float), K=np.asarray(problem.K, float),
+                K2=0.5 * rho * S * L * parts.A0, C1=0.5 * rho * S * L**2 * parts.A1,
+                D2=0.5 * rho * S * L * parts.D, R1=parts.R / L, E=parts.E, parts=parts)
+
+
+def _check_actuator(actuator):
+    if actuator is None:
+        return None
+    try:
+        w, z = (float(v) for v in actuator)
+    except (TypeError, ValueError):
+        raise ValueError(f"`actuator` must be (omega_rad_s, zeta), got {actuator!r}") from None
+    if not (np.isfinite(w) and w > 0 and np.isfinite(z) and z >= 0):
+        raise ValueError(f"`actuator` needs omega_rad_s > 0 and zeta >= 0, got {actuator!r}")
+    return w, z
+
+
+def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrices:
+    """Real state-space matrices of the aeroelastic system at the problem's U and rho.
+
+    Parameters
+    ----------
+    problem : FlutterProblem
+        With a rational ``aero`` (A0, A1, A2, D, R, E).
+    flap : str, optional
+        Coordinate whose motion is prescribed (an input, not a state); default none (all free).
+    actuator : (omega_a [rad/s], zeta_a), optional
+        With ``flap``: the flap follows delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a
+        delta' and the input is delta_c [rad or -] (delta, delta' become states).
+
+    Returns
+    -------
+    StateSpaceMatrices
+        A (ns, ns), B (ns, ni), C (2 nq, ns), D (2 nq, ni) and the state names. Inputs in
+        order: forces f on the free coordinates [N m], then (delta, delta', delta'') or delta_c;
+        outputs q then q' of the free coordinates (``signal_names``).
+    """
+    act = _check_actuator(actuator)
+    if act is not None and flap is None:
+        raise ValueError("`actuator` needs `flap` (the coordinate it moves)")
+    co = _coefficients(problem)
+    U = problem.U
+    Q, F = _split(problem, flap)
+    nq, m = Q.size, co["R1"].shape[0]
+    Mi = np.linalg.inv(co["Mb"][np.ix_(Q, Q)])
+    Kb = co["K"] + U**2 * co["K2"]
+    Cb = co["C"] + U * co["C1"]
+    Mb = co["Mb"]
+    Dl = U**2 * co["D2"]
+    I = np.eye(nq)
+    A = np.zeros((2 * nq + m, 2 * nq + m))
+    A[:nq, nq:2 * nq] = I
+    A[nq:2 * nq, :nq] = -Mi @ Kb[np.ix_(Q, Q)]
+    A[nq:2 * nq, nq:2 * nq] = -Mi @ Cb[np.ix_(Q, Q)]
+    A[nq:2 * nq, 2 * nq:] = -Mi @ Dl[Q, :]
+    A[2 * nq:, nq:2 * nq] = co["E"][:, Q]
+    A[2 * nq:, 2 * nq:] = U * co["R1"]
+    Bf = np.zeros((2 * nq + m, nq))
+    Bf[nq:2 * nq] = Mi
+    names = tuple([f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
+                  + [f"x:{k + 1}" for k in range(m)])
+    if F.size == 0:
+        B = Bf
+    else:
+        cK = -Mi @ Kb[np.ix_(Q, F)]
+        cC = -Mi @ Cb[np.ix_(Q, F)]
+        cM = -Mi @ Mb[np.ix_(Q, F)]
+        Bd = np.zeros((2 * nq + m, 3))
+        Bd[nq:2 * nq, 0:1], Bd[nq:2 * nq, 1:2], Bd[nq:2 * nq, 2:3] = cK, cC, cM
+        Bd[2 * nq:, 1:2] = co["E"][:, F]
+        if act is None:
+            B = np.hstack([Bf, Bd])
+        else:
+            w, z = act
+            # delta'' = w^2 (delta_c - delta) - 2 z w delta': columns of (delta, delta') into A, delta_c into B
+            nz = 2 * nq + m
+            Aa = np.zeros((nz + 2, nz + 2))
+            Aa[:nz, :nz] = A
+            Aa[:nz, nz] = Bd[:, 0] - w * w * Bd[:, 2]
+            Aa[:nz, nz + 1] = Bd[:, 1] - 2 * z * w * Bd[:, 2]
+            Aa[nz, nz + 1] = 1.0
+            Aa[nz + 1, nz] = -w * w
+            Aa[nz + 1, nz + 1] = -2 * z * w
+            B = np.zeros((nz + 2, nq + 1))
+            B[:nz, :nq] = Bf
+            B[:nz, nq] = w * w * Bd[:, 2]
+            B[nz + 1, nq] = w * w
+            A = Aa
+            fl = problem.names[F[0]]
+            names = names + (f"q:{fl}", f"dq:{fl}")
+    C = np.zeros((2 * nq, A.shape[0]))
+    C[:, :2 * nq] = np.eye(2 * nq)
+    return StateSpaceMatrices(A, B, C, np.zeros((2 * nq, B.shape[1])), names)
+
+
+def signal_names(problem, flap=None, actuator=None):
+    """(input names, output names) of ``state_space_matrices`` with the same arguments."""
+    Q, F = _split(problem, flap)
+    fq = [f"f:{problem.names[i]}" for i in Q]
+    if F.size:
+        fl = problem.names[F[0]]
+        fq += [f"{fl}_command"] if actuator is not None else [fl, f"d{fl}", f"dd{fl}"]
+    out = [f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
+    return tuple(fq), tuple(out)
+
+
+def aeroelastic_state_space(problem, flap=None, actuator=None):
+    """``control.StateSpace`` of ``state_space_matrices`` with named states, inputs and outputs."""
+    import control
+
+    A, B, C, D, states = state_space_matrices(problem, flap, actuator)
+    inputs, outputs = signal_names(problem, flap, actuator)
+    return control.ss(A, B, C, D, states=list(states), inputs=list(inputs), outputs=list(outputs),
+                      name="aeroelastic")
+
+
+# ----------------------------------------------------------------------------- eigenvalues
+
+
+def _speed_parts(problem, co=None):
+    """S0, S1, S2 with A(U) = S0 + U S1 + U^2 S2 (free system) at the problem's density."""
+    co = co or _coefficients(problem)
+    n, m = problem.n, co["R1"].shape[0]
+    Mi = np.linalg.inv(co["Mb"])
+    ns = 2 * n + m
+    S0, S1, S2 = np.zeros((ns, ns)), np.zeros((ns, ns)), np.zeros((ns, ns))
+    S0[:n, n:2 * n] = np.eye(n)
+    S0[n:2 * n, :n] = -Mi @ co["K"]
+    S0[n:2 * n, n:2 * n] = -Mi @ co["C"]
+    S0[2 * n:, n:2 * n] = co["E"]
+    S1[n:2 * n, n:2 * n] = -Mi @ co["C1"]
+    S1[2 * n:, 2 * n:] = co["R1"]
+    S2[n:2 * n, :n] = -Mi @ co["K2"]
+    S2[n:2 * n, 2 * n:] = -Mi @ co["D2"]
+    return S0, S1, S2, Mi
+
+
+def state_matrix_stack(problem, speeds_m_s):
+    """State matrices A(U) of the free system at many speeds, (N, ns, ns), and dA/dU (N, ns, ns)."""
+    S0, S1, S2, _ = _speed_parts(problem)
+    U = np.asarray(speeds_m_s, dtype=float)[:, None, None]
+    return S0 + U * S1 + (U * U) * S2, S1 + (2.0 * U) * S2
+
+
+def _lag_share(W, V, n):
+    """Re sum_{k in lag} conj(l_k) r_k per eigenvector; W = V^-1 (rows l^H), V (ns, ns)."""
+    return np.einsum("jk,kj->j", W[:, 2 * n:], V[2 * n:, :]).real
+
+
+def state_space_roots(problem) -> StateSpaceRoots:
+    """All eigenvalues of the free aeroelastic system at the problem's U and rho, labelled.
+
+    Returns
+    -------
+    StateSpaceRoots
+        Eigenvalues s [rad/s] (the zeros of det T(s) of the rational model), right and left
+        eigenvectors (left^H right = I), kinds ("lag" when the lag participation exceeds 1/2),
+        and the residues of T(s)^-1 at each eigenvalue (for Laplace inversion by residues).
+    """
+    S0, S1, S2, Mi = _speed_parts(problem)
+    U = problem.U
+    lam, V = np.linalg.eig(S0 + U * S1 + U * U * S2)
+    Wh = np.linalg.inv(V)
+    n = problem.n
+    share = _lag_share(Wh, V, n)
+    kinds = tuple("lag" if x > LAG_SHARE else "structural" for x in share)
+    res = np.einsum("ij,jk->jik", V[:n, :], Wh[:, n:2 * n] @ Mi)
+    return StateSpaceRoots(lam, V, Wh.conj().T, kinds, share, res)
+
+
+# ----------------------------------------------------------------------------- NEP consistency
+
+
+class ContourCheck(NamedTuple):
+    """The NEP solver on T(s) of a rational model inside an s-plane contour, with its count.
+
+    roots : flutter.nep.NEPResult (Beyn + Newton, all zeros of det T inside)
+    winding : int, winding number of det T along the contour
+    resolved : bool, the winding count met its phase-step limit
+    poles : (J,) complex [rad/s], poles of T inside; ranks : (J,) int, ranks of their residues
+    zeros_certified : int, winding + sum(ranks): the number of zeros inside by the argument principle
+    certified : bool, resolved and the solver found exactly ``zeros_certified`` converged zeros
+    """
+
+    roots: object
+    winding: int
+    resolved: bool
+    poles: np.ndarray
+    ranks: np.ndarray
+    zeros_certified: int
+    certified: bool
+
+
+def contour_check(problem, contour, n_nodes: int = 128, **beyn_options) -> ContourCheck:
+    """Zeros of det T(s) inside ``contour`` (s-plane Circle or Ellipse) and their certified count.
+
+    T(s) of a rational model is meromorphic: by the argument principle the winding number of
+    det T is (zeros inside) - (poles inside, each counted with the rank of its residue), e.g.
+    -rank on a circle around a pole alone, 0 around a pole and the lag root beside it. Beyn's
+    method integrates T(s)^-1, analytic at the poles, so it sees the zeros only; its moment growth
+    is left to the rank test (``count=False``) and the count is checked here.
+    """
+    res = beyn(problem, contour, n_nodes=n_nodes, count=False, **beyn_options)
+    wc = winding_number(problem, contour, n_nodes)
+    s, r = problem.aero_poles()
+    inside = contour.contains(s) if s.size else np.zeros(0, bool)
+    zeros = int(wc.count + np.sum(r[inside]))
+    return ContourCheck(res, int(wc.count), bool(wc.resolved), s[inside], r[inside], zeros,
+                        bool(wc.resolved and res.n_inside == zeros and np.all(res.converged)))
