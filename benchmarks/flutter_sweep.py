@@ -9,8 +9,12 @@ rho = 1.225 kg/m^3. The sweep: 200 speeds from 5 to 200 m/s.
    checks and residuals went (best of ``--repeat`` runs).
 2. The p-k method on the same speeds and model, and the ratio of the two times.
 3. The k-method on its default k grid (400 reduced frequencies), for reference.
+4. The generic solver alone (``flutter.nep.solve``): 200 solves of a 6 x 6 random quadratic
+   eigenvalue problem (Circle(2j, 2.5), 64 nodes, with the winding count; the problem of
+   tests/test_nep.py), by Beyn and by the companion linearization (its peer), and their ratio.
+   The test suite asserts no wall time; docs/nep.md quotes this one.
 
-Run: python benchmarks/flutter_sweep.py [--repeat 5] [--speeds 200]
+Run: python benchmarks/flutter_sweep.py [--repeat 5] [--speeds 200] [--nep-only]
 """
 from __future__ import annotations
 
@@ -48,11 +52,45 @@ def six_coordinate_problem():
     return case, pipeline.flutter_problem(case)
 
 
+def quadratic_six(seed=3, damping=0.05):
+    """M s^2 + C s + K with random SPD 6 x 6 M, K and small SPD C (tests/test_nep.py's quadratic(6, 3))."""
+    from flutter.nep import PolynomialProblem
+
+    rng = np.random.default_rng(seed)
+
+    def spd(n):
+        a = rng.standard_normal((n, n))
+        return a @ a.T + n * np.eye(n)
+
+    M, K, C = spd(6), 10.0 * spd(6), damping * spd(6)
+    return PolynomialProblem([K, C, M])
+
+
+def nep_sweep(repeat, n_solves=200):
+    """Part 4: best-of times of ``n_solves`` solves by beyn and by linearize -> printed lines."""
+    from flutter.nep import Circle, solve
+
+    problem, contour = quadratic_six(), Circle(2j, 2.5)
+    out = {}
+    for method in ("beyn", "linearize"):
+        solve(problem, contour, method)   # warm-up
+        best, med, results = best_of(lambda m=method: [solve(problem, contour, m) for _ in range(n_solves)], repeat)
+        out[method] = (best, med, all(r.ok for r in results))
+    (tb, mb, okb), (tl, ml, okl) = out["beyn"], out["linearize"]
+    return [f"\nnep.solve, 6 x 6 quadratic, {n_solves} solves, 64 nodes with counts: beyn {tb:.3f} s "
+            f"(median {mb:.3f} s, {1e3 * tb / n_solves:.2f} ms per solve, all ok: {okb}); "
+            f"linearize {tl:.3f} s (median {ml:.3f} s, all ok: {okl}); beyn / linearize = {tb / tl:.2f}"]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--speeds", type=int, default=200)
+    ap.add_argument("--nep-only", action="store_true", help="only part 4 (the generic solver)")
     args = ap.parse_args(argv)
+    if args.nep_only:
+        print("\n".join(nep_sweep(args.repeat)).lstrip())
+        return
 
     t = time.perf_counter()
     case, problem = six_coordinate_problem()
@@ -88,6 +126,7 @@ def main(argv=None):
         print(f"  flutter: {c.branch} at U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
     verdict = "meets" if t_nl < 2.0 else "MISSES"
     print(f"\n{verdict} the 2 s target for {speeds.size} speeds with count checks ({t_nl:.3f} s)")
+    print("\n".join(nep_sweep(args.repeat)))
 
 
 if __name__ == "__main__":

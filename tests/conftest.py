@@ -1,11 +1,24 @@
-"""Shared fixtures: the paper's cropped-delta case, computed once per test session."""
+"""Shared fixtures: the paper's cropped-delta case, computed once per test session.
+
+Hypothesis profiles: "ci" (loaded when the environment variable CI is set, as the CI runner
+does with CI=true) draws the same examples on every run (``derandomize``), so a red run can be
+reproduced by running it again, prints the blob that replays a failing example, and has no
+per-example deadline (a loaded machine must not turn a slow example into a failure). "dev" is
+Hypothesis's default (random examples) for local runs.
+"""
 import json
+import os
 from pathlib import Path
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+settings.register_profile("ci", derandomize=True, print_blob=True, deadline=None)
+settings.register_profile("dev")
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"

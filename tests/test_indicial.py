@@ -274,9 +274,12 @@ def test_continuous_plunge_weighting_row_equals_stark(continuous, cropped_delta_
 
 
 def test_continuous_steady_limit_is_stark(continuous, cropped_delta_indicial):
-    """Same steady solve: K(inf) identical; same pairs averaged into T_mean."""
-    np.testing.assert_array_equal(continuous.K_inf, cropped_delta_indicial.K_inf)
-    np.testing.assert_array_equal(continuous.T_used, cropped_delta_indicial.T_used)
+    """Same steady solve: K(inf) the same to round-off; same pairs averaged into T_mean."""
+    # two separate solves through BLAS: compared to round-off of the array's scale, not bitwise
+    # (multithreaded OpenBLAS need not reproduce the last bit across calls)
+    ref = cropped_delta_indicial.K_inf
+    np.testing.assert_allclose(continuous.K_inf, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+    np.testing.assert_array_equal(continuous.T_used, cropped_delta_indicial.T_used)   # booleans
 
 
 def test_continuous_C0_is_the_least_squares_amplitude_at_T_mean(continuous):
@@ -463,9 +466,15 @@ def test_both_schemes_from_one_march_equal_separate_solves(cropped_delta_case, c
     both = solve_indicial_schemes(case.make_grid(), pipeline.aero_modes(case), n_steps=case.grid.steps,
                                   pressures=("continuous", "stark"))
     assert list(both) == ["continuous", "stark"]
+    # Not bitwise: the shared march solves with more right-hand sides per BLAS call than the
+    # separate solves, and multithreaded OpenBLAS splits such calls differently, so round-off
+    # differs (measured: 60 of 7200 entries of K by up to 1.1e-14 with 2 threads). Equal to
+    # round-off, relative to each array's scale, is what "the same results" means here.
     for name, single in (("stark", cropped_delta_indicial), ("continuous", continuous)):
-        np.testing.assert_array_equal(both[name].K, single.K)
-        np.testing.assert_array_equal(both[name].D, single.D)
-        assert both[name].T_mean == single.T_mean and both[name].pressure == name
+        for attr in ("K", "D"):
+            ref = getattr(single, attr)
+            np.testing.assert_allclose(getattr(both[name], attr), ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)),
+                                       err_msg=f"{name}.{attr}")
+        assert both[name].T_mean == pytest.approx(single.T_mean, rel=1e-10) and both[name].pressure == name
     with pytest.raises(ValueError, match="`pressure` must be one of"):
         solve_indicial_schemes(case.make_grid(), pipeline.aero_modes(case), n_steps=4, pressures=("stark", "x"))

@@ -9,9 +9,9 @@ stderr line must match and, optionally, the command and extra arguments::
 
 The runner adds the output option (``--out`` for ``run``, ``--json`` otherwise) into an empty
 temporary folder and asserts: exit status 2, exactly one non-empty stderr line matching
-``expect``, no traceback, nothing written there, within 5 s. The files run in-process through
+``expect``, no traceback, nothing written there. The files run in-process through
 ``flutter.app.cli.main`` (each is refused while the case is read or checked, before any
-computation). Inputs that are not text files (other encodings, directories, deep nesting, an
+computation; no wall time is asserted: it depends on the machine's load). Inputs that are not text files (other encodings, directories, deep nesting, an
 unreadable file) are generated here, as are the output-path rules, the signals and the caps
 under an address-space limit.
 """
@@ -57,20 +57,17 @@ def cli_args(command: str, case, out_dir: Path, extra: str = "") -> list:
 def run_main(args, capsys):
     from flutter.app.cli import main
 
-    start = time.perf_counter()
     code = main(args)
-    elapsed = time.perf_counter() - start
     captured = capsys.readouterr()
-    return code, captured.out, captured.err, elapsed
+    return code, captured.out, captured.err
 
 
-def assert_refused(code, out, err, elapsed, expect, out_dir):
+def assert_refused(code, out, err, expect, out_dir):
     assert "Traceback" not in err + out, err
     assert code == 2, err
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1, err
     assert re.search(expect, lines[0]), lines[0]
-    assert elapsed < 5.0, f"refused after {elapsed:.1f} s"
     assert list(out_dir.iterdir()) == [], "something was written"
 
 
@@ -89,8 +86,8 @@ def test_malformed_case_is_refused_in_one_line(path, tmp_path, capsys):
     command = head.get("command", "flutter")
     out_dir = tmp_path / "outputs"
     out_dir.mkdir()
-    code, out, err, elapsed = run_main(cli_args(command, path, out_dir, head.get("args", "")), capsys)
-    assert_refused(code, out, err, elapsed, head["expect"], out_dir)
+    code, out, err = run_main(cli_args(command, path, out_dir, head.get("args", "")), capsys)
+    assert_refused(code, out, err, head["expect"], out_dir)
     assert str(path) in err  # the file is named
 
 
@@ -119,8 +116,8 @@ def test_unreadable_text_is_refused_in_one_line(kind, tmp_path, capsys):
     case.write_bytes(data)
     out_dir = tmp_path / "outputs"
     out_dir.mkdir()
-    code, out, err, elapsed = run_main(cli_args("flutter", case, out_dir), capsys)
-    assert_refused(code, out, err, elapsed, expect, out_dir)
+    code, out, err = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, expect, out_dir)
 
 
 def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
@@ -142,8 +139,8 @@ def test_a_case_path_that_is_not_a_file_is_refused(kind, tmp_path, capsys):
         os.mkfifo(case)   # opening it for reading would block without the check
     out_dir = tmp_path / "outputs"
     out_dir.mkdir()
-    code, out, err, elapsed = run_main(cli_args("flutter", case, out_dir), capsys)
-    assert_refused(code, out, err, elapsed, expect, out_dir)
+    code, out, err = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, expect, out_dir)
 
 
 def test_an_unreadable_case_file_is_refused(tmp_path):
@@ -194,11 +191,18 @@ def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monk
     monkeypatch.chdir(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
     command, *rest = args
-    code, out, err, elapsed = run_main([command, str(ROOT / "cases" / "cropped_delta.toml"), *rest], capsys)
+    from dataclasses import replace
+
+    from flutter.app import commands
+
+    def no_work(*_):
+        raise AssertionError("the command ran: the bad output path was not refused before the work")
+
+    monkeypatch.setitem(commands.COMMANDS, command, replace(commands.COMMANDS[command], run=no_work))
+    code, out, err = run_main([command, str(ROOT / "cases" / "cropped_delta.toml"), *rest], capsys)
     assert "Traceback" not in err and code == 2, err
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and re.search(expect, lines[0]), err
-    assert elapsed < 2.0   # refused before the indicial run of the paper grid (several seconds)
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert os.readlink(tmp_path / "to_device") == "/dev/null"
 
@@ -206,7 +210,7 @@ def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monk
 def test_json_dash_writes_to_stdout_only(tmp_path, capsys):
     import json
 
-    code, out, err, _ = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json", "-"], capsys)
+    code, out, err = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json", "-"], capsys)
     assert code == 0, err
     assert json.loads(out)["command"] == "modes"
 
@@ -215,7 +219,7 @@ def test_json_through_a_symlink_to_a_file_keeps_the_link(tmp_path, capsys):
     target = tmp_path / "real.json"
     target.write_text("{}")
     os.symlink(target, tmp_path / "link.json")
-    code, _, err, _ = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json",
+    code, _, err = run_main(["modes", str(ROOT / "cases" / "typical_section.toml"), "--json",
                                 str(tmp_path / "link.json")], capsys)
     assert code == 0, err
     assert (tmp_path / "link.json").is_symlink() and '"modes"' in target.read_text()
@@ -251,7 +255,7 @@ OVERSIZED = ["grid__elements_over_memory_cap", "grid__steps_over_time_cap", "gri
 
 def test_oversized_cases_are_refused_under_a_2_gb_address_space(tmp_path):
     """Each oversized case is refused by the estimate without allocating (the process could not
-    hold 2 GB) and well within 5 s."""
+    hold 2 GB)."""
     procs = []
     for name in OVERSIZED:
         path = MALFORMED / f"{name}.toml"
@@ -286,13 +290,13 @@ def test_force_prints_the_estimate_and_memory_exhaustion_is_one_line(tmp_path):
 
 def test_caps_are_settable_from_the_environment_and_the_command_line(tmp_path, capsys, monkeypatch):
     case = ROOT / "cases" / "typical_section.toml"
-    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "a.json"), "--max-hours", "1e-9"], capsys)
+    code, _, err = run_main(["flutter", str(case), "--json", str(tmp_path / "a.json"), "--max-hours", "1e-9"], capsys)
     assert code == 2 and re.search(r"`.*` = .* needs about .* \(cap 3\.6e-06 s\)", err), err
     monkeypatch.setenv("FLUTTER_MAX_MEMORY_GB", "0.001")
-    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "b.json")], capsys)
+    code, _, err = run_main(["flutter", str(case), "--json", str(tmp_path / "b.json")], capsys)
     assert code == 2 and "of memory" in err and "cap 1 MB" in err, err
     monkeypatch.setenv("FLUTTER_MAX_MEMORY_GB", "lots")
-    code, _, err, _ = run_main(["flutter", str(case), "--json", str(tmp_path / "c.json")], capsys)
+    code, _, err = run_main(["flutter", str(case), "--json", str(tmp_path / "c.json")], capsys)
     assert code == 2 and "FLUTTER_MAX_MEMORY_GB must be a number > 0, got 'lots'" in err, err
     assert list(tmp_path.iterdir()) == []
 

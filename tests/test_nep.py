@@ -7,7 +7,6 @@ sensitivities, quadratic Newton convergence.  Tier (d): error paths.
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import numpy as np
 import pytest
@@ -387,15 +386,17 @@ def test_bad_arguments_are_rejected(make, match):
 # ----------------------------------------------------------------------------- performance, plot
 
 
-def test_sweep_speed_six_modes():
-    # 200 solves of a 6 x 6 quadratic with N = 64 nodes and counts: budget 2 s.
+def test_sweep_six_modes_repeats_its_answer():
+    """Repeated solves of a 6 x 6 quadratic (N = 64 nodes, with counts) all succeed with the
+    eigenvalues of the companion linearization inside. Their time (about 0.3 s for 200) is
+    measured by benchmarks/flutter_sweep.py, not asserted here: a wall time depends on the load."""
     problem = quadratic(6, 3)
     contour = Circle(2j, 2.5)
-    solve(problem, contour)
-    t0 = time.perf_counter()
-    results = [solve(problem, contour) for _ in range(200)]
-    assert time.perf_counter() - t0 < 2.0
+    lam = reference_eigenvalues(problem)
+    inside = lam[contour.contains(lam)]
+    results = [solve(problem, contour) for _ in range(5)]
     assert all(r.ok for r in results)
+    assert all(same_set(r.eigenvalues, inside) for r in results) and inside.size > 0
 
 
 def test_plot_returns_figure():
