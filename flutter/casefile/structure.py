@@ -113,6 +113,7 @@ def parse_structure(t: Table, partial: dict) -> StructureSection:
     """``[structure]`` -> StructureSection, validated and its modal model built once."""
     file = partial["file"]
     kind = t.string("kind", choices=STRUCTURE_KINDS)
+    t.context = f'with `structure.kind` = "{kind}"'
     aero_model = partial["aero"].model
     modes = tuple(partial["modes"])
     _check_combination(t, kind, aero_model, modes, partial)

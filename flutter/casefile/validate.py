@@ -4,8 +4,10 @@ A ``Table`` wraps one TOML table and its dotted path. Each accessor checks one k
 rule and remembers that the key was read; ``finish()`` rejects any key that was not read, so a
 misspelt key is an error rather than a silently ignored setting, reported with the closest valid
 name. When a key the parser asks for is absent ("is required", "give one of"), a key that was
-not read and resembles it is reported instead ("`flight.altitudes` is not a key of [flight];
-did you mean `altitudes_m`?"), so a misspelling is not hidden behind "is required".
+not read, is not a key of the table (``KNOWN_KEYS``) and resembles it is reported instead
+("`flight.altitudes` is not a key of [flight]; did you mean `altitudes_m`?"), so a misspelling
+is not hidden behind "is required"; a valid key that the parser has not reached yet is never
+taken for a misspelling: the absent key is then reported as required.
 
 ``PHYSICAL_RANGES`` bounds fields by their dotted name (list indices dropped) wherever they are
 read, for every section: the documented range in which the analyses are meaningful
@@ -54,6 +56,47 @@ PHYSICAL_RANGES = {
 }
 
 
+#: Every key of every table, by dotted table name without list indices (all kinds together:
+#: [structure] lists the keys of each `kind`). A key listed here is never reported as a
+#: misspelling of an absent key; tests/test_validate.py checks the list against the parsers
+#: and docs/cases.md.
+KNOWN_KEYS = {
+    "": ("case", "planform", "control_surfaces", "grid", "aero", "modes", "structure", "flight", "flutter",
+         "approximations", "response"),
+    "case": ("name", "source", "description"),
+    "planform": ("kind", "aspect_ratio", "taper", "reference_length_m", "semispan_m", "root_chord_m", "tip_chord_m"),
+    "control_surfaces": ("name", "eta_inner", "eta_outer", "x_hinge"),
+    "grid": ("i_s", "j_s", "steps", "rule"),
+    "aero": ("symmetry", "phi_exponent", "model", "T", "pressure", "transfer"),
+    "modes": ("name", "type", "region", "terms", "x_shift", "x", "eta", "values"),
+    "structure": ("kind", "damping", "flap", "supports", "hinges",
+                  # typical_section
+                  "semichord_m", "elastic_axis", "mass_ratio", "reference_density_kg_m3", "cg_offset",
+                  "radius_of_gyration_squared", "frequency_ratio", "pitch_frequency_rad_s", "mass_kg_m",
+                  "static_moment_kg", "inertia_kg_m", "plunge_stiffness_n_m2", "pitch_stiffness_n",
+                  # plate
+                  "areal_density_kg_m2", "flexural_rigidity_n_m", "poisson_ratio", "quadrature_points",
+                  # beam
+                  "mass_per_length_kg_m", "bending_stiffness_n_m2", "torsion_stiffness_n_m2",
+                  "elastic_axis_chord_fraction", "cg_chord_fraction", "elements", "n_modes", "stations_per_element",
+                  # matrices
+                  "mass_matrix", "stiffness_matrix", "damping_matrix"),
+    "structure.flap": ("hinge", "cg_offset", "radius_of_gyration_squared", "frequency_rad_s", "static_moment_kg",
+                       "inertia_kg_m", "hinge_stiffness_n"),
+    "structure.damping": ("structural_damping", "damping_ratios", "basis"),
+    "structure.supports": ("x", "eta", "plunge_stiffness_n_m", "pitch_stiffness_n_m_rad"),
+    "structure.hinges": ("surface", "rotation_stiffness_n_m_rad", "translation_stiffness_n_m"),
+    "flight": ("densities_kg_m3", "altitudes_m", "speed_range_m_s", "n_speeds", "speeds_m_s", "airspeed",
+               "g_required"),
+    "flutter": ("method", "modes", "g_min", "band_low", "band_high", "stretch", "n_nodes", "sweep_every", "tol",
+                "maxit", "mac_min", "max_halvings", "hump_g", "k_min", "k_max", "n_k", "pk_tol", "pk_maxit"),
+    "approximations": ("methods", "n_lags", "lags", "k_min", "k_max", "n_k", "source", "coefficients"),
+    "response": ("speed_m_s", "density_kg_m3", "input", "coordinate", "amplitude", "duration_s", "n_times",
+                 "method", "contour", "model", "frequency_hz", "pulse_s", "shape", "mu_rad_s", "theta_max",
+                 "shift_rad_s", "n_nodes", "root_band", "window_ratio", "tol", "compare", "root_g_min"),
+}
+
+
 class CaseError(ValueError):
     """Bad input in a case file: ``str(err)`` is one line naming the file, the field and the rule."""
 
@@ -79,6 +122,9 @@ class Table:
         if not isinstance(data, dict):
             raise CaseError(file, f"`{path}` must be a table, got {type(data).__name__}")
         self.data, self.path, self.file = data, path, file
+        #: what the table's keys depend on, said in its "is required" messages
+        #: (e.g. 'with `structure.kind` = "beam"'); set by the parser once it is known
+        self.context = ""
         self._seen: set[str] = set()      # keys read
         self._asked: set[str] = set()     # keys read or tested with has()
         self._children: list[Table] = []
@@ -102,7 +148,7 @@ class Table:
         self._asked.add(key)
         if key not in self.data:
             if default is _REQUIRED:
-                raise self.error(key, "is required")
+                raise self.error(key, f"is required{self._context()}")
             return default
         return self.data[key]
 
@@ -207,10 +253,15 @@ class Table:
         if unknown:
             raise self._unknown(unknown[0], len(unknown) - 1)
 
+    def _context(self) -> str:
+        return f" {self.context}" if self.context else ""
+
     def misspelling(self):
-        """A CaseError for a key of this table (or of the tables read from it) that was not read
-        and resembles a key the parser asked for but did not find, else None."""
-        for key in sorted(set(self.data) - self._asked):
+        """A CaseError for a key of this table (or of the tables read from it) that was not read,
+        is not a key of the table (``KNOWN_KEYS``) and resembles a key the parser asked for but
+        did not find, else None."""
+        known = set(KNOWN_KEYS.get(_unindexed(self.path), ()))
+        for key in sorted(set(self.data) - self._asked - known):
             if _closest(key, [k for k in self._asked if k not in self.data]):
                 return self._unknown(key, 0)
         for child in self._children:
