@@ -396,3 +396,148 @@ def test_the_stage_of_a_live_run_is_kept(tmp_path):
         proc.kill()
         proc.communicate(timeout=30)
     assert len(remove_stale(out)) == 1 and _stages(out) == []
+
+
+# ----------------------------------------------------------------- absurd numbers, key by key
+
+
+ABSURD = (1e300, -1e300, float("nan"), float("inf"), 0.0)
+
+#: Optional numeric keys that no bundled case sets, walked on the typical section (fast): table
+#: path -> keys with a valid value (the walk replaces one at a time).
+EXTRA_KEYS = [
+    (("flutter",), dict(g_min=-2.0, band_low=0.2, band_high=3.0, stretch=1.5, n_nodes=128, sweep_every=20,
+                        tol=1e-12, maxit=20, mac_min=0.8, max_halvings=12, hump_g=-0.05, k_min=0.01, k_max=5.0,
+                        n_k=400, pk_tol=1e-11, pk_maxit=60)),
+    (("flight",), dict(g_required=0.03)),
+    (("response",), dict(shift_rad_s=1.0, mu_rad_s=300.0, theta_max=1.0, n_nodes=64, window_ratio=2.0, tol=1e-8,
+                         root_g_min=-1.0, root_band=[0.2, 3.0])),
+    (("structure", "damping"), dict(structural_damping=0.02)),
+    (("structure", "flap"), dict(hinge=0.6, cg_offset=0.0, radius_of_gyration_squared=0.01, frequency_rad_s=300.0)),
+]
+
+#: Keys for which 0 is a legitimate value (the documented rule allows it: ">= 0", "in [0, 1]",
+#: "finite", an integer power or a position); every other absurd value must be refused.
+ZERO_ALLOWED = {"eta_inner", "terms", "x_shift", "flexural_rigidity_n_m", "poisson_ratio", "x", "eta",
+                "plunge_stiffness_n_m", "pitch_stiffness_n_m_rad", "rotation_stiffness_n_m_rad",
+                "translation_stiffness_n_m", "amplitude", "elastic_axis", "cg_offset", "frequency_ratio",
+                "sweep_every", "mac_min", "max_halvings", "g_required", "shift_rad_s", "structural_damping",
+                "hinge", "frequency_rad_s"}
+
+
+def _numeric_paths(value, prefix=()):
+    """Paths of the numeric leaves of a parsed case (the first entry of a list of numbers)."""
+    if isinstance(value, dict):
+        for key, v in value.items():
+            yield from _numeric_paths(v, prefix + (key,))
+    elif isinstance(value, list) and value:
+        if all(isinstance(v, dict) for v in value):
+            for i, v in enumerate(value):
+                yield from _numeric_paths(v, prefix + (i,))
+        else:
+            yield from _numeric_paths(value[0], prefix + (0,))
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield prefix
+
+
+def _walk_cases():
+    import tomllib
+
+    out = []
+    for path in sorted((ROOT / "cases").glob("*.toml")):
+        data = tomllib.loads(path.read_text())
+        out += [(path, data, p) for p in _numeric_paths(data)]
+    path = ROOT / "cases" / "typical_section.toml"
+    for table, keys in EXTRA_KEYS:
+        data = tomllib.loads(path.read_text())
+        target = data
+        for part in table:
+            target = target.setdefault(part, {})
+        target.update(keys)
+        out += [(path, data, table + (k,) + ((0,) if isinstance(v, list) else ())) for k, v in keys.items()]
+    return out
+
+
+WALK = _walk_cases()
+
+
+def _with_value(data, path, value):
+    import copy
+    import math
+
+    data = copy.deepcopy(data)
+    target = data
+    for part in path[:-1]:
+        target = target[part]
+    integer = isinstance(target[path[-1]], int) and math.isfinite(value) and abs(value) < 2**63
+    target[path[-1]] = int(value) if integer else value
+    return data
+
+
+def test_the_walk_covers_every_section():
+    tables = {p[0] for _, _, p in WALK}
+    assert {"planform", "control_surfaces", "grid", "aero", "modes", "structure", "flight", "flutter",
+            "approximations", "response"} <= tables
+    assert len(WALK) > 100
+
+
+@pytest.mark.parametrize("path, data, leaf", WALK, ids=[f"{p.stem}-{'.'.join(map(str, k))}" for p, _, k in WALK])
+def test_an_absurd_number_is_refused_at_the_boundary(path, data, leaf):
+    """Each numeric key of each bundled case (and each optional numeric key, on the typical
+    section) set to 1e300, -1e300, nan, inf and 0 in turn: refused while the case is read, in
+    one line naming the file, the field and the rule (a CaseError: exit status 2 from the CLI),
+    or accepted by load_case only where the rule allows the value (0 for the ZERO_ALLOWED keys);
+    never another exception."""
+    import warnings
+
+    from flutter.casefile import CaseError, parse_case
+
+    key = next(part for part in reversed(leaf) if isinstance(part, str))
+    for value in ABSURD:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")   # an overflow on the way is a value that went too far
+            try:
+                parse_case(_with_value(data, leaf, value), str(path))
+            except CaseError as exc:
+                message = str(exc)
+            else:
+                assert value == 0.0 and key in ZERO_ALLOWED, f"{'.'.join(map(str, leaf))} = {value} was accepted"
+                continue
+        assert "\n" not in message and message.startswith(f"{path}: "), message
+        assert re.search(r" must |is not|lies |leaves |do not fit", message), message         # a rule
+        if not (value == 0.0 and key in ZERO_ALLOWED):   # an allowed 0 may break a rule across fields
+            assert re.search(rf"`[^`]*\b{re.escape(key)}`", message), (leaf, value, message)  # the field itself
+
+
+def test_band_high_is_bounded_in_one_line(tmp_path, capsys):
+    """`flutter.band_high = 1e300` ended in a traceback (ContourError); now the case is refused
+    before the work with the rule."""
+    case = tmp_path / "wide_band.toml"
+    case.write_text(VALID + "\n[flutter]\nband_high = 1e300\n")
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`flutter.band_high` must be in \[1, 100\] .*got 1e\+300", out_dir)
+    assert str(case) in err
+
+
+@pytest.mark.parametrize("command, field", [("flutter", "flutter.band_high"), ("response", "response.mu_rad_s")])
+def test_a_contour_that_cannot_be_placed_ends_in_one_line(command, field, tmp_path, capsys, monkeypatch):
+    """A solver that cannot place its contour (ContourError raised during the run, produced here
+    by a pipeline that raises it) ends with exit status 2 and one line giving the cause and the
+    case fields to change, without a traceback and without output."""
+    from flutter.app import pipeline, responses
+    from flutter.nep import ContourError
+
+    def no_contour(*_, **__):
+        raise ContourError("det T(s) vanishes on the contour at s = 503.9-0.47j; move the contour", 503.9 - 0.47j)
+
+    monkeypatch.setattr(pipeline, "flutter", no_contour)
+    monkeypatch.setattr(responses, "response", no_contour)
+    case = ROOT / "cases" / "typical_section.toml"
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args(command, case, out_dir), capsys)
+    assert_refused(code, out, err, rf"^flutter-analysis: {re.escape(str(case))}: the eigenvalue search cannot place "
+                                   rf"its contour \(det T\(s\) vanishes on the contour at s = 503.9-0.47j; "
+                                   rf"move the contour\); change .*`{re.escape(field)}`", out_dir)

@@ -2,7 +2,8 @@
 
 Exit status: 0 on success; 2 for bad input or an environment that cannot hold the work (one
 line on stderr naming the file or argument, the field and the rule: a bad case file, an output
-path that cannot be written, an estimate over the resource caps, memory exhausted); 130 after
+path that cannot be written, an estimate over the resource caps, memory exhausted, a search
+region in which a solver cannot place its contour: ``ContourError``, naming the fields); 130 after
 SIGINT and 143 after SIGTERM (one line, previous results intact, no staging folder left); 1 for
 an internal failure. Outputs are written atomically.
 """
@@ -19,6 +20,15 @@ from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
 from .output import OutputError, check_output_arguments, check_output_dir
 from .signals import Terminated
 from flutter.casefile import CaseError, load_case
+from flutter.nep import ContourError
+
+
+#: The case fields that place the contours of each command's eigenvalue searches: named when a
+#: solver cannot place its contour (ContourError), so the user knows what to change.
+CONTOUR_FIELDS = {
+    "response": "`response.mu_rad_s`, `response.theta_max`, `response.n_nodes` or `response.root_band`",
+}
+FLUTTER_CONTOUR_FIELDS = "`flutter.band_high`, `flutter.band_low`, `flutter.g_min` or `flutter.stretch`"
 
 
 
@@ -106,6 +116,10 @@ def main(argv=None) -> int:
         return code
     except (CaseError, commands.InputError, OutputError, BudgetError) as exc:
         return _fail(str(exc), 2)
+    except ContourError as exc:  # the search region the case sets up cannot hold a contour
+        fields = CONTOUR_FIELDS.get(args.command, FLUTTER_CONTOUR_FIELDS)
+        return _fail(f"{args.case}: the eigenvalue search cannot place its contour ({exc}); "
+                     f"change {fields} (docs/cases.md, docs/limits.md)", 2)
     except MemoryError:
         return _fail("out of memory: the case needs more memory than this machine gives it "
                      "(see the resource estimate, docs/limits.md)", 2)

@@ -39,7 +39,7 @@ from flutter.response_inputs import CONTROL_SHAPES, INPUTS
 
 from .aero import TWO_D_MODELS
 from .flutter import structural_mode_names
-from .validate import Table
+from .validate import MAX_AMPLITUDE, Table
 
 __all__ = ["ResponseOptions", "parse_response", "MODEL_CHOICES"]
 
@@ -111,8 +111,9 @@ def _amplitudes(t: Table, n):
     raw = t.raw("amplitude", 1.0)
     vals = [raw] * n if isinstance(raw, (int, float)) and not isinstance(raw, bool) else raw
     if not isinstance(vals, list) or len(vals) != n or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < float("inf") for v in vals):
-        raise t.error("amplitude", f"must be a finite number or a list of {n} numbers (one per coordinate), got {raw!r}")
+            isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) <= MAX_AMPLITUDE for v in vals):
+        raise t.error("amplitude", f"must be a number with |amplitude| <= {MAX_AMPLITUDE:g} or a list of {n} "
+                                   f"such numbers (one per coordinate), got {raw!r}")
     return tuple(float(v) for v in vals)
 
 

@@ -22,7 +22,7 @@ from structures.typical_section import Flap, TypicalSection
 
 from .aero import TWO_D_MODELS
 from .flight import FlightConditions, parse_flight  # noqa: F401  (re-exported for the deprecated flutter.case_structure)
-from .validate import CaseError, Table
+from .validate import MAX_DAMPING, CaseError, Table
 
 
 STRUCTURE_KINDS = ("typical_section", "plate", "beam", "matrices")
@@ -171,8 +171,9 @@ def _damping(t: Table) -> Damping:
     raw = t.raw(keys[0])
     values = raw if isinstance(raw, list) else [raw]
     if not values or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0
-                         for v in values):
-        raise t.error(keys[0], f"must be a number >= 0 or a list of them (one per mode), got {raw!r}")
+                         or v > MAX_DAMPING for v in values):
+        raise t.error(keys[0], f"must be a number >= 0 and <= {MAX_DAMPING:g} or a list of them (one per mode), "
+                               f"got {raw!r}")
     basis = t.string("basis", "natural", choices=tuple(DAMPING_BASES))
     t.finish()
     return Damping(key=keys[0], values=tuple(float(v) for v in values), basis=basis)

@@ -53,7 +53,49 @@ PHYSICAL_RANGES = {
     "flutter.sweep_every": (0, 1_000_000),
     "flutter.maxit": (2, 10_000),
     "flutter.pk_maxit": (2, 10_000),
+    # the search band tops out at band_high x the highest natural frequency: 100 x already lies far
+    # above every root the modes give; 1e300 overflows |s| and no contour can be placed
+    "flutter.band_high": (1.0, 100.0),
+    "flutter.stretch": (1.0, 100.0),
+    "flutter.hump_g": (-100.0, 0.0),
+    "flutter.k_min": (1e-6, 1e3),
+    "flutter.k_max": (1e-6, 1e3),
+    "approximations.k_min": (1e-6, 1e3),
+    "approximations.k_max": (1e-6, 1e3),
+    "response.duration_s": (1e-9, 1e5),
+    "response.pulse_s": (1e-9, 1e5),
+    "response.frequency_hz": (1e-6, 1e6),
+    "response.mu_rad_s": (1e-6, 1e8),
+    "response.theta_max": (1e-6, 1e3),
+    "response.shift_rad_s": (-1e8, 1e8),
+    "response.root_g_min": (-100.0, 0.0),
+    "structure.supports.x": (-10.0, 10.0),   # [L]: the wing lies in 0 <= x <= a few L (as modes.x_shift)
+    "structure.mass_ratio": (1e-3, 1e6),
+    # offsets [semichords] and r^2 [semichords^2] of a section: the section is 2 semichords long
+    "structure.cg_offset": (-10.0, 10.0),
+    "structure.radius_of_gyration_squared": (0.0, 100.0),
+    "structure.flap.cg_offset": (-10.0, 10.0),
+    "structure.flap.radius_of_gyration_squared": (0.0, 100.0),
+    "structure.frequency_ratio": (0.0, 100.0),
+    "structure.flap.frequency_rad_s": (0.0, 1e6),
+    # masses [kg/m, kg/m^2], moments [kg m/m], inertias [kg m^2/m]; stiffnesses in their SI units:
+    # far above any wing (a steel girder's EI is ~1e12 N m^2), far below where M, K overflow
+    **{f"structure.{k}": (0.0, 1e9) for k in ("mass_kg_m", "mass_per_length_kg_m", "areal_density_kg_m2",
+                                              "inertia_kg_m", "flap.inertia_kg_m")},
+    **{f"structure.{k}": (-1e9, 1e9) for k in ("static_moment_kg", "flap.static_moment_kg")},
+    **{f"structure.{k}": (0.0, 1e15) for k in (
+        "plunge_stiffness_n_m2", "pitch_stiffness_n", "flexural_rigidity_n_m", "bending_stiffness_n_m2",
+        "torsion_stiffness_n_m2", "flap.hinge_stiffness_n", "supports.plunge_stiffness_n_m",
+        "supports.pitch_stiffness_n_m_rad", "hinges.rotation_stiffness_n_m_rad", "hinges.translation_stiffness_n_m")},
 }
+
+#: Largest damping value of [structure.damping] (g or zeta): ten times critical is already a
+#: structure that does not oscillate.
+MAX_DAMPING = 10.0
+
+#: Largest magnitude of `response.amplitude` (a generalized force or a flap rotation): the
+#: response must stay representable.
+MAX_AMPLITUDE = 1e12
 
 
 #: Every key of every table, by dotted table name without list indices (all kinds together:
