@@ -49,3 +49,50 @@ def test_a_sigint_in_a_finalizer_is_raised_at_the_next_check(handlers):
     with pytest.raises(KeyboardInterrupt):
         signals.check()
     signals.check()
+
+
+def test_a_second_sigint_while_the_first_is_deferred_stops_the_import_at_once(handlers, tmp_path, monkeypatch):
+    """Two SIGINTs inside an import (a font cache being built): the first is deferred, the second
+    raises KeyboardInterrupt there, so the import stops before its next statement (the CLI then
+    exits 130), as a second Ctrl-C does in pytest and IPython."""
+    (tmp_path / "two_sigints_during_import.py").write_text(
+        "import os, signal\nos.kill(os.getpid(), signal.SIGINT)\nx = sum(range(10000))\n"
+        "os.kill(os.getpid(), signal.SIGINT)\nx = sum(range(10000))\nimport builtins\n"
+        "builtins.REACHED_AFTER_SECOND_SIGINT = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import builtins
+
+    with pytest.raises(KeyboardInterrupt):
+        importlib.import_module("two_sigints_during_import")
+    assert not hasattr(builtins, "REACHED_AFTER_SECOND_SIGINT")
+    assert "two_sigints_during_import" not in sys.modules
+    signals.check()   # nothing left pending: the interrupt was delivered, not deferred again
+
+
+@pytest.mark.parametrize("second, code, line", [
+    (signal.SIGINT, 130, "flutter-analysis: interrupted (SIGINT) twice; stopped at once"),
+    (signal.SIGTERM, 143, "flutter-analysis: terminated (SIGTERM) twice; stopped at once")])
+def test_a_second_signal_in_a_finalizer_ends_the_process_at_once(handlers, monkeypatch, capfd, second, code, line):
+    """In a finalizer a raised exception would be printed and dropped, so a second signal while
+    the first is deferred ends the process at once with the signal's status and one line. Two
+    deliveries are simulated by calling the handler from a frame named ``__del__``; os._exit is
+    replaced by one that raises, so that the test survives it."""
+    exits = []
+
+    def fake_exit(status):
+        exits.append(status)
+        raise SystemExit(status)
+
+    monkeypatch.setattr(signals.os, "_exit", fake_exit)
+
+    def __del__():   # the handler sees this frame as a finalizer
+        signals._handler(signal.SIGINT, sys._getframe())
+        assert signals._pending == [signal.SIGINT] and exits == []   # the first is deferred
+        signals._handler(second, sys._getframe())
+        exits.append("not reached")
+
+    with pytest.raises(SystemExit):
+        __del__()
+    assert exits == [code]
+    assert capfd.readouterr().err.strip() == line
+    assert not signals._pending

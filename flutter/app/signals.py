@@ -7,9 +7,17 @@ seen to) or inside a finalizer (the exception is printed and dropped). So the ha
 once only outside such frames; inside them it records the signal, and ``check()``, called at
 safe points (every progress report, before the results are moved into place, when a command
 ends), raises it there.
+
+A second signal while the first is still deferred stops the program at once, as a second Ctrl-C
+does in pytest and IPython (an import that hangs, e.g. matplotlib building its font cache on a
+fresh machine, must not hold the user): inside an import it is raised there (the import fails,
+the staging folders are removed on the way out, exit status 130 or 143); inside a finalizer,
+where a raised exception would be printed and dropped, the process writes its one line and ends
+with that status at once (``os._exit``).
 """
 from __future__ import annotations
 
+import os
 import signal
 import threading
 
@@ -37,10 +45,34 @@ def _unsafe(frame) -> bool:
     return False
 
 
+#: exit status and one-line message of each signal (as flutter.app.cli reports them)
+_EXIT = {signal.SIGINT: (130, "interrupted (SIGINT)"), signal.SIGTERM: (143, "terminated (SIGTERM)")}
+
+
+def _in_finalizer(frame) -> bool:
+    while frame is not None:
+        if frame.f_code.co_name == "__del__":
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _exit_now(signum) -> None:
+    """End the process at once with the signal's status and one line (a second signal inside a
+    finalizer, where an exception would be dropped)."""
+    code, what = _EXIT.get(signum, (128 + int(signum), f"signal {int(signum)}"))
+    os.write(2, f"flutter-analysis: {what} twice; stopped at once\n".encode())
+    os._exit(code)
+
+
 def _handler(signum, frame):
-    if _unsafe(frame):
-        _pending.append(signum)
+    if _unsafe(frame) and not _pending:
+        _pending.append(signum)   # the first: deferred to the next safe point
         return
+    # ours to raise, or a second signal while the first is deferred: stop at once
+    if _pending and _in_finalizer(frame):
+        _pending.clear()
+        _exit_now(signum)
     _pending.clear()
     raise _exception(signum)
 
