@@ -4,8 +4,10 @@ A ``Table`` wraps one TOML table and its dotted path. Each accessor checks one k
 rule and remembers that the key was read; ``finish()`` rejects any key that was not read, so a
 misspelt key is an error rather than a silently ignored setting, reported with the closest valid
 name. When a key the parser asks for is absent ("is required", "give one of"), a key that was
-not read and resembles it is reported instead ("`flight.altitudes` is not a key of [flight];
-did you mean `altitudes_m`?"), so a misspelling is not hidden behind "is required".
+not read, is not a key of the table (``KNOWN_KEYS``) and resembles it is reported instead
+("`flight.altitudes` is not a key of [flight]; did you mean `altitudes_m`?"), so a misspelling
+is not hidden behind "is required"; a valid key that the parser has not reached yet is never
+taken for a misspelling: the absent key is then reported as required.
 
 ``PHYSICAL_RANGES`` bounds fields by their dotted name (list indices dropped) wherever they are
 read, for every section: the documented range in which the analyses are meaningful
@@ -51,6 +53,89 @@ PHYSICAL_RANGES = {
     "flutter.sweep_every": (0, 1_000_000),
     "flutter.maxit": (2, 10_000),
     "flutter.pk_maxit": (2, 10_000),
+    # the search band tops out at band_high x the highest natural frequency: 100 x already lies far
+    # above every root the modes give; 1e300 overflows |s| and no contour can be placed
+    "flutter.band_high": (1.0, 100.0),
+    "flutter.stretch": (1.0, 100.0),
+    "flutter.hump_g": (-100.0, 0.0),
+    "flutter.k_min": (1e-6, 1e3),
+    "flutter.k_max": (1e-6, 1e3),
+    "approximations.k_min": (1e-6, 1e3),
+    "approximations.k_max": (1e-6, 1e3),
+    "response.duration_s": (1e-9, 1e5),
+    "response.pulse_s": (1e-9, 1e5),
+    "response.frequency_hz": (1e-6, 1e6),
+    "response.mu_rad_s": (1e-6, 1e8),
+    "response.theta_max": (1e-6, 1e3),
+    "response.shift_rad_s": (-1e8, 1e8),
+    "response.root_g_min": (-100.0, 0.0),
+    "structure.supports.x": (-10.0, 10.0),   # [L]: the wing lies in 0 <= x <= a few L (as modes.x_shift)
+    "structure.mass_ratio": (1e-3, 1e6),
+    # offsets [semichords] and r^2 [semichords^2] of a section: the section is 2 semichords long
+    "structure.cg_offset": (-10.0, 10.0),
+    "structure.radius_of_gyration_squared": (0.0, 100.0),
+    "structure.flap.cg_offset": (-10.0, 10.0),
+    "structure.flap.radius_of_gyration_squared": (0.0, 100.0),
+    "structure.frequency_ratio": (0.0, 100.0),
+    "structure.flap.frequency_rad_s": (0.0, 1e6),
+    # masses [kg/m, kg/m^2], moments [kg m/m], inertias [kg m^2/m]; stiffnesses in their SI units:
+    # far above any wing (a steel girder's EI is ~1e12 N m^2), far below where M, K overflow
+    **{f"structure.{k}": (0.0, 1e9) for k in ("mass_kg_m", "mass_per_length_kg_m", "areal_density_kg_m2",
+                                              "inertia_kg_m", "flap.inertia_kg_m")},
+    **{f"structure.{k}": (-1e9, 1e9) for k in ("static_moment_kg", "flap.static_moment_kg")},
+    **{f"structure.{k}": (0.0, 1e15) for k in (
+        "plunge_stiffness_n_m2", "pitch_stiffness_n", "flexural_rigidity_n_m", "bending_stiffness_n_m2",
+        "torsion_stiffness_n_m2", "flap.hinge_stiffness_n", "supports.plunge_stiffness_n_m",
+        "supports.pitch_stiffness_n_m_rad", "hinges.rotation_stiffness_n_m_rad", "hinges.translation_stiffness_n_m")},
+}
+
+#: Largest damping value of [structure.damping] (g or zeta): ten times critical is already a
+#: structure that does not oscillate.
+MAX_DAMPING = 10.0
+
+#: Largest magnitude of `response.amplitude` (a generalized force or a flap rotation): the
+#: response must stay representable.
+MAX_AMPLITUDE = 1e12
+
+
+#: Every key of every table, by dotted table name without list indices (all kinds together:
+#: [structure] lists the keys of each `kind`). A key listed here is never reported as a
+#: misspelling of an absent key; tests/test_validate.py checks the list against the parsers
+#: and docs/cases.md.
+KNOWN_KEYS = {
+    "": ("case", "planform", "control_surfaces", "grid", "aero", "modes", "structure", "flight", "flutter",
+         "approximations", "response"),
+    "case": ("name", "source", "description"),
+    "planform": ("kind", "aspect_ratio", "taper", "reference_length_m", "semispan_m", "root_chord_m", "tip_chord_m"),
+    "control_surfaces": ("name", "eta_inner", "eta_outer", "x_hinge"),
+    "grid": ("i_s", "j_s", "steps", "rule"),
+    "aero": ("symmetry", "phi_exponent", "model", "T", "pressure", "transfer"),
+    "modes": ("name", "type", "region", "terms", "x_shift", "x", "eta", "values"),
+    "structure": ("kind", "damping", "flap", "supports", "hinges",
+                  # typical_section
+                  "semichord_m", "elastic_axis", "mass_ratio", "reference_density_kg_m3", "cg_offset",
+                  "radius_of_gyration_squared", "frequency_ratio", "pitch_frequency_rad_s", "mass_kg_m",
+                  "static_moment_kg", "inertia_kg_m", "plunge_stiffness_n_m2", "pitch_stiffness_n",
+                  # plate
+                  "areal_density_kg_m2", "flexural_rigidity_n_m", "poisson_ratio", "quadrature_points",
+                  # beam
+                  "mass_per_length_kg_m", "bending_stiffness_n_m2", "torsion_stiffness_n_m2",
+                  "elastic_axis_chord_fraction", "cg_chord_fraction", "elements", "n_modes", "stations_per_element",
+                  # matrices
+                  "mass_matrix", "stiffness_matrix", "damping_matrix"),
+    "structure.flap": ("hinge", "cg_offset", "radius_of_gyration_squared", "frequency_rad_s", "static_moment_kg",
+                       "inertia_kg_m", "hinge_stiffness_n"),
+    "structure.damping": ("structural_damping", "damping_ratios", "basis"),
+    "structure.supports": ("x", "eta", "plunge_stiffness_n_m", "pitch_stiffness_n_m_rad"),
+    "structure.hinges": ("surface", "rotation_stiffness_n_m_rad", "translation_stiffness_n_m"),
+    "flight": ("densities_kg_m3", "altitudes_m", "speed_range_m_s", "n_speeds", "speeds_m_s", "airspeed",
+               "g_required"),
+    "flutter": ("method", "modes", "g_min", "band_low", "band_high", "stretch", "n_nodes", "sweep_every", "tol",
+                "maxit", "mac_min", "max_halvings", "hump_g", "k_min", "k_max", "n_k", "pk_tol", "pk_maxit"),
+    "approximations": ("methods", "n_lags", "lags", "k_min", "k_max", "n_k", "source", "coefficients"),
+    "response": ("speed_m_s", "density_kg_m3", "input", "coordinate", "amplitude", "duration_s", "n_times",
+                 "method", "contour", "model", "frequency_hz", "pulse_s", "shape", "mu_rad_s", "theta_max",
+                 "shift_rad_s", "n_nodes", "root_band", "window_ratio", "tol", "compare", "root_g_min"),
 }
 
 
@@ -79,6 +164,9 @@ class Table:
         if not isinstance(data, dict):
             raise CaseError(file, f"`{path}` must be a table, got {type(data).__name__}")
         self.data, self.path, self.file = data, path, file
+        #: what the table's keys depend on, said in its "is required" messages
+        #: (e.g. 'with `structure.kind` = "beam"'); set by the parser once it is known
+        self.context = ""
         self._seen: set[str] = set()      # keys read
         self._asked: set[str] = set()     # keys read or tested with has()
         self._children: list[Table] = []
@@ -102,7 +190,7 @@ class Table:
         self._asked.add(key)
         if key not in self.data:
             if default is _REQUIRED:
-                raise self.error(key, "is required")
+                raise self.error(key, f"is required{self._context()}")
             return default
         return self.data[key]
 
@@ -207,10 +295,15 @@ class Table:
         if unknown:
             raise self._unknown(unknown[0], len(unknown) - 1)
 
+    def _context(self) -> str:
+        return f" {self.context}" if self.context else ""
+
     def misspelling(self):
-        """A CaseError for a key of this table (or of the tables read from it) that was not read
-        and resembles a key the parser asked for but did not find, else None."""
-        for key in sorted(set(self.data) - self._asked):
+        """A CaseError for a key of this table (or of the tables read from it) that was not read,
+        is not a key of the table (``KNOWN_KEYS``) and resembles a key the parser asked for but
+        did not find, else None."""
+        known = set(KNOWN_KEYS.get(_unindexed(self.path), ()))
+        for key in sorted(set(self.data) - self._asked - known):
             if _closest(key, [k for k in self._asked if k not in self.data]):
                 return self._unknown(key, 0)
         for child in self._children:
