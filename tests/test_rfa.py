@@ -487,3 +487,17 @@ def test_model_and_data_bad_inputs(section):
         rfa.roger(rfa.FrequencyData([0.5, 1.0, 1.5], np.ones((3, 1, 1))), lags=[1.0])
     with pytest.raises(rfa.RFAError, match="unknown mode name"):
         rfa.roger(section, n_lags=2).subset(["plunge", "twist"])
+
+
+def test_phi_frequency_counts_a_searched_T_among_the_unknowns(section):
+    """Two values of k give 4 real equations per entry for A1, A2, B0, B1: every T interpolates them
+    exactly, so a searched T needs a third value (docs/rfa.md section 5); with T given two suffice."""
+    with pytest.raises(rfa.RFAError, match=r"`n_k` = 2 is too few: 4 real constants per entry and the "
+                                           r"searched T need at least 3 values of k \(or give T\)"):
+        rfa.phi_frequency(section, k=1, n_k=2)
+    given = rfa.phi_frequency(section, k=1, T=4.0, n_k=2)
+    assert np.max(given.fit_error) < 1e-10          # interpolates its two k: the fit is exact there
+    searched = rfa.phi_frequency(section, k=1, n_k=3)
+    k = rfa.held_out_k(rfa.k_grid(0.05, 2.0, 49))
+    err = np.max(rfa.entry_errors(searched.A(1j * k), section.A(1j * k)))
+    assert err < 0.02, err                          # 3 values determine T (measured 0.51 %, T = 8.28 L/U)

@@ -88,8 +88,12 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: flo
     k : int
         Exponent of phi (3 in 3-D, 1 in 2-D).
     k_min, k_max, n_k, k_fit
-        Reduced frequencies of the fit (geometric ``k_grid`` unless ``k_fit``); with
-        ``match_static`` 3 values are the fewest (4 real constants per entry, 2 equations per k).
+        Reduced frequencies of the fit (geometric ``k_grid`` unless ``k_fit``). Each k gives 2 real
+        equations per entry (1 at k = 0); the unknowns are 4 real constants per entry with
+        ``match_static`` (5 without, one fewer with ``apparent_mass``) and, when T is searched,
+        T itself: with as many equations as linear constants every T interpolates exactly and the
+        search would return rounding noise, so with ``match_static`` and T searched 3 values of
+        k are the fewest (2 with T given). Fewer raise ``RFAError``.
     match_static : bool
         A0 = A(0) exactly.
     apparent_mass : bool or array_like (n, n)
@@ -104,10 +108,14 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: flo
     """
     src, prob = _prepare(source, k_min, k_max, n_k, k_fit, match_static, apparent_mass)
     k = _count(k, "k", 1)
-    n_unknown = 3 + (prob.A0 is None) - (prob.A2 is not None) + 1
-    if 2 * prob.k.size - (prob.k[0] == 0) < n_unknown:
-        raise RFAError(f"`n_k` = {prob.k.size} is too few: {n_unknown} real constants per entry need at least "
-                       f"{(n_unknown + 1) // 2} values of k")
+    n_linear = 4 + (prob.A0 is None) - (prob.A2 is not None)   # A0?, A1, A2?, B0, B1 per entry
+    n_unknown = n_linear + (T is None)   # a searched T is one more: with exactly n_linear equations
+    n_equations = 2 * prob.k.size - int(prob.k[0] == 0)   # every T interpolates and T is rounding noise
+    if n_equations < n_unknown:
+        what = f"{n_linear} real constants per entry" + (" and the searched T" if T is None else "")
+        need = next(m for m in range(1, n_unknown + 2) if 2 * m - int(prob.k[0] == 0) >= n_unknown)
+        raise RFAError(f"`n_k` = {prob.k.size} is too few: {what} need at least {need} values of k"
+                       + (" (or give T)" if T is None else ""))
     info = {"T_optimized": T is None}
     if T is None:
         lo, hi = (np.log(_positive_real(b, "T_bounds")) for b in T_bounds)
