@@ -501,3 +501,20 @@ def test_phi_frequency_counts_a_searched_T_among_the_unknowns(section):
     k = rfa.held_out_k(rfa.k_grid(0.05, 2.0, 49))
     err = np.max(rfa.entry_errors(searched.A(1j * k), section.A(1j * k)))
     assert err < 0.02, err                          # 3 values determine T (measured 0.51 %, T = 8.28 L/U)
+
+
+def test_a_lag_at_its_optimizer_bound_is_recorded_and_said():
+    """Data with a lag at 30 U/L, above the admitted 10 k_max = 20: the optimized second lag ends on
+    the bound, the fit records it and the rfa summary says it (Goland's fourth lag does the same)."""
+    from flutter.app.console import bound_warnings
+
+    k = np.linspace(0.01, 2.0, 40)
+    p = 1j * k
+    A = (1.0 + 0.5 * p + 0.1 * p**2 + 0.3 * p / (p + 0.4) + 2.0 * p / (p + 30.0))[:, None, None]
+    model = rfa.roger(rfa.FrequencyData(k, A), n_lags=2, match_static=False)
+    assert model.options["lags_at_bound"] == [1]
+    assert model.options["lags"][0] == pytest.approx(0.4, rel=1e-3)
+    (line,) = bound_warnings(model.options)
+    assert line.startswith("1 optimized lag(s) at the search bound (19.9") and "10 x k_max" in line
+    inside = rfa.roger(rfa.FrequencyData(k, A - (2.0 * p / (p + 30.0))[:, None, None]), n_lags=1, match_static=False)
+    assert inside.options["lags_at_bound"] == [] and bound_warnings(inside.options) == []

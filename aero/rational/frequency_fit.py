@@ -105,11 +105,29 @@ def _unpack_roger(prob, X, n_poly, n):
     return A0, A1, A2, lagm
 
 
+#: An optimized lag within this relative distance (in ln beta) of a bound of ``LAG_BOUNDS`` is reported
+#: as at the bound (the bounded optimizer stays strictly inside: 0.2 % short of it is typical).
+AT_BOUND = 0.01
+
+
 def _optimize_lags(residual, b0, k_max):
-    """Nonlinear least squares over u = log beta of a projected residual function(betas)."""
+    """Nonlinear least squares over u = log beta of a projected residual function(betas).
+
+    Returns the sorted lags and the optimizer's report, with ``sol.at_bound`` (bool per sorted lag):
+    the lag ended on ``LAG_BOUNDS`` x k_max, so the optimum lies outside the admitted range (a lag
+    far above the fitted k imitates a p term; one far below, a static term).
+    """
     lo, hi = np.log(LAG_BOUNDS[0] * k_max), np.log(LAG_BOUNDS[1] * k_max)
     u0 = np.clip(np.log(b0), lo + 1e-6, hi - 1e-6)
     sol = least_squares(lambda u: residual(np.exp(u)), u0, bounds=(lo, hi), xtol=1e-10, ftol=1e-12,
                         max_nfev=400, diff_step=1e-6)
-    return np.sort(np.exp(sol.x)), sol
+    u = np.sort(sol.x)
+    sol.at_bound = (u - lo < AT_BOUND) | (hi - u < AT_BOUND)
+    return np.exp(u), sol
+
+
+def lag_report(sol) -> dict:
+    """The optimizer's record of a lag fit: evaluations, status and the lags at their bounds."""
+    return {"nfev": int(sol.nfev), "optimizer_status": int(sol.status),
+            "lags_at_bound": [int(i) for i in np.flatnonzero(sol.at_bound)], "lag_bounds_k_max": list(LAG_BOUNDS)}
 

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 
 from .frequency_fit import (_check_lags, _lag_columns, _optimize_lags, _poly_basis, _prepare, _roger_solve,
-                            _solve_columns, default_lags)
+                            _solve_columns, default_lags, lag_report)
 from .model import RationalModel
 from .sources import _count, _source_label, entry_errors
 
@@ -131,7 +131,8 @@ def minimum_state(source, *, n_lags: int = 4, lags=None, optimize: bool = False,
     info = {}
     if not given:                                   # Roger's optimal lags (variable projection)
         w = 1.0 / prob.scale.ravel()
-        betas, _ = _optimize_lags(lambda b: (_roger_solve(prob, b)[1] * w).ravel(), betas, prob.k.max())
+        betas, sol = _optimize_lags(lambda b: (_roger_solve(prob, b)[1] * w).ravel(), betas, prob.k.max())
+        info = {"roger_" + key: value for key, value in lag_report(sol).items()}
     if optimize:
         # outer loop over the ALS cost in log beta (slow: about 30 s for 6 modes, 4 states)
         state = {"E": None}
@@ -143,7 +144,7 @@ def minimum_state(source, *, n_lags: int = 4, lags=None, optimize: bool = False,
             return _ms_residual(prob, b, poly, D, E).ravel()
 
         betas, sol = _optimize_lags(residual, betas, prob.k.max())
-        info = {"nfev": int(sol.nfev), "optimizer_status": int(sol.status)}
+        info.update(lag_report(sol))
     poly, D, E, history = _ms_als(prob, betas, _ms_initial_E(prob, betas), max_iter, tol)
     q = poly.shape[0]
     rows = iter(range(q))

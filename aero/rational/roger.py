@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 
 from .frequency_fit import (_check_lags, _optimize_lags, _poly_basis, _prepare, _roger_solve, _unpack_roger,
-                            default_lags)
+                            default_lags, lag_report)
 from .model import RationalModel, _rational_from_lags
 from .sources import _count, _source_label, entry_errors
 
@@ -55,7 +55,7 @@ def roger(source, *, n_lags: int = 4, lags=None, optimize: bool | None = None, k
             return (_roger_solve(prob, b)[1] * w).ravel()
 
         betas, sol = _optimize_lags(residual, betas, prob.k.max())
-        info = {"nfev": int(sol.nfev), "optimizer_status": int(sol.status)}
+        info = lag_report(sol)
     X, _ = _roger_solve(prob, betas)
     n_poly = _poly_basis(prob)[0].shape[1]
     A0, A1, A2, lagm = _unpack_roger(prob, X, n_poly, n)
@@ -66,8 +66,3 @@ def roger(source, *, n_lags: int = 4, lags=None, optimize: bool | None = None, k
                                          "k_min": float(prob.k.min()), "k_max": float(prob.k.max()),
                                          "n_k": int(prob.k.size), **info})
     return replace(model, k=prob.k, A_data=prob.A, fit_error=entry_errors(model.A(1j * prob.k), prob.A))
-
-
-# ----------------------------------------------------------------------------------------------
-# minimum state (Karpel)
-

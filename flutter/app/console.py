@@ -189,7 +189,26 @@ def rfa_summary(payload: dict) -> str:
             z = [complex(*x) if isinstance(x, (list, tuple)) else complex(x) for x in poles]
             lines.append(f"{'':14s} poles p [U/L]: " + ", ".join(f"{x.real:.4g}" + (f"{x.imag:+.4g}i" if x.imag else "")
                                                                for x in z))
+        lines += [f"{'':14s} warning: {w}" for w in bound_warnings(fit.get("fit_options") or {})]
     return "\n".join(lines) + "\n"
+
+
+def bound_warnings(options: dict) -> list:
+    """What a fit's record says ended on a bound of its search: lags (Roger, minimum-state) or T
+    (phi_frequency); the optimum then lies outside the admitted range (docs/rfa.md)."""
+    out = []
+    lags = options.get("lags") or []
+    for key, what in (("lags_at_bound", "optimized"), ("roger_lags_at_bound", "Roger-optimized")):
+        at = options.get(key) or []
+        if at:
+            lo, hi = options.get("lag_bounds_k_max", options.get("roger_lag_bounds_k_max", ("?", "?")))
+            values = ", ".join(f"{lags[i]:.4g}" for i in at if i < len(lags))
+            out.append(f"{len(at)} {what} lag(s) at the search bound ({values} U/L; bounds {lo:g} to {hi:g} "
+                       f"x k_max): the optimum lies outside the range; fewer lags may fit as well")
+    if options.get("T_at_bound"):
+        lo, hi = options.get("T_search", ("?", "?"))
+        out.append(f"T at the end of its search interval [{lo:g}, {hi:g}] L/U: widen T_bounds or give T")
+    return out
 
 
 def response_summary(result) -> str:
