@@ -121,7 +121,7 @@ def main(argv=None):
         [(24, 20, 100), (48, 40, 100), (64, 50, 100), (24, 20, 800), (96, 80, 400)]
     indicial_rows(sizes)
     oscillating_rows([(24, 20, 21), (48, 40, 60)] if args.quick else [(24, 20, 21), (48, 40, 60), (64, 50, 25)])
-    response_rows([("residues_contour", 501), ("residues_contour", 20000), ("time_marching", 20000),
+    response_rows([("residues_contour", 501), ("residues_contour", 1000), ("residues_contour", 20000), ("time_marching", 20000),
                    ("bromwich", 501), ("bromwich", 5000 if args.quick else 20000)])
     structure_rows([20, 400] if args.quick else [20, 400, 1000], [16, 64] if args.quick else [16, 64, 200])
     flutter_rows([("nonlinear, 128 nodes", "", 80), ("nonlinear, 512 nodes", "\n[flutter]\nn_nodes = 512\n", 80),

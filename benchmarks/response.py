@@ -95,7 +95,8 @@ def main():
     scale = np.max(np.abs(rc.q), axis=0)
     raw = rm.checks[-1]
     print(f"Cropped delta, 0.8 U_F = {0.8 * 97.39:.1f} m/s, 1 - cos flap 0.01 rad / 0.05 s, 1000 output times:")
-    print(f"  residues_contour {t_rc:.3f} s (roots included), {rc.roots.size} roots, estimate {rc.max_error_estimate:.1e}")
+    print(f"  residues_contour {t_rc:.3f} s (roots included; docs/validation.md claims < 1 s: {t_rc:.2f} of it), "
+          f"{rc.roots.size} roots, estimate {rc.max_error_estimate:.1e}")
     print(f"  time_marching {t_m:.2f} s; max |q_march - q_contour| / max |q| per coordinate: "
           f"{np.max(np.abs(rm.q - rc.q) / scale):.2e}")
     print(f"  raw indicial functions vs phi model over t <= {raw['t_end_s']:.3f} s: relative difference "

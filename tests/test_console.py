@@ -143,8 +143,12 @@ def test_response_summary_gives_each_coordinate_peak():
     t = np.linspace(0.0, 1.0, 11)
     r = SimpleNamespace(speed_m_s=150.0, density_kg_m3=1.225, model="AeroModel", method="bromwich",
                         roots=np.array([1j, -1j]), max_error_estimate=1e-12, names=("plunge", "pitch"),
-                        times=t, q=np.column_stack([np.sin(3 * t), -2 * t]))
+                        times=t, q=np.column_stack([np.sin(3 * t), -2 * t]), message="ok")
     lines = console.response_summary(r).splitlines()
     assert "method bromwich, 2 roots summed" in lines[0]
     assert lines[2].split() == ["plunge", "max", "|q|", "=", f"{abs(np.sin(3 * 0.5)):.6g}", "at", "t", "=", "0.5", "s"]
     assert lines[3].split()[4] == "2" and lines[3].split()[-2] == "1"
+    assert len(lines) == 4 and "warning" not in console.response_summary(r)
+    # a result that did not reach its tolerance says so on the console, not only in the JSON
+    r.message = "the contour integral did not reach tol=1e-10 (estimate 1.3e-08)"
+    assert console.response_summary(r).splitlines()[-1] == f"warning: {r.message}"

@@ -351,3 +351,57 @@ def test_cropped_delta_rational_fits_every_method(cropped_delta_case, cropped_de
         scale = np.max(np.abs(ref.q), axis=0)
         for m in methods:
             assert np.max(np.abs(response(P, ex, 0.3, 301, m).q - ref.q) / scale) < 1e-8, (name, ex.kind, m)
+
+
+@pytest.fixture(scope="module")
+def one_window(section):
+    """Theodorsen at 150 m/s, 51 output times on [0.01, 0.5] s in one window (window_ratio 100):
+    the Bromwich reference, the automatic parabola and its scale."""
+    P = section("theodorsen")
+    roots = find_roots(response_system(P, PITCH_IMPULSE))
+    ref = response(P, PITCH_IMPULSE, 0.5, 51, "bromwich", roots=roots, tol=1e-11)
+    auto = response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                    window_ratio=100.0)
+    (g,) = auto.contours
+    return P, roots, ref, g.mu
+
+
+@pytest.mark.parametrize("factor", [0.5, 1.0, 2.0, 4.0])
+def test_a_given_contour_scale_gives_the_automatic_result(one_window, factor):
+    """A user's mu_rad_s gets its own truncation, nodes and (when too large for the window) shift,
+    so 0.5 to 4 times the automatic scale agrees with the Bromwich line; before, the automatic
+    truncation was reused (mu = 320 rad/s on the bundled case: 4.5 % off with an estimate of 9e-9)."""
+    P, roots, ref, mu = one_window
+    r = response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                 window_ratio=100.0, contour_parameters={"mu_rad_s": factor * mu})
+    assert r.message == "ok"
+    assert r.contours[0].mu == pytest.approx(factor * mu)
+    assert rel(r.q, ref.q) < 1e-9
+    assert r.max_error_estimate < 1e-8
+
+
+def test_a_scale_too_large_for_its_window_is_shifted_and_a_given_shift_refused(one_window):
+    """mu = 16 x the automatic scale crosses the real axis beyond 12/t1: the contour is moved left
+    (x0 = 12/t1) and stays accurate; the same scale with shift 0 given is refused with the reason."""
+    P, roots, ref, mu = one_window
+    r = response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                 window_ratio=100.0, contour_parameters={"mu_rad_s": 16 * mu})
+    (g,) = r.contours
+    assert g.shift < 0 and g.shift + g.mu * 0.1309 == pytest.approx(12.0 / 0.5)
+    assert rel(r.q, ref.q) < 1e-9
+    with pytest.raises(ContourChoiceError, match=r"amplifies rounding by e\^.* give shift_rad_s <= -"):
+        response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                 window_ratio=100.0, contour_parameters={"mu_rad_s": 16 * mu, "shift_rad_s": 0.0})
+
+
+def test_the_error_estimate_holds_the_truncation_bound(section):
+    """A contour cut short (theta_max given) has ends that are not negligible: the estimate says so."""
+    P = section("theodorsen")
+    roots = find_roots(response_system(P, PITCH_IMPULSE))
+    r = response(P, PITCH_IMPULSE, 0.5, 51, "residues_contour", contour="parabola", roots=roots,
+                 window_ratio=100.0, contour_parameters={"mu_rad_s": 35.0, "theta_max": 3.0})
+    ref = response(P, PITCH_IMPULSE, 0.5, 51, "bromwich", roots=roots, tol=1e-11)
+    err = np.max(np.abs(r.q - ref.q))
+    assert err > 1e-6                                   # truncated: really wrong
+    assert r.max_error_estimate >= 0.1 * err             # and the estimate is of that size
+    assert r.message.startswith("the contour integral did not reach tol")

@@ -223,4 +223,6 @@ def response_summary(result) -> str:
         q = np.asarray(result.q)[:, j]
         i = int(np.argmax(np.abs(q)))
         lines.append(f"  {name:16s} max |q| = {abs(q[i]):.6g} at t = {result.times[i]:.4g} s")
+    if result.message != "ok":
+        lines += ["", f"warning: {result.message}"]
     return "\n".join(lines) + "\n"

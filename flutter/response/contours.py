@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CONTOURS", "InversionContour", "ClosedContour", "choose_contour", "closed_contour",
-           "ContourChoiceError"]
+__all__ = ["CONTOURS", "InversionContour", "ClosedContour", "choose_contour", "contour_for_scale", "closed_contour",
+           "truncation_bound", "ContourChoiceError"]
 
 
 class ContourChoiceError(ValueError):
@@ -287,10 +287,10 @@ def closed_contour(gamma: InversionContour) -> ClosedContour:
 # ------------------------------------------------------------------------- choosing the parameters
 
 
-def _theta_for_tail(shape, mu, t0, tol):
-    """Smallest Theta with exp(mu t0 Re zeta(Theta)) <= tol (the neglected ends)."""
+def _theta_for_tail(shape, mu, t0, tol, shift=0.0):
+    """Smallest Theta with exp(t0 (shift + mu Re zeta(Theta))) <= tol (the neglected ends)."""
     sh = _shape(shape)
-    target = math.log(tol) / (mu * t0)
+    target = (math.log(tol) / t0 - shift) / mu
     lo, hi = 0.5, 1.0
     while sh.zeta(complex(hi)).real > target:
         if hi >= sh.theta_limit:
@@ -342,13 +342,85 @@ def choose_contour(shape: str, t0: float, t1: float, singular=(), *, tol: float 
         if rmin > 0:
             th = _theta_for_radius(shape, mu, th, rmin)
         g = InversionContour(shape, float(mu), float(th), 32, (t0, t1))
-        cut = g.preimage(_cut_points(mu))
-        cut = np.abs(cut[np.isfinite(cut)].imag)
-        d = min(float(np.min(g.distance(sing), initial=np.inf)), float(np.min(cut, initial=np.inf)))
+        d = _distance(g, sing)
         score = d / th
         if best is None or score > best[0]:
             best = (score, g, d)
     _, g, d = best
-    n = int(math.ceil(2.0 * g.theta_max * math.log(1.0 / tol) / (2.0 * math.pi * max(d, 1e-3))))
-    n = max(32, n + (n % 2))
-    return InversionContour(shape, g.mu, g.theta_max, min(n, 8192), (t0, t1)), d
+    return InversionContour(shape, g.mu, g.theta_max, _node_count(g.theta_max, d, tol), (t0, t1)), d
+
+
+def _node_count(theta_max, d, tol, n_max=8192):
+    """The first even N >= 32 with exp(-2 pi d/h) <= tol, h = 2 Theta/N (at most ``n_max``)."""
+    n = int(math.ceil(2.0 * theta_max * math.log(1.0 / tol) / (2.0 * math.pi * max(d, 1e-3))))
+    return min(max(32, n + (n % 2)), n_max)
+
+
+def _distance(g, singular):
+    """d: the smallest parameter distance |Im theta*| of ``singular`` and of the cut from the real axis."""
+    cut = g.preimage(_cut_points(g.mu))
+    cut = np.abs(cut[np.isfinite(cut)].imag)
+    return min(float(np.min(g.distance(singular), initial=np.inf)), float(np.min(cut, initial=np.inf)))
+
+
+def contour_for_scale(shape: str, mu: float, t0: float, t1: float, singular=(), *, tol: float = 1e-10,
+                      shift: float | None = None, growth: float = 12.0) -> tuple[InversionContour, float]:
+    """Gamma of a given scale ``mu`` [rad/s] for the times [t0, t1] [s], the rest chosen for it.
+
+    The crossing x0 = shift + mu Re zeta(0) is kept at or below growth/t1 (rounding amplified by at
+    most e^growth, as ``choose_contour`` does by its choice of mu): without a given ``shift`` a
+    scale too large for the window is moved left by shift = growth/t1 - mu Re zeta(0) (x0 > 0
+    still, right of the cut). Theta makes the neglected ends exp(t0 Re s(Theta)) <= tol and
+    |s(Theta)| >= 2 max |singular|; N follows from the distance d as in ``choose_contour``.
+
+    Raises
+    ------
+    ContourChoiceError
+        A given shift that amplifies rounding by more than e^growth, or a scale for which no
+        Theta within the shape's limit neglects the ends to ``tol``.
+    """
+    sh = _shape(shape)
+    z0 = sh.zeta(0j).real
+    x_max = growth / t1
+    if shift is None:
+        shift = min(0.0, x_max - mu * z0)
+    elif shift + mu * z0 > x_max * (1.0 + 1e-12):
+        raise ContourChoiceError(f"`contour`: the {shape} with mu = {mu:g} rad/s and shift = {shift:g} rad/s crosses "
+                                 f"the real axis at s = {shift + mu * z0:.4g} rad/s, which amplifies rounding by "
+                                 f"e^{(shift + mu * z0) * t1:.3g} at t = {t1:g} s; give shift_rad_s <= "
+                                 f"{x_max - mu * z0:.4g} or leave it out")
+    InversionContour(shape, float(mu), 1.0, 32, (t0, t1), float(shift))   # mu and the crossing x0 > 0 checked
+    th = _theta_for_tail(shape, mu, t0, tol, shift)
+    if th >= sh.theta_limit and (shift + mu * sh.zeta(complex(0.999 * th)).real) * t0 > math.log(tol):
+        raise ContourChoiceError(f"`contour`: the {shape} with mu = {mu:g} rad/s cannot neglect its ends to "
+                                 f"tol = {tol:g} at t = {t0:g} s within theta <= {sh.theta_limit:.4g}; "
+                                 "give a larger mu_rad_s or another contour")
+    sing = np.asarray(list(singular), dtype=complex)
+    if sing.size:
+        g = InversionContour(shape, float(mu), float(th), 32, (t0, t1), float(shift))
+        th = _theta_for_radius_shifted(g, 2.0 * float(np.max(np.abs(sing))))
+    g = InversionContour(shape, float(mu), float(th), 32, (t0, t1), float(shift))
+    d = _distance(g, sing)
+    return InversionContour(shape, float(mu), float(th), _node_count(th, d, tol), (t0, t1), float(shift)), d
+
+
+def _theta_for_radius_shifted(g, radius):
+    """Theta of ``g`` grown until |s(Theta)| >= radius (within the shape's limit)."""
+    sh = _shape(g.shape)
+    theta = g.theta_max
+    while abs(g.point(theta)) < radius and theta < sh.theta_limit:
+        theta = min(1.1 * theta, sh.theta_limit)
+    return theta
+
+
+def truncation_bound(gamma, F_end, t) -> np.ndarray:
+    """Bound of the neglected ends |theta| > Theta of (1/2 pi i) int e^{st} F ds, per time t (N,).
+
+    With Re s decreasing at least linearly beyond Theta (every shape here), the tail is at most
+    |F(s(Theta)) s'(Theta)| e^{t Re s(Theta)} / (pi t |d Re s/d theta (Theta)|) (both ends).
+    ``F_end`` is the largest entry |F(s(Theta))| of the transform at the end node.
+    """
+    t = np.asarray(t, float)
+    s, ds = gamma.point(gamma.theta_max), gamma.dpoint(gamma.theta_max)
+    slope = max(abs(float(np.real(ds))), 1e-300)
+    return F_end * abs(ds) * np.exp(t * float(np.real(s))) / (np.pi * t * slope)

@@ -42,7 +42,7 @@ from flutter.nep import winding_number
 from flutter.options import FlutterOptions
 from flutter.sweep.region import region_for
 from flutter.response.contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
-                                closed_contour)
+                                       closed_contour, contour_for_scale, truncation_bound)
 from flutter.response.inputs import Excitation, ResponseInputError
 from flutter.response.march import MarchError, march, raw_indicial_aero, time_domain_aero
 from flutter.sweep.roots import natural_frequencies
@@ -641,7 +641,13 @@ def _certify(system, gamma, enclosed, window, lag_inside=0):
     """Winding number of det(T_uu/(s + mu)^2) on Gamma closed by the arc: zeros minus poles inside
     (lag poles of a rational model, each with its rank) must equal enclosed - lag_inside."""
     closed = closed_contour(gamma)
-    wc = winding_number(_OverS2(system, gamma.mu), closed, 128)
+    # as many nodes as the trapezoidal rule on Gamma needs: the phase of det T varies on the same
+    # scale (128 on a parabola reaching |s| = 2e4 for a small user's mu counted 2 of 4 roots)
+    n = max(128, gamma.n_nodes)
+    wc = winding_number(_OverS2(system, gamma.mu), closed, n)
+    while not wc.resolved and n < 65536:
+        n *= 4
+        wc = winding_number(_OverS2(system, gamma.mu), closed, n)
     ok = wc.resolved and wc.count == enclosed - lag_inside
     return ok, {"check": "enclosed_roots", "window_s": list(window), "winding_count": int(wc.count),
                 "roots_enclosed": int(enclosed), "lag_poles_enclosed": int(lag_inside),
@@ -657,9 +663,13 @@ def _contour_integral(system, gamma, t, deriv):
 def _given_contour(shape, window, spec, singular, tol):
     """The user's contour parameters for a window (the rest chosen), checked against the roots."""
     t0, t1 = window
-    auto, d = choose_contour(shape, t0, t1, singular, tol=tol)
-    g = InversionContour(shape, spec.get("mu_rad_s", auto.mu), spec.get("theta_max", auto.theta_max),
-                         spec.get("n_nodes", auto.n_nodes), (t0, t1), spec.get("shift_rad_s", 0.0))
+    if "mu_rad_s" in spec:       # truncation, nodes (and a shift unless given) chosen for this scale
+        auto, _ = contour_for_scale(shape, spec["mu_rad_s"], t0, t1, singular, tol=tol,
+                                    shift=spec.get("shift_rad_s"))
+    else:
+        auto, _ = choose_contour(shape, t0, t1, singular, tol=tol)
+    g = InversionContour(shape, auto.mu, spec.get("theta_max", auto.theta_max),
+                         spec.get("n_nodes", auto.n_nodes), (t0, t1), spec.get("shift_rad_s", auto.shift))
     sing = np.asarray(singular, complex)
     if sing.size:
         dist = g.distance(sing)
@@ -717,6 +727,11 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
             if certify:
                 ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1), lag_in)
                 checks.append(chk)
+                if not ok and not chk["resolved"]:
+                    raise ResponseError(f"`contour`: the phase of det T on the closed {contour} (mu = {g.mu:g} rad/s, "
+                                        f"|s| up to {g.radius:.3g} rad/s) for t in [{t0:g}, {t1:g}] s is not resolved "
+                                        "by 65536 nodes, so its roots cannot be counted; give another mu_rad_s or "
+                                        "leave it to be chosen")
                 if not ok:
                     raise ResponseError(f"`contour`: the winding count {chk['winding_count']} of det T on the "
                                         f"closed {contour} for t in [{t0:g}, {t1:g}] s does not match the "
@@ -734,7 +749,8 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
                 if np.max(e) <= tol * scale or g.n_nodes >= max_nodes:
                     break
             Iqd = _contour_integral(system, g, tw, True)
-            q[on], qd[on], err[on] = base_q + Iq, base_qd + Iqd, e
+            F_end = float(np.max(np.abs(system.F(np.atleast_1d(g.point(g.theta_max)), False))))
+            q[on], qd[on], err[on] = base_q + Iq, base_qd + Iqd, e + truncation_bound(g, F_end, tw)
             contours.append(g)
         return q, qd, err
 
