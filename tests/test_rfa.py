@@ -487,3 +487,34 @@ def test_model_and_data_bad_inputs(section):
         rfa.roger(rfa.FrequencyData([0.5, 1.0, 1.5], np.ones((3, 1, 1))), lags=[1.0])
     with pytest.raises(rfa.RFAError, match="unknown mode name"):
         rfa.roger(section, n_lags=2).subset(["plunge", "twist"])
+
+
+def test_phi_frequency_counts_a_searched_T_among_the_unknowns(section):
+    """Two values of k give 4 real equations per entry for A1, A2, B0, B1: every T interpolates them
+    exactly, so a searched T needs a third value (docs/rfa.md section 5); with T given two suffice."""
+    with pytest.raises(rfa.RFAError, match=r"`n_k` = 2 is too few: 4 real constants per entry and the "
+                                           r"searched T need at least 3 values of k \(or give T\)"):
+        rfa.phi_frequency(section, k=1, n_k=2)
+    given = rfa.phi_frequency(section, k=1, T=4.0, n_k=2)
+    assert np.max(given.fit_error) < 1e-10          # interpolates its two k: the fit is exact there
+    searched = rfa.phi_frequency(section, k=1, n_k=3)
+    k = rfa.held_out_k(rfa.k_grid(0.05, 2.0, 49))
+    err = np.max(rfa.entry_errors(searched.A(1j * k), section.A(1j * k)))
+    assert err < 0.02, err                          # 3 values determine T (measured 0.51 %, T = 8.28 L/U)
+
+
+def test_a_lag_at_its_optimizer_bound_is_recorded_and_said():
+    """Data with a lag at 30 U/L, above the admitted 10 k_max = 20: the optimized second lag ends on
+    the bound, the fit records it and the rfa summary says it (Goland's fourth lag does the same)."""
+    from flutter.app.console import bound_warnings
+
+    k = np.linspace(0.01, 2.0, 40)
+    p = 1j * k
+    A = (1.0 + 0.5 * p + 0.1 * p**2 + 0.3 * p / (p + 0.4) + 2.0 * p / (p + 30.0))[:, None, None]
+    model = rfa.roger(rfa.FrequencyData(k, A), n_lags=2, match_static=False)
+    assert model.options["lags_at_bound"] == [1]
+    assert model.options["lags"][0] == pytest.approx(0.4, rel=1e-3)
+    (line,) = bound_warnings(model.options)
+    assert line.startswith("1 optimized lag(s) at the search bound (19.9") and "10 x k_max" in line
+    inside = rfa.roger(rfa.FrequencyData(k, A - (2.0 * p / (p + 30.0))[:, None, None]), n_lags=1, match_static=False)
+    assert inside.options["lags_at_bound"] == [] and bound_warnings(inside.options) == []
