@@ -3,8 +3,8 @@
 Every step of a command has an estimator ``f(case) -> [Part]``; a part is the share of one step
 that one field (or product of fields) drives, with its memory [bytes] and time [s]. The formulas
 and their constants are in docs/limits.md, measured by benchmarks/budget.py (the constants below
-are those measurements, on the 2-core development machine, with a margin of about 1.5; a faster
-machine finishes sooner).
+are set so that every estimate is at or above the measured run of every row of docs/limits.md, on
+the 2-core development machine, shared; a faster or idle machine finishes sooner).
 
 ``check(case, command, caps, force)`` refuses a case whose estimate exceeds the caps with a
 ``BudgetError`` (exit status 2) naming the field that drives it and the estimate. Caps: memory
@@ -28,9 +28,9 @@ BASE_BYTES = 150e6
 
 # Measured constants (benchmarks/budget.py; docs/limits.md gives the formulas).
 INDICIAL_DENSE_COPIES = 5.5      # peak of the wing-matrix build and its factorizations, in 8 N^2 bytes
-INDICIAL_CUBIC_S = 4.5e-11       # LU of W and the steady solve [s / N^3]
+INDICIAL_CUBIC_S = 1.1e-10       # LU of W and the steady solve [s / N^3]
 INDICIAL_SQUARE_S = 2e-7         # building W, residual norms [s / N^2]
-MARCH_S = 4.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s^2 R)]
+MARCH_S = 6.5e-10                # wake march [s / (steps (n_cols + steps/2) j_s^2 R)]
 INDICIAL_FIXED_S = 0.05          # mode arrays, kernels, fits of T [s]
 INDICIAL_STEP_S = 3e-4           # per step: the interpreter loop and the gathers [s]
 OSCILLATING_FREQUENCIES = 21     # Fig. 4 of ``run``
@@ -38,6 +38,7 @@ OSCILLATING_S = 3e-7             # oscillating solver per frequency [s / (n_cols
 FIT_FREQUENCIES = 24             # the fit grid of the rational A(p) of ``aero.transfer``
 RESPONSE_BYTES = {"bromwich": 48.0 * 4096, "residues_contour": 48.0 * 128, "time_marching": 1e4}
 RESPONSE_S = {"bromwich": 1.8e-3, "residues_contour": 1e-5, "time_marching": 1e-4}
+RESPONSE_FIXED_S = 0.15           # per model: the root search and the winding counts [s]
 BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
 BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^3]
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
@@ -49,6 +50,7 @@ SPEED_S = 0.01                   # per speed: Newton on every branch, assignment
 BRANCH_BYTES = 600.0             # stored per speed and branch, plus 64 n [bytes]
 K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the k-method [bytes]
 K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
+K_FIXED_S = 0.2                  # k-method per density: the search set-up and the crossings [s]
 PK_S = 2e-5                      # per speed, branch and p-k iteration [s / n]
 
 
@@ -202,7 +204,7 @@ def flutter_parts(case) -> list:
     V = _speed_count(flight)
     if options.method == "k":
         return [Part("k-method", "flutter.n_k", str(options.n_k), K_POINT_BYTES * options.n_k * n * n,
-                     D * K_POINT_S * options.n_k * n * n)]
+                     D * (K_FIXED_S + K_POINT_S * options.n_k * n * n))]
     if options.method == "pk":
         return [Part("p-k speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n),
                      D * PK_S * V * n * options.pk_maxit)]
@@ -246,7 +248,7 @@ def response_parts(case) -> list:
     method, n = getattr(opts, "method", "residues_contour"), int(opts.n_times)
     models = 2 if getattr(opts, "compare", False) else 1
     return [Part("response", "response.n_times", str(n), RESPONSE_BYTES.get(method, 2e3) * n,
-                 models * RESPONSE_S.get(method, 2e-5) * n)]
+                 models * (RESPONSE_FIXED_S + RESPONSE_S.get(method, 2e-5) * n))]
 
 
 #: Step name -> estimator ``f(case) -> [Part]``.
