@@ -405,3 +405,20 @@ def test_the_error_estimate_holds_the_truncation_bound(section):
     assert err > 1e-6                                   # truncated: really wrong
     assert r.max_error_estimate >= 0.1 * err             # and the estimate is of that size
     assert r.message.startswith("the contour integral did not reach tol")
+
+
+def test_time_marching_checks_its_order_by_default(section):
+    """The Richardson estimate assumes second order: by default three levels show the observed
+    order and the message confirms it; two levels say the estimate is unverified; an order off 2
+    says the estimate is unreliable."""
+    from flutter.response.inversion import _order_message
+
+    P = section("theodorsen")
+    r = response(P, PITCH_IMPULSE, 0.25, 126, "time_marching", omega_h=0.04)
+    (conv,) = r.checks
+    assert len(conv["steps_s"]) == 3 and abs(conv["observed_order"][-1] - 2.0) < 0.5
+    assert r.message == "ok"
+    two = response(P, PITCH_IMPULSE, 0.25, 126, "time_marching", omega_h=0.04, levels=2)
+    assert two.message.startswith("error estimate unverified")
+    assert _order_message([2.3, 1.1]).startswith("observed order 1.10 of the time march, not 2")
+    assert _order_message([float("nan")]).startswith("observed order nan")

@@ -916,12 +916,19 @@ def _march_levels(system, td, duration, n_out, step, levels):
     return out
 
 
-def time_marching(system: ResponseSystem, times, *, step_s: float | None = None, levels: int = 2,
+#: Observed orders within this distance of 2 confirm the Richardson estimate of ``time_marching``.
+ORDER_TOL = 0.5
+
+
+def time_marching(system: ResponseSystem, times, *, step_s: float | None = None, levels: int = 3,
                   omega_h: float = 0.02, indicial=None, **_ignored) -> ResponseResult:
     """Newmark with the aerodynamic convolutions (``flutter.response.march``), ``levels`` steps
     h_0, h_0/2, ... (h_0 = ``step_s`` or 2^(levels-1) omega_h/omega_max, omega_max the largest
     |pole| of the quadratic at infinity), Richardson-extrapolated from the two finest:
     q = q_f + (q_f - q_c)/3, error estimate |q_f - q_c|/3. ``times`` must be equispaced from 0.
+    The estimate assumes second order; with three or more levels (the default) the observed order
+    log2 of successive changes is checked and a result off 2 by more than ``ORDER_TOL`` says so
+    in its message; with two levels the message says the estimate is unverified.
 
     With ``indicial`` (an ``aero.indicial.IndicialResult`` of the phi model's run) the same
     marching with the raw deficiency functions over t <= t_last L/U is compared with the phi
@@ -943,7 +950,7 @@ def time_marching(system: ResponseSystem, times, *, step_s: float | None = None,
     wmax = float(np.max(np.abs(mu)))
     h0 = step_s if step_s is not None else omega_h / wmax * 2 ** (levels - 1)
     runs = _march_levels(system, td, duration, n_out, h0, levels)
-    (hc, qc, vc), (hf, qf, vf) = runs[-2], runs[-1]
+    (_, qc, vc), (_, qf, vf) = runs[-2], runs[-1]
     q = qf + (qf - qc) / 3.0
     qd = vf + (vf - vc) / 3.0
     err = np.max(np.abs(qf - qc), axis=1) / 3.0
@@ -954,7 +961,18 @@ def time_marching(system: ResponseSystem, times, *, step_s: float | None = None,
     if indicial is not None:
         checks.append(_indicial_check(system, td, indicial, times, runs[-1][0]))
     return _result(system, "time_marching", times, q, qd, err=err, checks=checks,
-                   message="ok")
+                   message=_order_message(orders))
+
+
+def _order_message(orders) -> str:
+    """"ok" when the finest observed order is second order within ``ORDER_TOL`` (docs/response.md)."""
+    if not orders:
+        return "error estimate unverified: two levels cannot show the order (give levels >= 3)"
+    p = orders[-1]
+    if not abs(p - 2.0) <= ORDER_TOL:
+        return (f"observed order {p:.2f} of the time march, not 2: the Richardson error estimate is "
+                "unreliable (smaller step_s or more levels)")
+    return "ok"
 
 
 def _indicial_check(system, td, indicial, times, h):
