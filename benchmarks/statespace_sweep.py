@@ -27,7 +27,7 @@ import numpy as np
 from aero.rational import minimum_state, roger
 from flutter_sweep import best_of, six_coordinate_problem  # benchmarks/ is the script's folder
 from flutter.options import FlutterOptions
-from flutter.statespace import rational_parts, root_kind
+from flutter.statespace import rational_model, root_kind
 from flutter.sweep import state_space_sweep
 from flutter.sweep.tracking import METHODS
 
@@ -67,7 +67,7 @@ def main(argv=None):
         rational = replace(problem, aero=fit)
         t_ss, med_ss, rs = best_of(lambda: state_space_sweep(rational, speeds, rho, opts), args.repeat)
         n_lag = sum(root_kind(b.name) == "lag" for b in rs.branches)
-        n_states = 2 * problem.n + rational_parts(rational).R.shape[0]
+        n_states = 2 * problem.n + rational_model(rational).n_lag
         print(f"\nstate space ({label}, {n_states} states): {t_ss:.4f} s (median {med_ss:.4f} s), "
               f"{1e3 * t_ss / speeds.size:.3f} ms per speed; {len(rs.branches)} branches ({n_lag} lag), "
               f"max residual {rs.max_residual:.1e}, flags {len(rs.flags)}")

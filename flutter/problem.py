@@ -194,30 +194,39 @@ class FlutterProblem:
         dU = (self.rho * self.U * self.S * self.L) * (A - 0.5 * p[..., None, None] * dA)
         return T, dT, dU
 
-    # ------------------------------------------------------------------ poles of a rational A
+    # ------------------------------------------------------------------ the rational form
+    def rational(self):
+        """The rational form of ``aero`` on the problem's own coordinates, or None.
+
+        Returns
+        -------
+        aero.rational.RationalModel or None
+            ``aero.subset`` of the aerodynamic modes ``index`` (re-minimized: per pole as many lag
+            states as the rank of the restricted residue, docs/rfa.md section 2); None when the
+            aerodynamic model is not rational (phi, Theodorsen, the oscillating solver).
+        """
+        from aero.rational import is_rational
+
+        if not is_rational(self.aero):
+            return None
+        idx = range(self.aero.n) if self.index is None else self.index
+        return self.aero.subset([self.aero.names[i] for i in idx])
+
     def aero_poles(self):
         """Poles of T(s) [rad/s] and the rank of each residue, for rational aerodynamics.
 
-        A rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rational``) has poles
-        s_j = p_j U/L at the eigenvalues p_j of R; the rank of T's residue there is that of the
-        lag term's residue restricted to the problem's coordinates (``flutter.statespace.realization``).
-        Complex poles are listed with their conjugates. Models with a branch cut (phi,
-        Theodorsen, the oscillating solver) have no poles: empty arrays.
+        The poles s_j = p_j U/L of ``rational()`` (conjugates listed) with its ``pole_ranks``
+        (the residue ranks restricted to the problem's coordinates). Models with a branch cut
+        have no poles: empty arrays.
 
         Returns
         -------
         s : (J,) complex [rad/s], ranks : (J,) int
         """
-        from flutter.statespace.realization import is_rational, lag_realization
-
-        if not is_rational(self.aero):
+        rat = self.rational()
+        if rat is None:
             return np.zeros(0, complex), np.zeros(0, int)
-        lag = lag_realization(self.aero.D, self.aero.R, self.aero.E, self.index)
-        p, r = np.asarray(lag.poles, complex), np.asarray(lag.ranks, int)
-        cplx = p.imag != 0
-        p, r = np.concatenate([p, p[cplx].conj()]), np.concatenate([r, r[cplx]])
-        keep = r > 0
-        return p[keep] * (self.U / self.L), r[keep]
+        return np.asarray(rat.poles, complex) * (self.U / self.L), np.asarray(rat.pole_ranks, int)
 
     # ------------------------------------------------------------------ statics
     def static_aero_stiffness(self):

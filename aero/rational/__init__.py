@@ -8,11 +8,12 @@ Every rational method returns a frozen ``RationalModel``
     A(p) = A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p,                                    (1)
 
 which satisfies the ``aero.transfer.TransferModel`` contract (``n``, ``names``, ``A(p)``, ``dA(p)``)
-and has no branch cut: its singularities are the lag poles p_j = -beta_j, eigenvalues of R. Sums
-of lag terms sum_j A_{j+2} p/(p + beta_j) are stored in minimal form: per pole the residue matrix
-A_{j+2} = U_j V_j^T (SVD truncated at ``RANK_TOL``, rank r_j), D = [U_1 .. U_J],
-E = [V_1^T; ..; V_J^T], R = blockdiag(-beta_j I_{r_j}), so the number of lag states is the sum
-of the ranks.
+and has no branch cut: its singularities are the lag poles p_j = -beta_j, eigenvalues of R. The
+realization (D, R, E) is always minimal (``minimal_realization``, docs/rfa.md section 2): per
+pole the lag matrix A_{j+2} = U_j V_j^T (SVD, rank r_j by the ``RANK_TOL`` rule relative to the
+largest singular value of all lag matrices; lags within ``POLE_TOL`` are one pole),
+D = [U_1 .. U_J], E = [V_1^T; ..; V_J^T], R = blockdiag(-beta_j I_{r_j}), so the number of lag
+states is the sum of the ranks. ``RationalModel.subset`` restricts and re-minimizes.
 
 Methods (``FITS``; ``fit(method, source, ...)`` dispatches and rejects unknown names):
 
@@ -50,7 +51,7 @@ from types import MappingProxyType
 from .frequency_fit import default_lags
 from .jones import JONES_COEFFICIENTS, fit_exponentials, jones, wagner_fit_coefficients
 from .minimum_state import minimum_state
-from .model import RANK_TOL, RFAError, RationalModel, minimal_realization
+from .model import POLE_TOL, RANK_TOL, RFAError, RationalModel, is_rational, minimal_realization
 from .phi_frequency import PhiFrequencyModel, phi_frequency
 from .roger import roger
 from .sources import FrequencyData, OscillatingSource, entry_errors, held_out_k, k_grid
@@ -59,7 +60,7 @@ __all__ = [
     "RFAError", "RationalModel", "FrequencyData", "OscillatingSource", "PhiFrequencyModel",
     "FITS", "fit", "jones", "roger", "minimum_state", "phi_frequency",
     "JONES_COEFFICIENTS", "fit_exponentials", "entry_errors", "k_grid", "held_out_k",
-    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL",
+    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL", "POLE_TOL", "is_rational",
 ]
 
 # ----------------------------------------------------------------------------------------------

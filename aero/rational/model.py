@@ -7,9 +7,14 @@ import numpy as np
 
 
 
-#: Relative singular-value threshold of the residue ranks (minimal realization).
+#: Residue rank rule (docs/rfa.md section 2): a singular value of a pole's lag matrix N_j counts
+#: when it exceeds RANK_TOL times the largest singular value of all the lag matrices.
 RANK_TOL = 1e-12
-#: Range of optimized lags, as multiples of the largest fitted k (a lag far above the fitted
+#: Pole rule: eigenvalues of R with |p_i - p_j| <= POLE_TOL max(1, |p_i|) are one pole.
+POLE_TOL = 1e-9
+#: R is taken as defective (a Jordan block, rejected) when its eigenvector matrix has a larger
+#: condition number than this.
+DEFECT_TOL = 1e10
 
 class RFAError(ValueError):
     """Inputs of a rational fit that break a stated rule."""
@@ -51,12 +56,16 @@ class RationalModel:
     A0, A1, A2 : ndarray, shape (n, n), real
         [q S], [q S L/U], [q S (L/U)^2] per unit q_n.
     D : ndarray, shape (n, m), real
-    R : ndarray, shape (m, m), real, eigenvalues = lag poles in p [U/L], Re < 0
+    R : ndarray, shape (m, m), real, any diagonalizable matrix (complex-conjugate pole pairs
+        allowed) with eigenvalues = lag poles in p [U/L], Re < 0
     E : ndarray, shape (m, n), real
-    lags : ndarray, shape (J,)
-        beta_j [U/L] of the unreduced lag terms (poles -beta_j).
-    lag_matrices : ndarray, shape (J, n, n)
-        A_{j+2} of the unreduced sum sum_j A_{j+2} p/(p + beta_j).
+        (D, R, E) is always a minimal realization (``minimal_realization``, docs/rfa.md
+        section 2): a non-minimal one given here is reduced on construction, so m = ``n_lag``
+        = sum(``pole_ranks``).
+    lags : ndarray, shape (J,), optional
+        Fit record: beta_j [U/L] of the unreduced lag terms (poles -beta_j).
+    lag_matrices : ndarray, shape (J, n, n), optional
+        Fit record: A_{j+2} of the unreduced sum sum_j A_{j+2} p/(p + beta_j).
     k : ndarray, shape (n_k,)
         Reduced frequencies [U/L] of the data the errors refer to.
     A_data : ndarray, shape (n_k, n, n), complex
@@ -73,7 +82,12 @@ class RationalModel:
     Notes
     -----
     No branch cut: ``A`` and ``dA`` accept and ignore ``side``. Evaluation uses the eigenvalue
-    decomposition of R once (R is diagonal for all methods here).
+    decomposition of the minimal R once (R is diagonal for all fits here).
+
+    Raises
+    ------
+    RFAError
+        Bad shapes, non-finite entries, a pole with Re >= 0 or a defective R.
     """
 
     method: str
@@ -84,14 +98,16 @@ class RationalModel:
     D: np.ndarray
     R: np.ndarray
     E: np.ndarray
-    lags: np.ndarray
-    lag_matrices: np.ndarray
+    lags: np.ndarray = ()
+    lag_matrices: np.ndarray = ()
     k: np.ndarray = None
     A_data: np.ndarray = None
     fit_error: np.ndarray = None
     source: str = ""
     options: dict = field(default_factory=dict)
     _modal: tuple = field(init=False, repr=False, compare=False, default=None)
+    _poles: tuple = field(init=False, repr=False, compare=False, default=None)
+    _subsets: dict = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self):
         A0 = _real_matrix(self.A0, "A0")
@@ -122,11 +138,16 @@ class RationalModel:
         if self.A_data is not None:
             set_("A_data", _frozen(self.A_data, complex))
         set_("options", dict(self.options))
-        lam, V = (np.diag(self.R).astype(complex), np.eye(m)) if _is_diagonal(self.R) else np.linalg.eig(self.R)
-        if np.any(lam.real >= 0):
-            raise RFAError(f"the lag poles (eigenvalues of `R`) must have Re < 0, got {lam}")
+        D, R, E, poles, ranks = minimal_realization(self.D, self.R, self.E)
+        if R.shape[0] < m:
+            set_("D", _frozen(D))
+            set_("R", _frozen(R))
+            set_("E", _frozen(E))
+        set_("_poles", (_frozen(poles, complex), tuple(int(r) for r in ranks)))
+        set_("_subsets", {})
+        lam, V = _eig(self.R)
         Dv = self.D @ V
-        Ev = np.linalg.solve(V, self.E) if m else self.E.astype(complex)
+        Ev = np.linalg.solve(V, self.E) if lam.size else self.E.astype(complex)
         set_("_modal", (lam, Dv.astype(complex), Ev.astype(complex)))
 
     # -- contract ------------------------------------------------------------------------------
@@ -138,7 +159,7 @@ class RationalModel:
 
     @property
     def n_lag(self) -> int:
-        """Number of lag states m (= sum of the pole ranks in a minimal realization)."""
+        """Number of lag states m = sum(``pole_ranks``) (the realization is minimal)."""
         return self.R.shape[0]
 
     def A(self, p, side=None) -> np.ndarray:
@@ -172,31 +193,32 @@ class RationalModel:
     # -- poles ---------------------------------------------------------------------------------
 
     @property
+    def modal(self) -> tuple:
+        """(lambda (m,), D X (n, m), X^-1 E (m, n)), complex, with R = X diag(lambda) X^-1: the
+        lag part is sum_l (D X)[:, l] (X^-1 E)[l] p/(p - lambda_l)."""
+        return self._modal
+
+    @property
     def poles(self) -> np.ndarray:
-        """Distinct lag poles p_j [U/L] (real for jones/roger/minimum_state), in increasing |p|."""
-        groups = _pole_groups(self._modal[0])
-        poles = np.array([self._modal[0][g].mean() for g in groups])
-        return poles.real if np.all(poles.imag == 0) else poles
+        """Distinct lag poles p_j [U/L] (both members of a conjugate pair), in increasing |p|;
+        real dtype when all are real."""
+        poles = self._poles[0]
+        return poles.real.copy() if np.all(poles.imag == 0) else poles.copy()
 
     @property
     def pole_ranks(self) -> tuple:
-        """Rank of each pole's residue matrix (order of ``poles``)."""
-        lam, Dv, Ev = self._modal
-        ranks = []
-        for g in _pole_groups(lam):
-            res = Dv[:, g] @ Ev[g, :]
-            ranks.append(_rank(res))
-        return tuple(ranks)
+        """Rank r_j of each pole's residue matrix (order of ``poles``); sum = ``n_lag``."""
+        return self._poles[1]
 
     def residues(self) -> np.ndarray:
-        """Residue matrices of A at each pole, lim (p - p_j) A(p) = p_j D_j E_j, shape (J, n, n)."""
+        """Residue matrices of A at each pole, lim (p - p_j) A(p) = p_j N_j, shape (J, n, n)."""
         lam, Dv, Ev = self._modal
-        out = [lam[g].mean() * (Dv[:, g] @ Ev[g, :]) for g in _pole_groups(lam)]
+        out = [pj * (Dv[:, g] @ Ev[g, :]) for pj, g in zip(self._poles[0], _pole_groups(lam, self._poles[0]))]
         out = np.array(out).reshape(-1, self.n, self.n)
         return out.real if np.all(np.abs(out.imag) <= 1e-14 * max(1.0, np.abs(out).max(initial=0))) else out
 
     def unreduced_A(self, p) -> np.ndarray:
-        """A0 + A1 p + A2 p^2 + sum_j A_{j+2} p/(p + beta_j) from ``lags``/``lag_matrices``."""
+        """A0 + A1 p + A2 p^2 + sum_j A_{j+2} p/(p + beta_j) from the fit record ``lags``/``lag_matrices``."""
         p = _as_p(p)
         flat = p.ravel()[:, None, None]
         out = self.A0 + self.A1 * flat + self.A2 * flat**2 + 0j
@@ -214,18 +236,26 @@ class RationalModel:
             raise RFAError(f"unknown mode name {name!r}; valid names: {', '.join(self.names)}") from None
 
     def subset(self, names) -> "RationalModel":
-        """The model restricted to the modes ``names`` (rows and columns), re-minimized."""
+        """The model restricted to the modes ``names`` (rows and columns), re-minimized.
+
+        The lag part D[idx] (pI - R)^-1 E[:, idx] goes through ``minimal_realization`` again: the
+        residues of the kept block can have lower rank than the full ones, so the subset can need
+        fewer lag states (docs/rfa.md section 2). The fit record is sliced alike.
+        """
         names = (names,) if isinstance(names, str) else tuple(names)
+        if names in self._subsets:
+            return self._subsets[names]
         idx = np.array([self.index(s) for s in names])
         if idx.size == 0 or len(set(names)) != len(names):
             raise RFAError(f"`modes` must name distinct modes, got {names!r}")
         ix = np.ix_(idx, idx)
-        lagm = self.lag_matrices[:, idx[:, None], idx[None, :]]
-        D, R, E, lags, lagm = minimal_realization(self.lags, lagm)
-        return replace(self, names=names, A0=self.A0[ix], A1=self.A1[ix], A2=self.A2[ix], D=D, R=R, E=E,
-                       lags=lags, lag_matrices=lagm,
-                       A_data=None if self.A_data is None else self.A_data[:, idx[:, None], idx[None, :]],
-                       fit_error=None if self.fit_error is None else self.fit_error[ix])
+        D, R, E, _, _ = minimal_realization(self.D[idx], self.R, self.E[:, idx])
+        sl = lambda a: None if a is None else a[:, idx[:, None], idx[None, :]]  # noqa: E731
+        sub = replace(self, names=names, A0=self.A0[ix], A1=self.A1[ix], A2=self.A2[ix], D=D, R=R, E=E,
+                      lag_matrices=sl(self.lag_matrices), A_data=sl(self.A_data),
+                      fit_error=None if self.fit_error is None else self.fit_error[ix])
+        self._subsets[names] = sub
+        return sub
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary: coefficients, poles [re, im], ranks, fit errors, k grid."""
@@ -256,27 +286,120 @@ def _jsonable(x):
     return x
 
 
-def _is_diagonal(R):
-    return np.count_nonzero(R - np.diag(np.diag(R))) == 0
+def is_rational(aero) -> bool:
+    """True when ``aero`` is a ``RationalModel`` (no branch cut, a finite state space)."""
+    return isinstance(aero, RationalModel)
 
 
-def _pole_groups(lam, tol=1e-10):
-    """Indices of (numerically) equal eigenvalues, groups in increasing |lambda|."""
-    order = np.argsort(np.abs(lam), kind="stable")
+def _eig(R):
+    """Eigenvalues and eigenvectors of R (exact for a diagonal R); RFAError when Re >= 0 or defective."""
+    m = R.shape[0]
+    if np.count_nonzero(R - np.diag(np.diag(R))) == 0:
+        lam, X = np.diag(R).astype(complex), np.eye(m)
+    else:
+        lam, X = np.linalg.eig(R)
+        if np.linalg.cond(X) > DEFECT_TOL:
+            raise RFAError(f"`R` is defective (eigenvector condition number {np.linalg.cond(X):.3g} > "
+                           f"{DEFECT_TOL:g}): a Jordan block has no residue-rank realization; give a "
+                           "diagonalizable R (a sum of first-order lag terms)")
+    if np.any(lam.real >= 0):
+        raise RFAError(f"the lag poles (eigenvalues of `R`) must have Re < 0, got {lam}")
+    return lam, X
+
+
+def _distinct(lam):
+    """Distinct poles of the eigenvalues ``lam`` by the pole rule (``POLE_TOL``), increasing |p|
+    (then Im p); each the mean of its group."""
+    order = np.lexsort((lam.imag, np.abs(lam)))
     groups = []
     for i in order:
         for g in groups:
-            if abs(lam[i] - lam[g[0]]) <= tol * max(1.0, abs(lam[g[0]])):
+            if abs(lam[i] - lam[g[0]]) <= POLE_TOL * max(1.0, abs(lam[g[0]])):
                 g.append(i)
                 break
         else:
             groups.append([i])
-    return [np.array(g) for g in groups]
+    poles = np.array([lam[g].mean() for g in groups], complex)
+    poles.imag[np.abs(poles.imag) <= POLE_TOL * np.maximum(1.0, np.abs(poles))] = 0.0
+    return poles, [np.array(g) for g in groups]
 
 
-def _rank(M, tol=RANK_TOL):
-    s = np.linalg.svd(M, compute_uv=False)
-    return int(np.sum(s > tol * s[0])) if s.size and s[0] > 0 else 0
+def _pole_groups(lam, poles):
+    """Indices of the eigenvalues ``lam`` nearest to each of ``poles``."""
+    near = np.argmin(np.abs(lam[:, None] - poles[None, :]), axis=1)
+    return [np.nonzero(near == j)[0] for j in range(poles.size)]
+
+
+def minimal_realization(D, R, E, rank_tol=RANK_TOL):
+    """Minimal real realization of the lag part D (pI - R)^-1 E (docs/rfa.md section 2).
+
+    Parameters
+    ----------
+    D : array_like, shape (n, m)
+    R : array_like, shape (m, m), real, diagonalizable, eigenvalues with Re < 0 [U/L]
+    E : array_like, shape (m, n)
+    rank_tol : float
+        Rank rule: singular values of the lag matrices N_j at or below rank_tol times the largest
+        singular value of all of them are zero.
+
+    Returns
+    -------
+    D (n, m'), R (m', m'), E (m', n) : ndarray
+        Per real pole p_j: N_j = U S V^T truncated to rank r_j, D_j = U S, E_j = V^T, R_j = p_j I;
+        per conjugate pair a +- ib: the complex N_j = U S W truncated, D_j = [2 Re U S, -2 Im U S],
+        E_j = [Re W; Im W], R_j = [[a I, -b I], [b I, a I]]. m' = sum of r_j over all poles.
+    poles : ndarray, shape (J,), complex
+        Distinct poles (pole rule: eigenvalues within ``POLE_TOL`` max(1, |p|) are one pole), both
+        members of a pair, increasing |p|; poles whose residue is zero are left out.
+    ranks : ndarray, shape (J,), int
+        r_j >= 1; sum(ranks) = m'.
+
+    Raises
+    ------
+    RFAError
+        R defective (eigenvector matrix condition number above ``DEFECT_TOL``) or with a pole
+        Re >= 0.
+
+    Notes
+    -----
+    With R = X diag(lambda) X^-1 the lag matrix of the pole group g is N_g = (D X)_g (X^-1 E)_g,
+    so D (pI - R)^-1 E p = sum_g N_g p/(p - p_g) (docs/rfa.md Eq. 1). A diagonal R is not
+    decomposed (X = I exactly), so a fit's lag matrices are factorized without round-off.
+    """
+    D = np.asarray(D, float)
+    R = np.asarray(R, float)
+    n, m = D.shape[0], R.shape[0]
+    E = np.asarray(E, float).reshape(m, -1)
+    empty = (np.zeros((n, 0)), np.zeros((0, 0)), np.zeros((0, E.shape[1])), np.zeros(0, complex), np.zeros(0, int))
+    if m == 0:
+        return empty
+    lam, X = _eig(R)
+    poles, groups = _distinct(lam)
+    diag = np.array_equal(X, np.eye(m))
+    DX, XE = (D, E) if diag else (D @ X, np.linalg.solve(X, E))
+    N = [DX[:, g] @ XE[g, :] for g in groups]
+    svd = [np.linalg.svd(Nj.real if abs(pj.imag) == 0 or diag else Nj) for Nj, pj in zip(N, poles)]
+    smax = max(s[1][0] for s in svd)
+    if smax == 0:
+        return empty
+    ranks = np.array([int(np.sum(s[1] > rank_tol * smax)) for s in svd])
+    for j in np.nonzero(poles.imag < 0)[0]:          # a conjugate takes its partner's rank
+        ranks[j] = ranks[np.argmin(np.abs(poles - poles[j].conj()))]
+    Ds, Rs, Es = [], [], []
+    for pj, (U, s, W), r in zip(poles, svd, ranks):
+        if r == 0 or pj.imag < 0:
+            continue
+        Us, Wr = U[:, :r] * s[:r], W[:r]
+        if pj.imag == 0:
+            Ds.append(Us.real), Es.append(Wr.real), Rs.append(pj.real * np.eye(r))
+        else:
+            a, b, I = pj.real, pj.imag, np.eye(r)
+            Ds.append(np.hstack([2.0 * Us.real, -2.0 * Us.imag])), Es.append(np.vstack([Wr.real, Wr.imag]))
+            Rs.append(np.block([[a * I, -b * I], [b * I, a * I]]))
+    from scipy.linalg import block_diag
+
+    keep = ranks > 0
+    return np.hstack(Ds), block_diag(*Rs), np.vstack(Es), poles[keep], ranks[keep]
 
 
 def _as_p(p):
@@ -286,51 +409,16 @@ def _as_p(p):
         raise RFAError(f"`p` must be a complex number or array, got {p!r}") from None
 
 
-def minimal_realization(lags, lag_matrices, tol=RANK_TOL):
-    """D, R, E of sum_j A_j p/(p + beta_j) with as many states per pole as the rank of A_j.
-
-    Parameters
-    ----------
-    lags : array_like, shape (J,)
-        beta_j > 0 [U/L]; equal values are merged (their matrices added).
-    lag_matrices : array_like, shape (J, n, n)
-    tol : float
-        Singular values below tol * s_max of a residue are dropped.
-
-    Returns
-    -------
-    D (n, m), R (m, m), E (m, n), lags (J',), lag_matrices (J', n, n)
-        With A_j = U_j S_j V_j^T: D = [U_j S_j], E = [V_j^T], R = blockdiag(-beta_j I).
-    """
-    lags = np.atleast_1d(np.asarray(lags, float))
-    mats = np.asarray(lag_matrices, float).reshape(lags.size, *np.shape(lag_matrices)[-2:])
-    n = mats.shape[-1]
-    merged_b, merged_A = [], []
-    for b, Aj in zip(lags, mats):
-        for i, mb in enumerate(merged_b):
-            if abs(b - mb) <= 1e-12 * max(1.0, b):
-                merged_A[i] = merged_A[i] + Aj
-                break
-        else:
-            merged_b.append(float(b))
-            merged_A.append(Aj.copy())
-    Ds, Es, diag = [], [], []
-    for b, Aj in zip(merged_b, merged_A):
-        U, s, Vt = np.linalg.svd(Aj)
-        r = int(np.sum(s > tol * s[0])) if s[0] > 0 else 0
-        Ds.append(U[:, :r] * s[:r])
-        Es.append(Vt[:r])
-        diag += [-b] * r
-    D = np.hstack(Ds) if Ds else np.zeros((n, 0))
-    E = np.vstack(Es) if Es else np.zeros((0, n))
-    return D, np.diag(diag).reshape(len(diag), len(diag)), E, np.array(merged_b), \
-        np.array(merged_A).reshape(-1, n, n)
-
-
 def _rational_from_lags(method, names, A0, A1, A2, lags, lag_matrices, **kw) -> RationalModel:
-    D, R, E, lags, lag_matrices = minimal_realization(lags, lag_matrices)
+    """RationalModel of A0 + A1 p + A2 p^2 + sum_j A_j p/(p + beta_j) (lags equal by the pole rule
+    are merged), the lag matrices factorized by ``minimal_realization``."""
+    lags = np.atleast_1d(np.asarray(lags, float))
+    mats = np.asarray(lag_matrices, float).reshape(lags.size, *np.shape(A0))
+    n = mats.shape[-1]
+    D, R, E, _, _ = minimal_realization(np.hstack(list(mats)) if lags.size else np.zeros((n, 0)),
+                                        np.kron(np.diag(-lags), np.eye(n)), np.tile(np.eye(n), (lags.size, 1)))
     return RationalModel(method=method, names=names, A0=A0, A1=A1, A2=A2, D=D, R=R, E=E, lags=lags,
-                         lag_matrices=lag_matrices, **kw)
+                         lag_matrices=mats, **kw)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -205,7 +205,7 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 
     import scipy.io
 
-    from flutter.statespace.realization import is_rational
+    from aero.rational import is_rational
     from flutter.statespace import default_flap, signal_names, state_space_matrices
 
     files = []
@@ -218,7 +218,8 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
         data = dict(A=A, B=B, C=C, D=D, state_names=np.array(states), input_names=np.array(ins),
                     output_names=np.array(outs), speed_m_s=float(speed_m_s), density_kg_m3=float(density_kg_m3),
                     reference_length_m=P.L, reference_area_m2=P.S,
-                    poles_U_L=np.asarray(model.poles, complex), eigenvalues_rad_s=np.linalg.eigvals(A))
+                    poles_U_L=np.asarray(P.rational().poles, complex),
+                    pole_ranks=np.asarray(P.rational().pole_ranks, int), eigenvalues_rad_s=np.linalg.eigvals(A))
         flap = default_flap(P.names)
         if flap is not None:
             A2, B2, C2, D2, states2 = state_space_matrices(P, flap=flap)

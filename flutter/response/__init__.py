@@ -35,7 +35,6 @@ _API = {
     "response": "flutter.response.inversion",
     "response_system": "flutter.response.inversion",
     "find_roots": "flutter.response.inversion",
-    "is_rational": "flutter.response.inversion",
     "lag_roots": "flutter.response.inversion",
     "TimeDomainAero": "flutter.response.march",
     "time_domain_aero": "flutter.response.march",

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from aero.rational import is_rational, minimal_realization
 from flutter.nep import winding_number
 from flutter.options import FlutterOptions
 from flutter.sweep.region import region_for
@@ -48,7 +49,7 @@ from flutter.response.march import MarchError, march, raw_indicial_aero, time_do
 from flutter.sweep.roots import natural_frequencies
 
 __all__ = ["ResponseError", "ResponseSystem", "ResponseResult", "BromwichLine", "Roots", "METHODS",
-           "RATIONAL_METHODS", "response", "response_system", "find_roots", "is_rational",
+           "RATIONAL_METHODS", "response", "response_system", "find_roots",
            "lag_roots", "Excitation"]
 
 
@@ -63,11 +64,6 @@ ROOT_G_MIN = -2.0
 
 
 # ----------------------------------------------------------------------------- the system
-
-
-def is_rational(aero) -> bool:
-    """True for a rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (no branch cut)."""
-    return all(hasattr(aero, k) for k in ("A0", "A1", "A2", "D", "R", "E"))
 
 
 def _aero_index(problem):
@@ -85,9 +81,9 @@ def _asymptotic(problem):
         phi1 = -aero.k / aero.T if isinstance(aero, AeroModel) else -0.25
         C1, C2 = sub(aero.C1_0), sub(aero.C2_0)
         return sub(aero.D2), sub(aero.K2_inf) + sub(aero.D1) - C2, sub(aero.K1_inf) - C1 - phi1 * C2
-    if is_rational(aero):
-        D, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.E, float)[:, idx]
-        return sub(aero.A2), sub(aero.A1), sub(aero.A0) + D @ E
+    rat = problem.rational()
+    if rat is not None:
+        return rat.A2, rat.A1, rat.A0 + rat.D @ rat.E
     P = 1e3 * 2.0 ** np.arange(6)
     Ap = problem.A(P.astype(complex)).real
     basis = np.stack([P * P, P, np.ones_like(P), 1.0 / P, 1.0 / P ** 2], axis=1)
@@ -288,11 +284,10 @@ def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN
 
 def lag_roots(problem) -> np.ndarray:
     """The poles of a rational A(p) in the s-plane, s = (U/L) p_j [rad/s] (empty for cut models)."""
-    aero = problem.aero
-    if not is_rational(aero):
+    rat = problem.rational()
+    if rat is None or rat.n_lag == 0:
         return np.zeros(0, complex)
-    R = np.asarray(aero.R, float)
-    return np.linalg.eigvals(R).astype(complex) * (problem.U / problem.L) if R.size else np.zeros(0, complex)
+    return np.linalg.eigvals(rat.R).astype(complex) * (problem.U / problem.L)
 
 
 # ----------------------------------------------------------------------------- result
@@ -765,29 +760,35 @@ def _require_rational(system, method):
                             f"minimum_state: an aero.rational fit), got {_model_name(system.problem)}")
 
 
+#: Largest relative residual ||T_uu(lambda) v|| / ||T_uu(lambda)||_2 of a root of ``residues``
+#: (v the unit coordinate part of its eigenvector); above it the response raises.
+ROOT_RESIDUAL_TOL = 1e-8
+
+
 def rational_state_space(system: ResponseSystem):
-    """States z = (q_u, qdot_u, x) of a rational model with the unknowns u (docs/response.md):
+    """States z = (q_u, qdot_u, x) of a rational model with the unknowns u (docs/response.md Eq. 9):
 
         M_r qdd_u = f_u - C_r qd_u - K_r q_u - q S L D_u x - [M_r,uj dd + C_r,uj d. + K_r,uj d]
         x. = (U/L) R x + E_u qd_u + E_j d.
 
-    M_r = M + qSL (L/U)^2 A2, C_r = C + qSL (L/U) A1, K_r = K + qSL A0. Returns (A, B(s), C_q):
-    (sI - A) z^ = B(s) b^(s) for the excitation, q_u = C_q z."""
-    P, aero = system.problem, system.problem.aero
-    idx = np.asarray(_aero_index(P))
-    sub = lambda a: np.asarray(a, float)[np.ix_(idx, idx)]
+    M_r = M + qSL (L/U)^2 A2, C_r = C + qSL (L/U) A1, K_r = K + qSL A0, from the problem's
+    ``rational()`` model; (D_u, R, E_[u, j]) is the minimal realization of the lag part's rows u
+    and columns u (and the prescribed j), so there are 2 n_u + sum(ranks) states, every
+    eigenvalue a zero of det T_uu. Returns (A, B(s), C_q): (sI - A) z^ = B(s) b^(s), q_u = C_q z."""
+    P, rat = system.problem, system.problem.rational()
     qSL, r = P.q_dyn * P.S * P.L, P.L / P.U
-    Mr, Cr, Kr = P.M + qSL * r * r * sub(aero.A2), P.C + qSL * r * sub(aero.A1), P.K + qSL * sub(aero.A0)
-    D, R, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.R, float), np.asarray(aero.E, float)[:, idx]
+    Mr, Cr, Kr = P.M + qSL * r * r * rat.A2, P.C + qSL * r * rat.A1, P.K + qSL * rat.A0
     u = np.asarray(system.unknown)
+    cols = u if system.flap is None else np.append(u, system.flap)
+    D, R, E, _, _ = minimal_realization(rat.D[u], rat.R, rat.E[:, cols])
     n, m = u.size, R.shape[0]
     Mi = np.linalg.inv(Mr[np.ix_(u, u)])
     A = np.zeros((2 * n + m, 2 * n + m))
     A[:n, n:2 * n] = np.eye(n)
     A[n:2 * n, :n] = -Mi @ Kr[np.ix_(u, u)]
     A[n:2 * n, n:2 * n] = -Mi @ Cr[np.ix_(u, u)]
-    A[n:2 * n, 2 * n:] = -Mi @ (qSL * D[u])
-    A[2 * n:, n:2 * n] = E[:, u]
+    A[n:2 * n, 2 * n:] = -Mi @ (qSL * D)
+    A[2 * n:, n:2 * n] = E[:, :n]
     A[2 * n:, 2 * n:] = R / r
     Cq = np.zeros((n, 2 * n + m))
     Cq[:, :n] = np.eye(n)
@@ -801,21 +802,38 @@ def rational_state_space(system: ResponseSystem):
         j, a = system.flap, system.flap_amplitude
         col = Mr[u, j] * s[..., None] ** 2 + Cr[u, j] * s[..., None] + Kr[u, j]
         out[..., n:2 * n] = -a * (col @ Mi.T)
-        out[..., 2 * n:] = a * E[:, j] * s[..., None]
+        out[..., 2 * n:] = a * E[:, n] * s[..., None]
         return out
 
     return A, B, Cq
 
 
+def root_residuals(system: ResponseSystem, lam, X) -> np.ndarray:
+    """||T_uu(lambda_j) v_j|| / ||T_uu(lambda_j)||_2 with v_j the unit coordinate part X[:n, j]."""
+    n = system.n
+    v = X[:n] / np.linalg.norm(X[:n], axis=0)
+    T = system.T(lam)
+    return np.linalg.norm(np.einsum("jab,bj->ja", T, v), axis=1) / np.linalg.norm(T, ord=2, axis=(1, 2))
+
+
 def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
     """Residue sum over every pole of q^ (rational models): the eigenvalues lambda_j of the
-    state matrix (zeros of det T_uu, structural and lag roots) with C x_j y_j^H B(lambda_j)
-    b^(lambda_j)/(y_j^H x_j), and the poles of b^ with T_uu^-1 B rho. No path integral remains
-    (q^ -> 0 at infinity and there is no cut)."""
+    minimal state matrix (``rational_state_space``: the 2 n_u + sum(ranks) zeros of det T_uu,
+    structural and lag roots) with C x_j y_j^H B(lambda_j) b^(lambda_j)/(y_j^H x_j), and the poles
+    of b^ with T_uu^-1 B rho. No path integral remains (q^ -> 0 at infinity and there is no cut).
+
+    Each root is checked by ``root_residuals`` (a lag root can lie within 1e-8 of its pole, so the
+    distance to a pole is no test); the residuals are in ``checks`` and a residual above
+    ``ROOT_RESIDUAL_TOL`` raises ResponseError."""
     _require_rational(system, "residues")
     times = np.asarray(times, float)
     A, B, Cq = rational_state_space(system)
     lam, Y, X = scipy.linalg.eig(A, left=True, right=True)
+    res = root_residuals(system, lam, X)
+    if np.any(res > ROOT_RESIDUAL_TOL):
+        j = int(np.argmax(res))
+        raise ResponseError(f"`residues`: the state-matrix eigenvalue {lam[j]:.6g} has relative residual "
+                            f"||T v||/||T|| = {res[j]:.3g} > {ROOT_RESIDUAL_TOL:g}: not a root of det T")
     base = system.excitation.base
     yB = np.einsum("aj,ja->j", Y.conj(), B(lam)) / np.einsum("aj,aj->j", Y.conj(), X)
     vec = (Cq @ X * yB).T * base.transform(lam)[:, None]
@@ -829,12 +847,10 @@ def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
 
     q, qd, err = _superpose(system, times, base_response)
     q, qd = _fill_zero_time(system, times, q, qd)
-    Tl = system.T(lam)
-    sv = np.linalg.svd(Tl, compute_uv=False)
-    rel = sv[:, -1] / sv[:, 0]
     return _result(system, "residues", times, q, qd, roots=lam, residues=vec, all_roots=lam,
                    checks=({"check": "state_matrix_roots", "n_roots": int(lam.size),
-                            "max_relative_smallest_singular_value": float(np.max(rel))},))
+                            "root_residuals": res.tolist(), "max_root_residual": float(np.max(res, initial=0.0)),
+                            "residual_tol": ROOT_RESIDUAL_TOL},))
 
 
 def state_space(system: ResponseSystem, times, **_ignored) -> ResponseResult:

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from aero.rational import is_rational
+
 __all__ = ["TimeDomainAero", "time_domain_aero", "raw_indicial_aero", "march", "wagner_rate",
            "MarchError"]
 
@@ -125,22 +127,15 @@ def _deficiency_aero(aero, idx, lam, alpha, source):
     return TimeDomainAero(m["K1_inf"] - m["C1_0"], m["K2_inf"] + m["D1"] - m["C2_0"], m["D2"], groups, None, source)
 
 
-def _rational_aero(aero, idx):
-    idx = np.asarray(idx)
-    A0, A1, A2 = (np.asarray(getattr(aero, k), float)[np.ix_(idx, idx)] for k in ("A0", "A1", "A2"))
-    D, R, E = np.asarray(aero.D, float)[idx, :], np.asarray(aero.R, float), np.asarray(aero.E, float)[:, idx]
-    if R.size == 0:
-        return TimeDomainAero(A0, A1, A2, (), None, "rational")
-    lam, P = np.linalg.eig(R)
-    Pinv = np.linalg.inv(P)
-    left = (D @ R @ P).astype(complex)          # (n, m)
-    right = (Pinv @ E).astype(complex)          # (m, n)
-    groups = tuple((np.array([lam[l]]), np.ones(1), np.outer(left[:, l], right[l]), 1) for l in range(lam.size))
-    return TimeDomainAero(A0 + D @ E, A1, A2, groups, None, "rational")
-
-
-def _is_rational(aero) -> bool:
-    return all(hasattr(aero, k) for k in ("A0", "A1", "A2", "D", "R", "E"))
+def _rational_aero(rat):
+    """Time-domain form of a ``RationalModel`` (already on the used coordinates): one exponential
+    group per eigenvalue of R, D (pI - R)^-1 E p = D E + D R (pI - R)^-1 E."""
+    if rat.n_lag == 0:
+        return TimeDomainAero(rat.A0, rat.A1, rat.A2, (), None, "rational")
+    lam, Dv, Ev = rat.modal
+    left = Dv * lam                              # (D R X): D X diag(lam)
+    groups = tuple((np.array([lam[l]]), np.ones(1), np.outer(left[:, l], Ev[l]), 1) for l in range(lam.size))
+    return TimeDomainAero(rat.A0 + rat.D @ rat.E, rat.A1, rat.A2, groups, None, "rational")
 
 
 def time_domain_aero(aero, index) -> TimeDomainAero:
@@ -165,8 +160,8 @@ def time_domain_aero(aero, index) -> TimeDomainAero:
         return _deficiency_aero(aero, idx, *_phi_rate_exponentials(aero.T, aero.k), "phi")
     if isinstance(aero, TheodorsenModel):
         return _deficiency_aero(aero, idx, *_wagner_rate_exponentials(), "theodorsen")
-    if _is_rational(aero):
-        return _rational_aero(aero, idx)
+    if is_rational(aero):
+        return _rational_aero(aero.subset([aero.names[i] for i in idx]))
     raise MarchError(f"`model`: time marching needs a phi, Theodorsen or rational model, got {type(aero).__name__}")
 
 

@@ -20,8 +20,7 @@ _API = {
     "AxisModel": "flutter.statespace.comparison",
     "StateSpaceMatrices": "flutter.statespace.model",
     "StateSpaceRoots": "flutter.statespace.model",
-    "RationalParts": "flutter.statespace.model",
-    "rational_parts": "flutter.statespace.model",
+    "rational_model": "flutter.statespace.model",
     "state_space_matrices": "flutter.statespace.model",
     "aeroelastic_state_space": "flutter.statespace.model",
     "state_space_roots": "flutter.statespace.model",
@@ -33,11 +32,6 @@ _API = {
     "contour_check": "flutter.statespace.model",
     "STATE_SPACE_METHODS": "flutter.statespace.model",
     "LAG_PREFIX": "flutter.statespace.model",
-    "LagRealization": "flutter.statespace.realization",
-    "lag_realization": "flutter.statespace.realization",
-    "is_rational": "flutter.statespace.realization",
-    "RANK_TOL": "flutter.statespace.realization",
-    "POLE_TOL": "flutter.statespace.realization",
 }
 
 __all__ = list(_API)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flutter.options import FlutterOptions
-from flutter.statespace.realization import is_rational
+from aero.rational import is_rational
 from flutter.statespace.model import root_kind
 from flutter.sweep.state_space import state_space_sweep
 from flutter.sweep.tracking import nonlinear

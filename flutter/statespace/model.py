@@ -11,8 +11,9 @@ q_dyn = rho U^2/2 the flutter equation T(s) q = f (flutter.problem) is exactly
 the lag states x [-] being the Laplace inverse of (p I - R)^-1 E p q. With the state
 z = (q, q', x) this is z' = A z + B u, y = C z + D u (outputs q and q'), a real system of order
 2n + m whose eigenvalues are the zeros of det T(s): det(sI - A) = det T(s) det(sI - (U/L) R)/det Mb.
-The lag part is reduced to a minimal realization first (``flutter.statespace.realization``: per pole as
-many states as the rank of its residue), so every eigenvalue is a root of the flutter equation;
+The lag part is the minimal realization of the problem's own coordinates (``problem.rational()``,
+docs/rfa.md section 2: per pole as many states as the rank of its restricted residue), so every
+eigenvalue is a root of the flutter equation;
 those beyond the 2n structural ones are the aerodynamic-lag roots (near s = (U/L) p_j).
 
 Inputs: the generalized forces f [N m] on the free coordinates and, when a coordinate ``flap`` is
@@ -37,9 +38,8 @@ from typing import NamedTuple
 import numpy as np
 
 from flutter.nep import beyn, winding_number
-from flutter.statespace.realization import is_rational, lag_realization
 
-__all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
+__all__ = ["StateSpaceMatrices", "StateSpaceRoots", "rational_model", "state_space_matrices",
            "aeroelastic_state_space", "state_space_roots", "state_matrix_stack",
            "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS",
            "LAG_PREFIX"]
@@ -90,37 +90,20 @@ class StateSpaceRoots(NamedTuple):
     residues: np.ndarray
 
 
-class RationalParts(NamedTuple):
-    """A0, A1, A2 (n, n) of the kept coordinates and the minimal lag realization (D, R, E)."""
-
-    A0: np.ndarray
-    A1: np.ndarray
-    A2: np.ndarray
-    D: np.ndarray
-    R: np.ndarray
-    E: np.ndarray
-    poles: np.ndarray
-    ranks: np.ndarray
-
-
-def rational_parts(problem) -> RationalParts:
-    """The rational form of ``problem.aero`` on the problem's coordinates, lag part minimal.
+def rational_model(problem):
+    """``problem.rational()``: the rational form on the problem's coordinates, lag part minimal.
 
     Raises
     ------
     ValueError
-        The aerodynamic model is not rational (no A0, A1, A2, D, R, E): a model with a branch
-        cut (phi, Theodorsen, the oscillating solver) has no finite state space.
+        The aerodynamic model is not rational: a model with a branch cut (phi, Theodorsen, the
+        oscillating solver) has no finite state space.
     """
-    aero = problem.aero
-    if not is_rational(aero):
-        raise ValueError(f"`aero` must be a rational model (A0, A1, A2, D, R, E) for a state space, "
-                         f"got {type(aero).__name__}: fit it first (aero.rational)")
-    idx = np.arange(np.asarray(aero.A0).shape[0]) if problem.index is None else np.asarray(problem.index)
-    sub = np.ix_(idx, idx)
-    lag = lag_realization(aero.D, aero.R, aero.E, idx)
-    return RationalParts(np.asarray(aero.A0, float)[sub], np.asarray(aero.A1, float)[sub],
-                         np.asarray(aero.A2, float)[sub], lag.D, lag.R, lag.E, lag.poles, lag.ranks)
+    rat = problem.rational()
+    if rat is None:
+        raise ValueError(f"`aero` must be a rational model (aero.rational.RationalModel) for a state space, "
+                         f"got {type(problem.aero).__name__}: fit it first (aero.rational)")
+    return rat
 
 
 def default_flap(names):
@@ -150,8 +133,9 @@ def _split(problem, flap):
 
 
 def _coefficients(problem, parts=None):
-    """U-independent pieces at the problem's density: Mb, C, K, c0 A0 (x U^2), c1 A1 (x U), c0 D."""
-    parts = parts or rational_parts(problem)
+    """U-independent pieces at the problem's density: Mb, C, K, c0 A0 (x U^2), c1 A1 (x U), c0 D;
+    ``parts`` the problem's ``RationalModel`` (default ``rational_model(problem)``)."""
+    parts = parts or rational_model(problem)
     rho, S, L = problem.rho, problem.S, problem.L
     Mb = problem.M + 0.5 * rho * S * L**3 * parts.A2
     return dict(Mb=Mb, C=np.asarray(problem.C, float), K=np.asarray(problem.K, float),

@@ -13,8 +13,7 @@ from scipy.optimize import linear_sum_assignment
 
 from flutter.options import FlutterOptions
 from flutter.statespace.model import (CLUSTER_TOL, LAG_PREFIX, LAG_SHARE, NULL_SHIFT, REAL_TOL, STATE_SPACE_METHODS,
-                                      _coefficients, root_kind,
-                                      _speed_parts, rational_parts)
+                                      _coefficients, _speed_parts, rational_model, root_kind)
 from flutter.sweep.result import Branch, Crossing, FlutterResult, unstable_at_start
 from flutter.sweep.roots import check_densities, check_speeds, describe, divergence_crossings, find_humps, name_roots
 from flutter.sweep.tracking import refine_crossing
@@ -24,38 +23,23 @@ __all__ = ["state_space_sweep"]
 # ----------------------------------------------------------------------------- sweep
 
 
-def _sweep_system(problem, parts):
-    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, and the lag
-    part diagonalized once (R/L = X diag(mu) X^-1) to assemble T(s) at many roots."""
-    co = _coefficients(problem, parts)
+def _sweep_system(problem, rat):
+    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, and the
+    problem's ``RationalModel`` ``rat`` to evaluate T(s) at many roots."""
+    co = _coefficients(problem, rat)
     S0, S1, S2, Mi = _speed_parts(problem, co)
-    m = co["R1"].shape[0]
-    if m:
-        mu, X = np.linalg.eig(co["R1"])
-        DX, XE = co["D2"] @ X, np.linalg.solve(X, co["E"])
-    else:
-        mu, DX, XE = np.zeros(0), np.zeros((problem.n, 0)), np.zeros((0, problem.n))
     rng = np.random.default_rng(12345)
     probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
-    # T(s; U) = sum_k basis_k(s, U) Z_k with basis (s^2, s, U s, 1, U^2, U^2 s/(s - U mu_j)) and
-    # Z_k the flattened (n, n) coefficients (the lag rows Z[j, (i, l)] = DX[i, j] XE[j, l]): one product
-    n2 = problem.n**2
-    Z = np.vstack([co["Mb"].reshape(1, n2), co["C"].reshape(1, n2), co["C1"].reshape(1, n2),
-                   co["K"].reshape(1, n2), co["K2"].reshape(1, n2),
-                   (DX.T[:, :, None] * XE[:, None, :]).reshape(mu.size, n2)]).astype(complex)
-    return dict(S=(S0, S1, S2), Mi=Mi, co=co, mu=mu, Z=Z, n=problem.n, probe=probe)
+    return dict(S=(S0, S1, S2), Mi=Mi, co=co, rat=rat, problem=problem, n=problem.n, probe=probe)
 
 
 def _T_batch(sy, U, lam):
-    """T(lam; U) = Mb s^2 + Cb s + Kb + Dl (sI - U R/L)^-1 E s from the realization; U (N,), lam (N, k)."""
+    """T(lam; U) = M s^2 + C s + K + (rho U^2/2) S L A(s L/U) of the rational model; U (N,), lam (N, k)."""
+    P = sy["problem"]
     U = np.broadcast_to(np.asarray(U, float)[:, None], lam.shape)
-    U2 = U * U
-    basis = np.empty(lam.shape + (5 + sy["mu"].size,), complex)
-    basis[..., 0], basis[..., 1], basis[..., 2], basis[..., 3], basis[..., 4] = lam * lam, lam, U * lam, 1.0, U2
-    if sy["mu"].size:
-        basis[..., 5:] = (U2 * lam)[..., None] / (lam[..., None] - U[..., None] * sy["mu"])
-    n = sy["n"]
-    return (basis @ sy["Z"]).reshape(lam.shape + (n, n))
+    s = lam[..., None, None]
+    A = sy["rat"].A(lam * P.L / U)
+    return (P.M * s + P.C) * s + P.K + (0.5 * P.rho * P.S * P.L) * (U * U)[..., None, None] * A
 
 
 def _null_vectors(sy, U, lam):
@@ -332,7 +316,7 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
     options = options or FlutterOptions()
     speeds = check_speeds(speeds_m_s)
     dens = check_densities(densities_kg_m3)
-    parts = rational_parts(problem)
+    parts = rational_model(problem)
     branches, flutter, divergence, humps, flags = [], [], [], [], []
     for d, rho in enumerate(dens):
         br, fl, dv = _sweep_density(problem, speeds, rho, options, flags, parts)
