@@ -66,8 +66,10 @@ class HandRational:
         return self.A1 + 2 * self.A2 * P - self.D @ (Rinv @ Rinv @ self.R) @ self.E
 
 
-def jones_section(x_axis, coefficients=RT_JONES, x_hinge=None, full_rank_states=False):
-    """Typical section with a Jones deficiency; ``full_rank_states`` stores n states per pole (non-minimal)."""
+def jones_section(x_axis, coefficients=RT_JONES, x_hinge=None, full_rank_states=False, raw=False):
+    """Typical section with a Jones deficiency as an ``aero.rational.RationalModel`` (which reduces a
+    non-minimal realization on construction); ``full_rank_states`` writes n states per pole, ``raw``
+    returns the ``HandRational`` of the matrices as written."""
     mats, names = _section_matrices(x_axis, x_hinge)
     a, beta = (np.asarray(c, float) for c in coefficients)
     C1, C2 = mats["C1_0"], mats["C2_0"]
@@ -87,7 +89,12 @@ def jones_section(x_axis, coefficients=RT_JONES, x_hinge=None, full_rank_states=
         D.append(U[:, :1] * s[0])
         E.append(Vh[:1])
         R.append(-bj)
-    return HandRational(A0, A1, A2, np.hstack(D), np.diag(R), np.vstack(E), tuple(names))
+    hand = HandRational(A0, A1, A2, np.hstack(D), np.diag(R), np.vstack(E), tuple(names))
+    if raw:
+        return hand
+    from aero.rational import RationalModel
+
+    return RationalModel(method="hand", names=hand.names, A0=A0, A1=A1, A2=A2, D=hand.D, R=hand.R, E=hand.E)
 
 
 def with_complex_pole(model, pole, scale=0.05, seed=1):
@@ -100,4 +107,6 @@ def with_complex_pole(model, pole, scale=0.05, seed=1):
     D = np.hstack([model.D, scale * rng.standard_normal((n, 2))])
     E = np.vstack([model.E, rng.standard_normal((2, n))])
     R = np.block([[model.R, np.zeros((model.R.shape[0], 2))], [np.zeros((2, model.R.shape[0])), Rb]])
-    return HandRational(model.A0, model.A1, model.A2, D, R, E, model.names)
+    from aero.rational import RationalModel
+
+    return RationalModel(method="hand", names=model.names, A0=model.A0, A1=model.A1, A2=model.A2, D=D, R=R, E=E)

@@ -347,7 +347,7 @@ def test_cropped_delta_rational_fits_every_method(cropped_delta_case, cropped_de
     P = pipeline.flutter_problem(cropped_delta_case, aero=A).at(U=0.8 * 97.39, rho=1.225)
     for ex, methods in ((PITCH_IMPULSE, ("residues_contour", "state_space")), (FLAP_PULSE, ("residues_contour",))):
         ref = response(P, ex, 0.3, 301, "residues")
-        assert ref.roots.size == 2 * ref.q.shape[1] + A.n_lag      # every eigenvalue of the state matrix
+        assert ref.checks[0]["max_root_residual"] < 1e-6                # every eigenvalue a root of det T_uu
         scale = np.max(np.abs(ref.q), axis=0)
         for m in methods:
             assert np.max(np.abs(response(P, ex, 0.3, 301, m).q - ref.q) / scale) < 1e-8, (name, ex.kind, m)

@@ -16,8 +16,8 @@ from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.nep import Circle
 from flutter.options import FlutterOptions
-from flutter.statespace.realization import lag_realization
-from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, rational_parts, root_kind,
+from aero.rational import minimal_realization
+from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, root_kind,
                                 signal_names, state_matrix_stack, state_space_matrices, state_space_roots)
 from flutter.sweep import state_space_sweep
 from flutter.sweep.tracking import METHODS, contour_roots, count_roots, default_region, found_in_region, poles_inside
@@ -53,14 +53,14 @@ def _transfer(sys_m, s):
 def test_minimal_realization_drops_the_states_a_rank_one_residue_does_not_need(section):
     """n states per pole (non-minimal) -> one per pole; the transfer function is unchanged."""
     _, x_ea = section
-    full = jones_section(x_ea, RT_JONES, full_rank_states=True)
-    lag = lag_realization(full.D, full.R, full.E)
-    assert full.R.shape == (4, 4) and lag.R.shape == (2, 2) and not lag.minimal
-    np.testing.assert_allclose(np.sort(lag.poles.real), [-0.3, -0.0455], rtol=1e-12)
-    assert list(lag.ranks) == [1, 1]
+    full = jones_section(x_ea, RT_JONES, full_rank_states=True, raw=True)
+    D, R, E, poles, ranks = minimal_realization(full.D, full.R, full.E)
+    assert full.R.shape == (4, 4) and R.shape == (2, 2)
+    np.testing.assert_allclose(np.sort(poles.real), [-0.3, -0.0455], rtol=1e-12)
+    assert list(ranks) == [1, 1]
     for p in (0.3j, -0.1 + 0.7j, 2.0):
         G_full = full.D @ np.linalg.solve(p * np.eye(4) - full.R, full.E)
-        G_min = lag.D @ np.linalg.solve(p * np.eye(2) - lag.R, lag.E)
+        G_min = D @ np.linalg.solve(p * np.eye(2) - R, E)
         np.testing.assert_allclose(G_min, G_full, rtol=1e-12, atol=1e-14)
 
 
@@ -68,29 +68,29 @@ def test_non_minimal_model_leaves_eigenvalues_at_the_poles_the_minimal_one_does_
     """A rank-1 residue in a 2-state-per-pole realization leaves an eigenvalue exactly at the pole
     that is not a zero of det T (docs/statespace.md); the state space reduces it away."""
     problem, x_ea = section
+    raw = jones_section(x_ea, RT_JONES, full_rank_states=True, raw=True)
     P = replace(problem, aero=jones_section(x_ea, RT_JONES, full_rank_states=True)).at(U=150.0)
     A = state_space_matrices(P).A
     assert A.shape == (6, 6)  # 2n + sum of ranks, not 2n + n * n_poles = 8
-    lag = rational_parts(P)
     S0 = np.zeros((8, 8))
     # the non-minimal system built by hand has the poles -beta U/L among its eigenvalues
     n = 2
-    Mb = P.M + 0.5 * P.rho * P.S * P.L**3 * P.aero.A2
+    Mb = P.M + 0.5 * P.rho * P.S * P.L**3 * raw.A2
     Mi = np.linalg.inv(Mb)
     qSL = P.q_dyn * P.S * P.L
     S0[:n, n:2 * n] = np.eye(n)
-    S0[n:2 * n, :n] = -Mi @ (P.K + qSL * P.aero.A0)
-    S0[n:2 * n, n:2 * n] = -Mi @ (P.C + qSL * P.L / P.U * P.aero.A1)
-    S0[n:2 * n, 2 * n:] = -Mi @ (qSL * P.aero.D)
-    S0[2 * n:, n:2 * n] = P.aero.E
-    S0[2 * n:, 2 * n:] = P.U / P.L * P.aero.R
+    S0[n:2 * n, :n] = -Mi @ (P.K + qSL * raw.A0)
+    S0[n:2 * n, n:2 * n] = -Mi @ (P.C + qSL * P.L / P.U * raw.A1)
+    S0[n:2 * n, 2 * n:] = -Mi @ (qSL * raw.D)
+    S0[2 * n:, n:2 * n] = raw.E
+    S0[2 * n:, 2 * n:] = P.U / P.L * raw.R
     ev_full = np.linalg.eigvals(S0)
     ev_min = np.linalg.eigvals(A)
     poles = -np.array(RT_JONES[1]) * P.U / P.L
     for pole in poles:
         assert np.min(np.abs(ev_full - pole)) < 1e-8 * abs(pole)
         assert np.min(np.abs(ev_min - pole)) > 1e-3 * abs(pole)
-    assert lag.R.shape == (2, 2)
+    assert P.rational().R.shape == (2, 2) and P.rational().pole_ranks == (1, 1)
 
 
 # ----------------------------------------------------------------------------- matrices

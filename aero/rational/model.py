@@ -9,7 +9,7 @@ import numpy as np
 
 #: Residue rank rule (docs/rfa.md section 2): a singular value of a pole's lag matrix N_j counts
 #: when it exceeds RANK_TOL times the largest singular value of all the lag matrices.
-RANK_TOL = 1e-12
+RANK_TOL = 1e-10
 #: Pole rule: eigenvalues of R with |p_i - p_j| <= POLE_TOL max(1, |p_i|) are one pole.
 POLE_TOL = 1e-9
 #: R is taken as defective (a Jordan block, rejected) when its eigenvector matrix has a larger
