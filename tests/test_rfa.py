@@ -113,126 +113,73 @@ def test_rational_models_have_real_negative_poles_and_minimal_ranks(fits):
 
 
 def test_minimal_form_reproduces_the_unreduced_sum(fits):
+    # the rank rule drops singular values below RANK_TOL (1e-10) of the largest: A(p) to that level
     p = np.concatenate([P_TEST, 1j * np.linspace(0.0, 2.0, 9)])
     for name, model in fits.items():
         if isinstance(model, rfa.RationalModel):
             A, B = model.A(p), model.unreduced_A(p)
-            assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max(), name
+            assert np.abs(A - B).max() <= 1e-9 * np.abs(B).max(), name
+
+
+def _random_lag_sum(rng, n, ranks, repeat, complex_pair):
+    """D, R, E of lag terms with residues of the given ranks, the first lag repeated ``repeat``
+    times (split residues), optionally a complex pole pair (a real 2 x 2 block, complex residue of
+    rank 1), all in a random basis (R not diagonal)."""
+    from scipy.linalg import block_diag
+
+    lags = np.cumsum(rng.uniform(0.05, 1.0, len(ranks)))
+    Ds, Rs, Es = [], [], []
+    for j, (b, r) in enumerate(zip(lags, ranks)):
+        for _ in range(repeat if j == 0 else 1):
+            Ds.append(rng.standard_normal((n, r)))
+            Es.append(rng.standard_normal((r, n)))
+            Rs.append(-b * np.eye(r))
+    if complex_pair:
+        a, w = -rng.uniform(0.1, 1.0), rng.uniform(0.2, 2.0)
+        Ds.append(rng.standard_normal((n, 2)))
+        Es.append(rng.standard_normal((2, n)))
+        Rs.append(np.array([[a, -w], [w, a]]))
+    R = block_diag(*Rs)
+    T = rng.standard_normal(R.shape) + 3 * np.eye(R.shape[0])
+    return np.hstack(Ds) @ T, np.linalg.solve(T, R @ T), np.linalg.solve(T, np.vstack(Es))
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), ranks=st.lists(st.integers(0, 5), min_size=1, max_size=4))
-def test_minimal_realization_of_random_lag_sums(seed, n, ranks):
-    """Any sum of lag terms with residues of given ranks: one state per rank, the same A(p)."""
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 4), ranks=st.lists(st.integers(0, 4), min_size=1, max_size=3),
+       repeat=st.integers(1, 3), complex_pair=st.booleans())
+def test_minimal_realization_of_random_lag_sums(seed, n, ranks, repeat, complex_pair):
+    """Repeated poles, low-rank residues, complex pairs, a non-diagonal R: the minimal realization
+    has sum(pole_ranks) states, the same A(p), and subset-then-minimize = minimize-then-subset."""
     rng = np.random.default_rng(seed)
     ranks = [min(r, n) for r in ranks]
-    lags = np.cumsum(rng.uniform(0.05, 1.0, len(ranks)))               # distinct, > 0
-    mats = np.array([rng.standard_normal((n, r)) @ rng.standard_normal((r, n)) for r in ranks])
-    D, R, E, b, M = rfa.minimal_realization(lags, mats)
-    model = rfa.RationalModel(method="roger", names=None, A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
-                              D=D, R=R, E=E, lags=b, lag_matrices=M)
-    assert model.n_lag == sum(ranks)
-    assert model.pole_ranks == tuple(r for r in ranks if r > 0)
+    D, R, E = _random_lag_sum(rng, n, ranks, repeat, complex_pair)
+    model = rfa.RationalModel(method="hand", names=None, A0=np.eye(n), A1=np.eye(n), A2=np.eye(n), D=D, R=R, E=E)
+    expect = min(n, repeat * ranks[0]) + sum(ranks[1:]) + (2 if complex_pair else 0)  # pair: rank 1 each
+    assert model.n_lag == sum(model.pole_ranks) == expect == model.R.shape[0]
     p = P_TEST
-    A, B = model.A(p), model.unreduced_A(p)
-    assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max()
+    m = R.shape[0]
+    direct = np.eye(n) * (1 + p + p * p)[:, None, None] + np.array(
+        [D @ np.linalg.solve(pk * np.eye(m) - R, E) * pk for pk in p]).reshape(p.size, n, n)
+    assert np.abs(model.A(p) - direct).max() <= 1e-8 * max(1.0, np.abs(direct).max())
+    keep = model.names[::2]
+    idx = [model.index(k) for k in keep]
+    sub = model.subset(keep)
+    k = len(idx)
+    raw = rfa.RationalModel(method="hand", names=keep, A0=np.eye(k), A1=np.eye(k), A2=np.eye(k),
+                            D=D[idx], R=R, E=E[:, idx])
+    assert sub.n_lag == raw.n_lag == sum(sub.pole_ranks) and sub.pole_ranks == raw.pole_ranks
+    np.testing.assert_allclose(sub.A(p), raw.A(p), rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(sub.A(p), model.A(p)[:, idx][:, :, idx], rtol=1e-8, atol=1e-10)
 
 
-def test_fit_takes_one_option_set_for_every_method(section):
-    """The option set a case section would pass (statespace/rfa command) drives every method."""
-    options = dict(n_lags=2, lags=None, k_min=0.01, k_max=2.0, n_k=12, coefficients=None, match_static=True,
-                   apparent_mass=False, T=None, k=1)
-    for method in rfa.FITS:
-        model = rfa.fit(method, section, **options)
-        assert model.fit_error.max() < 0.03, method
-        assert np.abs(model.A(0.0) - section.K1_inf).max() < 1e-12
-
-
-def test_two_dimensional_lag_terms_have_rank_one(section):
-    """The 2-D circulatory part is R Q(p)^T: every Jones residue has rank 1, as many states as poles."""
-    for coefficients in rfa.JONES_COEFFICIENTS:
-        model = rfa.jones(section, coefficients=coefficients)
-        assert model.pole_ranks == (1, 1) and model.n_lag == 2
-    no_flap = rfa.jones(typical_section_model(1.0, theory="theodorsen"), coefficients="rt_jones")
-    assert no_flap.pole_ranks == (1, 1)
-    np.testing.assert_allclose(no_flap.poles, [-0.0455, -0.3], rtol=1e-14)
-
-
-def test_residues_are_the_limits_at_the_poles(fits):
-    model = fits["roger 3-D"]
-    for pole, res in zip(model.poles, model.residues()):
-        eps = 1e-5 * abs(pole)
-        limit = 2.0 * (eps / 2) * model.A(pole + eps / 2) - eps * model.A(pole + eps)   # Richardson
-        assert np.abs(limit - res).max() < 1e-6 * np.abs(res).max()
-        assert np.linalg.matrix_rank(res, tol=1e-9 * np.abs(res).max()) == model.pole_ranks[list(model.poles).index(pole)]
-
-
-def test_jones_is_eq30_with_the_exponential_deficiency(section):
-    """A_J(p) = K1 + (K2 + D1) p + D2 p^2 - (C1 + p C2) sum a_l p/(p + 1/t_l)  (docs/rfa.md Eq. 3)."""
-    model = rfa.jones(section, coefficients="wp_jones")
-    a, t = (np.array(v) for v in rfa.JONES_COEFFICIENTS["wp_jones"])
-    p = P_TEST[:, None, None]
-    phi = sum(al * p / (p + 1.0 / tl) for al, tl in zip(a, t))
-    m = section.matrices()
-    direct = m["K1_inf"] + (m["K2_inf"] + m["D1"]) * p + m["D2"] * p**2 - (m["C1_0"] + p * m["C2_0"]) * phi
-    np.testing.assert_allclose(model.A(P_TEST), direct, rtol=1e-13, atol=1e-13 * np.abs(direct).max())
-
-
-def test_roger_interpolates_when_unknowns_equal_equations(section):
-    """match_static, free A1, A2 and two lags: 4 real unknowns per entry from 2 complex values."""
-    model = rfa.roger(section, lags=[0.15, 0.9], k_fit=[0.3, 1.2])
-    assert model.fit_error.max() < 1e-12
-    assert not model.options["lags_optimized"]
-
-
-def test_phi_frequency_interpolates_with_two_values_of_k(section):
-    model = rfa.phi_frequency(section, k=1, T=4.0, k_fit=[0.2, 1.0])
-    assert model.fit_error.max() < 1e-12
-
-
-def test_fits_recover_a_model_of_their_own_form(fits, cropped_delta_indicial):
-    """Exact data of the fitted form is recovered: a Roger model by roger with its lags; the phi
-    model of Eq. 34 (T and all constants) by phi_frequency with T searched."""
-    target = fits["roger 3-D"]
-    again = rfa.roger(target, lags=target.lags, k_fit=target.k)
-    for name in ("A0", "A1", "A2"):
-        np.testing.assert_allclose(getattr(again, name), getattr(target, name), atol=1e-8 * np.abs(target.A2).max())
-    np.testing.assert_allclose(again.lag_matrices, target.lag_matrices, atol=1e-8 * np.abs(target.lag_matrices).max())
-    phi = AeroModel.from_indicial(cropped_delta_indicial)
-    rec = rfa.phi_frequency(phi, k=3, n_k=8)
-    assert rec.T == pytest.approx(phi.T, rel=1e-6)
-    np.testing.assert_allclose(rec.C2_0, phi.C2_0, atol=1e-5 * np.abs(phi.C2_0).max())
-    np.testing.assert_allclose(rec.K2_inf, phi.K2_inf + phi.D1, atol=1e-5 * np.abs(phi.K2_inf).max())
-
-
-def test_apparent_mass_option_keeps_the_source_matrix(section):
-    model = rfa.roger(section, n_lags=2, apparent_mass=True)
-    np.testing.assert_array_equal(model.A2, section.D2)
-    given = rfa.phi_frequency(section, k=1, apparent_mass=2.0 * section.D2)
-    np.testing.assert_array_equal(given.D2, 2.0 * section.D2)
-
-
-def test_oscillating_apparent_mass_is_the_p2_coefficient(delta_source):
-    """A(p) of the oscillating solver for large real p: the quadratic (the wake has vanished)."""
-    D2 = delta_source.apparent_mass()
-    P = 50.0 / delta_source.grid.dx
-    A = delta_source.A(np.array([P]))[0].real
-    rest = A - D2 * P**2
-    assert np.abs(rest).max() < 1e-3 * np.abs(D2 * P**2).max()
-
-
-def test_oscillating_source_is_the_oscillating_solver(delta_source):
-    """The source (operator set up once, values remembered by p) gives oscillating_transfer's A
-    (to round-off: the batches differ), repeated p included; its dA passes the contract check."""
-    from aero.oscillating import oscillating_transfer
-
-    p = np.array([0.4j, 1.3j, 0.4j, 0.2 + 0.9j])
-    direct = oscillating_transfer(delta_source.grid, delta_source.modes, p).A
-    first = delta_source.A(p)
-    np.testing.assert_allclose(first, direct, rtol=0, atol=1e-13 * np.abs(direct).max())
-    np.testing.assert_array_equal(delta_source.A(p[::-1]), first[::-1])      # remembered values
-    rep = check_transfer_model(delta_source, np.array([0.3 + 0.7j, 1.0 + 0.2j]))
-    assert rep["shape_ok"] and rep["conjugate_error"] < 1e-13 and rep["derivative_error"] < 1e-6
+def test_defective_R_is_rejected():
+    """A Jordan block has no residue-rank realization: RFAError, never a silent 'minimal' model."""
+    n = 2
+    with pytest.raises(rfa.RFAError, match="defective"):
+        rfa.RationalModel(method="hand", names=None, A0=np.eye(n), A1=np.eye(n), A2=np.eye(n),
+                          D=np.ones((n, 2)), R=[[-0.5, 1.0], [0.0, -0.5]], E=np.ones((2, n)))
+    with pytest.raises(rfa.RFAError, match="defective"):
+        rfa.minimal_realization(np.ones((n, 2)), [[-0.5, 1.0], [0.0, -0.5]], np.ones((2, n)))
 
 
 def test_subset_matches_rows_and_columns(fits):

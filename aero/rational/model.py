@@ -369,7 +369,8 @@ def minimal_realization(D, R, E, rank_tol=RANK_TOL):
     D = np.asarray(D, float)
     R = np.asarray(R, float)
     n, m = D.shape[0], R.shape[0]
-    E = np.asarray(E, float).reshape(m, -1)
+    E = np.asarray(E, float)
+    E = E.reshape(m, E.shape[-1] if E.ndim == 2 else 0)
     empty = (np.zeros((n, 0)), np.zeros((0, 0)), np.zeros((0, E.shape[1])), np.zeros(0, complex), np.zeros(0, int))
     if m == 0:
         return empty

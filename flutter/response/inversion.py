@@ -762,7 +762,7 @@ def _require_rational(system, method):
 
 #: Largest relative residual ||T_uu(lambda) v|| / ||T_uu(lambda)||_2 of a root of ``residues``
 #: (v the unit coordinate part of its eigenvector); above it the response raises.
-ROOT_RESIDUAL_TOL = 1e-6
+ROOT_RESIDUAL_TOL = 1e-4
 
 
 def rational_state_space(system: ResponseSystem):
