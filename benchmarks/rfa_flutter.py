@@ -76,7 +76,7 @@ def two_d():
     rt = replace(P, aero=models["jones (rt_jones)"]).at(U=150.0)
     r = state_space_roots(rt)
     lag = sorted(s.real for s, k in zip(r.s, r.kinds) if k == "lag")
-    poles = sorted((rt.aero_poles()[0]).real)
+    poles = sorted((rt.poles()[0]).real)
     print(f"\nR. T. Jones, U = 150 m/s: lag roots {lag[0]:.6f}, {lag[1]:.6f} rad/s (poles {poles[0]:.4f}, "
           f"{poles[1]:.4f} rad/s); structural roots "
           + ", ".join(f"{s.real:.4f} + {s.imag:.4f}i" for s, k in zip(r.s, r.kinds)

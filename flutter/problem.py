@@ -14,14 +14,17 @@ Derivatives (for Newton and continuation):
     dT/ds  = 2 M s + C + q_dyn S L (L/U) A'(p)
     dT/dU  = rho U S L [A(p) - (p/2) A'(p)]          (dq/dU = rho U, dp/dU = -p/U)
 
-``FlutterProblem`` satisfies the problem contract of ``flutter.nep`` (``n``, ``T(s)``,
-``dT(s)``, vectorized over s of any shape).
+``FlutterProblem`` is a ``flutter.nep.NEPProblem`` (``n``, ``T(s)``, ``dT(s)``, vectorized over s
+of any shape, and ``poles()``: the lag poles of a rational A with the ranks of their residues,
+none for a model with a branch cut).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
 import numpy as np
+
+from flutter.nep import NEPProblem
 
 __all__ = ["FlutterProblem", "problem_from_models", "reference_area_m2"]
 
@@ -49,7 +52,7 @@ def _positive(value, name, allow_zero=False):
 
 
 @dataclass(frozen=True, eq=False)
-class FlutterProblem:
+class FlutterProblem(NEPProblem):
     """T(s) = M s^2 + C s + K + q_dyn S L A(s L/U) at one airspeed and density.
 
     Parameters
@@ -195,14 +198,21 @@ class FlutterProblem:
         return T, dT, dU
 
     # ------------------------------------------------------------------ poles of a rational A
-    def aero_poles(self):
-        """Poles of T(s) [rad/s] and the rank of each residue, for rational aerodynamics.
+    def poles(self, coordinates=None):
+        """Poles of T(s) [rad/s] and the rank of each residue (the ``flutter.nep`` contract).
 
-        A rational model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rational``) has poles
-        s_j = p_j U/L at the eigenvalues p_j of R; the rank of T's residue there is that of the
+        The one place where a problem's poles are read from its aerodynamic model. A rational
+        model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rational``) has poles s_j = p_j U/L
+        at the eigenvalues p_j of R (the lag poles); the rank of T's residue there is that of the
         lag term's residue restricted to the problem's coordinates (``flutter.statespace.realization``).
         Complex poles are listed with their conjugates. Models with a branch cut (phi,
         Theodorsen, the oscillating solver) have no poles: empty arrays.
+
+        Parameters
+        ----------
+        coordinates : sequence of int, optional
+            Indices of a subset of the problem's coordinates: the poles of the sub-block
+            T[coordinates, coordinates] (ranks restricted to them; poles of rank 0 dropped).
 
         Returns
         -------
@@ -212,7 +222,11 @@ class FlutterProblem:
 
         if not is_rational(self.aero):
             return np.zeros(0, complex), np.zeros(0, int)
-        lag = lag_realization(self.aero.D, self.aero.R, self.aero.E, self.index)
+        index = self.index
+        if coordinates is not None:
+            own = range(self.n) if self.index is None else self.index
+            index = tuple(own[int(i)] for i in coordinates)
+        lag = lag_realization(self.aero.D, self.aero.R, self.aero.E, index)
         p, r = np.asarray(lag.poles, complex), np.asarray(lag.ranks, int)
         cplx = p.imag != 0
         p, r = np.concatenate([p, p[cplx].conj()]), np.concatenate([r, r[cplx]])

@@ -353,9 +353,12 @@ def test_eigenvalue_derivative_matches_finite_difference():
 
 
 def test_relative_residual_definition():
+    """||T v|| / ((||T|| + |lam| ||T'||) ||v||)."""
     T = np.array([[[2.0, 0.0], [0.0, 0.0]]], complex)
-    assert relative_residual(T, np.array([[0.0, 1.0]]))[0] == 0.0
-    assert relative_residual(T, np.array([[1.0, 0.0]]))[0] == pytest.approx(1.0)
+    dT = np.array([[[1.0, 0.0], [0.0, 0.0]]], complex)
+    assert relative_residual(T, dT, np.array([0.0]), np.array([[0.0, 1.0]]))[0] == 0.0
+    assert relative_residual(T, dT, np.array([0.0]), np.array([[1.0, 0.0]]))[0] == pytest.approx(1.0)
+    assert relative_residual(T, dT, np.array([2.0j]), np.array([[1.0, 0.0]]))[0] == pytest.approx(0.5)
 
 
 # ----------------------------------------------------------------------------- errors

@@ -227,7 +227,7 @@ def test_tracking_count_check_adds_the_poles_inside_the_region(section):
     aero = with_complex_pole(jones_section(x_ea, RT_JONES), -0.1 + 0.4j)
     P = replace(problem, aero=aero).at(U=150.0)
     region = default_region(P, FlutterOptions())
-    s_pole, ranks = P.aero_poles()
+    s_pole, ranks = P.poles()
     assert np.any(region.contains(s_pole))
     assert poles_inside(P, region) == 1  # the upper pole, rank 1 (the conjugate lies outside)
     (count, resolved, _), reg = count_roots(P, region, 128)

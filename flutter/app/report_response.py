@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flutter.plots.response import plot_overlay
-from flutter.response import RATIONAL_METHODS
+from flutter.response import NEEDS_RATIONAL
 
 from .responses import fitted_models, response
 from .output import save_figure
@@ -43,7 +43,7 @@ def response_outputs(case, folder: Path, indicial=None):
     fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
     for label, model in models:
         rational = model not in ("case", "typical_section_theodorsen")
-        method = opts.method if rational or opts.method not in RATIONAL_METHODS else "residues_contour"
+        method = opts.method if rational or opts.method not in NEEDS_RATIONAL else "residues_contour"
         if model == "typical_section_theodorsen":
             r = response(_exact(case), "case", indicial, method)
         else:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from flutter.response import METHODS, RATIONAL_METHODS
+from flutter.response import METHODS, NEEDS_RATIONAL
 from flutter.response.contours import CONTOURS
 from flutter.response.inputs import CONTROL_SHAPES, INPUTS
 
@@ -145,7 +145,7 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
     aero = partial.get("aero")
     own_rational = aero is not None and getattr(aero, "transfer", None) in ("roger", "minimum_state") and \
         aero.model not in TWO_D_MODELS
-    if method in RATIONAL_METHODS and model not in rational and not (model == "case" and own_rational):
+    if method in NEEDS_RATIONAL and model not in rational and not (model == "case" and own_rational):
         raise t.error("method", f"= {method!r} needs a rational aerodynamic model: set `response.model` to one of "
                                 f"{', '.join(rational)}")
     freq = t.number("frequency_hz", None, low=0, low_open=True)

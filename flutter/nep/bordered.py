@@ -10,9 +10,15 @@ which converges quadratically to a simple eigenvalue (the bordered matrix is the
 nonsingular).  All functions here are vectorized over a batch of m pairs: one stacked
 ``np.linalg.solve`` of shape (m, n+1, n+1) per iteration.
 
-Residual norm used everywhere (scale-free):
+Residual norm used everywhere (scale-free, in T and in s):
 
-    res(λ, v) = ||T(λ) v||_2 / (||T(λ)||_F ||v||_2).
+    res(λ, v) = ||T(λ) v||_2 / ((||T(λ)||_F + |λ| ||T'(λ)||_F) ||v||_2).
+
+The term |λ| ||T'(λ)|| is the size of T's coefficients near λ (for T = Σ A_j s^j it is
+Σ j |λ|^j ||A_j|| to within the norms' factors); ||T(λ)|| alone degenerates for n = 1, where
+T(λ) is the scalar t(λ) and |t v|/(|t| |v|) = 1 at every λ. For n = 1 the residual is
+|t|/(|t| + |λ t'|) ≈ |λ - λ*|/|λ|, the relative distance to the root λ*. (A 1 x 1 problem
+with a root at λ = 0 exactly has no such scale: shift s.)
 """
 from __future__ import annotations
 
@@ -24,13 +30,14 @@ __all__ = ["NewtonResult", "NewtonBatch", "newton", "newton_many", "relative_res
            "left_vectors", "eigenvalue_derivative"]
 
 
-def relative_residual(Tlam, v):
-    """Relative residual ||T v||_2 / (||T||_F ||v||_2).
+def relative_residual(Tlam, dTlam, lam, v):
+    """Relative residual ||T v||_2 / ((||T||_F + |λ| ||T'||_F) ||v||_2) (module docstring).
 
     Parameters
     ----------
-    Tlam : (..., n, n) complex ndarray
-        T(λ) for each pair.
+    Tlam, dTlam : (..., n, n) complex ndarray
+        T(λ) and T'(λ) for each pair.
+    lam : (...,) complex array_like
     v : (..., n) complex ndarray
 
     Returns
@@ -38,7 +45,8 @@ def relative_residual(Tlam, v):
     (...,) float ndarray
     """
     r = np.linalg.norm(np.einsum("...ij,...j->...i", Tlam, v), axis=-1)
-    scale = np.linalg.norm(Tlam, axis=(-2, -1)) * np.linalg.norm(v, axis=-1)
+    size = np.linalg.norm(Tlam, axis=(-2, -1)) + np.abs(lam) * np.linalg.norm(dTlam, axis=(-2, -1))
+    scale = size * np.linalg.norm(v, axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(scale > 0, r / np.where(scale > 0, scale, 1.0), np.where(r > 0, np.inf, 0.0))
 
@@ -207,8 +215,8 @@ def _iterate(problem, lam, v, u, tol, maxit):
         a = np.flatnonzero(active)
         if a.size == 0:
             break
-        Tm = problem.T(lam[a])
-        res = relative_residual(Tm, v[a])
+        Tm, dTm = problem.T(lam[a]), problem.dT(lam[a])
+        res = relative_residual(Tm, dTm, lam[a], v[a])
         hist[it, a] = res
         better = res < best_res[a]
         best_lam[a[better]], best_v[a[better]], best_res[a[better]] = lam[a[better]], v[a[better]], res[better]
@@ -218,7 +226,7 @@ def _iterate(problem, lam, v, u, tol, maxit):
         active[a[stop]] = False
         if np.any(go):
             g = a[go]
-            lam[g], v[g] = _bordered_step(Tm[go], problem.dT(lam[g]), lam[g], v[g], u[g])
+            lam[g], v[g] = _bordered_step(Tm[go], dTm[go], lam[g], v[g], u[g])
             iters[g] += 1
             active[g] &= np.isfinite(lam[g]) & np.all(np.isfinite(v[g]), axis=1)
     return best_lam, best_v, best_res, iters, conv, hist

@@ -8,8 +8,9 @@ A contour is a frozen dataclass with a 2π-periodic parameterization ``point(the
 which converges geometrically, error ~ ρ^N, where ρ = ``distance_ratio(λ)`` < 1 measures how
 close the nearest singularity λ of f lies to the contour (ρ → 1 on the contour).
 
-``winding_number`` counts the zeros of det T(s) inside a contour (T analytic inside, so no
-poles) from the change of arg det T along it, refining the node set adaptively.
+``winding_number`` gives the change of arg det T(s) along a contour, refining the node set
+adaptively: the zeros inside minus the poles inside, each pole counted with the rank the problem
+declares (``problem.poles()``, ``flutter.nep.problem``); ``WindingCount.zeros`` adds them back.
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .problem import poles_inside
 
 __all__ = ["ContourError", "Circle", "Ellipse", "WindingCount", "winding_number"]
 
@@ -200,19 +203,27 @@ class WindingCount:
     ----------
     count : int
         Winding number of det T(z(theta)), theta in [0, 2π): zeros inside with algebraic
-        multiplicity (T analytic inside the contour).
+        multiplicity minus the poles inside counted with their ranks.
     resolved : bool
         False when the node budget ran out before every phase step was below the limit.
     n_evaluations : int
         Number of points at which det T was evaluated.
     max_phase_step : float
         Largest |Δ arg det T| between neighbouring nodes [rad] at the end.
+    poles : int
+        Sum of the ranks of the problem's declared poles inside the contour.
     """
 
     count: int
     resolved: bool
     n_evaluations: int
     max_phase_step: float
+    poles: int = 0
+
+    @property
+    def zeros(self) -> int:
+        """Zeros of det T inside by the argument principle: ``count + poles``."""
+        return self.count + self.poles
 
 
 def _slogdet(problem, theta, contour):
@@ -238,7 +249,8 @@ def winding_number(problem, contour, n_nodes: int = 64, *, values=None, max_node
 
     Parameters
     ----------
-    problem : object with ``T(s)`` (...) -> (..., n, n)
+    problem : NEPProblem
+        ``T(s)`` (...) -> (..., n, n) and ``poles()`` (counted into ``WindingCount.poles``).
     contour : Circle or Ellipse
     n_nodes : int
         Initial number of equispaced nodes (theta_k = 2πk/N, the quadrature nodes).
@@ -276,9 +288,9 @@ def winding_number(problem, contour, n_nodes: int = 64, *, values=None, max_node
         bad = (np.abs(dphi) > max_phase_step) | (np.abs(dlog) > max_log_step)
         bad |= theta.size < min_nodes
         if not np.any(bad):
-            return _winding_result(dphi, theta.size, True)
+            return _winding_result(dphi, theta.size, True, poles_inside(problem, contour))
         if theta.size + np.count_nonzero(bad) > max_nodes:
-            return _winding_result(dphi, theta.size, False)
+            return _winding_result(dphi, theta.size, False, poles_inside(problem, contour))
         if np.min(h[bad]) < min_segment:
             k = np.flatnonzero(bad)[np.argmin(h[bad])]
             s = contour.point(theta[k])
@@ -303,6 +315,6 @@ def _bisect(problem, contour, theta, sign, logabs, bad, h):
     return theta[order], np.concatenate([sign, s_new])[order], np.concatenate([logabs, l_new])[order]
 
 
-def _winding_result(dphi, n_eval, resolved) -> WindingCount:
+def _winding_result(dphi, n_eval, resolved, poles) -> WindingCount:
     turns = float(np.sum(dphi)) / (2.0 * np.pi)
-    return WindingCount(int(round(turns)), bool(resolved), int(n_eval), float(np.max(np.abs(dphi))))
+    return WindingCount(int(round(turns)), bool(resolved), int(n_eval), float(np.max(np.abs(dphi))), int(poles))

@@ -1,10 +1,12 @@
 """Solvers of nonlinear eigenvalue problems T(s) v = 0 inside a contour (docs/nep.md).
 
-Independent of aerodynamics.  A *problem* is any object with
+Independent of aerodynamics.  A *problem* derives from ``NEPProblem`` (``flutter.nep.problem``):
 
-    n       : int, matrix size
-    T(s)    : s complex (...) -> (..., n, n), vectorized, analytic inside the contours used
-    dT(s)   : dT/ds, same shapes
+    n        : int, matrix size
+    T(s)     : s complex (...) -> (..., n, n), vectorized, meromorphic inside the contours used
+    dT(s)    : dT/ds, same shapes
+    poles()  : (s_j, ranks): poles of T and the order of det T's pole at each (rank of the
+               residue of a simple pole); ``NEPProblem``'s default is none
 
 ``solve(problem, contour, method="beyn", **options)`` dispatches to ``SOLVERS``; every method
 returns an ``NEPResult`` (eigenvalues inside the contour, right/left vectors, residuals,
@@ -19,11 +21,12 @@ import numpy as np
 import scipy.linalg
 
 from .moments import beyn_candidates, probe_block
+from .problem import NEPProblem, no_poles, poles_inside
 from .contours import Circle, ContourError, Ellipse, WindingCount, winding_number
 from .bordered import (NewtonBatch, NewtonResult, eigenvalue_derivative, left_vectors,
                          newton, newton_many, relative_residual)
 
-__all__ = ["MatrixFunctionProblem", "PolynomialProblem", "NEPResult", "SOLVERS", "solve",
+__all__ = ["NEPProblem", "no_poles", "poles_inside", "MatrixFunctionProblem", "PolynomialProblem", "NEPResult", "SOLVERS", "solve",
            "beyn", "newton_solver", "linearize", "Circle", "Ellipse", "ContourError",
            "WindingCount", "winding_number", "newton", "newton_many", "NewtonResult",
            "NewtonBatch", "eigenvalue_derivative", "relative_residual", "left_vectors"]
@@ -36,8 +39,8 @@ FILTER_TOL = 1e-6  # unconverged candidates above this residual are discarded as
 
 
 @dataclass(frozen=True, eq=False)
-class MatrixFunctionProblem:
-    """Adaptor for a user-supplied analytic matrix function.
+class MatrixFunctionProblem(NEPProblem):
+    """Adaptor for a user-supplied meromorphic matrix function.
 
     Parameters
     ----------
@@ -45,11 +48,17 @@ class MatrixFunctionProblem:
         Matrix size.
     T, dT : callable
         s (...) complex -> (..., n, n) complex; T(s) and dT/ds, vectorized.
+    pole_s : (J,) complex array_like, optional
+        Poles of T (default none).
+    pole_ranks : (J,) int array_like, optional
+        Order of det T's pole at each (the rank of the residue of a simple pole of T).
     """
 
     n: int
     T: Callable
     dT: Callable
+    pole_s: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    pole_ranks: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
     def __post_init__(self):
         if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
@@ -57,11 +66,24 @@ class MatrixFunctionProblem:
         for name in ("T", "dT"):
             if not callable(getattr(self, name)):
                 raise ValueError(f"`{name}` must be callable")
+        s = np.atleast_1d(np.asarray(self.pole_s, complex)).ravel()
+        r = np.atleast_1d(np.asarray(self.pole_ranks)).ravel()
+        if r.shape != s.shape or (r.size and (not np.all(r == np.round(r)) or np.any(r < 0))):
+            raise ValueError("`pole_ranks` must hold one integer >= 0 per pole of `pole_s`")
+        s.setflags(write=False)
+        r = r.astype(int)
+        r.setflags(write=False)
+        object.__setattr__(self, "pole_s", s)
+        object.__setattr__(self, "pole_ranks", r)
+
+    def poles(self):
+        """The declared poles and ranks."""
+        return self.pole_s, self.pole_ranks
 
 
 @dataclass(frozen=True, eq=False)
-class PolynomialProblem:
-    """T(s) = Σ_j A_j s^j.
+class PolynomialProblem(NEPProblem):
+    """T(s) = Σ_j A_j s^j (entire: no poles).
 
     Parameters
     ----------
@@ -117,9 +139,9 @@ def _horner(coeffs, s):
 
 
 def _check_problem(problem):
-    for name in ("n", "T", "dT"):
-        if not hasattr(problem, name):
-            raise ValueError(f"problem must provide `{name}` (n, T(s), dT(s))")
+    if not isinstance(problem, NEPProblem):
+        raise ValueError(f"problem must derive from flutter.nep.NEPProblem (n, T(s), dT(s), poles()), "
+                         f"got {type(problem).__name__}")
 
 
 def _check_contour(contour):
@@ -144,12 +166,13 @@ class NEPResult:
     left : (n, m) complex
         Unit-norm left eigenvectors, wᴴ T(λ) ≈ 0.
     residuals : (m,) float
-        ||T(λ)v||_2 / (||T(λ)||_F ||v||_2).
+        ||T(λ)v||_2 / ((||T(λ)||_F + |λ| ||T'(λ)||_F) ||v||_2) (``relative_residual``).
     converged : (m,) bool
         Newton reached ``tol``.
     newton_iterations : (m,) int
     count : int or None
-        Winding number of det T along the contour (None when not requested).
+        Zeros of det T inside by the argument principle: the winding number of det T along the
+        contour plus the ranks of the problem's poles inside (None when not requested).
     count_resolved : bool
         The winding count refined to the phase-step limit within its budget.
     n_inside : int
@@ -245,13 +268,13 @@ def _assemble(problem, contour, nb: NewtonBatch, *, tol, merge_tol, count: Windi
     if count is not None:
         if not count.resolved:
             notes.append("winding count not resolved within the node budget")
-        if count.count != n_inside:
-            notes.append(f"winding count {count.count} != {n_inside} eigenvalues found; "
+        if count.zeros != n_inside:
+            notes.append(f"winding count {count.zeros} != {n_inside} eigenvalues found; "
                          "move or enlarge the contour or raise n_nodes")
     return NEPResult(
         eigenvalues=nb.eigenvalues[idx], right=nb.right[:, idx], left=nb.left[:, idx],
         residuals=nb.residuals[idx], converged=conv, newton_iterations=nb.iterations[idx],
-        count=None if count is None else count.count,
+        count=None if count is None else count.zeros,
         count_resolved=True if count is None else count.resolved,
         n_inside=n_inside, rank_sv=np.asarray(rank_sv, float), n_moments=int(n_moments),
         max_distance_ratio=_max_ratio(contour, nb), tol=float(tol), method=method,
@@ -307,7 +330,7 @@ def beyn(problem, contour, *, n_nodes: int = 64, probe_width: int | None = None,
     z, w = contour.nodes(n_nodes)
     Tz = problem.T(z)
     wc = _count(problem, contour, count, n_nodes, Tz)
-    expected = wc.count if wc is not None and wc.resolved else None
+    expected = wc.zeros if wc is not None and wc.resolved else None
     cand = beyn_candidates(Tz, z, w, contour.center, contour.scale, probe_block(n, l, rng),
                            rank_tol=rank_tol, null_tol=null_tol, max_moments=K_max,
                            expected=expected)
@@ -413,7 +436,7 @@ def solve(problem, contour, method: str = "beyn", **options) -> NEPResult:
 
     Parameters
     ----------
-    problem : object with n, T(s), dT(s)
+    problem : NEPProblem
     contour : Circle or Ellipse
     method : str
         A key of ``SOLVERS``.

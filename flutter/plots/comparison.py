@@ -5,7 +5,13 @@ import numpy as np
 
 from aero.plots import axes
 
-__all__ = ["plot_root_loci"]
+__all__ = ["plot_root_loci", "draws_branch_cut"]
+
+
+def draws_branch_cut(comparison) -> bool:
+    """The root-locus figure draws the negative real axis as a branch cut when a model of the
+    comparison has one (phi, exact Theodorsen: not rational); rational models have poles there."""
+    return any(not m.rational for m in comparison.models)
 
 _REF_STYLE = dict(color="k", lw=2.2, ls="-", alpha=0.55)
 
@@ -25,7 +31,8 @@ def plot_root_loci(comparison, ax=None, density_kg_m3=None, lag=True):
     state-space solutions solid, nonlinear-solver ones dashed), a dot at the first speed and an
     arrow at the last; aerodynamic-lag roots of the rational models are drawn apart, as small
     crosses at every speed; flutter points are circles on the imaginary axis. The branch cut of
-    the phi and Theodorsen models (the negative real axis) is a hatched band; the rational
+    the phi and Theodorsen models (the negative real axis) is a hatched band, drawn when a model
+    has it (``draws_branch_cut``); the rational
     models have their poles there instead. Without ``ax`` the figure has two panels: the whole
     plane with the lag roots, and the structural roots near the imaginary axis (up to 3 times the
     highest flutter frequency).
@@ -97,8 +104,9 @@ def _draw(ax, comparison, rho, lag, legend):
                 ax.plot([0.0], [c.s.imag], "o", mfc="none", ms=7, color=style["color"])
     span = max(hi - lo, top, 1.0)
     left = lo - 0.05 * span
-    ax.fill_between([left, 0.0], -0.012 * span, 0.012 * span, color="0.6", alpha=0.35, hatch="////", lw=0,
-                    label="branch cut of phi and Theodorsen (s < 0 real)")
+    if draws_branch_cut(comparison):
+        ax.fill_between([left, 0.0], -0.012 * span, 0.012 * span, color="0.6", alpha=0.35, hatch="////", lw=0,
+                        label="branch cut of phi and Theodorsen (s < 0 real)")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlim(left, max(hi, 0.0) + 0.05 * span)

@@ -5,7 +5,13 @@ import numpy as np
 
 from aero.plots import axes
 
-__all__ = ["plot_response", "plot_splane", "plot_overlay"]
+__all__ = ["plot_response", "plot_splane", "plot_overlay", "draws_branch_cut"]
+
+
+def draws_branch_cut(result) -> bool:
+    """The s-plane figure draws the negative real axis as a branch cut when the result's
+    aerodynamic model has one (``ResponseResult.branch_cut``: not rational), whatever its poles."""
+    return bool(result.branch_cut)
 
 
 def plot_response(result, ax=None, coordinates=None):
@@ -38,10 +44,9 @@ def plot_splane(result, ax=None, others=()):
 
     ``others``: further results (e.g. rational fits) whose lag poles are drawn too."""
     fig, ax = axes(ax, (6.4, 5.4))
-    lag = [(result.model, result.lag_roots)] + [(r.model, r.lag_roots) for r in others if r.lag_roots.size]
+    lag = [(result.model, result.lag_poles)] + [(r.model, r.lag_poles) for r in others if r.lag_poles.size]
     extent = max([1.0, *np.abs(result.all_roots), *(abs(z) for _m, zs in lag for z in zs)]) * 1.6
-    has_cut = result.lag_roots.size == 0
-    if has_cut:
+    if draws_branch_cut(result):
         ax.plot([-extent, 0.0], [0.0, 0.0], color="0.3", lw=3, alpha=0.5, label="branch cut")
     for k, c in enumerate(result.contours):
         z = c.curve(4000)

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from flutter.nep import winding_number
+from flutter.nep import NEPProblem, winding_number
 from flutter.options import FlutterOptions
 from flutter.sweep.region import region_for
 from flutter.response.contours import (CONTOURS, ContourChoiceError, InversionContour, choose_contour,
@@ -48,8 +48,8 @@ from flutter.response.march import MarchError, march, raw_indicial_aero, time_do
 from flutter.sweep.roots import natural_frequencies
 
 __all__ = ["ResponseError", "ResponseSystem", "ResponseResult", "BromwichLine", "Roots", "METHODS",
-           "RATIONAL_METHODS", "response", "response_system", "find_roots", "is_rational",
-           "lag_roots", "Excitation"]
+           "NEEDS_RATIONAL", "response", "response_system", "find_roots", "is_rational",
+           "lag_poles", "lag_roots", "has_branch_cut", "Excitation"]
 
 
 class ResponseError(ValueError):
@@ -97,10 +97,12 @@ def _asymptotic(problem):
 
 
 @dataclass(frozen=True, eq=False)
-class ResponseSystem:
+class ResponseSystem(NEPProblem):
     """T_uu(s) q_u^ = B(s) b^(s): the unknowns u, the input map B and the base signal b.
 
-    Satisfies the ``flutter.nep`` problem contract (``n``, ``T``, ``dT``) for the unknowns.
+    A ``flutter.nep`` problem (``n``, ``T``, ``dT``, ``poles``) for the unknowns: its poles are the
+    problem's restricted to the unknowns (with a control-surface input, the flap-reduced T_uu:
+    the ranks of the residues restricted to u, poles of rank 0 there dropped).
 
     Attributes
     ----------
@@ -141,6 +143,10 @@ class ResponseSystem:
 
     def dT(self, s):
         return self._uu(self.problem.dT(s))
+
+    def poles(self):
+        """Poles of T_uu [rad/s] and their ranks (``FlutterProblem.poles`` on the unknowns)."""
+        return self.problem.poles(self.unknown)
 
     def rhs(self, s):
         """B(s) (..., n_u): the force amplitudes, or -a T_uj(s) for the flap."""
@@ -226,34 +232,6 @@ class Roots:
         return (self.V * (wB / denom)).T
 
 
-class _Padded:
-    """diag(T(s), c) for a 1 x 1 T (the NEP solver's relative residual needs n >= 2); same roots,
-    eigenvectors (v, 0)."""
-
-    n = 2
-
-    def __init__(self, system, c):
-        self.system, self.c = system, c
-
-    def T(self, s):
-        t = self.system.T(s)[..., 0, 0]
-        out = np.zeros(np.shape(t) + (2, 2), complex)
-        out[..., 0, 0], out[..., 1, 1] = t, self.c
-        return out
-
-    def dT(self, s):
-        d = self.system.dT(s)[..., 0, 0]
-        out = np.zeros(np.shape(d) + (2, 2), complex)
-        out[..., 0, 0] = d
-        return out
-
-
-def _nep_view(system, w0):
-    if system.n > 1:
-        return system
-    return _Padded(system, float(abs(system.T(np.array([1j * w0]))[0, 0, 0])))
-
-
 def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN, n_nodes: int = 128,
                tol: float = 1e-12) -> Roots:
     """All roots of det T_uu in the search region of ``flutter.sweep.region`` (band times the natural
@@ -270,8 +248,8 @@ def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN
     except ValueError as exc:
         raise ResponseError(f"`root_g_min`: {exc}") from None
     options = FlutterOptions(n_nodes=n_nodes, tol=tol)
-    roots, (count, resolved, _f), reg = contour_roots(_nep_view(system, float(w.max())), region, options)
-    s, V, W, real = roots["s"], roots["V"][:system.n], roots["W"][:system.n], roots["real"]
+    roots, (count, resolved, _f), reg = contour_roots(system, region, options)
+    s, V, W, real = roots["s"], roots["V"], roots["W"], roots["real"]
     cx = ~real
     found = int(np.count_nonzero(real) + 2 * np.count_nonzero(cx & reg.contains(np.conj(s))) +
                 np.count_nonzero(cx & ~reg.contains(np.conj(s))))
@@ -286,8 +264,51 @@ def find_roots(system: ResponseSystem, band=ROOT_BAND, g_min: float = ROOT_G_MIN
     return Roots(s_all[order], V_all[:, order], W_all[:, order], res[order], int(count), found)
 
 
-def lag_roots(problem) -> np.ndarray:
-    """The poles of a rational A(p) in the s-plane, s = (U/L) p_j [rad/s] (empty for cut models)."""
+def has_branch_cut(aero) -> bool:
+    """True for an aerodynamic model with a branch cut on the negative real axis (Stark's phi,
+    exact Theodorsen, the oscillating solver): every model that is not rational. Figures draw the
+    cut from this, not from an empty array of poles."""
+    return not is_rational(aero)
+
+
+#: Relative residual of T_uu a lag root must meet (``lag_roots``).
+LAG_ROOT_RESIDUAL = 1e-8
+
+
+def lag_roots(system: "ResponseSystem") -> np.ndarray:
+    """The lag roots of a rational model [rad/s]: zeros of det T_uu beside the lag poles.
+
+    Eigenvalues lambda of ``rational_state_space(system)`` whose lag participation
+    Re sum_lag conj(l_k) r_k exceeds ``flutter.statespace.model.LAG_SHARE`` (its labels' rule), kept when ||T_uu(lambda) v|| is below
+    ``LAG_ROOT_RESIDUAL`` relative (``flutter.nep.relative_residual``, v the coordinate part of the
+    eigenvector): an eigenvalue that a non-minimal realization puts on a pole is no zero of det T.
+    Empty for models with a branch cut (``has_branch_cut``).
+    """
+    from flutter.nep import relative_residual
+    from flutter.statespace.model import LAG_SHARE
+
+    if has_branch_cut(system.problem.aero):
+        return np.zeros(0, complex)
+    A = rational_state_space(system)[0]
+    n = system.n
+    if A.shape[0] == 2 * n:
+        return np.zeros(0, complex)
+    lam, Y, X = scipy.linalg.eig(A, left=True, right=True)
+    Y = Y / np.einsum("aj,aj->j", Y.conj(), X).conj()
+    share = np.einsum("aj,aj->j", Y[2 * n:].conj(), X[2 * n:]).real
+    cand, V = lam[share > LAG_SHARE], X[:n, share > LAG_SHARE]
+    with np.errstate(all="ignore"):
+        res = relative_residual(system.T(cand), system.dT(cand), cand, V.T)
+    keep = np.isfinite(res) & (res <= LAG_ROOT_RESIDUAL)
+    out = cand[keep]
+    return out[np.lexsort((out.imag, out.real))]
+
+
+def lag_poles(problem) -> np.ndarray:
+    """The lag poles of a rational A(p) in the s-plane, s = (U/L) eig(R) [rad/s] (empty for cut models).
+
+    Poles of T, not roots: the lag roots are zeros of det T beside them (typical section at
+    150 m/s: root -36.79, pole -45 rad/s), found by ``find_roots`` or the state space."""
     aero = problem.aero
     if not is_rational(aero):
         return np.zeros(0, complex)
@@ -345,8 +366,12 @@ class ResponseResult:
     speed_m_s, density_kg_m3 : float
     model : str
         Description of the aerodynamic model.
-    lag_roots : (l,) complex
-        Poles of a rational model [rad/s].
+    lag_poles : (l,) complex
+        Lag poles of a rational model, (U/L) eig(R) [rad/s] (``lag_poles``); empty otherwise.
+    lag_roots : (r,) complex
+        Lag roots of a rational model, zeros of det T_uu beside the lag poles (``lag_roots``).
+    branch_cut : bool
+        The aerodynamic model has a branch cut on the negative real axis (not rational).
     all_roots : (k,) complex
         Every root found (for the s-plane figure).
     message : str
@@ -366,12 +391,14 @@ class ResponseResult:
     speed_m_s: float
     density_kg_m3: float
     model: str
+    lag_poles: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     lag_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     all_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     message: str = "ok"
+    branch_cut: bool = False
 
     def __post_init__(self):
-        for name in ("times", "q", "qdot", "roots", "residues", "error_estimate", "lag_roots", "all_roots"):
+        for name in ("times", "q", "qdot", "roots", "residues", "error_estimate", "lag_poles", "lag_roots", "all_roots"):
             a = np.array(getattr(self, name))
             a.setflags(write=False)
             object.__setattr__(self, name, a)
@@ -410,7 +437,7 @@ class ResponseResult:
                 "times_s": self.times.tolist(),
                 "q": {nm: self.q[:, i].tolist() for i, nm in enumerate(self.names)},
                 "qdot": {nm: self.qdot[:, i].tolist() for i, nm in enumerate(self.names)},
-                "contour": contour, "roots": pair(self.roots), "lag_roots": pair(self.lag_roots),
+                "contour": contour, "roots": pair(self.roots), "lag_poles": pair(self.lag_poles), "lag_roots": pair(self.lag_roots),
                 "max_error_estimate": self.max_error_estimate, "checks": list(self.checks),
                 "message": self.message}
 
@@ -488,7 +515,9 @@ def _result(system, method, times, q, qd, roots=(), residues=None, contours=(), 
                           roots=np.asarray(roots, complex), residues=residues, contours=tuple(contours),
                           error_estimate=np.zeros(times.size) if err is None else err, checks=tuple(checks),
                           excitation=system.excitation, speed_m_s=P.U, density_kg_m3=P.rho, model=_model_name(P),
-                          lag_roots=lag_roots(P), all_roots=np.asarray(all_roots, complex), message=message)
+                          lag_poles=lag_poles(P), lag_roots=lag_roots(system),
+                          all_roots=np.asarray(all_roots, complex), message=message,
+                          branch_cut=has_branch_cut(P.aero))
 
 
 # ----------------------------------------------------------------------------- quadratic part
@@ -559,7 +588,7 @@ def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots 
     q(t) = q_G(t) + (h e^(ct)/pi) Re sum'_k e^(i w_k t) [F - G](c + i w_k),  w_k = k h,
 
     G the quadratic part (exact inverse q_G), F - G = O(s^-5) for an impulse. c = sigma + 2/t_max,
-    sigma the largest real part of the roots found, of the quadratic's poles, of the lag roots
+    sigma the largest real part of the roots found, of the quadratic's poles, of the lag poles
     and 0; h = 2 pi/T_p with exp(-(c - sigma) T_p) = tol e^-2 (aliasing); nodes are added in
     chunks until the tail bound |F - G|(w_max) w_max e^(c t_max)/pi is below tol times max|q_G|.
     """
@@ -567,7 +596,7 @@ def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots 
     roots = find_roots(system, root_band, root_g_min) if roots is None else roots
     mu = _quadratic_poles(system)[0]
     tmax = float(times.max())
-    sigma = max([0.0, *np.real(roots.s), *np.real(mu), *np.real(lag_roots(system.problem))])
+    sigma = max([0.0, *np.real(roots.s), *np.real(mu), *np.real(lag_poles(system.problem))])
     c, h = _bromwich_nodes(tmax, sigma, tol)
     reach = {"omega_max": 0.0, "converged": True}
 
@@ -612,8 +641,10 @@ def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots 
 # ----------------------------------------------------------------------------- residues + contour
 
 
-class _OverS2:
-    """det(T_uu(s)/(s + a)^2) has the zeros of det T_uu right of Gamma (-a < 0 lies outside)."""
+class _OverS2(NEPProblem):
+    """det(T_uu(s)/(s + a)^2) has the zeros of det T_uu right of Gamma (-a < 0 lies outside).
+
+    Its poles: those of T_uu with their ranks, and s = -a, where det has a pole of order 2n."""
 
     def __init__(self, system, a):
         self.system, self.a, self.n = system, a, system.n
@@ -621,6 +652,15 @@ class _OverS2:
     def T(self, s):
         s = np.asarray(s, complex)
         return self.system.T(s) / ((s + self.a) ** 2)[..., None, None]
+
+    def dT(self, s):
+        s = np.asarray(s, complex)
+        d = (s + self.a)[..., None, None]
+        return self.system.dT(s) / d ** 2 - 2.0 * self.system.T(s) / d ** 3
+
+    def poles(self):
+        s, r = self.system.poles()
+        return np.append(np.asarray(s, complex), -self.a), np.append(np.asarray(r, int), 2 * self.n)
 
 
 def _windows(times, ratio):
@@ -637,14 +677,15 @@ def _windows(times, ratio):
     return out
 
 
-def _certify(system, gamma, enclosed, window, lag_inside=0):
+def _certify(system, gamma, enclosed, window):
     """Winding number of det(T_uu/(s + mu)^2) on Gamma closed by the arc: zeros minus poles inside
-    (lag poles of a rational model, each with its rank) must equal enclosed - lag_inside."""
+    (the lag poles of a rational model, each with the rank of its residue restricted to the
+    unknowns, as ``system.poles()`` declares) must equal enclosed - that rank sum."""
     closed = closed_contour(gamma)
     wc = winding_number(_OverS2(system, gamma.mu), closed, 128)
-    ok = wc.resolved and wc.count == enclosed - lag_inside
+    ok = wc.resolved and wc.zeros == enclosed
     return ok, {"check": "enclosed_roots", "window_s": list(window), "winding_count": int(wc.count),
-                "roots_enclosed": int(enclosed), "lag_poles_enclosed": int(lag_inside),
+                "roots_enclosed": int(enclosed), "lag_poles_enclosed": int(wc.poles),
                 "resolved": bool(wc.resolved), "radius_rad_s": gamma.radius}
 
 
@@ -689,7 +730,7 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
     rvec = roots.residue_vectors(system)
     pp, pr = system.excitation.base.poles()
     ppos, pvec = _pole_terms(system, pp[pp != 0], pr[pp != 0])
-    lags = lag_roots(system.problem)
+    lags = lag_poles(system.problem)
     singular = np.concatenate([roots.s, ppos, lags])
     contours, checks, used = [], [], np.zeros(roots.s.size, bool)
     tpos = np.unique(times[times > 0])
@@ -709,13 +750,12 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
                 g = choose_contour(contour, t0, t1, singular, tol=tol)[0]
             inside = g.right_of(roots.s)
             pin = g.right_of(ppos)
-            lag_in = int(np.count_nonzero(g.right_of(lags)))
-            if lag_in and system.flap is not None:
+            if system.flap is not None and np.any(g.right_of(lags)):
                 raise ResponseError(f"`contour`: the {contour} for t in [{t0:g}, {t1:g}] s encloses lag poles of the "
                                     "rational model, whose residues a control-surface input would need; use "
                                     "`method` = 'residues' for rational models")
             if certify:
-                ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1), lag_in)
+                ok, chk = _certify(system, g, int(np.count_nonzero(inside)), (t0, t1))
                 checks.append(chk)
                 if not ok:
                     raise ResponseError(f"`contour`: the winding count {chk['winding_count']} of det T on the "
@@ -977,8 +1017,9 @@ METHODS = {
     "state_space": state_space,
     "time_marching": time_marching,
 }
-#: Methods that need a rational aerodynamic model.
-RATIONAL_METHODS = ("residues", "state_space")
+#: Inversion methods that need a rational aerodynamic model (not to be confused with
+#: ``aero.rational.RATIONAL_METHODS``, the fits that return one).
+NEEDS_RATIONAL = ("residues", "state_space")
 
 
 def output_times(duration_s, n_times) -> np.ndarray:

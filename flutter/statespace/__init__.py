@@ -31,7 +31,7 @@ _API = {
     "root_kind": "flutter.statespace.model",
     "ContourCheck": "flutter.statespace.model",
     "contour_check": "flutter.statespace.model",
-    "STATE_SPACE_METHODS": "flutter.statespace.model",
+    "STATE_SPACE_DESCRIPTIONS": "flutter.statespace.model",
     "LAG_PREFIX": "flutter.statespace.model",
     "LagRealization": "flutter.statespace.realization",
     "lag_realization": "flutter.statespace.realization",

@@ -41,7 +41,7 @@ from flutter.statespace.realization import is_rational, lag_realization
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "RationalParts", "rational_parts", "state_space_matrices",
            "aeroelastic_state_space", "state_space_roots", "state_matrix_stack",
-           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_METHODS",
+           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_DESCRIPTIONS",
            "LAG_PREFIX"]
 
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
@@ -50,7 +50,8 @@ REAL_TOL = 1e-9
 NULL_SHIFT = 1e-14    # relative diagonal shift of the inverse iteration for the eigenvectors
 CLUSTER_TOL = 1e-6    # eigenvalues within this relative distance are one degenerate group in the assignment
 
-STATE_SPACE_METHODS = {
+#: Description table (step -> one line), written as the result's "methods".
+STATE_SPACE_DESCRIPTIONS = {
     "eigensolver": "all 2n + m eigenvalues of the real state matrix (LAPACK geev on the stacked speeds), "
                    "minimal realization of the lag part (one state per unit of residue rank)",
     "tracking": "predicted eigenvalue (dlambda/dU = l^H dA/dU r) distance + (1 - MAC) of the coordinate part, "
@@ -354,12 +355,13 @@ def contour_check(problem, contour, n_nodes: int = 128, **beyn_options) -> Conto
     det T is (zeros inside) - (poles inside, each counted with the rank of its residue), e.g.
     -rank on a circle around a pole alone, 0 around a pole and the lag root beside it. Beyn's
     method integrates T(s)^-1, analytic at the poles, so it sees the zeros only; its moment growth
-    is left to the rank test (``count=False``) and the count is checked here.
+    is left to the rank test (``count=False``) and the count is checked here, with the poles the
+    problem declares (``problem.poles()``, the ``flutter.nep`` contract).
     """
     res = beyn(problem, contour, n_nodes=n_nodes, count=False, **beyn_options)
     wc = winding_number(problem, contour, n_nodes)
-    s, r = problem.aero_poles()
+    s, r = problem.poles()
     inside = contour.contains(s) if s.size else np.zeros(0, bool)
-    zeros = int(wc.count + np.sum(r[inside]))
+    zeros = wc.zeros
     return ContourCheck(res, int(wc.count), bool(wc.resolved), s[inside], r[inside], zeros,
                         bool(wc.resolved and res.n_inside == zeros and np.all(res.converged)))

@@ -18,8 +18,8 @@ _API = {
     "pk_method": "flutter.sweep.classical",
     "k_eigen": "flutter.sweep.classical",
     "pk_roots": "flutter.sweep.classical",
-    "K_METHODS": "flutter.sweep.classical",
-    "PK_METHODS": "flutter.sweep.classical",
+    "K_METHOD_DESCRIPTIONS": "flutter.sweep.classical",
+    "PK_METHOD_DESCRIPTIONS": "flutter.sweep.classical",
     "SearchRegion": "flutter.sweep.region",
     "MappedProblem": "flutter.sweep.region",
     "region_for": "flutter.sweep.region",
@@ -54,7 +54,7 @@ _API = {
     "refine_crossing": "flutter.sweep.tracking",
     "count_roots": "flutter.sweep.tracking",
     "poles_inside": "flutter.sweep.tracking",
-    "NONLINEAR_METHODS": "flutter.sweep.tracking",
+    "NONLINEAR_METHOD_DESCRIPTIONS": "flutter.sweep.tracking",
 }
 
 __all__ = list(_API)

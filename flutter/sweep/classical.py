@@ -34,13 +34,15 @@ from flutter.sweep.result import Branch, Crossing, FlutterResult, unstable_at_st
 from flutter.sweep.roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
                     name_roots, natural_frequencies, sign_changes)
 
-__all__ = ["k_method", "pk_method", "k_eigen", "pk_roots", "K_METHODS", "PK_METHODS"]
+__all__ = ["k_method", "pk_method", "k_eigen", "pk_roots", "K_METHOD_DESCRIPTIONS", "PK_METHOD_DESCRIPTIONS"]
 
-K_METHODS = {"eigensolver": "k-method (V-g): generalized eigenproblem K v = Lambda B(k) v on a log-spaced k grid, "
+#: Description table (step -> one line), written as the result's "methods".
+K_METHOD_DESCRIPTIONS = {"eigensolver": "k-method (V-g): generalized eigenproblem K v = Lambda B(k) v on a log-spaced k grid, "
                             "A at p = ik", "tracking": "MAC + distance assignment between consecutive k",
              "flutter_points": "brentq on g(k) = 0 (the flutter equation on the imaginary axis)",
              "divergence": "generalized eigenproblem det(K + q S L A(0)) = 0 in q"}
-PK_METHODS = {"eigensolver": "p-k method (Hassig): real quadratic eigenproblem with A(ik) = A_R + i A_I, "
+#: Description table (step -> one line), written as the result's "methods".
+PK_METHOD_DESCRIPTIONS = {"eigensolver": "p-k method (Hassig): real quadratic eigenproblem with A(ik) = A_R + i A_I, "
                              "A_I multiplied by p/k; secant iteration on k = Im(p) per mode",
               "tracking": "previous speed's root as the start of each mode",
               "flutter_points": "brentq on Re s(U) = 0 with the p-k iteration converged at each U",
@@ -189,7 +191,7 @@ def k_method(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | Non
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
     return describe(FlutterResult(method="k", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
                                   branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
-                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(K_METHODS),
+                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(K_METHOD_DESCRIPTIONS),
                                   options={**options.to_dict(), "k_grid": [float(ks[0]), float(ks[-1]),
                                                                            int(ks.size)]},
                                   flags=tuple(flags)), problem)
@@ -332,7 +334,7 @@ def pk_method(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | No
     flutter.sort(key=lambda c: (c.density_kg_m3, c.speed_m_s))
     return describe(FlutterResult(method="pk", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
                                   branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
-                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(PK_METHODS),
+                                  humps=tuple(humps), count_checks=(), modes=problem.names, methods=dict(PK_METHOD_DESCRIPTIONS),
                                   options=options.to_dict(), flags=tuple(flags),
                                   unstable_at_start=unstable_at_start(branches, speeds)), problem)
 

@@ -29,19 +29,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flutter.nep import Ellipse
+from flutter.nep import Ellipse, NEPProblem
 
 __all__ = ["SearchRegion", "MappedProblem", "region_for"]
 
 
 @dataclass(frozen=True, eq=False)
-class MappedProblem:
+class MappedProblem(NEPProblem):
     """T~(zeta) = T(s)/s with s = i w0 e^zeta (NEP problem contract).
 
     Dividing by s (analytic and nonzero in the zeta plane) leaves the eigenvalues and vectors
     unchanged and balances det T~ between the two ends of the band (~ s^-n at low frequency,
     ~ s^n at high frequency instead of ~ 1 and ~ s^2n), which keeps the phase and log-modulus
     steps of the winding count small. dT~/dzeta = T'(s) - T(s)/s (ds/dzeta = s).
+
+    The poles of T~ are those of T at zeta(s_j) (and their images zeta + 2 pi i k, T~ being
+    2 pi i-periodic; k = -1, 0, 1 cover every region of ``region_for``), with the same ranks:
+    the map is conformal and s != 0 adds none.
     """
 
     problem: object
@@ -61,6 +65,14 @@ class MappedProblem:
     def dT(self, zeta):
         s = self.s(zeta)
         return self.problem.dT(s) - self.problem.T(s) / s[..., None, None]
+
+    def poles(self):
+        s, r = self.problem.poles()
+        s, r = np.asarray(s, complex), np.asarray(r, int)
+        keep = s != 0
+        z = np.log(-1j * s[keep] / self.omega0)
+        k = 2j * np.pi * np.array([-1, 0, 1])
+        return (z[None, :] + k[:, None]).ravel(), np.tile(r[keep], 3)
 
 
 @dataclass(frozen=True)

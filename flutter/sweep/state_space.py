@@ -12,7 +12,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from flutter.options import FlutterOptions
-from flutter.statespace.model import (CLUSTER_TOL, LAG_PREFIX, LAG_SHARE, NULL_SHIFT, REAL_TOL, STATE_SPACE_METHODS,
+from flutter.statespace.model import (CLUSTER_TOL, LAG_PREFIX, LAG_SHARE, NULL_SHIFT, REAL_TOL, STATE_SPACE_DESCRIPTIONS,
                                       _coefficients, root_kind,
                                       _speed_parts, rational_parts)
 from flutter.sweep.result import Branch, Crossing, FlutterResult, unstable_at_start
@@ -348,7 +348,7 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
     return describe(FlutterResult(method="state_space", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
                                   branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
                                   humps=tuple(humps), count_checks=(), modes=problem.names,
-                                  methods=dict(STATE_SPACE_METHODS), options=options.to_dict(), flags=tuple(flags),
+                                  methods=dict(STATE_SPACE_DESCRIPTIONS), options=options.to_dict(), flags=tuple(flags),
                                   region=None, unstable_at_start=unstable_at_start(branches, speeds)), problem)
 
 

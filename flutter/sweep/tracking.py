@@ -34,6 +34,7 @@ from scipy.optimize import linear_sum_assignment
 
 from flutter.sweep.classical import k_method, pk_method
 from flutter.nep import ContourError, beyn, eigenvalue_derivative, newton_many, winding_number
+from flutter.nep import poles_inside as nep_poles_inside
 from flutter.options import FlutterOptions
 from flutter.sweep.region import SearchRegion, region_for
 from flutter.sweep.result import RESIDUAL_LIMIT, Branch, CountCheck, Crossing, FlutterResult, unstable_at_start
@@ -41,14 +42,15 @@ from flutter.sweep.roots import (check_densities, check_speeds, describe, diverg
                     name_roots, natural_frequencies)
 
 __all__ = ["METHODS", "analyze", "nonlinear", "default_region", "contour_roots", "refine_crossing",
-           "count_roots", "poles_inside", "NONLINEAR_METHODS"]
+           "count_roots", "poles_inside", "NONLINEAR_METHOD_DESCRIPTIONS"]
 
 REAL_TOL = 1e-9       # |Im s| <= REAL_TOL |s| (and Re s > 0): a real root
 CUT_MARGIN = 0.02     # rad: a branch this close to the negative real axis has reached the cut
 REGION_RETRY = (1.0, 1.013, 0.987, 1.031, 0.969)  # contour scalings tried when a root sits on it
 _MAX_FORCED = 3       # forced acceptances of one branch within one speed interval before it is ended
 
-NONLINEAR_METHODS = {
+#: Description table (step -> one line), written as the result's "methods".
+NONLINEAR_METHOD_DESCRIPTIONS = {
     "eigensolver": "Beyn's contour-integral method (higher moments, rank test 1e-8, residual filter) on an "
                    "ellipse in zeta = log(-i s/w0) covering the upper half plane and the positive real axis, "
                    "clear of the branch cut; bordered Newton refinement",
@@ -98,26 +100,21 @@ def _polish_real(problem, s, V, real, options):
 def poles_inside(problem, region: SearchRegion) -> int:
     """Poles of T inside the region counted with the rank of their residues (0 without poles).
 
-    For rational aerodynamics (``FlutterProblem.aero_poles``) the winding number of det T on a
-    contour is the number of zeros inside minus this count (argument principle for a
-    meromorphic T: det T has a pole of order rank(residue) at a simple pole of T whose residue
-    has that rank, docs/statespace.md).
+    The problem declares them (``problem.poles()``, the ``flutter.nep`` contract; for a
+    ``FlutterProblem`` the lag poles of a rational A). The winding number of det T on a contour is
+    the number of zeros inside minus this count (argument principle for a meromorphic T: det T has
+    a pole of order rank(residue) at a simple pole of T whose residue has that rank,
+    docs/statespace.md).
     """
-    poles = getattr(problem, "aero_poles", None)
-    if poles is None:
-        return 0
-    s, ranks = poles()
-    if s.size == 0:
-        return 0
-    return int(np.sum(ranks[region.contains(s)]))
+    return nep_poles_inside(region.mapped(problem), region.ellipse)
 
 
 def contour_roots(problem, region: SearchRegion, options: FlutterOptions):
     """All roots in the region by Beyn + Newton, and the winding count from the same evaluations.
 
     With poles of a rational A inside the region (``poles_inside``) the count returned is the
-    number of zeros the winding number certifies, winding + sum of the residue ranks, and Beyn's
-    moment growth is not capped by the raw winding number.
+    number of zeros the winding number certifies, winding + sum of the residue ranks (the
+    ``flutter.nep`` solver adds the declared poles itself and grows Beyn's moments to that count).
 
     Returns
     -------
@@ -130,14 +127,9 @@ def contour_roots(problem, region: SearchRegion, options: FlutterOptions):
     for f in REGION_RETRY:
         reg = region if f == 1.0 else region.scaled(f)
         try:
-            n_poles = poles_inside(problem, reg)
             res = beyn(reg.mapped(problem), reg.ellipse, n_nodes=options.n_nodes, tol=options.tol,
-                       maxit=options.maxit, count=n_poles == 0)
-            if n_poles:
-                wc = winding_number(reg.mapped(problem), reg.ellipse, options.n_nodes)
-                count, resolved = wc.count + n_poles, wc.resolved
-            else:
-                count, resolved = res.count, res.count_resolved
+                       maxit=options.maxit, count=True)
+            count, resolved = res.count, res.count_resolved
             break
         except ContourError as exc:  # a root on the contour: move it
             last = exc
@@ -166,7 +158,7 @@ def count_roots(problem, region: SearchRegion, n_nodes: int):
         reg = region if f == 1.0 else region.scaled(f)
         try:
             wc = winding_number(reg.mapped(problem), reg.ellipse, n_nodes)
-            return (wc.count + poles_inside(problem, reg), wc.resolved, f), reg
+            return (wc.zeros, wc.resolved, f), reg
         except ContourError as exc:
             last = exc
     raise last
@@ -593,7 +585,7 @@ def nonlinear(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | No
     return describe(FlutterResult(method="nonlinear", speeds_m_s=speeds, densities_kg_m3=tuple(dens),
                                   branches=tuple(branches), flutter=tuple(flutter), divergence=tuple(divergence),
                                   humps=tuple(humps), count_checks=tuple(checks), modes=problem.names,
-                                  methods=dict(NONLINEAR_METHODS), options=options.to_dict(), flags=tuple(flags),
+                                  methods=dict(NONLINEAR_METHOD_DESCRIPTIONS), options=options.to_dict(), flags=tuple(flags),
                                   region=region, unstable_at_start=unstable_at_start(branches, speeds)), problem)
 
 
