@@ -10,7 +10,7 @@ from flutter.problem import problem_from_models, reference_area_m2
 from flutter.response import (METHODS, Excitation, ResponseError, find_roots, response, response_system)
 from flutter.response.contours import CONTOURS, ContourChoiceError, InversionContour, closed_contour
 from flutter.response.inputs import ResponseInputError
-from flutter.nep import winding_number
+from flutter.nep import NEPProblem, winding_number
 
 from conftest import ROOT
 
@@ -251,7 +251,7 @@ def test_closed_contour_count_matches_right_of(shape):
     g = InversionContour(shape, 20.0, 4.0 if shape == "talbot" else 6.0, 64)
     pts = np.array([5.0 + 30j, -3.0 + 10j, 1.0 - 2j, -60.0 + 1j, 40.0 + 0j])
 
-    class P:
+    class P(NEPProblem):
         n = 1
 
         @staticmethod
@@ -259,7 +259,7 @@ def test_closed_contour_count_matches_right_of(shape):
             s = np.asarray(s, complex)
             return np.prod([s - p for p in pts], axis=0)[..., None, None]
 
-    wc = winding_number(P, closed_contour(g), 128)
+    wc = winding_number(P(), closed_contour(g), 128)
     assert wc.resolved and wc.count == int(np.count_nonzero(g.right_of(pts)))
     s = g.curve(50)
     assert np.all(np.diff(s.imag) > 0)            # upwards
