@@ -1,4 +1,4 @@
-"""Poles in the flutter.nep problem contract, the 1 x 1 residual, and lag poles/roots by name (issue 16)."""
+"""Poles in the flutter.nep problem contract, the 1 x 1 residual, and lag poles/roots by name."""
 import importlib
 import inspect
 import json
