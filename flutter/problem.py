@@ -14,14 +14,17 @@ Derivatives (for Newton and continuation):
     dT/ds  = 2 M s + C + q_dyn S L (L/U) A'(p)
     dT/dU  = rho U S L [A(p) - (p/2) A'(p)]          (dq/dU = rho U, dp/dU = -p/U)
 
-``FlutterProblem`` satisfies the problem contract of ``flutter.nep`` (``n``, ``T(s)``,
-``dT(s)``, vectorized over s of any shape).
+``FlutterProblem`` is a ``flutter.nep.NEPProblem`` (``n``, ``T(s)``, ``dT(s)``, vectorized over s
+of any shape, and ``poles()``: the lag poles of a rational A with the ranks of their residues,
+none for a model with a branch cut).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
 import numpy as np
+
+from flutter.nep import NEPProblem
 
 __all__ = ["FlutterProblem", "problem_from_models", "reference_area_m2"]
 
@@ -49,7 +52,7 @@ def _positive(value, name, allow_zero=False):
 
 
 @dataclass(frozen=True, eq=False)
-class FlutterProblem:
+class FlutterProblem(NEPProblem):
     """T(s) = M s^2 + C s + K + q_dyn S L A(s L/U) at one airspeed and density.
 
     Parameters
@@ -212,12 +215,22 @@ class FlutterProblem:
         idx = range(self.aero.n) if self.index is None else self.index
         return self.aero.subset([self.aero.names[i] for i in idx])
 
-    def aero_poles(self):
-        """Poles of T(s) [rad/s] and the rank of each residue, for rational aerodynamics.
+    # ------------------------------------------------------------------ poles of a rational A
+    def poles(self, coordinates=None):
+        """Poles of T(s) [rad/s] and the rank of each residue (the ``flutter.nep`` contract).
 
-        The poles s_j = p_j U/L of ``rational()`` (conjugates listed) with its ``pole_ranks``
-        (the residue ranks restricted to the problem's coordinates). Models with a branch cut
-        have no poles: empty arrays.
+        The one place where a problem's poles are read from its aerodynamic model. A rational
+        model A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p (``aero.rational``) has poles s_j = p_j U/L
+        at the eigenvalues p_j of R (the lag poles); the rank of T's residue there is that of the
+        lag term's residue restricted to the problem's coordinates (``rational()``, docs/rfa.md).
+        Complex poles are listed with their conjugates. Models with a branch cut (phi,
+        Theodorsen, the oscillating solver) have no poles: empty arrays.
+
+        Parameters
+        ----------
+        coordinates : sequence of int, optional
+            Indices of a subset of the problem's coordinates: the poles of the sub-block
+            T[coordinates, coordinates] (ranks restricted to them; poles of rank 0 dropped).
 
         Returns
         -------
@@ -226,7 +239,12 @@ class FlutterProblem:
         rat = self.rational()
         if rat is None:
             return np.zeros(0, complex), np.zeros(0, int)
-        return np.asarray(rat.poles, complex) * (self.U / self.L), np.asarray(rat.pole_ranks, int)
+        if coordinates is not None:
+            names = rat.names
+            rat = rat.subset([names[int(i)] for i in coordinates])
+        p, r = np.asarray(rat.poles, complex), np.asarray(rat.pole_ranks, int)
+        keep = r > 0
+        return p[keep] * (self.U / self.L), r[keep]
 
     # ------------------------------------------------------------------ statics
     def static_aero_stiffness(self):

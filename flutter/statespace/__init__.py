@@ -30,7 +30,7 @@ _API = {
     "root_kind": "flutter.statespace.model",
     "ContourCheck": "flutter.statespace.model",
     "contour_check": "flutter.statespace.model",
-    "STATE_SPACE_METHODS": "flutter.statespace.model",
+    "STATE_SPACE_DESCRIPTIONS": "flutter.statespace.model",
     "LAG_PREFIX": "flutter.statespace.model",
 }
 
