@@ -14,7 +14,8 @@ A_{j+2} = U_j V_j^T (SVD truncated at ``RANK_TOL``, rank r_j), D = [U_1 .. U_J],
 E = [V_1^T; ..; V_J^T], R = blockdiag(-beta_j I_{r_j}), so the number of lag states is the sum
 of the ranks.
 
-Methods (``FITS``; ``fit(method, source, ...)`` dispatches and rejects unknown names):
+Methods (``FITS``, a registry of ``FitSpec``; ``fit(method, source, ...)`` dispatches, rejects unknown
+names and options, and warns of options the method does not take; one file a form, docs/extending.md):
 
 * ``jones``: the normalized deficiency phi(t) of Eq. 30 replaced by sum_l a_l exp(-t/t_l),
   sum_l a_l = 1, fitted by variable projection to the indicial solver's normalized deficiencies
@@ -43,10 +44,8 @@ entry's max over k of |A_ref|.
 """
 from __future__ import annotations
 
-import inspect
-from types import MappingProxyType
-
-
+from ..registry import Registry, UnusedOptionWarning
+from . import jones as _jones_form, minimum_state as _ms_form, phi_frequency as _phi_form, roger as _roger_form
 from .frequency_fit import default_lags
 from .jones import JONES_COEFFICIENTS, fit_exponentials, jones, wagner_fit_coefficients
 from .minimum_state import minimum_state
@@ -54,60 +53,54 @@ from .model import RANK_TOL, RFAError, RationalModel, minimal_realization
 from .phi_frequency import PhiFrequencyModel, phi_frequency
 from .roger import roger
 from .sources import FrequencyData, OscillatingSource, entry_errors, held_out_k, k_grid
+from .spec import FitSpec
 
 __all__ = [
     "RFAError", "RationalModel", "FrequencyData", "OscillatingSource", "PhiFrequencyModel",
-    "FITS", "fit", "jones", "roger", "minimum_state", "phi_frequency",
+    "FITS", "FitSpec", "register", "fit", "jones", "roger", "minimum_state", "phi_frequency",
     "JONES_COEFFICIENTS", "fit_exponentials", "entry_errors", "k_grid", "held_out_k",
-    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL",
+    "wagner_fit_coefficients", "minimal_realization", "default_lags", "RANK_TOL", "UnusedOptionWarning",
 ]
 
 # ----------------------------------------------------------------------------------------------
 # registry
 
-#: Fitting methods: name -> function(source, **options). rational ones return RationalModel,
-#: ``phi_frequency`` an AeroModel (``PhiFrequencyModel``).
-FITS = MappingProxyType({"jones": jones, "roger": roger, "minimum_state": minimum_state,
-                         "phi_frequency": phi_frequency})
-
-#: Methods that return a RationalModel (with lag poles).
-RATIONAL_METHODS = ("jones", "roger", "minimum_state")
+#: Fit forms: name -> ``FitSpec`` (callable as ``FITS[name](source, **options)``; the flags
+#: ``returns_rational``, ``needs_lags``, ``transfer``, ``fits_indicial`` say what each is).
+FITS = Registry("fit", FitSpec, RFAError)
+for _form in (_jones_form, _roger_form, _ms_form, _phi_form):
+    FITS.register(_form.SPEC)
 
 
-def _options_of(func):
-    return tuple(name for name, p in inspect.signature(func).parameters.items() if p.kind == p.KEYWORD_ONLY)
+def register(spec: FitSpec, replace: bool = False) -> FitSpec:
+    """Add a fit form to ``FITS`` at run time (docs/extending.md); returns the spec."""
+    return FITS.register(spec, replace=replace)
 
 
 def fit(method: str, source, **options):
-    """Fit ``source`` with the registry method ``method``.
+    """Fit ``source`` with the fit form ``method`` of ``FITS``.
 
     Parameters
     ----------
     method : str
-        A key of ``FITS``: "jones", "roger", "minimum_state", "phi_frequency".
+        A key of ``FITS``: "jones", "roger", "minimum_state", "phi_frequency" or a registered one.
     source
         See the method.
     **options
-        Keyword options of any method (n_lags, lags, k_min, k_max, n_k, coefficients,
-        match_static, apparent_mass, T, k, ...). Options the chosen method does not take are
-        ignored (so one option set can drive several methods); a name that no method takes is
-        rejected. Call the method itself for strict checking.
+        Keyword options of the method (its spec's ``options``: n_lags, lags, k_min, k_max, n_k,
+        coefficients, match_static, apparent_mass, T, k, ...). A name that no fit takes raises
+        ``RFAError``; a name this method does not take is dropped with an
+        ``aero.registry.UnusedOptionWarning`` (as ``scipy.integrate.solve_ivp`` does). To drive
+        several fits with one option set, pass each its own: ``FITS.only_own(method, options)``.
 
     Returns
     -------
-    RationalModel or PhiFrequencyModel
+    RationalModel (``FITS[method].returns_rational``) or another TransferModel (PhiFrequencyModel)
 
     Raises
     ------
     RFAError
         Unknown method (the message lists the valid names) or option.
     """
-    if method not in FITS:
-        raise RFAError(f"`method` must be one of {', '.join(FITS)}, got {method!r}")
-    known = set().union(*(_options_of(f) for f in FITS.values()))
-    unknown = sorted(set(options) - known)
-    if unknown:
-        raise RFAError(f"unknown fit option(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
-    func = FITS[method]
-    accepted = _options_of(func)
-    return func(source, **{k: v for k, v in options.items() if k in accepted})
+    spec = FITS.spec(method)
+    return spec.func(source, **FITS.options_for(method, options))

@@ -11,6 +11,7 @@ from .. import theodorsen as _th
 from ..transfer import AeroModel, TheodorsenModel, _DeficiencyModel
 from .model import RFAError, RationalModel, _rational_from_lags
 from .sources import _count, _is_indicial, _positive_real, _source_label, entry_errors, k_grid
+from .spec import FitSpec
 
 
 
@@ -244,3 +245,16 @@ def jones(source, *, n_lags: int = 2, coefficients=None, data=None, T=None, k=No
 # ----------------------------------------------------------------------------------------------
 # Roger (Vepa)
 
+
+
+def _jones_case_options(common):
+    """[approximations]: a named coefficient set if given, else ``n_lags`` exponentials."""
+    if common.get("coefficients"):
+        return {"coefficients": common["coefficients"]}
+    return {"n_lags": common["n_lags"]}
+
+
+SPEC = FitSpec("jones", jones, "Jones's form: the deficiency phi(t) as a sum of exponentials, "
+               "fitted in time to the indicial deficiencies (or Wagner coefficients by name)",
+               returns_rational=True, needs_lags=False, transfer=False, fits_indicial=True,
+               case_options=_jones_case_options)

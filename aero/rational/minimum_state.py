@@ -9,6 +9,7 @@ from .frequency_fit import (_check_lags, _lag_columns, _optimize_lags, _poly_bas
                             _solve_columns, default_lags)
 from .model import RationalModel
 from .sources import _count, _source_label, entry_errors
+from .spec import FitSpec
 
 
 def _ms_fit_D(prob, betas, E, W):
@@ -164,3 +165,7 @@ def minimum_state(source, *, n_lags: int = 4, lags=None, optimize: bool = False,
     return replace(model, k=prob.k, A_data=prob.A, fit_error=entry_errors(model.A(1j * prob.k), prob.A))
 
 
+
+
+SPEC = FitSpec("minimum_state", minimum_state, "Karpel's minimum-state form A0 + A1 p + A2 p^2 + D (pI - R)^-1 E p "
+               "by alternating least squares on A(ik)", returns_rational=True, needs_lags=True, transfer=True)

@@ -11,6 +11,7 @@ from ..transfer import AeroModel
 from .frequency_fit import _poly_basis, _prepare, _solve_columns
 from .model import RFAError, _frozen, _jsonable
 from .sources import _count, _positive_real, _source_label, entry_errors
+from .spec import FitSpec
 
 
 # ----------------------------------------------------------------------------------------------
@@ -138,3 +139,18 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: flo
                               k_fit=_frozen(prob.k), A_data=_frozen(prob.A, complex), source=_source_label(source),
                               options=info)
     return replace(model, fit_error=_frozen(entry_errors(model.A(1j * prob.k), prob.A)))
+
+
+def _phi_case_options(common):
+    """[approximations]: Stark's exponent, 6 values of k of the table's grid (or k >= 0.05)."""
+    kw = {"k": common.get("phi_exponent", 3)}
+    if common.get("k_fit") is not None:
+        k = np.asarray(common["k_fit"], float)
+        k = k[k > 0]
+        return {"k_fit": k[np.unique(np.linspace(0, k.size - 1, 6).round().astype(int))], **kw}
+    return {"k_min": max(common["k_min"], 0.05), "k_max": common["k_max"], **kw}
+
+
+SPEC = FitSpec("phi_frequency", phi_frequency, "Stark's Eq. 34 (phi(t) = (1 + t/T)^-k) with its constants and T "
+               "fitted to A(ik): no lag poles, a branch cut", returns_rational=False, needs_lags=False,
+               transfer=True, case_options=_phi_case_options)

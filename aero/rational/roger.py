@@ -9,6 +9,7 @@ from .frequency_fit import (_check_lags, _optimize_lags, _poly_basis, _prepare, 
                             default_lags)
 from .model import RationalModel, _rational_from_lags
 from .sources import _count, _source_label, entry_errors
+from .spec import FitSpec
 
 
 
@@ -71,3 +72,7 @@ def roger(source, *, n_lags: int = 4, lags=None, optimize: bool | None = None, k
 # ----------------------------------------------------------------------------------------------
 # minimum state (Karpel)
 
+
+
+SPEC = FitSpec("roger", roger, "Roger's form: A0 + A1 p + A2 p^2 + sum_j A_j+2 p/(p + beta_j) by least squares "
+               "on A(ik), lags given or optimized", returns_rational=True, needs_lags=True, transfer=True)

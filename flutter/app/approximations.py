@@ -61,39 +61,32 @@ def _oscillating_data(case, opts):
     return FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
 
 
-def _phi_k(data_k, n=6):
-    k = data_k[data_k > 0]
-    return k[np.unique(np.linspace(0, k.size - 1, n).round().astype(int))]
-
-
 def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
-    """label -> fitted model for every method of ``opts`` (module docstring); and label -> method."""
+    """label -> fitted model for every method of ``opts`` (module docstring); and label -> method.
+
+    One option set comes from the table (n_lags, lags, the k grid: ``k_fit`` of the oscillating
+    data or k_min, k_max, n_k; coefficients, the phi exponent); each fit gets only its own
+    options (``FitSpec.options_from``). A fit whose spec says ``fits_indicial`` fits the indicial
+    run in 3-D; the others fit the table's source (2-D: the section's phi or exact Theodorsen).
+    """
     from aero import rational as rfa
 
     source = {"phi": phi, "theodorsen": theodorsen}.get(opts.source)
     data = _oscillating_data(case, opts) if opts.source == "oscillating" else None
-    lag_kw = dict(n_lags=opts.n_lags, lags=None if opts.lags is None else list(opts.lags))
+    common = dict(n_lags=opts.n_lags, lags=None if opts.lags is None else list(opts.lags),
+                  coefficients=opts.coefficients, phi_exponent=case.aero.phi_exponent,
+                  two_dimensional=opts.two_dimensional)
+    common.update(dict(k_fit=data.k[1:]) if data is not None else dict(k_min=opts.k_min, k_max=opts.k_max, n_k=opts.n_k))
     fits, methods = {}, {}
     for method in opts.methods:
-        if method == "jones":
-            if opts.two_dimensional:
-                base = theodorsen if opts.source in ("theodorsen", "oscillating") else phi
-                model = (rfa.jones(base, coefficients=opts.coefficients) if opts.coefficients
-                         else rfa.jones(base, n_lags=opts.n_lags))
-            else:
-                ind = indicial_result if indicial_result is not None else pipeline.indicial(case)
-                model = rfa.jones(ind, n_lags=opts.n_lags)
-            label = f"jones ({opts.coefficients})" if opts.coefficients else "jones"
-        elif method == "phi_frequency":
-            kw = dict(k=case.aero.phi_exponent)
-            model = (rfa.phi_frequency(data, k_fit=_phi_k(data.k), **kw) if data is not None else
-                     rfa.phi_frequency(source, k_min=max(opts.k_min, 0.05), k_max=opts.k_max, **kw))
-            label = method
+        spec = rfa.FITS.spec(method)
+        kw = spec.options_from(common)
+        if spec.fits_indicial and not opts.two_dimensional:
+            target = indicial_result if indicial_result is not None else pipeline.indicial(case)
         else:
-            fitter = rfa.FITS[method]
-            model = (fitter(data, k_fit=data.k[1:], **lag_kw) if data is not None else
-                     fitter(source, k_min=opts.k_min, k_max=opts.k_max, n_k=opts.n_k, **lag_kw))
-            label = method
+            target = data if data is not None else source
+        model = spec.func(target, **kw)
+        label = f"{method} ({kw['coefficients']})" if kw.get("coefficients") else method
         fits[label], methods[label] = model, method
     label = data.label if data is not None else opts.source
     return fits, methods, label
@@ -205,12 +198,12 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 
     import scipy.io
 
-    from flutter.statespace.realization import is_rational
+    from aero.rational import FITS
     from flutter.statespace import default_flap, signal_names, state_space_matrices
 
     files = []
     for label, model in approx.fits.items():
-        if not is_rational(model):
+        if not FITS[approx.methods[label]].returns_rational:
             continue
         P = replace(approx.problem, aero=model).at(U=speed_m_s, rho=density_kg_m3)
         A, B, C, D, states = state_space_matrices(P)

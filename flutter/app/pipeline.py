@@ -99,11 +99,13 @@ def oscillating_source(case):
 
 
 def frequency_fit(case, method: str):
-    """``aero.rational.fit(method, ...)`` of the oscillating solver's A(ik) with the case's phi exponent
-    and T (phi_frequency) and 4 lags (rational methods)."""
+    """``aero.rational.fit(method, ...)`` of the oscillating solver's A(ik) with, of the case's phi
+    exponent k and T and 4 lags, the options the method takes (phi_frequency: k, T; the rational
+    forms: n_lags)."""
     from aero import rational as rfa
 
-    return rfa.fit(method, oscillating_source(case), k=case.aero.phi_exponent, T=case.aero.T, n_lags=4)
+    options = rfa.FITS.only_own(method, dict(k=case.aero.phi_exponent, T=case.aero.T, n_lags=4))
+    return rfa.fit(method, oscillating_source(case), **options)
 
 
 def flutter_problem(case, aero=None, indicial_result=None):

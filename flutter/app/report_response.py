@@ -4,18 +4,23 @@ from __future__ import annotations
 from pathlib import Path
 
 from flutter.plots.response import plot_overlay
-from flutter.response import RATIONAL_METHODS
+from aero.rational import FITS
+from flutter.response import METHODS
 
 from .responses import fitted_models, response
 from .output import save_figure
 
-#: Fits overlaid by `run` when the case has no [approximations] (else that table's methods).
-RUN_FITS = ("jones", "roger", "minimum_state")
+
+def run_fits(case) -> tuple:
+    """Fits overlaid by `run`: the case's [approximations] methods, else every fit of the live
+    registry whose spec says ``returns_rational``."""
+    approx = case.sections.get("approximations")
+    return approx.methods if approx is not None else FITS.names(returns_rational=True)
 
 
 def _models(case):
     """(label, model) of the responses drawn: the [response] model first, then the case's own,
-    exact Theodorsen (2-D phi cases) and the rational fits of ``RUN_FITS``."""
+    exact Theodorsen (2-D phi cases) and the fits of ``run_fits``."""
     chosen = case.sections["response"].model
     models = [(chosen if chosen == "case" else f"{chosen} fit", chosen)]
     if not case.sections["response"].compare:
@@ -24,8 +29,7 @@ def _models(case):
         models.append(("case", "case"))
     if case.aero.model == "typical_section_phi":
         models.append(("exact Theodorsen", "typical_section_theodorsen"))
-    approx = case.sections.get("approximations")
-    fits = approx.methods if approx is not None else RUN_FITS
+    fits = run_fits(case)
     return models + [(f"{f} fit", f) for f in fits if f != chosen]
 
 
@@ -43,7 +47,7 @@ def response_outputs(case, folder: Path, indicial=None):
     fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
     for label, model in models:
         rational = model not in ("case", "typical_section_theodorsen")
-        method = opts.method if rational or opts.method not in RATIONAL_METHODS else "residues_contour"
+        method = opts.method if rational or not METHODS[opts.method].needs_rational else "residues_contour"
         if model == "typical_section_theodorsen":
             r = response(_exact(case), "case", indicial, method)
         else:

@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from aero.indicial import PRESSURES
+from aero.rational import FITS
 
 from .validate import Table
 
@@ -15,9 +16,16 @@ TWO_D_MODELS = ("typical_section_phi", "typical_section_theodorsen")
 #: Which A(p) a 3-D flutter analysis uses (docs/cases.md, docs/rfa.md, docs/validation.md):
 #: "phi_frequency" Eq. 34 with its constants and T fitted to the oscillating solver's A(ik)
 #: (default: the most accurate lag-free model), "phi" Eq. 34 from the indicial coefficients of
-#: ``pressure``, or a rational fit to the oscillating solver with 4 lags ("roger",
-#: "minimum_state": it adds aerodynamic-lag roots).
-TRANSFERS = ("phi_frequency", "phi", "roger", "minimum_state")
+#: ``pressure``, or a fit of ``aero.rational.FITS`` whose spec says ``transfer`` fitted to the
+#: oscillating solver with 4 lags ("roger", "minimum_state": it adds aerodynamic-lag roots).
+DEFAULT_TRANSFER = "phi_frequency"
+
+
+def transfers() -> tuple:
+    """The choices of ``aero.transfer`` (read from the live fit registry): the default, "phi",
+    then every fit whose spec says ``transfer``."""
+    fits = FITS.names(transfer=True)
+    return tuple(dict.fromkeys((DEFAULT_TRANSFER, "phi", *fits)))
 
 
 @dataclass(frozen=True)
@@ -32,7 +40,7 @@ class AeroOptions:
     pressure : pressure scheme of the indicial solver, a key of ``aero.indicial.PRESSURES``
         ("stark": Eqs. 24-26, reproduces Stark's tables; "continuous": second order in time,
         consistent with the oscillating solver).
-    transfer : which A(p) the flutter analysis of a 3-D case uses, one of TRANSFERS (None for
+    transfer : which A(p) the flutter analysis of a 3-D case uses, one of ``transfers()`` (None for
         the 2-D models, whose A(p) is ``model``).
     """
 
@@ -59,7 +67,7 @@ def parse_aero(t: Table) -> AeroOptions:
     pressure = t.string("pressure", "stark", choices=tuple(PRESSURES))
     if model in TWO_D_MODELS and t.has("transfer"):
         raise t.error("transfer", f"is a setting of the 3-D models, not of `aero.model` = {model!r}")
-    transfer = t.string("transfer", None if model in TWO_D_MODELS else TRANSFERS[0], choices=TRANSFERS)
+    transfer = t.string("transfer", None if model in TWO_D_MODELS else DEFAULT_TRANSFER, choices=transfers())
     opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure, transfer=transfer)
     t.finish()
     return opts

@@ -25,15 +25,13 @@ from .aero import TWO_D_MODELS
 from .validate import Table
 
 SOURCES = ("phi", "oscillating", "theodorsen")
-#: Methods whose lags are a number of terms the user must leave >= 1 (or give as ``lags``).
-NEEDS_LAGS = ("roger", "minimum_state")
 
 
 @dataclass(frozen=True)
 class ApproximationOptions:
     """Options of the rational approximations (module docstring).
 
-    methods : tuple of registry names of ``aero.rational.FITS``
+    methods : tuple of registry names of ``aero.rational.FITS`` (read when a table is parsed)
     n_lags : int, lag terms / states / exponentials
     lags : tuple of float or None, given beta_j [U/L]
     k_min, k_max : float, reduced frequencies of the fits [U/L]
@@ -62,11 +60,12 @@ class ApproximationOptions:
 
 def _methods(t: Table):
     raw = t.raw("methods", list(ApproximationOptions.methods))
+    valid = ", ".join(FITS)
     if not isinstance(raw, list) or not raw or not all(isinstance(m, str) for m in raw):
-        raise t.error("methods", f"must be a non-empty list of method names, valid: {', '.join(FITS)}")
+        raise t.error("methods", f"must be a non-empty list of method names, valid: {valid}")
     unknown = [m for m in raw if m not in FITS]
     if unknown:
-        raise t.error("methods", f"names unknown method {unknown[0]!r}; valid: {', '.join(FITS)}")
+        raise t.error("methods", f"names unknown method {unknown[0]!r}; valid: {valid}")
     if len(set(raw)) != len(raw):
         raise t.error("methods", f"must not repeat a method, got {raw}")
     return tuple(raw)
@@ -97,7 +96,7 @@ def parse_approximations(t: Table, partial: dict) -> ApproximationOptions:
     n_lags = t.integer("n_lags", d.n_lags, low=0)
     lags, n_lags = _lags(t, n_given, n_lags)
     if n_lags < 1:
-        need = [m for m in methods if m in NEEDS_LAGS]
+        need = [m for m in methods if FITS[m].needs_lags]
         if need:
             raise t.error("n_lags", f"must be >= 1 (or give `approximations.lags`): {need[0]} needs lags")
     k_min = t.number("k_min", d.k_min, low=0, low_open=True)
@@ -114,10 +113,13 @@ def parse_approximations(t: Table, partial: dict) -> ApproximationOptions:
     if coefficients is not None and not two_d:
         raise t.error("coefficients", "are Wagner-function approximations for a 2-D typical section only; "
                                       "a 3-D jones fit uses the indicial solver's deficiencies")
-    if coefficients is not None and "jones" not in methods:
-        raise t.error("coefficients", "are used by the `jones` method only: add it to `approximations.methods`")
-    if "jones" in methods and coefficients is None and n_lags < 1:
-        raise t.error("n_lags", "must be >= 1 for a jones fit (or give `approximations.coefficients`)")
+    takes = [m for m in FITS if "coefficients" in FITS[m].options]
+    if coefficients is not None and not any(m in methods for m in takes):
+        raise t.error("coefficients", f"are used by the {' or '.join(f'`{m}`' for m in takes)} method only: "
+                                      "add it to `approximations.methods`")
+    need = [m for m in methods if m in takes]
+    if need and coefficients is None and n_lags < 1:
+        raise t.error("n_lags", f"must be >= 1 for a {need[0]} fit (or give `approximations.coefficients`)")
     t.finish()
     return ApproximationOptions(methods=methods, n_lags=n_lags, lags=lags, k_min=k_min, k_max=k_max, n_k=n_k,
                                 source=source, coefficients=coefficients, two_dimensional=two_d)

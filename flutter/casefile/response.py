@@ -33,7 +33,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from flutter.response import METHODS, RATIONAL_METHODS
+from aero.rational import FITS
+from flutter.response import METHODS
 from flutter.response.contours import CONTOURS
 from flutter.response.inputs import CONTROL_SHAPES, INPUTS
 
@@ -41,11 +42,14 @@ from .aero import TWO_D_MODELS
 from .flutter import structural_mode_names
 from .validate import Table
 
-__all__ = ["ResponseOptions", "parse_response", "MODEL_CHOICES"]
+__all__ = ["ResponseOptions", "parse_response", "model_choices"]
 
-#: ``response.model`` without an [approximations] table: the case's own aerodynamics or a fit of
-#: ``aero.rational`` with its defaults; with the table: "case" or one of its methods.
-MODEL_CHOICES = ("case", "jones", "roger", "minimum_state", "phi_frequency")
+
+def model_choices(approx=None) -> tuple:
+    """``response.model`` without an [approximations] table: "case" (the case's own aerodynamics)
+    or a fit of ``aero.rational.FITS`` (the live registry) with its defaults; with the table:
+    "case" or one of its methods."""
+    return ("case", *(FITS if approx is None else approx.methods))
 
 
 @dataclass(frozen=True)
@@ -79,15 +83,14 @@ class ResponseOptions:
                           pulse_s=self.pulse_s, shape=self.shape)
 
     def method_options(self, method: str | None = None) -> dict:
-        """Keyword options of ``flutter.response.METHODS[method]`` (default: this table's method)."""
+        """Keyword options of ``flutter.response.METHODS[method]`` (default: this table's method):
+        of the table's contour, tol, window_ratio, contour_parameters, root_band and root_g_min
+        those the method's spec takes (nothing else is passed, so nothing warns)."""
         method = self.method if method is None else method
-        roots = {"root_band": self.root_band, "root_g_min": self.root_g_min}
-        if method == "residues_contour":
-            return {"contour": self.contour, "tol": self.tol, "window_ratio": self.window_ratio,
-                    "contour_parameters": self.contour_parameters, **roots}
-        if method == "bromwich":
-            return {"tol": self.tol, **roots}
-        return {}
+        table = {"contour": self.contour, "tol": self.tol, "window_ratio": self.window_ratio,
+                 "contour_parameters": self.contour_parameters, "root_band": self.root_band,
+                 "root_g_min": self.root_g_min}
+        return METHODS.only_own(method, table)
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
@@ -139,13 +142,14 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
     method = t.string("method", d.method, choices=tuple(METHODS))
     contour = t.string("contour", d.contour, choices=tuple(CONTOURS))
     approx = partial.get("sections", {}).get("approximations")
-    choices = MODEL_CHOICES if approx is None else ("case", *approx.methods)
+    choices = model_choices(approx)
     model = t.string("model", d.model, choices=choices)
-    rational = tuple(m for m in choices[1:] if m != "phi_frequency")
+    rational = tuple(m for m in choices[1:] if m in FITS and FITS[m].returns_rational)
     aero = partial.get("aero")
-    own_rational = aero is not None and getattr(aero, "transfer", None) in ("roger", "minimum_state") and \
+    transfer = getattr(aero, "transfer", None)
+    own_rational = aero is not None and transfer in FITS and FITS[transfer].returns_rational and \
         aero.model not in TWO_D_MODELS
-    if method in RATIONAL_METHODS and model not in rational and not (model == "case" and own_rational):
+    if METHODS[method].needs_rational and model not in rational and not (model == "case" and own_rational):
         raise t.error("method", f"= {method!r} needs a rational aerodynamic model: set `response.model` to one of "
                                 f"{', '.join(rational)}")
     freq = t.number("frequency_hz", None, low=0, low_open=True)

@@ -25,7 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CONTOURS", "InversionContour", "ClosedContour", "choose_contour", "closed_contour",
+from aero.registry import Registry, Spec
+
+__all__ = ["CONTOURS", "ContourSpec", "register_contour", "InversionContour", "ClosedContour", "choose_contour", "closed_contour",
            "ContourChoiceError"]
 
 
@@ -87,25 +89,43 @@ def _talbot_theta(im):
 
 
 @dataclass(frozen=True)
-class _Shape:
-    zeta: object
-    dzeta: object
-    theta_of_imag: object     # real theta with Im zeta(theta) = y (Im zeta monotonic)
-    theta_limit: float        # largest admissible Theta
+class ContourSpec(Spec):
+    """A contour shape zeta(theta) (``aero.registry.Spec``: ``func`` is zeta; no options).
+
+    The shape contract: ``func(theta)`` -> zeta (vectorized, complex), ``dzeta(theta)`` its
+    derivative, Im zeta increasing in theta with ``theta_of_imag(y)`` the real theta of
+    Im zeta = y, zeta(0) > 0 real, Re zeta -> -inf (or the ends below the tolerance) as |theta|
+    grows, conjugate symmetry zeta(-theta) = conj zeta(theta); ``theta_limit`` the largest
+    admissible Theta."""
+
+    dzeta: object = None
+    theta_of_imag: object = None
+    theta_limit: float = math.inf
+
+    @property
+    def zeta(self):
+        return self.func
 
 
-#: The contour shapes: name -> shape (module docstring).
-CONTOURS = {
-    "parabola": _Shape(_parabola, _dparabola, _parabola_theta, math.inf),
-    "hyperbola": _Shape(_hyperbola, _dhyperbola, _hyperbola_theta, math.inf),
-    "talbot": _Shape(_talbot, _dtalbot, _talbot_theta, 0.995 * math.pi / _TA),
-}
+#: The contour shapes: name -> ``ContourSpec`` (module docstring); ``register_contour`` adds one.
+CONTOURS = Registry("inversion contour", ContourSpec, ContourChoiceError, field="`contour`")
+for _spec in (
+        ContourSpec("parabola", _parabola, "Weideman-Trefethen parabola 0.1309 - 0.1194 theta^2 + 0.25 i theta",
+                    options=(), dzeta=_dparabola, theta_of_imag=_parabola_theta),
+        ContourSpec("hyperbola", _hyperbola, "Weideman-Trefethen hyperbola 2.246 [1 - sin(1.1721 - 0.3443 i theta)]",
+                    options=(), dzeta=_dhyperbola, theta_of_imag=_hyperbola_theta),
+        ContourSpec("talbot", _talbot, "modified Talbot -0.6122 + 0.5017 theta cot(0.6407 theta) + 0.2645 i theta",
+                    options=(), dzeta=_dtalbot, theta_of_imag=_talbot_theta, theta_limit=0.995 * math.pi / _TA)):
+    CONTOURS.register(_spec)
+
+
+def register_contour(spec: ContourSpec, replace: bool = False) -> ContourSpec:
+    """Add a contour shape to ``CONTOURS`` at run time (docs/extending.md); returns the spec."""
+    return CONTOURS.register(spec, replace=replace)
 
 
 def _shape(name):
-    if name not in CONTOURS:
-        raise ContourChoiceError(f"`contour` must be one of {sorted(CONTOURS)}, got {name!r}")
-    return CONTOURS[name]
+    return CONTOURS.spec(name)
 
 
 # ------------------------------------------------------------------------- a contour

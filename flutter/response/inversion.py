@@ -8,7 +8,8 @@ input f(t) through (docs/response.md)
 T(s) = M s^2 + C s + K + q_dyn S L A(sL/U) (``flutter.problem``). For a prescribed control-surface
 motion delta(t) of coordinate j the unknowns are the others, u, and f^ = -T_uj(s) delta^(s).
 
-``METHODS`` maps a name to a function with one contract,
+``METHODS`` is a registry of ``InversionSpec`` (name, function, options, ``needs_rational``, a
+one-line summary; ``register_method(spec)`` adds one) whose functions have one contract,
 
     method(system: ResponseSystem, times: ndarray, **options) -> ResponseResult
 
@@ -38,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from aero.registry import Registry, Spec
 from flutter.nep import winding_number
 from flutter.options import FlutterOptions
 from flutter.sweep.region import region_for
@@ -48,7 +50,7 @@ from flutter.response.march import MarchError, march, raw_indicial_aero, time_do
 from flutter.sweep.roots import natural_frequencies
 
 __all__ = ["ResponseError", "ResponseSystem", "ResponseResult", "BromwichLine", "Roots", "METHODS",
-           "RATIONAL_METHODS", "response", "response_system", "find_roots", "is_rational",
+           "InversionSpec", "register_method", "response", "response_system", "find_roots", "is_rational",
            "lag_roots", "Excitation"]
 
 
@@ -552,8 +554,7 @@ def _bromwich_nodes(tmax, sigma, tol):
 
 
 def bromwich(system: ResponseSystem, times, *, tol: float = 1e-10, roots: Roots | None = None,
-             max_nodes: int = 400_000, chunk: int = 4096, root_band=ROOT_BAND, root_g_min: float = ROOT_G_MIN,
-             **_ignored) -> ResponseResult:
+             max_nodes: int = 400_000, chunk: int = 4096, root_band=ROOT_BAND, root_g_min: float = ROOT_G_MIN) -> ResponseResult:
     """Trapezoidal rule on the Bromwich line Re s = c (module docstring).
 
     q(t) = q_G(t) + (h e^(ct)/pi) Re sum'_k e^(i w_k t) [F - G](c + i w_k),  w_k = k h,
@@ -673,7 +674,7 @@ def _given_contour(shape, window, spec, singular, tol):
 def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola", tol: float = 1e-10,
                      window_ratio: float = 4.0, roots: Roots | None = None, contour_parameters=None,
                      certify: bool = True, max_nodes: int = 8192, root_band=ROOT_BAND,
-                     root_g_min: float = ROOT_G_MIN, **_ignored) -> ResponseResult:
+                     root_g_min: float = ROOT_G_MIN) -> ResponseResult:
     """Residues of the roots right of Gamma plus the trapezoidal rule on Gamma (module docstring).
 
     For each window [t0, t1], t1 < window_ratio t0, Gamma = ``choose_contour`` (or the user's
@@ -682,8 +683,7 @@ def residues_contour(system: ResponseSystem, times, *, contour: str = "hyperbola
     right of Gamma (and within R = |s(Theta)|) must equal the winding number of det T on Gamma
     closed by the arc |s| = R, else ResponseError.
     """
-    if contour not in CONTOURS:
-        raise ContourChoiceError(f"`contour` must be one of {sorted(CONTOURS)}, got {contour!r}")
+    CONTOURS.spec(contour)
     times = np.asarray(times, float)
     roots = find_roots(system, root_band, root_g_min) if roots is None else roots
     rvec = roots.residue_vectors(system)
@@ -807,7 +807,7 @@ def rational_state_space(system: ResponseSystem):
     return A, B, Cq
 
 
-def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
+def residues(system: ResponseSystem, times) -> ResponseResult:
     """Residue sum over every pole of q^ (rational models): the eigenvalues lambda_j of the
     state matrix (zeros of det T_uu, structural and lag roots) with C x_j y_j^H B(lambda_j)
     b^(lambda_j)/(y_j^H x_j), and the poles of b^ with T_uu^-1 B rho. No path integral remains
@@ -837,7 +837,7 @@ def residues(system: ResponseSystem, times, **_ignored) -> ResponseResult:
                             "max_relative_smallest_singular_value": float(np.max(rel))},))
 
 
-def state_space(system: ResponseSystem, times, **_ignored) -> ResponseResult:
+def state_space(system: ResponseSystem, times) -> ResponseResult:
     """python-control's simulation of ``flutter.statespace.aeroelastic_state_space`` (rational
     models): ``control.impulse_response`` for an impulse, ``control.forced_response`` of the
     sampled input otherwise (piecewise linear between the output times: second order in the
@@ -901,7 +901,7 @@ def _march_levels(system, td, duration, n_out, step, levels):
 
 
 def time_marching(system: ResponseSystem, times, *, step_s: float | None = None, levels: int = 2,
-                  omega_h: float = 0.02, indicial=None, **_ignored) -> ResponseResult:
+                  omega_h: float = 0.02, indicial=None) -> ResponseResult:
     """Newmark with the aerodynamic convolutions (``flutter.response.march``), ``levels`` steps
     h_0, h_0/2, ... (h_0 = ``step_s`` or 2^(levels-1) omega_h/omega_max, omega_max the largest
     |pole| of the quadratic at infinity), Richardson-extrapolated from the two finest:
@@ -969,16 +969,34 @@ def _indicial_check(system, td, indicial, times, h):
 
 # ----------------------------------------------------------------------------- registry and driver
 
-#: Inversion methods: name -> function(system, times, **options) -> ResponseResult.
-METHODS = {
-    "bromwich": bromwich,
-    "residues_contour": residues_contour,
-    "residues": residues,
-    "state_space": state_space,
-    "time_marching": time_marching,
-}
-#: Methods that need a rational aerodynamic model.
-RATIONAL_METHODS = ("residues", "state_space")
+@dataclass(frozen=True)
+class InversionSpec(Spec):
+    """An inversion method (``aero.registry.Spec``: name, func(system, times, *, options...),
+    summary, options from the keyword-only signature) and ``needs_rational``: it needs a
+    rational aerodynamic model (no branch cut; ``[response] model`` must name one)."""
+
+    needs_rational: bool = False
+
+
+#: Inversion methods: name -> ``InversionSpec`` (callable as ``METHODS[name](system, times, **options)``).
+METHODS = Registry("inversion method", InversionSpec, ResponseError)
+for _spec in (
+        InversionSpec("bromwich", bromwich, "the trapezoidal rule on the Bromwich line Re s = c, the quadratic "
+                      "part at infinity subtracted"),
+        InversionSpec("residues_contour", residues_contour, "residues of the roots right of a contour around the "
+                      "branch cut plus the trapezoidal rule on it, certified by a winding number"),
+        InversionSpec("residues", residues, "the residue sum over every pole of a rational model (no path integral)",
+                      needs_rational=True),
+        InversionSpec("state_space", state_space, "python-control's simulation of the aeroelastic state space "
+                      "of a rational model", needs_rational=True),
+        InversionSpec("time_marching", time_marching, "Newmark with the aerodynamic convolutions, "
+                      "Richardson-extrapolated over two step sizes")):
+    METHODS.register(_spec)
+
+
+def register_method(spec: InversionSpec, replace: bool = False) -> InversionSpec:
+    """Add an inversion method to ``METHODS`` at run time (docs/extending.md); returns the spec."""
+    return METHODS.register(spec, replace=replace)
 
 
 def output_times(duration_s, n_times) -> np.ndarray:
@@ -1006,14 +1024,16 @@ def response(problem, excitation: Excitation, duration_s: float, n_times: int = 
     method : str
         A key of ``METHODS``.
     **options
-        Passed to the method (e.g. ``contour``, ``tol``, ``levels``, ``roots``).
+        Options of the method (its spec's ``options``, e.g. ``contour``, ``tol``, ``levels``,
+        ``roots``). A name that no method takes raises ResponseError; a name this method does
+        not take is dropped with an ``aero.registry.UnusedOptionWarning`` (as ``solve_ivp``).
 
     Raises
     ------
     ResponseError, ResponseInputError, ContourChoiceError (all ValueError)
     """
-    if method not in METHODS:
-        raise ResponseError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
+    spec = METHODS.spec(method)
+    options = METHODS.options_for(method, options)
     times = output_times(duration_s, n_times)
     system = response_system(problem, excitation)
-    return METHODS[method](system, times, **options)
+    return spec.func(system, times, **options)
