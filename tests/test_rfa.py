@@ -8,12 +8,15 @@ cropped delta against the oscillating solver at held-out k; (d) error paths.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aero import rational as rfa
+from aero.registry import UnusedOptionWarning
 from aero.transfer import AeroModel, check_transfer_model, typical_section_model
 
 # off the imaginary axis, in both half planes, away from the lag poles (real, negative)
@@ -139,11 +142,12 @@ def test_minimal_realization_of_random_lag_sums(seed, n, ranks):
 
 
 def test_fit_takes_one_option_set_for_every_method(section):
-    """The option set a case section would pass (statespace/rfa command) drives every method."""
+    """The option set a case section would pass (statespace/rfa command) drives every method, each
+    given only its own options."""
     options = dict(n_lags=2, lags=None, k_min=0.01, k_max=2.0, n_k=12, coefficients=None, match_static=True,
                    apparent_mass=False, T=None, k=1)
     for method in rfa.FITS:
-        model = rfa.fit(method, section, **options)
+        model = rfa.fit(method, section, **rfa.FITS.only_own(method, options))
         assert model.fit_error.max() < 0.03, method
         assert np.abs(model.A(0.0) - section.K1_inf).max() < 1e-12
 
@@ -404,7 +408,7 @@ def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
                    options).first_flutter(rho)
     assert ref.speed_m_s == pytest.approx(U_ref, abs=0.01)
     for method in ("roger", "minimum_state", "phi_frequency"):
-        model = rfa.fit(method, src, n_lags=4, k=3)
+        model = rfa.fit(method, src, **rfa.FITS.only_own(method, dict(n_lags=4, k=3)))
         pt = pipeline.flutter(case, aero=model).first_flutter(rho)
         assert pt.branch == ref.branch
         assert abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.003, method
@@ -430,9 +434,14 @@ def test_fit_dispatch_and_its_errors(section):
         rfa.fit("pade", section)
     with pytest.raises(rfa.RFAError, match="unknown fit option"):
         rfa.fit("roger", section, n_lag=3)
-    # options another method takes are ignored by `fit` (one option set drives several methods)
-    model = rfa.fit("phi_frequency", section, n_lags=4, k=1, coefficients=None)
+    # options another method takes are dropped with a warning (as solve_ivp); FITS.only_own passes
+    # each method of one option set only its own
+    with pytest.warns(UnusedOptionWarning, match="'n_lags', 'coefficients'"):
+        model = rfa.fit("phi_frequency", section, n_lags=4, k=1, coefficients=None)
     assert isinstance(model, AeroModel)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rfa.fit("phi_frequency", section, **rfa.FITS.only_own("phi_frequency", dict(n_lags=4, k=1)))
     assert rfa.fit("jones", section, coefficients="rt_jones", n_k=10).k.size == 10
 
 
