@@ -68,6 +68,17 @@ def _hyperbola_theta(im):
 _TA, _TB, _TS, _TN = 0.6407, 0.5017, -0.6122, 0.2645
 
 
+def _parabola_preimages(z):
+    root = np.sqrt(-0.0625 - 4.0 * 0.1194 * (z - 0.1309) + 0j)
+    return np.stack([(0.25j + root) / 0.2388, (0.25j - root) / 0.2388])
+
+
+def _hyperbola_preimages(z):
+    a = np.arcsin(1.0 - z / _HC + 0j)
+    phis = [a, np.pi - a, a + 2 * np.pi, a - 2 * np.pi, -np.pi - a, 3 * np.pi - a]
+    return np.stack([(_HA - ph) / (1j * _HB) for ph in phis])
+
+
 def _talbot(th):
     th = np.asarray(th, dtype=complex)
     small = np.abs(th) < 1e-8
@@ -96,11 +107,13 @@ class ContourSpec(Spec):
     derivative, Im zeta increasing in theta with ``theta_of_imag(y)`` the real theta of
     Im zeta = y, zeta(0) > 0 real, Re zeta -> -inf (or the ends below the tolerance) as |theta|
     grows, conjugate symmetry zeta(-theta) = conj zeta(theta); ``theta_limit`` the largest
-    admissible Theta."""
+    admissible Theta; ``preimages(z)`` (optional) the complex theta candidates with zeta(theta) = z,
+    stacked along a first axis (else Newton from theta_of_imag(Im z))."""
 
     dzeta: object = None
     theta_of_imag: object = None
     theta_limit: float = math.inf
+    preimages: object = None
 
     @property
     def zeta(self):
@@ -111,9 +124,10 @@ class ContourSpec(Spec):
 CONTOURS = Registry("inversion contour", ContourSpec, ContourChoiceError, field="`contour`")
 for _spec in (
         ContourSpec("parabola", _parabola, "Weideman-Trefethen parabola 0.1309 - 0.1194 theta^2 + 0.25 i theta",
-                    options=(), dzeta=_dparabola, theta_of_imag=_parabola_theta),
+                    options=(), dzeta=_dparabola, theta_of_imag=_parabola_theta, preimages=_parabola_preimages),
         ContourSpec("hyperbola", _hyperbola, "Weideman-Trefethen hyperbola 2.246 [1 - sin(1.1721 - 0.3443 i theta)]",
-                    options=(), dzeta=_dhyperbola, theta_of_imag=_hyperbola_theta),
+                    options=(), dzeta=_dhyperbola, theta_of_imag=_hyperbola_theta,
+                    preimages=_hyperbola_preimages),
         ContourSpec("talbot", _talbot, "modified Talbot -0.6122 + 0.5017 theta cot(0.6407 theta) + 0.2645 i theta",
                     options=(), dzeta=_dtalbot, theta_of_imag=_talbot_theta, theta_limit=0.995 * math.pi / _TA)):
     CONTOURS.register(_spec)
@@ -224,15 +238,8 @@ class InversionContour:
         the hyperbola, Newton from the real theta of the same Im s for Talbot. |Im theta*| is
         the distance that limits the trapezoidal rule; NaN where no preimage was found."""
         z = (np.atleast_1d(np.asarray(z, dtype=complex)) - self.shift) / self.mu
-        if self.shape == "parabola":
-            root = np.sqrt(-0.0625 - 4.0 * 0.1194 * (z - 0.1309) + 0j)
-            cand = np.stack([(0.25j + root) / 0.2388, (0.25j - root) / 0.2388])
-        elif self.shape == "hyperbola":
-            a = np.arcsin(1.0 - z / _HC + 0j)
-            phis = [a, np.pi - a, a + 2 * np.pi, a - 2 * np.pi, -np.pi - a, 3 * np.pi - a]
-            cand = np.stack([(_HA - ph) / (1j * _HB) for ph in phis])
-        else:
-            cand = self._newton(z, iterations)[None]
+        sh = _shape(self.shape)
+        cand = sh.preimages(z) if sh.preimages is not None else self._newton(z, iterations)[None]
         best = np.argmin(np.where(np.isfinite(cand), np.abs(cand.imag), np.inf), axis=0)
         th = np.take_along_axis(cand, best[None], axis=0)[0]
         ok = np.abs(_shape(self.shape).zeta(th) - z) <= 1e-9 * np.maximum(1.0, np.abs(z))
