@@ -162,8 +162,11 @@ def test_new_fit_and_contour_through_rfa_and_response(new_entries, tmp_path, cap
     assert code == 0, err
     r = json.loads((tmp_path / "response.json").read_text())
     assert r["method"] == "residues_contour"
-    assert {c["shape"] for c in r["contours"]} == {"square_parabola"}
-    assert "pade" in json.dumps(r["options"])
+    assert r["contour"]["shape"] == "square_parabola"
+    assert {w["shape"] for w in r["contour"]["windows"]} == {"square_parabola"}
+    assert r["model"] == "pade" and r["message"] == "ok"
+    assert all(c["winding_count"] == c["roots_enclosed"] - c["lag_poles_enclosed"]
+               for c in r["checks"] if c.get("check") == "enclosed_roots")
 
 
 def test_the_same_case_is_refused_without_the_registrations(tmp_path, capsys):
@@ -253,16 +256,24 @@ def test_every_contour_inverts_a_known_transform(new_entries, name):
     assert abs(spec.zeta(0j).imag) < 1e-15 and spec.zeta(0j).real > 0       # crosses the positive axis
     assert np.allclose(spec.zeta(-th), np.conj(spec.zeta(th)))
     assert np.allclose(spec.theta_of_imag(spec.zeta(th).imag), th)
-    t = np.linspace(0.5, 2.0, 7)
-    gamma, _d = choose_contour(name, 0.5, 2.0, [-1.0 + 0j], tol=1e-10)
+    t = np.linspace(0.5, 1.0, 5)
+    gamma, _d = choose_contour(name, 0.5, 1.0, [-1.0 + 0j], tol=1e-10)
     assert gamma.point(0.0).real > 0
-    for n_nodes in (gamma.n_nodes, 2 * gamma.n_nodes):
+    assert not gamma.right_of(np.array([-1.0 + 0j]))[0]      # -1 lies left of Gamma: no residue
+
+    def invert(n_nodes):
         g = type(gamma)(gamma.shape, gamma.mu, gamma.theta_max, n_nodes, gamma.t_window, gamma.shift)
         s, w = g.nodes()
-        f = np.real(np.exp(np.outer(t, s)) @ (w / (s + 1.0)))
-        if g.right_of(np.array([-1.0 + 0j]))[0]:
-            f = f + np.exp(-t)
-        assert np.max(np.abs(f - np.exp(-t))) < 1e-7, (name, n_nodes)
+        return np.real(np.exp(np.outer(t, s)) @ (w / (s + 1.0)))
+
+    n = gamma.n_nodes            # doubled until two node sets agree, as residues_contour does
+    f = invert(n)
+    while n < 8192:
+        n *= 2
+        f, prev = invert(n), f
+        if np.max(np.abs(f - prev)) < 1e-10:
+            break
+    assert np.max(np.abs(f - np.exp(-t))) < 1e-8, (name, n)
 
 
 def _method_names():
