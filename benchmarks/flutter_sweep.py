@@ -25,7 +25,7 @@ import numpy as np
 from flutter.app import pipeline
 from flutter.casefile import load_case
 from flutter.options import FlutterOptions
-from flutter.sweep.tracking import METHODS
+from flutter.sweep.methods import METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -29,7 +29,7 @@ from flutter_sweep import best_of, six_coordinate_problem  # benchmarks/ is the 
 from flutter.options import FlutterOptions
 from flutter.statespace import rational_parts, root_kind
 from flutter.sweep import state_space_sweep
-from flutter.sweep.tracking import METHODS
+from flutter.sweep.methods import METHODS
 
 
 

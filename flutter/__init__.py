@@ -31,7 +31,7 @@ _API = {
     "FlutterProblem": "flutter.problem", "problem_from_models": "flutter.problem",
     "reference_area_m2": "flutter.problem",
     "FlutterOptions": "flutter.options",
-    "analyze": "flutter.sweep.tracking", "nonlinear": "flutter.sweep.tracking", "METHODS": "flutter.sweep.tracking",
+    "analyze": "flutter.sweep.methods", "nonlinear": "flutter.sweep.tracking", "METHODS": "flutter.sweep.methods",
     "k_method": "flutter.sweep.classical", "pk_method": "flutter.sweep.classical",
     "FlutterResult": "flutter.sweep.result", "Branch": "flutter.sweep.result", "Crossing": "flutter.sweep.result",
     "SearchRegion": "flutter.sweep.region", "region_for": "flutter.sweep.region",

@@ -16,7 +16,8 @@ from flutter.problem import FlutterProblem
 from flutter.sweep.region import region_for
 from flutter.sweep.result import FlutterResult
 from flutter.sweep.roots import divergence_points, real_root_near_zero
-from flutter.sweep.tracking import METHODS, analyze, contour_roots, default_region, nonlinear
+from flutter.sweep.methods import METHODS, analyze
+from flutter.sweep.tracking import contour_roots, default_region, nonlinear
 
 from flutter_models import hodges_pierce_structure, section_model
 
@@ -229,7 +230,7 @@ def test_divergence_moves_with_the_elastic_axis():
 # ----------------------------------------------------------------------------- registry, result
 
 
-@pytest.mark.parametrize("method", sorted(METHODS))
+@pytest.mark.parametrize("method", sorted(m for m in METHODS if not METHODS[m].needs_rational))
 def test_every_method_follows_the_result_contract(method, tmp_path):
     import json
 

@@ -20,7 +20,8 @@ from flutter.statespace.realization import lag_realization
 from flutter.statespace import (LAG_PREFIX, aeroelastic_state_space, contour_check, rational_parts, root_kind,
                                 signal_names, state_matrix_stack, state_space_matrices, state_space_roots)
 from flutter.sweep import state_space_sweep
-from flutter.sweep.tracking import METHODS, contour_roots, count_roots, default_region, found_in_region, poles_inside
+from flutter.sweep.methods import METHODS
+from flutter.sweep.tracking import contour_roots, count_roots, default_region, found_in_region, poles_inside
 from flutter.problem import FlutterProblem
 
 from rational_models import RT_JONES, WP_JONES, jones_section, with_complex_pole

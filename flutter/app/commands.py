@@ -66,6 +66,8 @@ def _flutter(args, Progress):
     from .output import to_jsonable
 
     case = load_case(args.case)
+    if args.method is not None:
+        _check_method(args.method, case)
     result = pipeline.flutter(case, Progress("flutter speeds"), method=args.method)
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
@@ -89,8 +91,20 @@ def _flutter_arguments(p):
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE (docs/results.md); "
                    "`--json -` writes the JSON to stdout and the summary to stderr")
     p.add_argument("--csv", metavar="FILE", help="also write one row per branch and speed as CSV to FILE")
-    p.add_argument("--method", choices=("nonlinear", "k", "pk"),
-                   help="override `flutter.method` of the case (default: the case's, else nonlinear)")
+    p.add_argument("--method", metavar="METHOD",
+                   help="override `flutter.method` of the case: a name of flutter.sweep.methods.METHODS, "
+                        "nonlinear|k|pk|state_space (state_space: a rational `aero.transfer`; "
+                        "default: the case's, else nonlinear)")
+
+
+def _check_method(method, case):
+    """``--method`` against the live registry of flutter methods (read when used, not at import)."""
+    from flutter.casefile.flutter import check_method
+    from flutter.sweep.methods import METHODS
+
+    if method not in METHODS:
+        raise InputError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+    check_method(method, case.aero, lambda msg: InputError(f"--method {msg}"))
 
 
 def _response(args, Progress):

@@ -17,11 +17,9 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "METHOD_NAMES"]
+from flutter.sweep.methods import method_title
 
-METHOD_NAMES = {"nonlinear": "nonlinear eigenvalue solution (contour integrals + Newton)",
-                "k": "k-method (V-g; g is the structural damping required for neutral stability)",
-                "pk": "p-k method"}
+__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "method_title"]
 
 #: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
 MAX_WARNINGS = 8
@@ -132,7 +130,7 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
     """
     L = result.reference_length_m
     title = f"Flutter and divergence{': ' + case_name if case_name else ''}"
-    lines = [title, f"method: {METHOD_NAMES.get(result.method, result.method)}",
+    lines = [title, f"method: {method_title(result.method)}",
              f"k = omega b_ref / U with b_ref = {result.reference_length_name} = {L:.4g} m; "
              "EAS = TAS sqrt(rho / 1.225 kg/m^3)"]
     if equivalent_grid:

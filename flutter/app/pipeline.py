@@ -164,7 +164,7 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
 
     from flutter.options import FlutterOptions
     from flutter.sweep.result import merge
-    from flutter.sweep.tracking import analyze
+    from flutter.sweep.methods import analyze
 
     options = case.sections.get("flutter") or FlutterOptions()
     if method is not None:

@@ -181,7 +181,7 @@ def summary_section(run: Run):
         return None
     flight = run.case.sections["flight"]
     parts = ["## Summary", "",
-             f"Method: {console.METHOD_NAMES.get(result.method, result.method)}. Reduced frequency "
+             f"Method: {console.method_title(result.method)}. Reduced frequency "
              f"k = ω b_ref / U with b_ref = {result.reference_length_name} = {result.reference_length_m:.4g} m; "
              "equivalent airspeed = true airspeed × √(ρ / 1.225 kg/m³)." +
              (" Speeds were given as equivalent airspeed: the true-airspeed grid differs per density."

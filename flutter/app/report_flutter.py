@@ -43,10 +43,10 @@ CAPTIONS = {"vg": "Damping against airspeed (V-g)", "vf": "Frequency against air
 
 def markdown_section(result) -> str:
     """The flutter figures (full width), then the branches, checks and flags of a FlutterResult."""
-    from .console import METHOD_NAMES
+    from .console import method_title
 
     lines = ["## Flutter: damping, frequency and roots against airspeed", ""]
-    method = METHOD_NAMES.get(result.method, result.method)
+    method = method_title(result.method)
     lines.append(f"{method[0].upper() + method[1:]}. Speeds {result.speeds_m_s[0]:.4g} ... "
                  f"{result.speeds_m_s[-1]:.4g} m/s, densities {', '.join(f'{d:.4g}' for d in result.densities_kg_m3)} "
                  "kg/m³. Flutter points are marked F, divergence points D.")

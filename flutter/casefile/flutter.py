@@ -3,7 +3,7 @@
 Every key is optional::
 
     [flutter]
-    method = "nonlinear"        # "nonlinear" (default), "k" or "pk"
+    method = "nonlinear"        # "nonlinear" (default), "k", "pk" or "state_space" (a rational aero.transfer)
     modes = ["plunge", "pitch"] # subset of the structural modes (default: all)
     g_min = -2.0                # search region: damping g down to g_min ...
     band_low = 0.2              # ... for |s| in [band_low w_min, band_high w_max]
@@ -26,17 +26,38 @@ against (``flutter.modes`` names the field in the error).
 """
 from __future__ import annotations
 
+from aero.rational import FITS
 from flutter.options import FlutterOptions
 from .validate import CaseError, Table
 
 
-METHOD_NAMES = ("nonlinear", "k", "pk")
+def method_names() -> tuple:
+    """The choices of ``flutter.method``: the live registry ``flutter.sweep.methods.METHODS``."""
+    from flutter.sweep.methods import METHODS
+
+    return tuple(METHODS)
+
+
+def check_method(method, aero, error):
+    """A method whose spec ``needs_rational`` needs a 3-D ``aero.transfer`` whose fit returns a
+    rational model; ``error(message)`` makes the exception."""
+    from flutter.sweep.methods import METHODS
+
+    if not METHODS[method].needs_rational:
+        return
+    transfer = getattr(aero, "transfer", None)
+    if transfer in FITS and FITS[transfer].returns_rational:
+        return
+    rational = ", ".join(n for n in FITS.names(returns_rational=True) if FITS[n].transfer)
+    raise error(f"= {method!r} needs a rational A(p): set `aero.transfer` to one of {rational} "
+                f"(a 3-D case), got {transfer!r}")
 
 
 def parse_flutter(t: Table, partial: dict) -> FlutterOptions:
     """Validate ``[flutter]`` (module docstring) -> FlutterOptions."""
     d = FlutterOptions()
-    method = t.string("method", d.method, choices=METHOD_NAMES)
+    method = t.string("method", d.method, choices=method_names())
+    check_method(method, partial.get("aero"), lambda msg: t.error("method", msg))
     modes = _modes(t, partial)
     g_min = t.number("g_min", d.g_min, high=0, high_open=True)
     band_low = t.number("band_low", d.band_low, low=0, low_open=True, high=1)

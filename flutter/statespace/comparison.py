@@ -4,7 +4,8 @@ branch (docs/statespace.md, "Root loci of phi against the fits").
 Each model is solved by the method that suits it: a rational model (``aero.rational.RationalModel``)
 by its state space (``flutter.sweep.state_space.state_space_sweep``: all roots, lag roots included),
 a model with a branch cut (Stark's phi, exact Theodorsen, ``phi_frequency``) by the nonlinear
-eigenvalue solver (``flutter.sweep.tracking.nonlinear``). Structural branches carry the names of the
+eigenvalue solver (``flutter.sweep.tracking.nonlinear``): the flutter method of
+``flutter.sweep.methods.solver_for``, dispatched on the method specs. Structural branches carry the names of the
 structural mode they start from, so the same branch of two models is found by name.
 
 Against a reference model (exact Theodorsen in 2-D) every structural branch of every other model
@@ -20,10 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flutter.options import FlutterOptions
-from flutter.statespace.realization import is_rational
 from flutter.statespace.model import root_kind
-from flutter.sweep.state_space import state_space_sweep
-from flutter.sweep.tracking import nonlinear
+from flutter.sweep.methods import METHODS as FLUTTER_METHODS, solver_for
 
 __all__ = ["ModelRoots", "Comparison", "compare_models", "branch_distance", "ANGLE_BINS", "AxisModel"]
 
@@ -212,9 +211,7 @@ def compare_models(problem, models: dict, speeds_m_s, densities_kg_m3, options: 
     out = []
     for label, aero in models.items():
         P = replace(problem, aero=aero)
-        if is_rational(aero):
-            res, solver = state_space_sweep(P, speeds_m_s, densities_kg_m3, options), "state_space"
-        else:
-            res, solver = nonlinear(P, speeds_m_s, densities_kg_m3, options), "nonlinear"
+        solver = solver_for(aero)
+        res = FLUTTER_METHODS[solver](P, speeds_m_s, densities_kg_m3, options)
         out.append(ModelRoots(label, aero, solver, res))
     return Comparison(tuple(out), reference, np.asarray(speeds_m_s, float), tuple(densities_kg_m3), two_dimensional)

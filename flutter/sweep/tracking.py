@@ -24,7 +24,8 @@ For each density:
    **Divergence**: det(K + q S L A(0)) = 0, a generalized eigenproblem in q.
    **Humps**: damping maxima below zero.
 
-``METHODS`` maps "nonlinear", "k" and "pk" to functions with one contract:
+The registry of flutter methods (nonlinear, k, pk, state_space) is ``flutter.sweep.methods.METHODS``;
+they share one contract:
 ``method(problem, speeds_m_s, densities_kg_m3, options, progress=None) -> FlutterResult``.
 """
 from __future__ import annotations
@@ -40,7 +41,7 @@ from flutter.sweep.result import RESIDUAL_LIMIT, Branch, CountCheck, Crossing, F
 from flutter.sweep.roots import (check_densities, check_speeds, describe, divergence_crossings, find_humps, mac_matrix,
                     name_roots, natural_frequencies)
 
-__all__ = ["METHODS", "analyze", "nonlinear", "default_region", "contour_roots", "refine_crossing",
+__all__ = ["nonlinear", "default_region", "contour_roots", "refine_crossing",
            "count_roots", "poles_inside", "NONLINEAR_METHODS"]
 
 REAL_TOL = 1e-9       # |Im s| <= REAL_TOL |s| (and Re s > 0): a real root
@@ -595,15 +596,3 @@ def nonlinear(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | No
                                   humps=tuple(humps), count_checks=tuple(checks), modes=problem.names,
                                   methods=dict(NONLINEAR_METHODS), options=options.to_dict(), flags=tuple(flags),
                                   region=region, unstable_at_start=unstable_at_start(branches, speeds)), problem)
-
-
-#: name -> method(problem, speeds_m_s, densities_kg_m3, options, progress=None) -> FlutterResult
-METHODS = {"nonlinear": nonlinear, "k": k_method, "pk": pk_method}
-
-
-def analyze(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | None = None, progress=None):
-    """Run ``options.method`` from ``METHODS`` (unknown names are rejected with the valid list)."""
-    options = options or FlutterOptions()
-    if options.method not in METHODS:
-        raise ValueError(f"`flutter.method` must be one of {sorted(METHODS)}, got {options.method!r}")
-    return METHODS[options.method](problem, speeds_m_s, densities_kg_m3, options, progress=progress)
