@@ -1,4 +1,4 @@
-"""Registries of specs (issue 16 items 3-4): a fit form and an inversion contour added at run time
+"""Registries of specs: a fit form and an inversion contour added at run time
 by this module only, driven through the `rfa` and `response` commands of a case file, and every
 entry of the live registries (built-in and new) through the same contract tests.
 

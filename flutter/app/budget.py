@@ -38,11 +38,9 @@ OSCILLATING_S = 3e-7             # oscillating solver per frequency [s / (n_cols
 FIT_FREQUENCIES = 24             # the fit grid of the rational A(p) of ``aero.transfer``
 RESPONSE_BYTES = {"bromwich": 48.0 * 4096, "residues_contour": 48.0 * 128, "time_marching": 1e4}
 RESPONSE_S = {"bromwich": 1.8e-3, "residues_contour": 1e-5, "time_marching": 1e-4}
-BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
-BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^3]
-SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
-QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
-QUADRATURE_S = 2e-8              # per Gauss point and mode pair [s]
+# the structure's constants live beside each kind's cost estimate (flutter.casefile.structure)
+from flutter.casefile.structure import (BEAM_CUBIC_S, BEAM_DENSE_COPIES, QUADRATURE_BYTES,  # noqa: E402,F401
+                                        QUADRATURE_S, SHAPE_BYTES)
 CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
 NODE_S = 5e-7                    # per contour node and speed (winding count or sweep) [s / n^2]
 SPEED_S = 0.01                   # per speed: Newton on every branch, assignment, steps [s]
@@ -113,7 +111,7 @@ def _flutter_mode_count(case) -> int:
     if options is not None and options.modes is not None:
         return len(options.modes)
     section = case.sections.get("structure")
-    if section is not None and section.kind == "typical_section":
+    if section is not None and section.spec.two_dimensional and hasattr(section.model, "flap"):
         return 3 if section.model.flap is not None else 2
     return _aero_mode_count(case)
 
@@ -167,26 +165,13 @@ def transfer_parts(case) -> list:
 
 
 def structure_parts(case) -> list:
-    """The structural model: beam finite elements and shapes, plate quadrature."""
+    """The structural model: the ``cost`` of its kind's spec (beam finite elements and shapes,
+    plate quadrature; ``flutter.casefile.structure.STRUCTURE_KINDS``)."""
     section = case.sections.get("structure")
     if section is None:
         return []
-    if section.kind == "beam":
-        model = section.model
-        n = 3 * model.beam.n_elements
-        stations = model.beam.n_elements * model.stations_per_element + 1
-        return [Part("structure", "structure.elements", str(model.beam.n_elements),
-                     8.0 * n * n * BEAM_DENSE_COPIES, BEAM_CUBIC_S * n**3),
-                Part("structure", "structure.stations_per_element", str(model.stations_per_element),
-                     SHAPE_BYTES * stations * model.n_modes, 2e-7 * stations * model.n_modes)]
-    if section.kind == "plate":
-        q = section.model.quadrature_points or 16
-        pieces = 1 + len(case.control_surfaces) * 4
-        points = pieces * q * q
-        nm = len(case.modes)
-        return [Part("structure", "structure.quadrature_points", str(q), QUADRATURE_BYTES * points * nm,
-                     QUADRATURE_S * points * nm * nm)]
-    return []
+    cost = section.spec.cost
+    return [] if cost is None else [Part("structure", *row) for row in cost(section.model, case)]
 
 
 def flutter_parts(case) -> list:

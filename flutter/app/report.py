@@ -228,10 +228,8 @@ def _aero_sentence(case, run) -> str:
 
 def _structure_sentence(case, modal) -> str:
     section = case.sections["structure"]
-    kinds = {"typical_section": "a two-dimensional typical section", "plate": "a Rayleigh-Ritz plate",
-             "beam": "beam finite elements", "matrices": "given mass and stiffness matrices"}
     f = ", ".join(f"{v:.3g}" for v in modal.natural_frequencies_hz)
-    text = (f"Structure: {kinds.get(section.kind, section.kind)}, coordinates {', '.join(modal.names)}; "
+    text = (f"Structure: {section.spec.prose or section.kind}, coordinates {', '.join(modal.names)}; "
             f"natural frequencies in vacuo {f} Hz.")
     d = section.damping
     if d is None:

@@ -1,7 +1,9 @@
 """The ``[structure]`` table of a case file (docs/cases.md).
 
 ``[structure]`` describes where the generalized mass, stiffness and damping come from; its
-``kind`` picks one of ``STRUCTURE_KINDS``:
+``kind`` picks one of ``STRUCTURE_KINDS``, a registry of ``StructureSpec`` (the parser of the
+table, the modal-model builder, the cost estimate of ``flutter.app.budget``, the report's prose;
+``register_structure(spec)`` adds a kind):
 
 * ``typical_section``: 2-D pitch-plunge(-flap) section (``structures.typical_section``);
 * ``plate``: Rayleigh-Ritz Kirchhoff plate over the planform for the case's ``[[modes]]``;
@@ -20,12 +22,64 @@ from structures.modal import DAMPING_BASES, ModalModel, StructureError
 from structures.plate import HingeSpring, Plate, Support
 from structures.typical_section import Flap, TypicalSection
 
+from aero.registry import Registry, Spec
+
 from .aero import TWO_D_MODELS
 from .flight import FlightConditions, parse_flight  # noqa: F401  (re-exported for the deprecated flutter.case_structure)
 from .validate import CaseError, Table
 
 
-STRUCTURE_KINDS = ("typical_section", "plate", "beam", "matrices")
+# Measured constants of the structure cost estimates (benchmarks/budget.py, docs/limits.md).
+BEAM_DENSE_COPIES = 8.0          # K, M and the eigensolver's work arrays, in 8 n^2 bytes
+BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^3]
+SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
+QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
+QUADRATURE_S = 2e-8              # per Gauss point and mode pair [s]
+
+
+@dataclass(frozen=True)
+class StructureSpec(Spec):
+    """A structural model kind (``aero.registry.Spec``; ``func`` parses the table:
+    ``func(t, partial, damping) -> model``).
+
+    Attributes
+    ----------
+    build : callable
+        ``build(model, modes) -> ModalModel`` (the case's ``[[modes]]`` when ``uses_modes``).
+    cost : callable
+        ``cost(model, case) -> [(field, value, memory_bytes, seconds)]`` of building it (the
+        resource estimate, ``flutter.app.budget.structure_parts``); default none.
+    cheap : callable
+        ``cheap(model) -> bool``: cheap enough to build while the case is read; default True.
+    prose : str
+        How the report names it ("a Rayleigh-Ritz plate").
+    uses_modes : bool
+        Needs the case's ``[[modes]]`` (else they must not be given).
+    needs_planform : bool
+    two_dimensional : bool
+        The 2-D typical section (with the 2-D aerodynamic models only); its reference length is
+        its semichord.
+    stiffness_field : str
+        The field named when the structure has no stiffness at all.
+    """
+
+    build: object = None
+    cost: object = None
+    cheap: object = None
+    prose: str = ""
+    uses_modes: bool = False
+    needs_planform: bool = False
+    two_dimensional: bool = False
+    stiffness_field: str = "kind"
+
+
+#: kind -> ``StructureSpec`` (filled below, after the parsers).
+STRUCTURE_KINDS = Registry("structure kind", StructureSpec, ValueError, field="`structure.kind`")
+
+
+def register_structure(spec: StructureSpec, replace: bool = False) -> StructureSpec:
+    """Add a structural model kind at run time; returns the spec."""
+    return STRUCTURE_KINDS.register(spec, replace=replace)
 
 
 @dataclass(frozen=True)
@@ -47,7 +101,7 @@ class StructureSection:
     Attributes
     ----------
     kind : str
-        One of ``STRUCTURE_KINDS``.
+        A key of ``STRUCTURE_KINDS`` (``spec`` is its StructureSpec).
     model : TypicalSection, Plate, BeamWing or ModalModel
         The physical model (a ModalModel for ``matrices``).
     modes : tuple
@@ -63,21 +117,19 @@ class StructureSection:
     file: str = "<case>"
 
     @property
+    def spec(self) -> StructureSpec:
+        return STRUCTURE_KINDS[self.kind]
+
+    @property
     def cheap(self) -> bool:
         """Whether the modal model is cheap enough to build while the case is read (to check
         it at once); a large beam or quadrature is built later, after the resource estimate."""
-        if self.kind == "beam":
-            beam = self.model
-            return (beam.beam.n_elements <= 1000
-                    and beam.beam.n_elements * beam.stations_per_element * beam.n_modes <= 10**6)
-        if self.kind == "plate":
-            return (self.model.quadrature_points or 0) <= 64
-        return True
+        return True if self.spec.cheap is None else bool(self.spec.cheap(self.model))
 
     @property
     def reference_length_m(self) -> float:
         """L [m] of the shapes: b for a typical section, the planform's L otherwise."""
-        if self.kind == "typical_section":
+        if self.spec.two_dimensional:
             return self.model.semichord_m
         return self.model.reference_length_m
 
@@ -93,14 +145,7 @@ class StructureSection:
             When the matrices break a rule (e.g. M not positive definite).
         """
         try:
-            if self.kind == "typical_section":
-                model = self.model.modal_model()
-            elif self.kind == "plate":
-                model = self.model.modal_model(self.modes)
-            elif self.kind == "beam":
-                model = self.model.modal_model()
-            else:
-                model = self.model
+            model = self.spec.build(self.model, self.modes)
             return self.damping.apply(model) if self.damping else model
         except StructureError as exc:
             raise CaseError(self.file, str(exc)) from None
@@ -112,27 +157,24 @@ class StructureSection:
 def parse_structure(t: Table, partial: dict) -> StructureSection:
     """``[structure]`` -> StructureSection, validated and its modal model built once."""
     file = partial["file"]
-    kind = t.string("kind", choices=STRUCTURE_KINDS)
+    kind = t.string("kind", choices=tuple(STRUCTURE_KINDS))
     aero_model = partial["aero"].model
     modes = tuple(partial["modes"])
     _check_combination(t, kind, aero_model, modes, partial)
     damping = _damping(t.table("damping")) if t.has("damping") else None
     try:
-        model = {"typical_section": _typical_section, "plate": _plate, "beam": _beam,
-                 "matrices": _matrices}[kind](t, partial, damping)
+        model = STRUCTURE_KINDS[kind].func(t, partial, damping)
     except StructureError as exc:
         raise CaseError(file, str(exc)) from None
     t.finish()
-    section = StructureSection(kind=kind, model=model, modes=modes if kind in ("plate", "matrices") else (),
+    section = StructureSection(kind=kind, model=model, modes=modes if STRUCTURE_KINDS[kind].uses_modes else (),
                                damping=damping, file=file)
     if section.cheap:  # validate M, K, C and the damping now, so bad input fails at load
         _check_frequencies(t, section.modal_model())
     return section
 
 
-#: The field named when a structure has no stiffness at all, by kind.
-_STIFFNESS_FIELD = {"typical_section": "pitch_stiffness_n", "plate": "flexural_rigidity_n_m",
-                    "beam": "bending_stiffness_n_m2", "matrices": "stiffness_matrix"}
+
 
 
 def _check_frequencies(t: Table, model: ModalModel) -> None:
@@ -140,7 +182,7 @@ def _check_frequencies(t: Table, model: ModalModel) -> None:
     freqs = np.asarray(model.natural_frequencies_hz, float)
     if not np.any(freqs > 1e-9 * max(1.0, float(np.max(np.abs(freqs))))):
         kind = t.data.get("kind")
-        field = _STIFFNESS_FIELD.get(kind, "kind")
+        field = STRUCTURE_KINDS[kind].stiffness_field if kind in STRUCTURE_KINDS else "kind"
         if kind == "typical_section" and "mass_ratio" in t.data:
             field = "pitch_frequency_rad_s"
         raise t.error(field, "leaves the structure without a nonzero natural frequency "
@@ -149,17 +191,19 @@ def _check_frequencies(t: Table, model: ModalModel) -> None:
 
 def _check_combination(t: Table, kind, aero_model, modes, partial):
     two_d = aero_model in TWO_D_MODELS
-    if kind == "typical_section" and not two_d:
-        raise t.error("kind", f"'typical_section' needs `aero.model` = one of {', '.join(map(repr, TWO_D_MODELS))}, "
+    spec = STRUCTURE_KINDS[kind]
+    if spec.two_dimensional and not two_d:
+        raise t.error("kind", f"{kind!r} needs `aero.model` = one of {', '.join(map(repr, TWO_D_MODELS))}, "
                               f"got {aero_model!r}")
-    if two_d and kind != "typical_section":
-        raise t.error("kind", f"must be 'typical_section' with `aero.model` = {aero_model!r}, got {kind!r}")
-    if kind in ("plate", "matrices") and not modes:
+    if two_d and not spec.two_dimensional:
+        flat = [n for n, sp in STRUCTURE_KINDS.items() if sp.two_dimensional]
+        raise t.error("kind", f"must be {' or '.join(map(repr, flat))} with `aero.model` = {aero_model!r}, got {kind!r}")
+    if spec.uses_modes and not modes:
         raise t.error("kind", f"{kind!r} needs the mode shapes as [[modes]]")
-    if kind in ("typical_section", "beam") and modes:
+    if not spec.uses_modes and modes:
         raise CaseError(partial["file"], f"`modes` must not be given with `structure.kind` = {kind!r} "
                                          f"(the structure supplies the mode shapes)")
-    if kind in ("plate", "beam") and partial["planform"] is None:
+    if spec.needs_planform and partial["planform"] is None:
         raise t.error("kind", f"{kind!r} needs a [planform]")
 
 
@@ -267,3 +311,42 @@ def _matrices(t: Table, partial, damping) -> ModalModel:
     return ModalModel(M=t.matrix("mass_matrix"), K=t.matrix("stiffness_matrix"), C=C,
                       names=tuple(m.name for m in modes), shapes=modes,
                       reference_length_m=partial["reference_length_m"] or 1.0)
+
+
+# ---------------------------------------------------------------------------------- the kinds
+
+
+def _beam_cheap(beam) -> bool:
+    return beam.beam.n_elements <= 1000 and beam.beam.n_elements * beam.stations_per_element * beam.n_modes <= 10**6
+
+
+def _beam_cost(model, case):
+    n = 3 * model.beam.n_elements
+    stations = model.beam.n_elements * model.stations_per_element + 1
+    return [("structure.elements", str(model.beam.n_elements), 8.0 * n * n * BEAM_DENSE_COPIES, BEAM_CUBIC_S * n**3),
+            ("structure.stations_per_element", str(model.stations_per_element),
+             SHAPE_BYTES * stations * model.n_modes, 2e-7 * stations * model.n_modes)]
+
+
+def _plate_cost(model, case):
+    q = model.quadrature_points or 16
+    points = (1 + len(case.control_surfaces) * 4) * q * q
+    nm = len(case.modes)
+    return [("structure.quadrature_points", str(q), QUADRATURE_BYTES * points * nm, QUADRATURE_S * points * nm * nm)]
+
+
+for _spec in (
+        StructureSpec("typical_section", _typical_section, "2-D pitch-plunge(-flap) section",
+                      build=lambda model, modes: model.modal_model(), prose="a two-dimensional typical section",
+                      two_dimensional=True, stiffness_field="pitch_stiffness_n"),
+        StructureSpec("plate", _plate, "Rayleigh-Ritz Kirchhoff plate over the planform for the case's [[modes]]",
+                      build=lambda model, modes: model.modal_model(modes), cost=_plate_cost,
+                      cheap=lambda model: (model.quadrature_points or 0) <= 64, prose="a Rayleigh-Ritz plate",
+                      uses_modes=True, needs_planform=True, stiffness_field="flexural_rigidity_n_m"),
+        StructureSpec("beam", _beam, "cantilever beam finite elements whose natural modes are the aero shapes",
+                      build=lambda model, modes: model.modal_model(), cost=_beam_cost, cheap=_beam_cheap,
+                      prose="beam finite elements", needs_planform=True, stiffness_field="bending_stiffness_n_m2"),
+        StructureSpec("matrices", _matrices, "M, K (and C) given for the case's [[modes]]",
+                      build=lambda model, modes: model, prose="given mass and stiffness matrices",
+                      uses_modes=True, stiffness_field="stiffness_matrix")):
+    STRUCTURE_KINDS.register(_spec)
