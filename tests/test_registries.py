@@ -330,3 +330,40 @@ def test_registry_mechanics():
     assert list(reg) == ["f", "g"] and reg.names() == ("f", "g")
     assert reg.only_own("f", {"a": 1, "c": 2}) == {"a": 1}
     assert math.isfinite(len(reg))
+
+
+# ----------------------------------------------------------------------------- flutter methods, structures
+
+
+def test_flutter_methods_registry_holds_state_space():
+    from flutter.sweep.methods import METHODS, solver_for
+    from flutter.sweep.state_space import state_space_sweep
+
+    assert list(METHODS) == ["nonlinear", "k", "pk", "state_space"]
+    assert METHODS["state_space"].func is state_space_sweep and METHODS["state_space"].needs_rational
+    assert not any(METHODS[m].needs_rational for m in ("nonlinear", "k", "pk"))
+    exact = typical_section_model(-0.2, theory="theodorsen")
+    assert solver_for(exact) == "nonlinear" and solver_for(rfa.jones(exact, coefficients="rt_jones")) == "state_space"
+    assert all(s.summary and s.title for s in METHODS.values())
+
+
+def test_state_space_needs_a_rational_transfer(tmp_path, capsys):
+    text = (ROOT / "cases" / "typical_section.toml").read_text()
+    bad = text + '\n[flutter]\nmethod = "state_space"\n'   
+    code, _out, err = run_cli(["flutter", write_case(tmp_path, bad)], capsys)
+    assert code == 2 and "`flutter.method` = 'state_space' needs a rational A(p)" in err, err
+    case = write_case(tmp_path, text, "ok.toml")
+    code, _out, err = run_cli(["flutter", case, "--method", "state_space"], capsys)
+    assert code == 2 and "--method = 'state_space' needs a rational A(p)" in err, err
+    code, _out, err = run_cli(["flutter", case, "--method", "p-k"], capsys)
+    assert code == 2 and "--method must be one of nonlinear, k, pk, state_space" in err, err
+
+
+def test_structure_kinds_say_what_they_are():
+    from flutter.casefile.structure import STRUCTURE_KINDS
+
+    assert list(STRUCTURE_KINDS) == ["typical_section", "plate", "beam", "matrices"]
+    for spec in STRUCTURE_KINDS.values():
+        assert callable(spec.func) and callable(spec.build) and spec.prose and spec.summary
+    assert [n for n, s in STRUCTURE_KINDS.items() if s.uses_modes] == ["plate", "matrices"]
+    assert [n for n, s in STRUCTURE_KINDS.items() if s.cost is not None] == ["plate", "beam"]
