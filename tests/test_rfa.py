@@ -8,12 +8,15 @@ cropped delta against the oscillating solver at held-out k; (d) error paths.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aero import rational as rfa
+from aero.registry import UnusedOptionWarning
 from aero.transfer import AeroModel, check_transfer_model, typical_section_model
 
 # off the imaginary axis, in both half planes, away from the lag poles (real, negative)
@@ -180,6 +183,104 @@ def test_defective_R_is_rejected():
                           D=np.ones((n, 2)), R=[[-0.5, 1.0], [0.0, -0.5]], E=np.ones((2, n)))
     with pytest.raises(rfa.RFAError, match="defective"):
         rfa.minimal_realization(np.ones((n, 2)), [[-0.5, 1.0], [0.0, -0.5]], np.ones((2, n)))
+
+
+def test_fit_takes_one_option_set_for_every_method(section):
+    """The option set a case section would pass (statespace/rfa command) drives every method, each
+    given only its own options."""
+    options = dict(n_lags=2, lags=None, k_min=0.01, k_max=2.0, n_k=12, coefficients=None, match_static=True,
+                   apparent_mass=False, T=None, k=1)
+    for method in rfa.FITS:
+        model = rfa.fit(method, section, **rfa.FITS.only_own(method, options))
+        assert model.fit_error.max() < 0.03, method
+        assert np.abs(model.A(0.0) - section.K1_inf).max() < 1e-12
+
+
+def test_two_dimensional_lag_terms_have_rank_one(section):
+    """The 2-D circulatory part is R Q(p)^T: every Jones residue has rank 1, as many states as poles."""
+    for coefficients in rfa.JONES_COEFFICIENTS:
+        model = rfa.jones(section, coefficients=coefficients)
+        assert model.pole_ranks == (1, 1) and model.n_lag == 2
+    no_flap = rfa.jones(typical_section_model(1.0, theory="theodorsen"), coefficients="rt_jones")
+    assert no_flap.pole_ranks == (1, 1)
+    np.testing.assert_allclose(no_flap.poles, [-0.0455, -0.3], rtol=1e-14)
+
+
+def test_residues_are_the_limits_at_the_poles(fits):
+    model = fits["roger 3-D"]
+    for pole, res in zip(model.poles, model.residues()):
+        eps = 1e-5 * abs(pole)
+        limit = 2.0 * (eps / 2) * model.A(pole + eps / 2) - eps * model.A(pole + eps)   # Richardson
+        assert np.abs(limit - res).max() < 1e-6 * np.abs(res).max()
+        assert np.linalg.matrix_rank(res, tol=1e-9 * np.abs(res).max()) == model.pole_ranks[list(model.poles).index(pole)]
+
+
+def test_jones_is_eq30_with_the_exponential_deficiency(section):
+    """A_J(p) = K1 + (K2 + D1) p + D2 p^2 - (C1 + p C2) sum a_l p/(p + 1/t_l)  (docs/rfa.md Eq. 3)."""
+    model = rfa.jones(section, coefficients="wp_jones")
+    a, t = (np.array(v) for v in rfa.JONES_COEFFICIENTS["wp_jones"])
+    p = P_TEST[:, None, None]
+    phi = sum(al * p / (p + 1.0 / tl) for al, tl in zip(a, t))
+    m = section.matrices()
+    direct = m["K1_inf"] + (m["K2_inf"] + m["D1"]) * p + m["D2"] * p**2 - (m["C1_0"] + p * m["C2_0"]) * phi
+    np.testing.assert_allclose(model.A(P_TEST), direct, rtol=1e-13, atol=1e-13 * np.abs(direct).max())
+
+
+def test_roger_interpolates_when_unknowns_equal_equations(section):
+    """match_static, free A1, A2 and two lags: 4 real unknowns per entry from 2 complex values."""
+    model = rfa.roger(section, lags=[0.15, 0.9], k_fit=[0.3, 1.2])
+    assert model.fit_error.max() < 1e-12
+    assert not model.options["lags_optimized"]
+
+
+def test_phi_frequency_interpolates_with_two_values_of_k(section):
+    model = rfa.phi_frequency(section, k=1, T=4.0, k_fit=[0.2, 1.0])
+    assert model.fit_error.max() < 1e-12
+
+
+def test_fits_recover_a_model_of_their_own_form(fits, cropped_delta_indicial):
+    """Exact data of the fitted form is recovered: a Roger model by roger with its lags; the phi
+    model of Eq. 34 (T and all constants) by phi_frequency with T searched."""
+    target = fits["roger 3-D"]
+    again = rfa.roger(target, lags=target.lags, k_fit=target.k)
+    for name in ("A0", "A1", "A2"):
+        np.testing.assert_allclose(getattr(again, name), getattr(target, name), atol=1e-8 * np.abs(target.A2).max())
+    np.testing.assert_allclose(again.lag_matrices, target.lag_matrices, atol=1e-8 * np.abs(target.lag_matrices).max())
+    phi = AeroModel.from_indicial(cropped_delta_indicial)
+    rec = rfa.phi_frequency(phi, k=3, n_k=8)
+    assert rec.T == pytest.approx(phi.T, rel=1e-6)
+    np.testing.assert_allclose(rec.C2_0, phi.C2_0, atol=1e-5 * np.abs(phi.C2_0).max())
+    np.testing.assert_allclose(rec.K2_inf, phi.K2_inf + phi.D1, atol=1e-5 * np.abs(phi.K2_inf).max())
+
+
+def test_apparent_mass_option_keeps_the_source_matrix(section):
+    model = rfa.roger(section, n_lags=2, apparent_mass=True)
+    np.testing.assert_array_equal(model.A2, section.D2)
+    given = rfa.phi_frequency(section, k=1, apparent_mass=2.0 * section.D2)
+    np.testing.assert_array_equal(given.D2, 2.0 * section.D2)
+
+
+def test_oscillating_apparent_mass_is_the_p2_coefficient(delta_source):
+    """A(p) of the oscillating solver for large real p: the quadratic (the wake has vanished)."""
+    D2 = delta_source.apparent_mass()
+    P = 50.0 / delta_source.grid.dx
+    A = delta_source.A(np.array([P]))[0].real
+    rest = A - D2 * P**2
+    assert np.abs(rest).max() < 1e-3 * np.abs(D2 * P**2).max()
+
+
+def test_oscillating_source_is_the_oscillating_solver(delta_source):
+    """The source (operator set up once, values remembered by p) gives oscillating_transfer's A
+    (to round-off: the batches differ), repeated p included; its dA passes the contract check."""
+    from aero.oscillating import oscillating_transfer
+
+    p = np.array([0.4j, 1.3j, 0.4j, 0.2 + 0.9j])
+    direct = oscillating_transfer(delta_source.grid, delta_source.modes, p).A
+    first = delta_source.A(p)
+    np.testing.assert_allclose(first, direct, rtol=0, atol=1e-13 * np.abs(direct).max())
+    np.testing.assert_array_equal(delta_source.A(p[::-1]), first[::-1])      # remembered values
+    rep = check_transfer_model(delta_source, np.array([0.3 + 0.7j, 1.0 + 0.2j]))
+    assert rep["shape_ok"] and rep["conjugate_error"] < 1e-13 and rep["derivative_error"] < 1e-6
 
 
 def test_subset_matches_rows_and_columns(fits):
@@ -351,7 +452,7 @@ def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
                    options).first_flutter(rho)
     assert ref.speed_m_s == pytest.approx(U_ref, abs=0.01)
     for method in ("roger", "minimum_state", "phi_frequency"):
-        model = rfa.fit(method, src, n_lags=4, k=3)
+        model = rfa.fit(method, src, **rfa.FITS.only_own(method, dict(n_lags=4, k=3)))
         pt = pipeline.flutter(case, aero=model).first_flutter(rho)
         assert pt.branch == ref.branch
         assert abs(pt.speed_m_s / ref.speed_m_s - 1) < 0.003, method
@@ -377,9 +478,14 @@ def test_fit_dispatch_and_its_errors(section):
         rfa.fit("pade", section)
     with pytest.raises(rfa.RFAError, match="unknown fit option"):
         rfa.fit("roger", section, n_lag=3)
-    # options another method takes are ignored by `fit` (one option set drives several methods)
-    model = rfa.fit("phi_frequency", section, n_lags=4, k=1, coefficients=None)
+    # options another method takes are dropped with a warning (as solve_ivp); FITS.only_own passes
+    # each method of one option set only its own
+    with pytest.warns(UnusedOptionWarning, match="'n_lags', 'coefficients'"):
+        model = rfa.fit("phi_frequency", section, n_lags=4, k=1, coefficients=None)
     assert isinstance(model, AeroModel)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rfa.fit("phi_frequency", section, **rfa.FITS.only_own("phi_frequency", dict(n_lags=4, k=1)))
     assert rfa.fit("jones", section, coefficients="rt_jones", n_k=10).k.size == 10
 
 
