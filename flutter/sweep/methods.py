@@ -52,7 +52,7 @@ def register(spec: FlutterMethodSpec, replace: bool = False) -> FlutterMethodSpe
 
 
 def _rational(aero) -> bool:
-    from flutter.statespace.realization import is_rational
+    from aero.rational import is_rational
 
     return is_rational(aero)
 
