@@ -136,3 +136,27 @@ def test_approximations_section_defaults_and_round_trip():
     delta = parse_case(tomllib.loads(DELTA), "cd.toml").sections["approximations"]
     assert delta.source == "oscillating" and not delta.two_dimensional and delta.coefficients is None
     assert delta.to_dict()["methods"] == ["roger", "minimum_state", "phi_frequency"]
+
+
+def test_rfa_and_flutter_fit_phi_frequency_on_one_grid(cropped_delta_case):
+    """The `rfa` command's phi_frequency (from the table's oscillating data) is the flutter
+    command's A(p) (pipeline.frequency_fit): the same k, T and constants. They differed before
+    (k >= 0.01 against k >= 0.05: 97.835 against 97.813 m/s)."""
+    from dataclasses import replace
+
+    from aero.rational.phi_frequency import K_MAX, K_MIN, N_K
+    from flutter.app import pipeline
+    from flutter.app.approximations import fit_models
+    from flutter.casefile.approximations import ApproximationOptions
+
+    case = cropped_delta_case
+    opts = replace(ApproximationOptions(), methods=("phi_frequency",), source="oscillating")
+    fits, _, _ = fit_models(case, opts, phi=None)
+    rfa_model, flutter_model = fits["phi_frequency"], pipeline.frequency_fit(case, "phi_frequency")
+    np.testing.assert_allclose(rfa_model.k_fit, np.geomspace(K_MIN, K_MAX, N_K), rtol=1e-15)
+    np.testing.assert_allclose(rfa_model.k_fit, flutter_model.k_fit, rtol=1e-15)
+    # the same minimum of the T search; its position is flat to rounding of the two solves (measured 4e-8)
+    assert rfa_model.T == pytest.approx(flutter_model.T, rel=1e-6)
+    p = np.array([0.3j, 1.1j, 0.2 + 0.5j])
+    A = flutter_model.A(p)
+    np.testing.assert_allclose(rfa_model.A(p), A, rtol=0, atol=1e-6 * np.abs(A).max())

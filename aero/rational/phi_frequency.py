@@ -70,7 +70,18 @@ def _phi_solve(prob, T, k):
     return X, (M @ X - Yr) / prob.scale.ravel()
 
 
-def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: float = 2.0, n_k: int = 6,
+#: The default fit grid of ``phi_frequency`` [U/L]: n_k geometric values on [k_min, k_max]. Every
+#: command fits on it (the ``[approximations]`` table clips k_min to at least K_MIN), so ``rfa`` and
+#: ``flutter`` give the same model.
+K_MIN, K_MAX, N_K = 0.05, 2.0, 6
+
+
+def case_k(k_min: float = K_MIN, k_max: float = K_MAX) -> np.ndarray:
+    """The fit grid of ``phi_frequency`` within a table's range [k_min, k_max] [U/L] (N_K values)."""
+    return np.geomspace(max(float(k_min), K_MIN), float(k_max), N_K)
+
+
+def phi_frequency(source, *, T=None, k: int = 3, k_min: float = K_MIN, k_max: float = K_MAX, n_k: int = N_K,
                   k_fit=None, match_static: bool = True, apparent_mass=False,
                   T_bounds=(0.2, 50.0)) -> PhiFrequencyModel:
     """Eq. 34's constants A0, A1, A2, B0, B1 by least squares on A(ik) (docs/rfa.md Eq. 7).
@@ -150,13 +161,9 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = 0.05, k_max: flo
 
 
 def _phi_case_options(common):
-    """[approximations]: Stark's exponent, 6 values of k of the table's grid (or k >= 0.05)."""
-    kw = {"k": common.get("phi_exponent", 3)}
-    if common.get("k_fit") is not None:
-        k = np.asarray(common["k_fit"], float)
-        k = k[k > 0]
-        return {"k_fit": k[np.unique(np.linspace(0, k.size - 1, 6).round().astype(int))], **kw}
-    return {"k_min": max(common["k_min"], 0.05), "k_max": common["k_max"], **kw}
+    """[approximations]: Stark's exponent and the default grid ``case_k`` in the table's range (the
+    flutter command's grid for the default range; the oscillating data holds these k too)."""
+    return {"k_fit": case_k(common["k_min"], common["k_max"]), "k": common.get("phi_exponent", 3)}
 
 
 SPEC = FitSpec("phi_frequency", phi_frequency, "Stark's Eq. 34 (phi(t) = (1 + t/T)^-k) with its constants and T "

@@ -56,9 +56,16 @@ def _oscillating_data(case, opts):
     """A(ik) of the oscillating solver on k = 0 and the fit grid (one vectorized solve)."""
     from aero.rational import FrequencyData, OscillatingSource
 
+    from aero.rational.phi_frequency import case_k
+
     src = OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
-    k = np.concatenate([[0.0], np.geomspace(opts.k_min, opts.k_max, opts.n_k)])
+    k = np.unique(np.concatenate([[0.0], _table_k(opts), case_k(opts.k_min, opts.k_max)]))
     return FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
+
+
+def _table_k(opts):
+    """The table's fit grid: n_k geometric values on [k_min, k_max] [U/L]."""
+    return np.geomspace(opts.k_min, opts.k_max, opts.n_k)
 
 
 def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
@@ -76,7 +83,9 @@ def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
     common = dict(n_lags=opts.n_lags, lags=None if opts.lags is None else list(opts.lags),
                   coefficients=opts.coefficients, phi_exponent=case.aero.phi_exponent,
                   two_dimensional=opts.two_dimensional)
-    common.update(dict(k_fit=data.k[1:]) if data is not None else dict(k_min=opts.k_min, k_max=opts.k_max, n_k=opts.n_k))
+    common.update(k_min=opts.k_min, k_max=opts.k_max, n_k=opts.n_k)
+    if data is not None:
+        common["k_fit"] = _table_k(opts)
     fits, methods = {}, {}
     for method in opts.methods:
         spec = rfa.FITS.spec(method)
