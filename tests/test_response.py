@@ -303,9 +303,19 @@ def test_flap_pulse_every_method_agrees(flap_section, theory):
     assert ref.names == ("plunge", "pitch")
     for m in methods:
         r = response(P, ex, 0.3, 601, m)
-        # measured: bromwich 2e-11, residues 2e-12, time_marching 2e-8; state_space 1.5e-3 (python-control's
-        # piecewise-linear input: the flap acceleration of a 1 - cos pulse jumps at its ends)
-        assert rel(r.q, ref.q) < (5e-3 if m == "state_space" else 1e-6), m
+        # measured: bromwich 2e-11, residues 2e-12, time_marching 2e-8; state_space (the exact generator of
+        # the 1 - cos input, inputs delta and delta' after the change of state) 1.7e-12; it was 1.5e-3 with
+        # python-control's piecewise-linear delta, delta', delta'' (required: 1e-5)
+        assert rel(r.q, ref.q) < (1e-9 if m == "state_space" else 1e-6), m
+
+
+def test_state_space_flap_response_does_not_depend_on_the_output_grid(flap_section):
+    """The exact generator of the 1 - cos flap input: 301 and 2401 output times give the residue sum
+    to rounding (measured 5e-15, 1e-14; with sampled inputs 6.2e-3 and 9.7e-5)."""
+    P = flap_section("jones")
+    ex = Excitation("control_surface", "flap", 0.01, pulse_s=0.02)
+    for n in (301, 2401):
+        assert rel(response(P, ex, 0.3, n, "state_space").q, response(P, ex, 0.3, n, "residues").q) < 1e-10, n
 
 
 def test_contour_crossing_the_cut_is_rejected(section):
@@ -345,7 +355,8 @@ def test_cropped_delta_rational_fits_every_method(cropped_delta_case, cropped_de
 
     A = fit(name, cropped_delta_indicial)
     P = pipeline.flutter_problem(cropped_delta_case, aero=A).at(U=0.8 * 97.39, rho=1.225)
-    for ex, methods in ((PITCH_IMPULSE, ("residues_contour", "state_space")), (FLAP_PULSE, ("residues_contour",))):
+    for ex, methods in ((PITCH_IMPULSE, ("residues_contour", "state_space")),
+                        (FLAP_PULSE, ("residues_contour", "state_space"))):
         ref = response(P, ex, 0.3, 301, "residues")
         assert ref.checks[0]["max_root_residual"] < 1e-4                # every eigenvalue a root of det T_uu
         scale = np.max(np.abs(ref.q), axis=0)

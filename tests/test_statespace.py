@@ -109,8 +109,9 @@ def test_state_space_transfer_is_the_inverse_flutter_matrix(jones):
 
 
 def test_prescribed_flap_motion_enters_through_p_and_p2_terms_and_the_coupling_column(section):
-    """With the flap prescribed, G(s) [1, s, s^2] on (delta, delta', delta'') = -T_qq^-1 T_qf(s);
-    with an actuator, -T_qq^-1 T_qf(s) w^2/(s^2 + 2 z w s + w^2)."""
+    """With the flap prescribed, G(s) [1, s] on (delta, delta') = -T_qq^-1 T_qf(s) (G with the
+    feed-through D of the change of state w = q' - c_M delta': no delta'' input); with an actuator,
+    -T_qq^-1 T_qf(s) w^2/(s^2 + 2 z w s + w^2)."""
     problem, x_ea = section
     aero = jones_section(x_ea, RT_JONES, x_hinge=1.6)
     n = 3
@@ -124,7 +125,8 @@ def test_prescribed_flap_motion_enters_through_p_and_p2_terms_and_the_coupling_c
     P = FlutterProblem(M=M, C=C, K=K, aero=aero, L=1.0, S=2.0, rho=1.225, U=120.0, names=aero.names)
     m = state_space_matrices(P, flap="flap")
     ins, outs = signal_names(P, flap="flap")
-    assert ins == ("f:plunge", "f:pitch", "flap", "dflap", "ddflap") and outs[:2] == ("q:plunge", "q:pitch")
+    assert ins == ("f:plunge", "f:pitch", "flap", "dflap") and outs[:2] == ("q:plunge", "q:pitch")
+    assert m.state_names[2:4] == ("w:plunge", "w:pitch") and np.any(m.D != 0)
     w, z = 150.0, 0.6
     ma = state_space_matrices(P, flap="flap", actuator=(w, z))
     assert ma.state_names[-2:] == ("q:flap", "dq:flap")
@@ -132,7 +134,8 @@ def test_prescribed_flap_motion_enters_through_p_and_p2_terms_and_the_coupling_c
         T = P.T(np.array([s]))[0]
         ref = -np.linalg.solve(T[:2, :2], T[:2, 2])
         G = _transfer(m, s)
-        np.testing.assert_allclose(G[:2, 2:] @ np.array([1, s, s * s]), ref, rtol=1e-10)
+        np.testing.assert_allclose(G[:2, 2:] @ np.array([1, s]), ref, rtol=1e-10)
+        np.testing.assert_allclose(G[2:4, 2:] @ np.array([1, s]), s * ref, rtol=1e-10)   # the q' outputs
         np.testing.assert_allclose(G[:2, :2], np.linalg.inv(T[:2, :2]), rtol=1e-10)
         Ga = _transfer(ma, s)
         np.testing.assert_allclose(Ga[:2, 2], ref * w * w / (s * s + 2 * z * w * s + w * w), rtol=1e-10)
@@ -459,5 +462,6 @@ def test_export_writes_the_free_and_the_prescribed_flap_systems(tmp_path, sectio
     ref = state_space_matrices(P.at(U=120.0, rho=1.0), flap="flap")
     np.testing.assert_allclose(mat["A_flap"], ref.A)
     np.testing.assert_allclose(mat["B_flap"], ref.B)
-    assert mat["A"].shape == (6 + 2, 6 + 2) and mat["B_flap"].shape == (4 + 2, 5)  # rank-1 residues: 2 lag states
-    assert [s.strip() for s in mat["input_names_flap"]] == ["f:plunge", "f:pitch", "flap", "dflap", "ddflap"]
+    assert mat["A"].shape == (6 + 2, 6 + 2) and mat["B_flap"].shape == (4 + 2, 4)  # rank-1 residues: 2 lag states
+    np.testing.assert_allclose(mat["D_flap"], ref.D)
+    assert [s.strip() for s in mat["input_names_flap"]] == ["f:plunge", "f:pitch", "flap", "dflap"]

@@ -200,7 +200,8 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
     """Write each rational fit's state space at (U, rho) as <label>.npz and <label>.mat; file names.
 
     The free system (inputs: generalized forces) is ``A, B, C, D``; with a flap coordinate the
-    system with the flap motion prescribed (inputs: forces, delta, delta', delta'') is
+    system with the flap motion prescribed (inputs: forces, delta, delta'; velocity states
+    w = q' - c_M delta', output q' through D_flap) is
     ``A_flap, B_flap, C_flap, D_flap``. Signal names, U, rho, L, S and the poles come along.
     """
     from dataclasses import replace

@@ -909,38 +909,83 @@ def residues(system: ResponseSystem, times) -> ResponseResult:
                             "residual_tol": ROOT_RESIDUAL_TOL},))
 
 
-def state_space(system: ResponseSystem, times) -> ResponseResult:
-    """python-control's simulation of ``flutter.statespace.aeroelastic_state_space`` (rational
-    models): ``control.impulse_response`` for an impulse, ``control.forced_response`` of the
-    sampled input otherwise (piecewise linear between the output times: second order in the
-    time step for a smooth input). A control-surface input drives the (delta, delta', delta'')
-    inputs of the system with the flap prescribed."""
-    _require_rational(system, "state_space")
-    import control
+def _generator(base):
+    """(G, g0, h0, h1): the base signal as the output of g' = G g, g(0) = g0, with
+    b(t) = h0 . g and b'(t) = h1 . g exactly (docs/response.md): a constant state for the step,
+    a harmonic pair for the sine, both for the versine (1 - cos w t)/2."""
+    w = base.omega
+    rot = np.array([[0.0, -w], [w, 0.0]])          # (c, s) = (cos w t, sin w t)
+    if base.kind == "step":
+        return np.zeros((1, 1)), np.ones(1), np.ones(1), np.zeros(1)
+    if base.kind == "sine":
+        return rot, np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([w, 0.0])
+    G = np.zeros((3, 3))
+    G[1:, 1:] = rot                                  # (1, c, s)
+    return G, np.array([1.0, 1.0, 0.0]), np.array([0.5, -0.5, 0.0]), np.array([0.0, 0.0, 0.5 * w])
 
+
+def _propagate(M, x0, t):
+    """x(t) = expm(M t) x0 at the sorted times t > 0 (N,) -> (N, n): one matrix exponential per
+    distinct step, the steps chained from t = 0."""
+    out = np.empty((t.size, x0.size))
+    x, prev, cache = x0.astype(float), 0.0, {}
+    for i, ti in enumerate(t):
+        h = float(ti - prev)
+        key = round(h, 15)
+        if key not in cache:
+            cache[key] = scipy.linalg.expm(M * h)
+        x = cache[key] @ x
+        out[i], prev = x, ti
+    return out
+
+
+def state_space(system: ResponseSystem, times) -> ResponseResult:
+    """The aeroelastic state space (``flutter.statespace.state_space_matrices``, rational models)
+    driven by the exact generator of the input (``_generator``): the base signal's states join
+    the system's, and the response of the autonomous whole is expm(M t) x0 at the output times,
+    superposed over the input's delays; an impulse is the free response from z(0) = B f. A
+    control-surface input drives the (delta, delta') inputs of the system with the flap
+    prescribed. Exact up to the matrix exponential (no sampling of the input)."""
+    _require_rational(system, "state_space")
     from flutter import statespace
 
     times = np.asarray(times, float)
     P, exc = system.problem, system.excitation
     flap = None if system.flap is None else P.names[system.flap]
-    sys = statespace.aeroelastic_state_space(P, flap=flap)
-    n = system.n
-    if exc.kind == "impulse":
-        y = np.zeros((times.size, 2 * n))
-        for i, a in enumerate(system.force):
-            if a != 0.0:
-                r = control.impulse_response(sys, times, input=i)
-                y += a * np.asarray(r.outputs).reshape(2 * n, -1).T
+    A, B, C, D, _ = statespace.state_space_matrices(P, flap=flap)
+    n, nz = system.n, A.shape[0]
+    e0, e1 = np.zeros(B.shape[1]), np.zeros(B.shape[1])
+    if flap is None:
+        e0[:n] = system.force
     else:
-        U = np.zeros((sys.ninputs, times.size))
-        if flap is None:
-            U[:n] = np.outer(system.force, exc.signal(times))
-        else:
-            U[n:n + 3] = [system.flap_amplitude * exc.signal(times, d, jumps="mean") for d in (0, 1, 2)]
-        y = np.asarray(control.forced_response(sys, times, U).outputs).reshape(2 * n, -1).T
-    return _result(system, "state_space", times, y[:, :n], y[:, n:2 * n],
-                   checks=({"check": "state_space", "n_states": int(sys.nstates), "inputs": list(sys.input_labels),
-                            "note": "no error estimate (python-control's discretization)"},))
+        e0[n], e1[n + 1] = system.flap_amplitude, system.flap_amplitude
+    if exc.kind == "impulse":
+        M, x0 = A, B @ e0
+        out = C
+    else:
+        G, g0, h0, h1 = _generator(exc.base)
+        M = np.block([[A, np.outer(B @ e0, h0) + np.outer(B @ e1, h1)], [np.zeros((G.shape[0], nz)), G]])
+        x0 = np.concatenate([_initial_state(B, e1, h1, g0, n, flap), g0])
+        out = np.hstack([C, np.outer(D @ e0, h0) + np.outer(D @ e1, h1)])
+
+    def base_response(tp):
+        y = _propagate(M, x0, tp) @ out.T
+        return y[:, :n], y[:, n:2 * n], np.zeros(tp.size)
+
+    q, qd, _ = _superpose(system, times, base_response)
+    q, qd = _fill_zero_time(system, times, q, qd)
+    return _result(system, "state_space", times, q, qd,
+                   checks=({"check": "state_space", "n_states": int(nz), "generator_states": int(M.shape[0] - nz),
+                            "note": "exact input generator; error of the matrix exponential only"},))
+
+
+def _initial_state(B, e1, h1, g0, n, flap):
+    """z(0): at rest, q = q' = 0; with the flap prescribed the velocity states are w = q' - c_M delta',
+    so w(0) = -c_M delta'(0) (c_M: the rows of B on q for delta', docs/statespace.md)."""
+    z = np.zeros(B.shape[0])
+    if flap is not None:
+        z[n:2 * n] = -B[:n] @ e1 * float(h1 @ g0)
+    return z
 
 
 # ----------------------------------------------------------------------------- time marching

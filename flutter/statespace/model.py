@@ -17,8 +17,9 @@ eigenvalue is a root of the flutter equation;
 those beyond the 2n structural ones are the aerodynamic-lag roots (near s = (U/L) p_j).
 
 Inputs: the generalized forces f [N m] on the free coordinates and, when a coordinate ``flap`` is
-prescribed, its motion delta, delta', delta'' (entering through the p, p^2 terms of A and the
-structural coupling column M_qf, C_qf, K_qf, and driving the lag states through E_f delta'), or,
+prescribed, its motion delta, delta' (entering through the p, p^2 terms of A and the structural
+coupling column M_qf, C_qf, K_qf, and driving the lag states through E_f delta'; the inertial
+coupling M_qf delta'' is absorbed by the velocity states w = q' - c_M delta'), or,
 with ``actuator=(omega_a, zeta_a)``, the command delta_c of the actuator
 delta'' = omega_a^2 (delta_c - delta) - 2 zeta_a omega_a delta' (delta, delta' then states).
 
@@ -63,7 +64,7 @@ STATE_SPACE_DESCRIPTIONS = {
 
 
 class StateSpaceMatrices(NamedTuple):
-    """z' = A z + B u, y = C z + D u; ``state_names`` of z (q_i, dq_i, x_k[, delta, ddelta])."""
+    """z' = A z + B u, y = C z + D u; ``state_names`` of z (q_i, dq_i or w_i with the flap prescribed, x_k[, delta, ddelta])."""
 
     A: np.ndarray
     B: np.ndarray
@@ -173,8 +174,10 @@ def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrice
     -------
     StateSpaceMatrices
         A (ns, ns), B (ns, ni), C (2 nq, ns), D (2 nq, ni) and the state names. Inputs in
-        order: forces f on the free coordinates [N m], then (delta, delta', delta'') or delta_c;
-        outputs q then q' of the free coordinates (``signal_names``).
+        order: forces f on the free coordinates [N m], then (delta, delta') or delta_c;
+        outputs q then q' of the free coordinates (``signal_names``). With the flap prescribed
+        the velocity states are w = q' - c_M delta' (c_M = -Mb_qq^-1 Mb_qf), which removes
+        delta'' from the inputs: q' = w + c_M delta' is the output through D.
     """
     act = _check_actuator(actuator)
     if act is not None and flap is None:
@@ -200,38 +203,51 @@ def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrice
     Bf[nq:2 * nq] = Mi
     names = tuple([f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
                   + [f"x:{k + 1}" for k in range(m)])
-    if F.size == 0:
-        B = Bf
-    else:
-        cK = -Mi @ Kb[np.ix_(Q, F)]
-        cC = -Mi @ Cb[np.ix_(Q, F)]
-        cM = -Mi @ Mb[np.ix_(Q, F)]
-        Bd = np.zeros((2 * nq + m, 3))
-        Bd[nq:2 * nq, 0:1], Bd[nq:2 * nq, 1:2], Bd[nq:2 * nq, 2:3] = cK, cC, cM
-        Bd[2 * nq:, 1:2] = co["E"][:, F]
-        if act is None:
-            B = np.hstack([Bf, Bd])
-        else:
-            w, z = act
-            # delta'' = w^2 (delta_c - delta) - 2 z w delta': columns of (delta, delta') into A, delta_c into B
-            nz = 2 * nq + m
-            Aa = np.zeros((nz + 2, nz + 2))
-            Aa[:nz, :nz] = A
-            Aa[:nz, nz] = Bd[:, 0] - w * w * Bd[:, 2]
-            Aa[:nz, nz + 1] = Bd[:, 1] - 2 * z * w * Bd[:, 2]
-            Aa[nz, nz + 1] = 1.0
-            Aa[nz + 1, nz] = -w * w
-            Aa[nz + 1, nz + 1] = -2 * z * w
-            B = np.zeros((nz + 2, nq + 1))
-            B[:nz, :nq] = Bf
-            B[:nz, nq] = w * w * Bd[:, 2]
-            B[nz + 1, nq] = w * w
-            A = Aa
-            fl = problem.names[F[0]]
-            names = names + (f"q:{fl}", f"dq:{fl}")
-    C = np.zeros((2 * nq, A.shape[0]))
+    C = np.zeros((2 * nq, 2 * nq + m))
     C[:, :2 * nq] = np.eye(2 * nq)
-    return StateSpaceMatrices(A, B, C, np.zeros((2 * nq, B.shape[1])), names)
+    if F.size == 0:
+        return StateSpaceMatrices(A, Bf, C, np.zeros((2 * nq, nq)), names)
+    cK = -Mi @ Kb[np.ix_(Q, F)]
+    cC = -Mi @ Cb[np.ix_(Q, F)]
+    cM = -Mi @ Mb[np.ix_(Q, F)]
+    EF = co["E"][:, F]
+    if act is not None:
+        return _with_actuator(A, Bf, C, cK, cC, cM, EF, act, names + tuple(
+            f"{k}:{problem.names[F[0]]}" for k in ("q", "dq")))
+    # w = q' - cM delta' removes delta'' (docs/statespace.md section 1): q' = w + cM delta',
+    # w' = ... + cK delta + (cC - Mi Cb_qq cM) delta', x' = U R x + E_q w + (E_q cM + E_f) delta'
+    Bd = np.zeros((2 * nq + m, 2))
+    Bd[:nq, 1:2] = cM
+    Bd[nq:2 * nq, 0:1] = cK
+    Bd[nq:2 * nq, 1:2] = cC + A[nq:2 * nq, nq:2 * nq] @ cM
+    Bd[2 * nq:, 1:2] = co["E"][:, Q] @ cM + EF
+    D = np.zeros((2 * nq, nq + 2))
+    D[nq:, nq + 1:nq + 2] = cM
+    names = names[:nq] + tuple(f"w:{problem.names[i]}" for i in Q) + names[2 * nq:]
+    return StateSpaceMatrices(A, np.hstack([Bf, Bd]), C, D, names)
+
+
+def _with_actuator(A, Bf, C, cK, cC, cM, EF, act, names):
+    """The flap driven by delta'' = w^2 (delta_c - delta) - 2 z w delta': (delta, delta') states."""
+    w, z = act
+    nq, nz = Bf.shape[1], A.shape[0]
+    Bd = np.zeros((nz, 3))
+    Bd[nq:2 * nq, 0:1], Bd[nq:2 * nq, 1:2], Bd[nq:2 * nq, 2:3] = cK, cC, cM
+    Bd[2 * nq:, 1:2] = EF
+    Aa = np.zeros((nz + 2, nz + 2))
+    Aa[:nz, :nz] = A
+    Aa[:nz, nz] = Bd[:, 0] - w * w * Bd[:, 2]
+    Aa[:nz, nz + 1] = Bd[:, 1] - 2 * z * w * Bd[:, 2]
+    Aa[nz, nz + 1] = 1.0
+    Aa[nz + 1, nz] = -w * w
+    Aa[nz + 1, nz + 1] = -2 * z * w
+    B = np.zeros((nz + 2, nq + 1))
+    B[:nz, :nq] = Bf
+    B[:nz, nq] = w * w * Bd[:, 2]
+    B[nz + 1, nq] = w * w
+    Ca = np.zeros((2 * nq, nz + 2))
+    Ca[:, :nz] = C
+    return StateSpaceMatrices(Aa, B, Ca, np.zeros((2 * nq, nq + 1)), names)
 
 
 def signal_names(problem, flap=None, actuator=None):
@@ -240,7 +256,7 @@ def signal_names(problem, flap=None, actuator=None):
     fq = [f"f:{problem.names[i]}" for i in Q]
     if F.size:
         fl = problem.names[F[0]]
-        fq += [f"{fl}_command"] if actuator is not None else [fl, f"d{fl}", f"dd{fl}"]
+        fq += [f"{fl}_command"] if actuator is not None else [fl, f"d{fl}"]
     out = [f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
     return tuple(fq), tuple(out)
 
