@@ -465,3 +465,45 @@ def test_export_writes_the_free_and_the_prescribed_flap_systems(tmp_path, sectio
     assert mat["A"].shape == (6 + 2, 6 + 2) and mat["B_flap"].shape == (4 + 2, 4)  # rank-1 residues: 2 lag states
     np.testing.assert_allclose(mat["D_flap"], ref.D)
     assert [s.strip() for s in mat["input_names_flap"]] == ["f:plunge", "f:pitch", "flap", "dflap"]
+
+
+@pytest.fixture(scope="module")
+def clustered_lags(cropped_delta_case, cropped_delta_indicial):
+    """Roger (4 lags) of the paper's indicial run on the five [flutter] coordinates at 77.9 m/s: lag
+    roots cluster at their poles (residue ranks 3, 4, 4, 4; the nearest root 6e-10 of its pole)."""
+    from aero.rational import fit
+    from flutter.app import pipeline
+
+    A = fit("roger", cropped_delta_indicial)
+    return pipeline.flutter_problem(cropped_delta_case, aero=A).at(U=77.9, rho=1.225)
+
+
+def test_clustered_lag_roots_in_3d_are_certified_complete_or_flagged(clustered_lags):
+    """About each lag pole of rank r the winding count certifies r zeros. Beyn misses a root that
+    lies within about 1e-9 of its pole (its residue in T^-1 is that small) on two of the four;
+    contour_check then takes the verified state-space eigenvalues and is complete. The same T
+    without its rational form (a bare nep problem declaring the same poles) is flagged there,
+    never silently short."""
+    from flutter.nep import MatrixFunctionProblem
+    from flutter.nep import relative_residual
+
+    P = clustered_lags
+    s, ranks = P.poles()
+    assert list(ranks) == [3, 4, 4, 4]
+    bare = MatrixFunctionProblem(P.n, P.T, P.dT, s, ranks)
+    sources = []
+    for pole, rank in zip(s, ranks):
+        circle = Circle(pole, 0.02 * abs(pole))
+        cc = contour_check(P, circle)
+        assert cc.resolved and cc.winding == 0 and cc.zeros_certified == rank
+        assert cc.certified and cc.zeros.size == rank and np.all(circle.contains(cc.zeros))
+        Tz = P.T(cc.zeros)
+        v = np.array([np.linalg.svd(T)[2][-1].conj() for T in Tz])
+        assert np.max(relative_residual(Tz, P.dT(cc.zeros), cc.zeros, v)) < 1e-8
+        sources.append(cc.source)
+        flagged = contour_check(bare, circle)
+        assert flagged.zeros_certified == rank
+        assert flagged.certified == (flagged.zeros.size == rank)     # short means not certified
+        if cc.source == "state_space":
+            assert not flagged.certified and flagged.zeros.size < rank
+    assert "state_space" in sources and "beyn" in sources          # measured: 3 of 4 by Beyn at two poles

@@ -42,7 +42,7 @@ from flutter.nep import beyn, winding_number
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "rational_model", "state_space_matrices",
            "aeroelastic_state_space", "state_space_roots", "state_matrix_stack",
-           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "STATE_SPACE_DESCRIPTIONS",
+           "signal_names", "default_flap", "root_kind", "ContourCheck", "contour_check", "verified_roots", "STATE_SPACE_DESCRIPTIONS",
            "LAG_PREFIX"]
 
 LAG_PREFIX = "lag:"   # branch names of aerodynamic-lag roots: "lag:1", "lag:2", ... (by |s| at the first speed)
@@ -328,15 +328,44 @@ def state_space_roots(problem) -> StateSpaceRoots:
 # ----------------------------------------------------------------------------- NEP consistency
 
 
+#: Relative residual (``flutter.nep.relative_residual``) below which an eigenvalue of the state
+#: matrix is taken as a zero of det T (a genuine lag root can lie within 1e-9 of its pole).
+ROOT_RESIDUAL = 1e-8
+
+
+def verified_roots(problem):
+    """The eigenvalues of the state matrix that are zeros of det T, with their coordinate vectors.
+
+    Each eigenvalue lambda of ``state_space_roots`` is kept when ||T(lambda) v|| is below
+    ``ROOT_RESIDUAL`` relative (v = right[:n] normalized); the minimal realization makes every
+    eigenvalue a root, so this is a check, not a filter of spurious ones.
+
+    Returns
+    -------
+    s : (k,) complex [rad/s], V : (n, k) complex unit vectors, residuals : (k,) float
+    """
+    from flutter.nep import relative_residual
+
+    ss = state_space_roots(problem)
+    V = ss.right[:problem.n]
+    V = V / np.linalg.norm(V, axis=0)
+    r = relative_residual(problem.T(ss.s), problem.dT(ss.s), ss.s, V.T)
+    keep = np.isfinite(r) & (r <= ROOT_RESIDUAL)
+    return ss.s[keep], V[:, keep], r[keep]
+
+
 class ContourCheck(NamedTuple):
     """The NEP solver on T(s) of a rational model inside an s-plane contour, with its count.
 
-    roots : flutter.nep.NEPResult (Beyn + Newton, all zeros of det T inside)
+    roots : flutter.nep.NEPResult (Beyn + Newton)
     winding : int, winding number of det T along the contour
     resolved : bool, the winding count met its phase-step limit
     poles : (J,) complex [rad/s], poles of T inside; ranks : (J,) int, ranks of their residues
     zeros_certified : int, winding + sum(ranks): the number of zeros inside by the argument principle
-    certified : bool, resolved and the solver found exactly ``zeros_certified`` converged zeros
+    certified : bool, resolved and ``zeros`` holds exactly ``zeros_certified`` roots
+    zeros : (k,) complex [rad/s], the zeros inside: Beyn's, or the state space's where Beyn fell
+        short (``source``)
+    source : "beyn" or "state_space"
     """
 
     roots: object
@@ -346,6 +375,8 @@ class ContourCheck(NamedTuple):
     ranks: np.ndarray
     zeros_certified: int
     certified: bool
+    zeros: np.ndarray = np.zeros(0, complex)
+    source: str = "beyn"
 
 
 def contour_check(problem, contour, n_nodes: int = 128, **beyn_options) -> ContourCheck:
@@ -356,12 +387,25 @@ def contour_check(problem, contour, n_nodes: int = 128, **beyn_options) -> Conto
     -rank on a circle around a pole alone, 0 around a pole and the lag root beside it. Beyn's
     method integrates T(s)^-1, analytic at the poles, so it sees the zeros only; its moment growth
     is left to the rank test (``count=False``) and the count is checked here, with the poles the
-    problem declares (``problem.poles()``, the ``flutter.nep`` contract).
+    problem declares (``problem.poles()``, the ``flutter.nep`` contract). A lag root within about
+    1e-9 of its pole has a residue of T^-1 of that size, below Beyn's rank test (cropped delta,
+    Roger, 77.9 m/s: 3 of 4 found about a rank-4 pole): where Beyn falls short of the certified
+    count and the model is rational, the verified eigenvalues of the state matrix inside the
+    contour (``verified_roots``) are the roots, ``source`` = "state_space"; otherwise the check
+    is not certified, never silently short.
     """
     res = beyn(problem, contour, n_nodes=n_nodes, count=False, **beyn_options)
     wc = winding_number(problem, contour, n_nodes)
     s, r = problem.poles()
     inside = contour.contains(s) if s.size else np.zeros(0, bool)
-    zeros = wc.zeros
+    zeros, found, source = wc.zeros, np.asarray(res.eigenvalues, complex)[np.asarray(res.converged, bool)], "beyn"
+    from flutter.problem import FlutterProblem
+
+    rational = isinstance(problem, FlutterProblem) and problem.rational() is not None
+    if wc.resolved and (found.size != zeros or not np.all(res.converged)) and rational:
+        lam = verified_roots(problem)[0]
+        lam = lam[contour.contains(lam)]
+        if lam.size == zeros:
+            found, source = lam, "state_space"
     return ContourCheck(res, int(wc.count), bool(wc.resolved), s[inside], r[inside], zeros,
-                        bool(wc.resolved and res.n_inside == zeros and np.all(res.converged)))
+                        bool(wc.resolved and found.size == zeros), found, source)
