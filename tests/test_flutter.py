@@ -269,8 +269,10 @@ def test_every_method_follows_the_result_contract(method, tmp_path):
 
 def test_unknown_method_and_bad_speeds_are_rejected():
     P = section_problem("phi")
-    with pytest.raises(ValueError, match=r"`flutter.method` must be one of \['k', 'nonlinear', 'pk'\]"):
+    with pytest.raises(ValueError, match=r"`flutter.method` must be one of nonlinear, k, pk, state_space, got 'p'"):
         analyze(P, SPEEDS, [RHO], replace(FlutterOptions(), method="p"))
+    with pytest.raises(ValueError, match=r"`flutter.method` = 'state_space' needs a rational A\(p\)"):
+        analyze(P, SPEEDS, [RHO], replace(FlutterOptions(), method="state_space"))
     with pytest.raises(ValueError, match="`flight.speed_range_m_s` must be increasing"):
         nonlinear(P, SPEEDS[::-1], [RHO])
     with pytest.raises(ValueError, match="at least 2 speeds"):
