@@ -59,25 +59,35 @@ close to the dx -> 0 limit as that solver (docs/validation.md section 6).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
 from . import kernel
+from .registry import Registry, Spec
 from .modes import element_average_weights, evaluate, mode_arrays  # noqa: F401  (mode_arrays: public here too)
 
 FIT_CONVENTION = ("least squares in T of phi(t) = 1/(1 + t/T)^k to C(t_j)/C(t_1), j = 1..n_steps, "
                   "with the first step taken as t = 0 (t = t_j - t_1); T_mean is the mean over the pairs "
                   "(r, m, n) listed in T_pairs_used")
-#: Pressure schemes of ``solve_indicial`` (module docstring) and their fitting conventions.
-PRESSURES = {
-    "stark": FIT_CONVENTION,
-    "continuous": ("least squares in C(0) and T of C(t_j) = C(0) phi(t_j), phi(t) = 1/(1 + t/T)^k, "
-                   "j = 1..n_steps at the true times t_j = 2 j dx; T_mean is the mean of the per-pair T over "
-                   "the pairs (r, m, n) listed in T_pairs_used, C(0) the least-squares amplitude at T_mean; "
-                   "D carries the impulse of the first step not carried by C(0) phi(t)"),
-}
+@dataclass(frozen=True)
+class PressureSpec(Spec):
+    """A pressure scheme of ``solve_indicial`` (``aero.registry.Spec``; module docstring).
+
+    ``func(sums, dx, common) -> IndicialResult`` turns the weighted sums of the marched potentials
+    (``sums``: "G", "G_up" of the downstream and upstream edge weights, "G_c" of the element
+    averages when ``needs_averages``; each (2, nm, nm, n + 1)) into the result. ``fitting_convention``
+    is written to the JSON; ``shifted_origin``: T is fitted on t_k - t_1 (the first step as t = 0).
+    """
+
+    fitting_convention: str = ""
+    needs_averages: bool = False
+    shifted_origin: bool = False
+
+
+#: Pressure schemes of ``solve_indicial``: name -> ``PressureSpec`` (registered below the schemes).
+PRESSURES = Registry("pressure scheme", PressureSpec, ValueError, field="`pressure`")
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,7 +171,7 @@ class IndicialResult:
     def fit_time(self) -> np.ndarray:
         """Time axis of the fit [L/U], shape (n_steps,): t_k - t_1 for "stark" (the first step as
         t = 0), t_k for "continuous"."""
-        return self.t - self.t[0] if self.pressure == "stark" else self.t.copy()
+        return self.t - self.t[0] if PRESSURES.spec(self.pressure).shifted_origin else self.t.copy()
 
     @property
     def T_mean(self) -> float:
@@ -211,7 +221,7 @@ class IndicialResult:
             "T_semispan": self.T_semispan,
             "phi_exponent": self.exponent,
             "pressure": self.pressure,
-            "fitting_convention": PRESSURES[self.pressure],
+            "fitting_convention": PRESSURES.spec(self.pressure).fitting_convention,
             "grid": {"i_s": self.grid.i_s, "j_s": self.grid.j_s, "steps": int(self.t.size),
                      "elements": self.grid.n_elements, "dx": self.grid.dx, "dy": self.grid.dy,
                      "rule": self.grid.rule},
@@ -312,14 +322,14 @@ def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, e
     modes = tuple(modes)
     _check_inputs(modes, n_steps, exponent)
     pressures = tuple(dict.fromkeys(pressures))
-    bad = [p for p in pressures if p not in PRESSURES]
-    if bad or not pressures:
-        raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {bad[0] if bad else pressures!r}")
+    if not pressures:
+        raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {pressures!r}")
+    specs = [PRESSURES.spec(p) for p in pressures]
     names = tuple(m.name for m in modes)
     nm, j_s, dx = len(modes), grid.j_s, grid.dx
     w, g, g_up = mode_arrays(grid, modes)
     weights = [g, g_up]
-    if "continuous" in pressures:
+    if any(s.needs_averages for s in specs):
         weights.append(element_average_weights(grid, modes))
 
     W = kernel.wing_matrix(grid, symmetry)
@@ -340,16 +350,13 @@ def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, e
     common = dict(grid=grid, modes=names, symmetry=symmetry, t=2.0 * dx * np.arange(1, n_steps + 1),
                   K_inf=to_r(K_inf), exponent=exponent,
                   residuals={"initial_solve": _relative_residual(W, dphi0, w), "steady_solve": steady_residual})
-    results = {}
-    if "stark" in pressures:
-        results["stark"] = _stark_result(G, G_up, dx, common)
-    if "continuous" in pressures:
-        results["continuous"] = _continuous_result(G - G_up, G_c[0], dx, common)
-    return {p: results[p] for p in pressures}
+    sums = {"G": G, "G_up": G_up, **({"G_c": G_c[0]} if G_c else {})}
+    return {s.name: replace(s.func(sums, dx, common), pressure=s.name) for s in specs}
 
 
-def _stark_result(G, G_up, dx, common) -> IndicialResult:
+def _stark_result(sums, dx, common) -> IndicialResult:
     """Eqs. 24-26 on the upstream edge, Eq. 25, C(0) = K(inf) - K(t_1), fit on t_k - t_1."""
+    G, G_up = sums["G"], sums["G_up"]
     t, K_inf, exponent = common["t"], common["K_inf"], common["exponent"]
     K = -(G[..., 1:] - G_up[..., :-1]) / dx                      # (2, nm, nm, n)
     D = -2.0 * G[..., 0]
@@ -360,8 +367,9 @@ def _stark_result(G, G_up, dx, common) -> IndicialResult:
     return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), pressure="stark", **common)
 
 
-def _continuous_result(G_net, G_c, dx, common) -> IndicialResult:
+def _continuous_result(sums, dx, common) -> IndicialResult:
     """The "continuous" scheme (module docstring): Q_k, J_k, samples at t_k, joint fit, first step in D."""
+    G_net, G_c = sums["G"] - sums["G_up"], sums["G_c"]
     t, K_inf, exponent = common["t"], common["K_inf"], common["exponent"]
     Q = -G_net / dx                                               # (2, nm, nm, n + 1)
     J = -2.0 * np.diff(G_c, axis=-1, prepend=0.0)
@@ -385,6 +393,19 @@ def _continuous_result(G_net, G_c, dx, common) -> IndicialResult:
     D = D0 + t1 * Q[..., 0] + 0.5 * J[..., 1] - t1 * K_inf + C0 * phi_int
     return IndicialResult(K=K, D=D, T_pairs=T, T_used=used, C0_fit=C0, D_initial=D0, pressure="continuous",
                           T_failed=failed, **common)
+
+
+PRESSURES.register(PressureSpec(
+    "stark", _stark_result, "Stark's Eqs. 24-26: the marching pressure of the paper (reproduces Tables 1-3)",
+    options=(), fitting_convention=FIT_CONVENTION, shifted_origin=True))
+PRESSURES.register(PressureSpec(
+    "continuous", _continuous_result, "the second-order counterpart of the oscillating solver's continuous "
+    "formulation: samples at the true times, C(0) and T fitted together",
+    options=(), needs_averages=True,
+    fitting_convention=("least squares in C(0) and T of C(t_j) = C(0) phi(t_j), phi(t) = 1/(1 + t/T)^k, "
+                        "j = 1..n_steps at the true times t_j = 2 j dx; T_mean is the mean of the per-pair T over "
+                        "the pairs (r, m, n) listed in T_pairs_used, C(0) the least-squares amplitude at T_mean; "
+                        "D carries the impulse of the first step not carried by C(0) phi(t)")))
 
 
 def _check_inputs(modes, n_steps, exponent):

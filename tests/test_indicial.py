@@ -399,7 +399,9 @@ def test_pressure_is_validated():
     g = make_grid(Planform.from_aspect_ratio(3.0, 1.0), 4, 3)
     with pytest.raises(ValueError, match=r"`pressure` must be one of stark, continuous, got 'upstream'"):
         solve_indicial(g, stark_modes()[:2], n_steps=4, pressure="upstream")
-    assert tuple(PRESSURES) == ("stark", "continuous") and PRESSURES["stark"] == FIT_CONVENTION
+    assert tuple(PRESSURES) == ("stark", "continuous") and PRESSURES["stark"].fitting_convention == FIT_CONVENTION
+    assert PRESSURES["stark"].shifted_origin and not PRESSURES["continuous"].shifted_origin
+    assert PRESSURES["continuous"].needs_averages and not PRESSURES["stark"].needs_averages
 
 
 def test_to_dict_carries_the_pressure_and_its_fitting_convention(continuous, cropped_delta_indicial):
@@ -407,7 +409,7 @@ def test_to_dict_carries_the_pressure_and_its_fitting_convention(continuous, cro
 
     d = continuous.to_dict()
     assert d["pressure"] == "continuous"
-    assert d["fitting_convention"] == PRESSURES["continuous"]
+    assert d["fitting_convention"] == PRESSURES["continuous"].fitting_convention
     assert "C(0) and T" in d["fitting_convention"] and "true times" in d["fitting_convention"]
     assert d["C2_0"] == continuous.C0_fit[1].tolist() and d["T_mean"] == continuous.T_mean
     json.dumps(d)

@@ -367,3 +367,50 @@ def test_structure_kinds_say_what_they_are():
         assert callable(spec.func) and callable(spec.build) and spec.prose and spec.summary
     assert [n for n, s in STRUCTURE_KINDS.items() if s.uses_modes] == ["plate", "matrices"]
     assert [n for n, s in STRUCTURE_KINDS.items() if s.cost is not None] == ["plate", "beam"]
+
+
+def test_a_registered_transfer_gets_its_reason_in_the_report(new_entries):
+    """A fit registered with ``transfer=True`` is a 3-D [aero] transfer whose reason in the report
+    comes from its spec (the built-in choices keep their measured reasons)."""
+    from types import SimpleNamespace
+
+    from dataclasses import replace
+    from flutter.app.report import _aero_model_record
+
+    rfa.register(replace(PADE, transfer=True), replace=True)
+    case = SimpleNamespace(aero=SimpleNamespace(model="stark", transfer="pade"))
+    record = _aero_model_record(case, object())
+    assert record == {"model": "pade", "why": "selected by `aero.transfer` = 'pade': " + PADE.summary}
+    case.aero.transfer = "roger"
+    assert "4 lags" in _aero_model_record(case, object())["why"]
+
+
+def test_a_registered_pressure_scheme_runs_from_the_shared_march():
+    """A pressure scheme is one spec: a scheme registered at run time (here Stark's, under another
+    name and without the shifted origin of the T fit) runs from the same march as the built-in
+    ones and is a choice of `[aero] pressure`; the registry is restored afterwards."""
+    from dataclasses import replace
+
+    from aero.grid import Planform, make_grid
+    from aero.indicial import PRESSURES, solve_indicial_schemes
+    from aero.modes import stark_modes
+
+    saved = PRESSURES.snapshot()
+    try:
+        PRESSURES.register(replace(PRESSURES["stark"], name="stark_unshifted", shifted_origin=False))
+        g = make_grid(Planform.from_aspect_ratio(3.0, 1.0), 6, 4)
+        out = solve_indicial_schemes(g, stark_modes()[:2], n_steps=20, pressures=("stark", "stark_unshifted"))
+        a, b = out["stark"], out["stark_unshifted"]
+        np.testing.assert_allclose(b.K, a.K, rtol=0, atol=0)          # the same sums, the same function
+        assert b.pressure == "stark_unshifted"
+        np.testing.assert_allclose(a.fit_time, b.fit_time - b.fit_time[0], rtol=0, atol=1e-15)
+        from flutter.casefile.loader import parse_case
+
+        import tomllib
+
+        case = tomllib.loads((ROOT / "cases" / "rectangular_ar3.toml").read_text())
+        case.setdefault("aero", {})["pressure"] = "stark_unshifted"
+        assert parse_case(case, "x.toml").aero.pressure == "stark_unshifted"
+    finally:
+        PRESSURES.restore(saved)
+    assert "stark_unshifted" not in PRESSURES

@@ -352,13 +352,23 @@ _TRANSFER_WHY = {
 }
 
 
+def _transfer_why(name: str) -> str:
+    """The report's reason for a 3-D ``aero.transfer``: the measured one of the built-in choices,
+    else the spec's own summary (a fit form registered at run time, docs/extending.md)."""
+    if name in _TRANSFER_WHY:
+        return _TRANSFER_WHY[name]
+    from aero.rational import FITS
+
+    return f"selected by `aero.transfer` = '{name}': {FITS.spec(name).summary}"
+
+
 def _aero_model_record(case, aero) -> dict:
     """Which A(p) the flutter analysis uses and why (results.json and the report)."""
     from flutter.casefile import TWO_D_MODELS
 
     if case.aero.model in TWO_D_MODELS:
         return {"model": case.aero.model, "why": "the case's 2-D `aero.model`"}
-    record = {"model": case.aero.transfer, "why": _TRANSFER_WHY[case.aero.transfer]}
+    record = {"model": case.aero.transfer, "why": _transfer_why(case.aero.transfer)}
     if hasattr(aero, "T"):
         record["T"] = float(aero.T)
     fit_error = getattr(aero, "fit_error", None)
