@@ -188,6 +188,8 @@ def convergence(name, grids, mode_sets, structure_edit=None, densities=None, qui
             if base_edit:
                 base_edit(d)
             d["flutter"] = {"modes": list(modes)}
+            d.pop("response", None)        # its coordinate may be one of the modes left out
+            d.pop("approximations", None)
         c = load(name, edit)
         r = pipeline.flutter(c, aero=aero)
         cells = []
