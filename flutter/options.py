@@ -1,7 +1,7 @@
 """Options of the flutter analyses (the ``[flutter]`` table of a case file, docs/flutter.md)."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 __all__ = ["FlutterOptions"]
 
@@ -47,6 +47,9 @@ class FlutterOptions:
         Convergence of the p-k iteration on k (relative).
     pk_maxit : int
         Iterations of the p-k method per mode and speed.
+    given : frozenset of str
+        The keys a case file's ``[flutter]`` table gave (not written out): a run warns of those
+        its method does not read (``flutter.sweep.methods.unused_options``).
     """
 
     method: str = "nonlinear"
@@ -67,8 +70,10 @@ class FlutterOptions:
     n_k: int = 400
     pk_tol: float = 1e-11
     pk_maxit: int = 60
+    given: frozenset = field(default=frozenset(), compare=False, repr=False)
 
     def to_dict(self) -> dict:
         d = asdict(self)
+        d.pop("given")
         d["modes"] = None if self.modes is None else list(self.modes)
         return d

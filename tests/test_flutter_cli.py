@@ -9,6 +9,7 @@ import pytest
 
 from flutter.casefile import parse_case
 from flutter.casefile import CaseError
+from tests.conftest import run_cli, write_case
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTION = (ROOT / "cases" / "typical_section.toml").read_text()
@@ -123,3 +124,53 @@ def test_mode_subset_runs_a_smaller_problem():
     assert P.n == 1 and P.names == ("pitch",)
     r = pipeline.flutter(case, method="pk")
     assert [b.name for b in r.branches] == ["pitch"]
+
+
+def test_a_flutter_key_the_method_does_not_read_is_warned_in_one_line(tmp_path, capsys):
+    """`[flutter] n_k` is the k-method's; with method = "nonlinear" it is read, kept and reported as
+    unused (as solve_ivp warns of options its method ignores); the run goes on."""
+    from aero.registry import UnusedOptionWarning
+    from flutter.casefile import load_case
+
+    text = (ROOT / "cases" / "typical_section.toml").read_text()
+    path = write_case(tmp_path, text.split("[approximations]")[0] + "\n[flutter]\nn_k = 50\npk_tol = 1e-9\n")
+    from flutter.app.pipeline import warn_unused_flutter_keys
+    from dataclasses import replace
+
+    case = load_case(path)
+    assert case.sections["flutter"].given == {"n_k", "pk_tol"}
+    with pytest.warns(UnusedOptionWarning, match=r"`flutter.n_k`, `flutter.pk_tol` not used by `flutter.method` "
+                                                 r"= 'nonlinear' \(it reads g_min, band_low"):
+        warn_unused_flutter_keys(case, case.sections["flutter"])
+    with pytest.warns(UnusedOptionWarning, match=r"`flutter.pk_tol` not used by `flutter.method` = 'k' "):
+        warn_unused_flutter_keys(case, replace(case.sections["flutter"], method="k"))   # n_k is the k-method's
+    code, out, err = run_cli(["flutter", path, "--json", tmp_path / "out.json"], capsys)
+    lines = err.strip().splitlines()
+    assert code == 0
+    assert [l for l in lines if "warning" in l] == [
+        f"flutter-analysis: warning: {path}: `flutter.n_k`, `flutter.pk_tol` not used by `flutter.method` = "
+        "'nonlinear' (it reads g_min, band_low, band_high, stretch, n_nodes, sweep_every, tol, maxit, mac_min, "
+        "max_halvings); ignored"]
+
+
+def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
+    """`flutter --method state_space` on the cropped delta with `[aero] transfer = "roger"`: every root
+    from the state matrix, the flutter point of the nonlinear method on the same A(p) (measured
+    97.858078579574 m/s both, 3e-15 apart), the lag roots among the branches."""
+    import re as _re
+
+    text = (ROOT / "cases" / "cropped_delta.toml").read_text().replace("[aero]\n", '[aero]\ntransfer = "roger"\n', 1)
+    text = _re.sub(r"\n\[response\].*", "\n", text.split("[approximations]")[0], flags=_re.S)
+    path = write_case(tmp_path, text)
+    points = {}
+    for method in ("state_space", "nonlinear"):
+        code, out, err = run_cli(["flutter", path, "--method", method, "--json", tmp_path / f"{method}.json"], capsys)
+        assert code == 0, err
+        payload = json.loads((tmp_path / f"{method}.json").read_text())
+        points[method] = payload["flutter"][0]
+        if method == "state_space":
+            assert "state space of the rational A(p)" in out
+            assert any(b["name"].startswith("lag:") for b in payload["branches"])
+    assert points["state_space"]["speed_m_s"] == pytest.approx(points["nonlinear"]["speed_m_s"], rel=1e-9)
+    assert points["state_space"]["frequency_hz"] == pytest.approx(points["nonlinear"]["frequency_hz"], rel=1e-9)
+    assert points["state_space"]["speed_m_s"] == pytest.approx(97.858, abs=5e-3)   # Roger's value in docs/validation.md

@@ -42,14 +42,7 @@ RESPONSE_FIXED_S = 0.15           # per model: the root search and the winding c
 # the structure's constants live beside each kind's cost estimate (flutter.casefile.structure)
 from flutter.casefile.structure import (BEAM_CUBIC_S, BEAM_DENSE_COPIES, QUADRATURE_BYTES,  # noqa: E402,F401
                                         QUADRATURE_S, SHAPE_BYTES)
-CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
-NODE_S = 5e-7                    # per contour node and speed (winding count or sweep) [s / n^2]
-SPEED_S = 0.01                   # per speed: Newton on every branch, assignment, steps [s]
-BRANCH_BYTES = 600.0             # stored per speed and branch, plus 64 n [bytes]
-K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the k-method [bytes]
-K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
-K_FIXED_S = 0.2                  # k-method per density: the search set-up and the crossings [s]
-PK_S = 2e-5                      # per speed, branch and p-k iteration [s / n]
+# the flutter methods' constants live beside each method's cost estimate (flutter.sweep.methods)
 
 
 class BudgetError(ValueError):
@@ -184,18 +177,14 @@ def flutter_parts(case) -> list:
         return []
     from flutter.options import FlutterOptions
 
+    from flutter.sweep.methods import METHODS
+
     options = options or FlutterOptions()
     n, D = _flutter_mode_count(case), len(flight.densities_kg_m3)
-    V = _speed_count(flight)
-    if options.method == "k":
-        return [Part("k-method", "flutter.n_k", str(options.n_k), K_POINT_BYTES * options.n_k * n * n,
-                     D * (K_FIXED_S + K_POINT_S * options.n_k * n * n))]
-    if options.method == "pk":
-        return [Part("p-k speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n),
-                     D * PK_S * V * n * options.pk_maxit)]
-    return [Part("contour sweeps", "flutter.n_nodes", str(options.n_nodes),
-                 CONTOUR_BYTES * options.n_nodes * n * n, D * V * NODE_S * options.n_nodes * n * n),
-            Part("speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n), D * V * SPEED_S)]
+    cost = METHODS.spec(options.method).cost
+    if cost is None:               # a method registered without an estimate: as the nonlinear one
+        cost = METHODS.spec("nonlinear").cost
+    return [Part(*part) for part in cost(n, D, _speed_count(flight), options)]
 
 
 def _speed_count(flight) -> int:

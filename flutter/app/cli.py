@@ -10,10 +10,12 @@ an internal failure. Outputs are written atomically.
 from __future__ import annotations
 
 import argparse
+import warnings
 import sys
 import time
 
 from aero import __version__
+from aero.registry import UnusedOptionWarning
 
 from . import budget, commands, signals
 from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
@@ -110,8 +112,11 @@ def main(argv=None) -> int:
     previous = signals.install()
     try:
         command = commands.COMMANDS[args.command]
-        prepare(args)
-        code = int(command.run(args, Progress) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", UnusedOptionWarning)
+            warnings.showwarning = _one_line_warnings()
+            prepare(args)
+            code = int(command.run(args, Progress) or 0)
         signals.check()
         return code
     except (CaseError, commands.InputError, OutputError, BudgetError) as exc:
@@ -138,6 +143,20 @@ def main(argv=None) -> int:
         return 1
     finally:
         signals.restore(previous)
+
+
+def _one_line_warnings():
+    """A ``warnings.showwarning`` that writes each warning once, in one line on stderr (an option
+    that was given but is not used, say; the case file is read more than once in a run)."""
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        if text not in seen:
+            seen.add(text)
+            print(f"flutter-analysis: warning: {text}", file=sys.stderr)
+
+    return show
 
 
 def _fail(message: str, code: int) -> int:

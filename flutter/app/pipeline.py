@@ -153,6 +153,21 @@ def reference_length_name(case) -> str:
     return "semichord b" if case.aero.model in TWO_D_MODELS else "root semichord L"
 
 
+def warn_unused_flutter_keys(case, options):
+    """The ``[flutter]`` keys the method that runs does not read: an ``UnusedOptionWarning`` (as
+    ``solve_ivp`` warns of options its method ignores), named with the file and the method."""
+    import warnings
+
+    from aero.registry import UnusedOptionWarning
+    from flutter.sweep.methods import METHODS, unused_options
+
+    unused = unused_options(options.method, options.given)
+    if unused:
+        reads = ", ".join(METHODS.spec(options.method).options) or "none of them"
+        warnings.warn(f"{case.path}: {', '.join(f'`flutter.{k}`' for k in unused)} not used by `flutter.method` = "
+                      f"{options.method!r} (it reads {reads}); ignored", UnusedOptionWarning, stacklevel=3)
+
+
 def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     """Roots against speed for every density of ``[flight]`` with the ``[flutter]`` options
     (``method`` overrides ``flutter.method``) -> flutter.sweep.result.FlutterResult.
@@ -169,6 +184,7 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
     options = case.sections.get("flutter") or FlutterOptions()
     if method is not None:
         options = replace(options, method=method)
+    warn_unused_flutter_keys(case, options)
     problem = flutter_problem(case, aero, indicial_result)
     flight = case.sections["flight"]
     if options.method == "k":

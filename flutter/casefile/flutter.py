@@ -26,6 +26,8 @@ against (``flutter.modes`` names the field in the error).
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from aero.rational import FITS
 from flutter.options import FlutterOptions
 from .validate import CaseError, Table
@@ -77,7 +79,7 @@ def parse_flutter(t: Table, partial: dict) -> FlutterOptions:
         raise t.error("k_min", f"must be < `flutter.k_max` = {opts.k_max}, got {opts.k_min}")
     _check_region(t, opts)
     t.finish()
-    return opts
+    return replace(opts, given=frozenset(k for k in t.data if isinstance(k, str)))
 
 
 def _modes(t: Table, partial):

@@ -8,7 +8,7 @@ contract: ``method(problem, speeds_m_s, densities_kg_m3, options, progress=None)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from aero.registry import Registry, Spec
 from flutter.options import FlutterOptions
@@ -16,34 +16,90 @@ from flutter.sweep.classical import k_method, pk_method
 from flutter.sweep.state_space import state_space_sweep
 from flutter.sweep.tracking import nonlinear
 
-__all__ = ["FlutterMethodSpec", "METHODS", "register", "analyze", "solver_for", "method_title"]
+__all__ = ["FlutterMethodSpec", "METHODS", "register", "analyze", "solver_for", "method_title", "unused_options",
+           "COMMON_OPTIONS"]
+
+
+#: Fields of ``FlutterOptions`` that every method takes (the pipeline reads them, not the method).
+COMMON_OPTIONS = ("method", "modes", "hump_g")
+_NONLINEAR = ("g_min", "band_low", "band_high", "stretch", "n_nodes", "sweep_every", "tol", "maxit", "mac_min",
+              "max_halvings")
+
+# Time constants of the estimates (flutter.app.budget; measured by benchmarks/budget.py, docs/limits.md).
+CONTOUR_BYTES = 400.0            # per contour node and matrix entry (T, dT, Beyn probes) [bytes]
+NODE_S = 5e-7                    # per contour node and speed (winding count or sweep) [s / n^2]
+SPEED_S = 0.01                   # per speed: Newton on every branch, assignment, steps [s]
+BRANCH_BYTES = 600.0             # stored per speed and branch, plus 64 n [bytes]
+K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the k-method [bytes]
+K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
+K_FIXED_S = 0.2                  # k-method per density: the search set-up and the crossings [s]
+PK_S = 2e-5                      # per speed, branch and p-k iteration [s / n]
+STATE_LAGS = 4                   # lag states per coordinate assumed by the state-space estimate
+STATE_SPEED_S = 0.005            # per speed of the state-space sweep: assignment, labels, steps [s]
+STATE_EIG_S = 3e-9               # per speed: the eigendecomposition of the state matrix [s / ns^3]
+
+
+def _speed_loop(n, D, V):
+    return ("speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n), D * V * SPEED_S)
+
+
+def _nonlinear_cost(n, D, V, options):
+    return [("contour sweeps", "flutter.n_nodes", str(options.n_nodes), CONTOUR_BYTES * options.n_nodes * n * n,
+             D * V * NODE_S * options.n_nodes * n * n), _speed_loop(n, D, V)]
+
+
+def _k_cost(n, D, V, options):
+    return [("k-method", "flutter.n_k", str(options.n_k), K_POINT_BYTES * options.n_k * n * n,
+             D * (K_FIXED_S + K_POINT_S * options.n_k * n * n))]
+
+
+def _pk_cost(n, D, V, options):
+    return [("p-k speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n),
+             D * PK_S * V * n * options.pk_maxit)]
+
+
+def _state_space_cost(n, D, V, options):
+    ns = 2 * n + STATE_LAGS * n
+    return [("state-space sweep", "flight.n_speeds", str(V), D * V * ns * (BRANCH_BYTES + 16.0 * ns),
+             D * V * (STATE_SPEED_S + STATE_EIG_S * ns**3))]
 
 
 @dataclass(frozen=True)
 class FlutterMethodSpec(Spec):
-    """A flutter method (``aero.registry.Spec``). Its options are fields of ``FlutterOptions``
-    (one object, not keywords: ``options`` is empty unless declared); ``needs_rational``: it
-    needs a rational A(p) (a state space, no branch cut); ``title``: how the console summary and
-    the report name the method."""
+    """A flutter method (``aero.registry.Spec``). ``options``: the fields of ``FlutterOptions`` it
+    reads (besides ``COMMON_OPTIONS``; a ``[flutter]`` key it does not read is reported as unused);
+    ``needs_rational``: it needs a rational A(p) (a state space, no branch cut); ``title``: how
+    the console summary and the report name the method; ``cost(n, D, V, options)``: the resource
+    estimate, a list of (step, field, value, bytes, seconds) for n coordinates, D densities and V
+    speeds per density (``flutter.app.budget``)."""
 
     needs_rational: bool = False
     title: str = ""
+    cost: object = field(default=None, repr=False)
 
 
 #: name -> ``FlutterMethodSpec`` (callable as ``METHODS[name](problem, speeds, densities, options)``).
 METHODS = Registry("flutter method", FlutterMethodSpec, ValueError, field="`flutter.method`")
 for _spec in (
         FlutterMethodSpec("nonlinear", nonlinear, "the nonlinear eigenvalue problem T(s) v = 0 by contour "
-                          "integrals and continuation in U (every root in a region, counted)", options=(),
-                          title="nonlinear eigenvalue solution (contour integrals + Newton)"),
+                          "integrals and continuation in U (every root in a region, counted)", options=_NONLINEAR,
+                          title="nonlinear eigenvalue solution (contour integrals + Newton)", cost=_nonlinear_cost),
         FlutterMethodSpec("k", k_method, "the k-method (V-g): artificial damping on a reduced-frequency grid",
-                          options=(), title="k-method (V-g; g is the structural damping required for neutral stability)"),
+                          options=("k_min", "k_max", "n_k", "mac_min"), cost=_k_cost,
+                          title="k-method (V-g; g is the structural damping required for neutral stability)"),
         FlutterMethodSpec("pk", pk_method, "the p-k method (Hassig): A(ik) at the root's frequency, iterated",
-                          options=(), title="p-k method"),
+                          options=("pk_tol", "pk_maxit"), title="p-k method", cost=_pk_cost),
         FlutterMethodSpec("state_space", state_space_sweep, "every root of a rational A(p) from the "
-                          "eigenvalues of its state space (lag roots included)", options=(),
-                          needs_rational=True, title="state space of the rational A(p) (every root, lag roots included)")):
+                          "eigenvalues of its state space (lag roots included)", options=("mac_min", "max_halvings"),
+                          needs_rational=True, cost=_state_space_cost,
+                          title="state space of the rational A(p) (every root, lag roots included)")):
     METHODS.register(_spec)
+
+
+def unused_options(method: str, given) -> list:
+    """The ``FlutterOptions`` fields among ``given`` that ``method`` does not read (sorted)."""
+    spec = METHODS.spec(method)
+    return sorted(k for k in given if k not in COMMON_OPTIONS and k not in spec.options)
 
 
 def register(spec: FlutterMethodSpec, replace: bool = False) -> FlutterMethodSpec:
