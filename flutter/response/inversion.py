@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from aero.rational import is_rational, minimal_realization
+from aero.rational import is_rational
 from aero.registry import Registry, Spec
 from flutter.nep import NEPProblem, winding_number
 from flutter.options import FlutterOptions
@@ -822,46 +822,27 @@ ROOT_RESIDUAL_TOL = 1e-4
 
 
 def rational_state_space(system: ResponseSystem):
-    """States z = (q_u, qdot_u, x) of a rational model with the unknowns u (docs/response.md Eq. 9):
+    """The state space of a rational model with the unknowns u (docs/response.md Eq. 4):
+    ``flutter.statespace.state_space_matrices`` with the system's flap prescribed (the lag part
+    minimal for the rows u and the columns u and the flap: 2 n_u + sum(ranks) states, every
+    eigenvalue a zero of det T_uu). Returns (A, B(s), C_q) with (sI - A) z^ = B(s) b^(s) and
+    q_u = C_q z: the force column, or the flap's (delta, delta') columns as B_delta + s B_delta'
+    (delta(0) = delta'(0) = 0 for every flap input)."""
+    from flutter.statespace import state_space_matrices
 
-        M_r qdd_u = f_u - C_r qd_u - K_r q_u - q S L D_u x - [M_r,uj dd + C_r,uj d. + K_r,uj d]
-        x. = (U/L) R x + E_u qd_u + E_j d.
-
-    M_r = M + qSL (L/U)^2 A2, C_r = C + qSL (L/U) A1, K_r = K + qSL A0, from the problem's
-    ``rational()`` model; (D_u, R, E_[u, j]) is the minimal realization of the lag part's rows u
-    and columns u (and the prescribed j), so there are 2 n_u + sum(ranks) states, every
-    eigenvalue a zero of det T_uu. Returns (A, B(s), C_q): (sI - A) z^ = B(s) b^(s), q_u = C_q z."""
-    P, rat = system.problem, system.problem.rational()
-    qSL, r = P.q_dyn * P.S * P.L, P.L / P.U
-    Mr, Cr, Kr = P.M + qSL * r * r * rat.A2, P.C + qSL * r * rat.A1, P.K + qSL * rat.A0
-    u = np.asarray(system.unknown)
-    cols = u if system.flap is None else np.append(u, system.flap)
-    D, R, E, _, _ = minimal_realization(rat.D[u], rat.R, rat.E[:, cols])
-    n, m = u.size, R.shape[0]
-    Mi = np.linalg.inv(Mr[np.ix_(u, u)])
-    A = np.zeros((2 * n + m, 2 * n + m))
-    A[:n, n:2 * n] = np.eye(n)
-    A[n:2 * n, :n] = -Mi @ Kr[np.ix_(u, u)]
-    A[n:2 * n, n:2 * n] = -Mi @ Cr[np.ix_(u, u)]
-    A[n:2 * n, 2 * n:] = -Mi @ (qSL * D)
-    A[2 * n:, n:2 * n] = E[:, :n]
-    A[2 * n:, 2 * n:] = R / r
-    Cq = np.zeros((n, 2 * n + m))
-    Cq[:, :n] = np.eye(n)
+    P = system.problem
+    flap = None if system.flap is None else P.names[system.flap]
+    A, Bm, C, _, _ = state_space_matrices(P, flap=flap)
+    n = system.n
+    col = Bm[:, :n] @ system.force if flap is None else None
 
     def B(s):
-        s = np.asarray(s, complex)
-        out = np.zeros(s.shape + (2 * n + m,), complex)
-        if system.flap is None:
-            out[..., n:2 * n] = Mi @ system.force
-            return out
-        j, a = system.flap, system.flap_amplitude
-        col = Mr[u, j] * s[..., None] ** 2 + Cr[u, j] * s[..., None] + Kr[u, j]
-        out[..., n:2 * n] = -a * (col @ Mi.T)
-        out[..., 2 * n:] = a * E[:, n] * s[..., None]
-        return out
+        s = np.asarray(s, complex)[..., None]
+        if flap is None:
+            return np.broadcast_to(col, s.shape[:-1] + col.shape).astype(complex)
+        return system.flap_amplitude * (Bm[:, n] + s * Bm[:, n + 1])
 
-    return A, B, Cq
+    return A, B, C[:n]
 
 
 def root_residuals(system: ResponseSystem, lam, X) -> np.ndarray:

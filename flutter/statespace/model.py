@@ -38,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from aero.rational import minimal_realization
 from flutter.nep import beyn, winding_number
 
 __all__ = ["StateSpaceMatrices", "StateSpaceRoots", "rational_model", "state_space_matrices",
@@ -185,20 +186,12 @@ def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrice
     co = _coefficients(problem)
     U = problem.U
     Q, F = _split(problem, flap)
-    nq, m = Q.size, co["R1"].shape[0]
-    Mi = np.linalg.inv(co["Mb"][np.ix_(Q, Q)])
+    S0, S1, S2, Mi, lag = _speed_parts(problem, co, Q, F)
+    nq, m = Q.size, S0.shape[0] - 2 * Q.size
+    A = S0 + U * S1 + U * U * S2
     Kb = co["K"] + U**2 * co["K2"]
     Cb = co["C"] + U * co["C1"]
     Mb = co["Mb"]
-    Dl = U**2 * co["D2"]
-    I = np.eye(nq)
-    A = np.zeros((2 * nq + m, 2 * nq + m))
-    A[:nq, nq:2 * nq] = I
-    A[nq:2 * nq, :nq] = -Mi @ Kb[np.ix_(Q, Q)]
-    A[nq:2 * nq, nq:2 * nq] = -Mi @ Cb[np.ix_(Q, Q)]
-    A[nq:2 * nq, 2 * nq:] = -Mi @ Dl[Q, :]
-    A[2 * nq:, nq:2 * nq] = co["E"][:, Q]
-    A[2 * nq:, 2 * nq:] = U * co["R1"]
     Bf = np.zeros((2 * nq + m, nq))
     Bf[nq:2 * nq] = Mi
     names = tuple([f"q:{problem.names[i]}" for i in Q] + [f"dq:{problem.names[i]}" for i in Q]
@@ -210,7 +203,7 @@ def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrice
     cK = -Mi @ Kb[np.ix_(Q, F)]
     cC = -Mi @ Cb[np.ix_(Q, F)]
     cM = -Mi @ Mb[np.ix_(Q, F)]
-    EF = co["E"][:, F]
+    EQ, EF = lag["E"][:, :nq], lag["E"][:, nq:]
     if act is not None:
         return _with_actuator(A, Bf, C, cK, cC, cM, EF, act, names + tuple(
             f"{k}:{problem.names[F[0]]}" for k in ("q", "dq")))
@@ -220,7 +213,7 @@ def state_space_matrices(problem, flap=None, actuator=None) -> StateSpaceMatrice
     Bd[:nq, 1:2] = cM
     Bd[nq:2 * nq, 0:1] = cK
     Bd[nq:2 * nq, 1:2] = cC + A[nq:2 * nq, nq:2 * nq] @ cM
-    Bd[2 * nq:, 1:2] = co["E"][:, Q] @ cM + EF
+    Bd[2 * nq:, 1:2] = EQ @ cM + EF
     D = np.zeros((2 * nq, nq + 2))
     D[nq:, nq + 1:nq + 2] = cM
     names = names[:nq] + tuple(f"w:{problem.names[i]}" for i in Q) + names[2 * nq:]
@@ -274,27 +267,37 @@ def aeroelastic_state_space(problem, flap=None, actuator=None):
 # ----------------------------------------------------------------------------- eigenvalues
 
 
-def _speed_parts(problem, co=None):
-    """S0, S1, S2 with A(U) = S0 + U S1 + U^2 S2 (free system) at the problem's density."""
+def _speed_parts(problem, co=None, Q=None, F=None):
+    """S0, S1, S2 with A(U) = S0 + U S1 + U^2 S2 at the problem's density, the one assembly of the
+    state matrix (docs/statespace.md Eq. 2): the coordinates Q free (all by default), the lag part
+    (D_Q, R, E_[Q, F]) minimal for the rows Q and the columns Q and F (the prescribed ones), so
+    that every eigenvalue is a zero of det T_QQ. Returns (S0, S1, S2, Mb_QQ^-1, the lag part as a
+    dict D, R, E)."""
     co = co or _coefficients(problem)
-    n, m = problem.n, co["R1"].shape[0]
-    Mi = np.linalg.inv(co["Mb"])
+    Q = np.arange(problem.n) if Q is None else np.asarray(Q)
+    F = np.zeros(0, int) if F is None else np.asarray(F)
+    if F.size:
+        D, R, E, _, _ = minimal_realization(co["D2"][Q], co["R1"], co["E"][:, np.concatenate([Q, F])])
+    else:
+        D, R, E = co["D2"], co["R1"], co["E"]
+    n, m = Q.size, R.shape[0]
+    Mi = np.linalg.inv(co["Mb"][np.ix_(Q, Q)])
     ns = 2 * n + m
     S0, S1, S2 = np.zeros((ns, ns)), np.zeros((ns, ns)), np.zeros((ns, ns))
     S0[:n, n:2 * n] = np.eye(n)
-    S0[n:2 * n, :n] = -Mi @ co["K"]
-    S0[n:2 * n, n:2 * n] = -Mi @ co["C"]
-    S0[2 * n:, n:2 * n] = co["E"]
-    S1[n:2 * n, n:2 * n] = -Mi @ co["C1"]
-    S1[2 * n:, 2 * n:] = co["R1"]
-    S2[n:2 * n, :n] = -Mi @ co["K2"]
-    S2[n:2 * n, 2 * n:] = -Mi @ co["D2"]
-    return S0, S1, S2, Mi
+    S0[n:2 * n, :n] = -Mi @ co["K"][np.ix_(Q, Q)]
+    S0[n:2 * n, n:2 * n] = -Mi @ co["C"][np.ix_(Q, Q)]
+    S0[2 * n:, n:2 * n] = E[:, :n]
+    S1[n:2 * n, n:2 * n] = -Mi @ co["C1"][np.ix_(Q, Q)]
+    S1[2 * n:, 2 * n:] = R
+    S2[n:2 * n, :n] = -Mi @ co["K2"][np.ix_(Q, Q)]
+    S2[n:2 * n, 2 * n:] = -Mi @ D
+    return S0, S1, S2, Mi, {"D": D, "R": R, "E": E}
 
 
 def state_matrix_stack(problem, speeds_m_s):
     """State matrices A(U) of the free system at many speeds, (N, ns, ns), and dA/dU (N, ns, ns)."""
-    S0, S1, S2, _ = _speed_parts(problem)
+    S0, S1, S2 = _speed_parts(problem)[:3]
     U = np.asarray(speeds_m_s, dtype=float)[:, None, None]
     return S0 + U * S1 + (U * U) * S2, S1 + (2.0 * U) * S2
 
@@ -314,7 +317,7 @@ def state_space_roots(problem) -> StateSpaceRoots:
         eigenvectors (left^H right = I), kinds ("lag" when the lag participation exceeds 1/2),
         and the residues of T(s)^-1 at each eigenvalue (for Laplace inversion by residues).
     """
-    S0, S1, S2, Mi = _speed_parts(problem)
+    S0, S1, S2, Mi, _ = _speed_parts(problem)
     U = problem.U
     lam, V = np.linalg.eig(S0 + U * S1 + U * U * S2)
     Wh = np.linalg.inv(V)

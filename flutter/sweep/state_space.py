@@ -27,7 +27,7 @@ def _sweep_system(problem, rat):
     """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, and the
     problem's ``RationalModel`` ``rat`` to evaluate T(s) at many roots."""
     co = _coefficients(problem, rat)
-    S0, S1, S2, Mi = _speed_parts(problem, co)
+    S0, S1, S2, Mi, _ = _speed_parts(problem, co)
     rng = np.random.default_rng(12345)
     probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
     return dict(S=(S0, S1, S2), Mi=Mi, co=co, rat=rat, problem=problem, n=problem.n, probe=probe)
