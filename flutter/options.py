@@ -8,12 +8,13 @@ __all__ = ["FlutterOptions"]
 
 @dataclass(frozen=True)
 class FlutterOptions:
-    """Options of ``flutter.sweep.tracking.METHODS`` (all have defaults).
+    """Options of ``flutter.sweep.methods.METHODS`` (all have defaults).
 
     Attributes
     ----------
     method : str
-        ``"nonlinear"`` (contour + Newton, tracked), ``"k"`` (V-g) or ``"pk"``.
+        A name of ``flutter.sweep.methods.METHODS``: ``"nonlinear"`` (contour + Newton, tracked),
+        ``"k"`` (V-g), ``"pk"``, ``"state_space"`` (rational A(p)), or one registered at run time.
     modes : tuple of str or None
         Subset of the structural modes to use; None for all.
     g_min : float

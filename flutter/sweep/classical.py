@@ -21,7 +21,7 @@ the root nearest the current estimate gives the next k (secant iteration on
 k - Im(s(k)) L/U = 0). On Re s = 0 it is the true equation, so the flutter speed agrees with
 the nonlinear method's; off the axis its damping is an approximation.
 
-Both return a ``FlutterResult`` (the contract of ``flutter.sweep.tracking.METHODS``).
+Both return a ``FlutterResult`` (the contract of ``flutter.sweep.methods.METHODS``).
 """
 from __future__ import annotations
 

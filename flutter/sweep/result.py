@@ -1,6 +1,6 @@
 """Result objects of the flutter analyses: branches of roots against speed, crossings, checks.
 
-Every method of ``flutter.sweep.tracking.METHODS`` returns a ``FlutterResult``:
+Every method of ``flutter.sweep.methods.METHODS`` returns a ``FlutterResult``:
 
 * ``branches``: one ``Branch`` per root followed against airspeed and density, named after
   the structural mode it starts from (largest modal participation), with s [rad/s] at each of
@@ -242,7 +242,7 @@ class FlutterResult:
     Attributes
     ----------
     method : str
-        Key of ``flutter.sweep.tracking.METHODS``.
+        Key of ``flutter.sweep.methods.METHODS``.
     speeds_m_s : (N,) float
         The requested speed grid [m/s].
     densities_kg_m3 : tuple of float

@@ -307,7 +307,7 @@ def state_space_sweep(problem, speeds_m_s, densities_kg_m3, options: FlutterOpti
                       progress=None) -> FlutterResult:
     """Roots of the rational model's flutter equation against speed from its state space.
 
-    The contract of ``flutter.sweep.tracking.METHODS``: (problem, speeds, densities, options,
+    The contract of ``flutter.sweep.methods.METHODS``: (problem, speeds, densities, options,
     progress) -> FlutterResult with method "state_space". Lag roots are the branches whose names
     start with ``LAG_PREFIX`` (``root_kind``). No winding-number count is needed: the dense
     eigendecomposition returns all 2n + m roots; residuals ||T(s) v||/(||T||_F ||v||) are those
