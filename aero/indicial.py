@@ -241,9 +241,23 @@ def _significant(c0, rel: float = 1e-9):
 
 
 
+def _column_abs_sums(A, block_bytes: int = 32 * 2**20) -> np.ndarray:
+    """Column sums of |A| over row blocks (no N x N temporary of |A|)."""
+    rows = max(1, block_bytes // (8 * max(A.shape[1], 1)))
+    sums = np.zeros(A.shape[1])
+    for start in range(0, A.shape[0], rows):
+        sums += np.abs(A[start:start + rows]).sum(axis=0)
+    return sums
+
+
+def _norm1(A) -> float:
+    """||A||_1, the largest column sum of |A|."""
+    return float(_column_abs_sums(A).max(initial=0.0))
+
+
 def _relative_residual(A, x, b):
     r = A @ x - b
-    return float(np.linalg.norm(r) / (np.linalg.norm(A, 1) * max(np.linalg.norm(x), 1e-300)))
+    return float(np.linalg.norm(r) / (_norm1(A) * max(np.linalg.norm(x), 1e-300)))
 
 
 def _march(P_T, w, H, e_idx, j_idx, j_s, n_steps, progress=None):
@@ -309,10 +323,11 @@ def solve_indicial(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent:
 
 
 def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, exponent: int = 3,
-                           progress=None, pressures=tuple(PRESSURES)) -> dict:
+                           progress=None, pressures=None) -> dict:
     """``solve_indicial`` for several pressure schemes from one march (the potentials are shared).
 
-    Parameters are those of ``solve_indicial``; ``pressures`` is a sequence of keys of ``PRESSURES``.
+    Parameters are those of ``solve_indicial``; ``pressures`` is a sequence of keys of ``PRESSURES``
+    (default: every registered scheme).
 
     Returns
     -------
@@ -321,7 +336,7 @@ def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, e
     """
     modes = tuple(modes)
     _check_inputs(modes, n_steps, exponent)
-    pressures = tuple(dict.fromkeys(pressures))
+    pressures = tuple(dict.fromkeys(PRESSURES if pressures is None else pressures))
     if not pressures:
         raise ValueError(f"`pressure` must be one of {', '.join(PRESSURES)}, got {pressures!r}")
     specs = [PRESSURES.spec(p) for p in pressures]
@@ -345,8 +360,8 @@ def solve_indicial_schemes(grid, modes, n_steps: int = 100, symmetry: int = 1, e
     to_r = lambda a: np.stack([a[..., :nm], a[..., nm:]])  # noqa: E731 (split r = 1, 2)
     # weighted sums of dphi(t_k), k = 0..n, as (2, nm, nm, n + 1): [r - 1, m, n, k]
     G, G_up, *G_c = (np.moveaxis(to_r(out[:, j_s + i * nm:j_s + (i + 1) * nm]), 1, -1) for i in range(len(weights)))
-    K_inf, steady_residual = _steady(grid, W, w, g - g_up, symmetry)
     dphi0 = lu_solve(lu, w)
+    K_inf, steady_residual = _steady(grid, W, w, g - g_up, symmetry, lu=lu, dphi0=dphi0)
     common = dict(grid=grid, modes=names, symmetry=symmetry, t=2.0 * dx * np.arange(1, n_steps + 1),
                   K_inf=to_r(K_inf), exponent=exponent,
                   residuals={"initial_solve": _relative_residual(W, dphi0, w), "steady_solve": steady_residual})
@@ -362,8 +377,9 @@ def _stark_result(sums, dx, common) -> IndicialResult:
     D = -2.0 * G[..., 0]
     c0 = K_inf - K[..., 0]
     sig = _significant(c0)
-    norm = np.where(sig[..., None], (K_inf[..., None] - K) / np.where(sig, c0, 1.0)[..., None], 1.0)
-    T = np.where(sig, fit_characteristic_time(t - t[0], norm, exponent), np.nan)
+    T = np.full(sig.shape, np.nan)
+    if sig.any():  # only the significant pairs are fitted (the others are NaN): most pairs are zeros
+        T[sig] = fit_characteristic_time(t - t[0], (K_inf[sig][:, None] - K[sig]) / c0[sig][:, None], exponent)
     return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), pressure="stark", **common)
 
 
@@ -376,9 +392,10 @@ def _continuous_result(sums, dx, common) -> IndicialResult:
     K = 0.5 * (Q[..., :-1] + Q[..., 1:]) + J[..., 1:] / (2.0 * dx)
     C = K_inf[..., None] - K
     sig = _significant(C[..., 0])
-    _, T_pair = fit_amplitude_and_time(t, C, exponent, on_failure="nan")
-    T = np.where(sig, T_pair, np.nan)
-    failed = sig & np.isnan(T_pair)
+    T = np.full(sig.shape, np.nan)
+    if sig.any():  # only the significant pairs are fitted (the others are NaN)
+        T[sig] = fit_amplitude_and_time(t, C[sig], exponent, on_failure="nan")[1]
+    failed = sig & np.isnan(T)
     used = _pairs_for_mean(C[..., 0], sig) & ~failed
     if not used.any():
         raise RuntimeError("no deficiency function of this grid decays like phi(t) = 1/(1 + t/T)^k: "
@@ -420,12 +437,39 @@ def _check_inputs(modes, n_steps, exponent):
         raise ValueError(f"`exponent` must be an integer >= 1, got {exponent!r}")
 
 
-def _steady(grid, W, w, g_net, symmetry):
-    """K(inf) by one direct solve with semi-infinite wake strips; returns (K_inf, residual)."""
-    W_s = W.copy()
-    W_s[:, grid.trailing_edge] += kernel.steady_wake_matrix(grid, symmetry)
-    dphi = np.linalg.solve(W_s, w)
-    return -(g_net.T @ dphi) / grid.dx, _relative_residual(W_s, dphi, w)
+def _steady(grid, W, w, g_net, symmetry, lu=None, dphi0=None):
+    """K(inf) by one direct solve with semi-infinite wake strips; returns (K_inf, residual).
+
+    The steady matrix is W_s = W + S E^T: the semi-infinite strips (S, N x j_s,
+    ``kernel.steady_wake_matrix``) add to the trailing-edge columns only (E^T x = x[te]), a
+    change of rank j_s. With the LU of W (``lu``; factored here if not given) and W^-1 w
+    (``dphi0``), the Sherman-Morrison-Woodbury formula gives
+
+        W_s^-1 w = dphi0 - Z (I + Z[te])^-1 dphi0[te],   Z = W^-1 S,
+
+    i.e. j_s back-substitutions and a j_s x j_s solve instead of a second dense factorization.
+    The residual is the true one of this solution against W_s, computed as W x + S x[te] - w
+    (W_s is never formed).
+    """
+    te = grid.trailing_edge
+    S = kernel.steady_wake_matrix(grid, symmetry)
+    if lu is None:
+        lu = lu_factor(W)
+    if dphi0 is None:
+        dphi0 = lu_solve(lu, w)
+    Z = lu_solve(lu, S)
+    capacitance = np.eye(S.shape[1]) + Z[te]
+    dphi = dphi0 - Z @ np.linalg.solve(capacitance, dphi0[te])
+    return -(g_net.T @ dphi) / grid.dx, _low_rank_residual(W, S, te, dphi, w)
+
+
+def _low_rank_residual(W, S, te, x, b):
+    """``_relative_residual`` of W_s = W + S E^T (S added to the columns ``te``) without forming W_s:
+    ||W x + S x[te] - b|| / (||W_s||_1 ||x||)."""
+    r = W @ x + S @ x[te] - b
+    sums = _column_abs_sums(W)
+    sums[te] = np.abs(W[:, te] + S).sum(axis=0)        # the trailing-edge columns of W_s
+    return float(np.linalg.norm(r) / (float(sums.max(initial=0.0)) * max(np.linalg.norm(x), 1e-300)))
 
 
 def solve_steady(grid, modes, symmetry: int = 1) -> np.ndarray:
@@ -456,7 +500,9 @@ def _pairs_for_mean(c0, significant):
 def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: float = 1e-13):
     """Least-squares T of phi(t) = 1/(1 + t/T)^k to normalized deficiency functions.
 
-    Minimizes sum_j (phi(t_j; T) - y_j)^2 for every curve at once by Gauss-Newton in log T.
+    Minimizes sum_j (phi(t_j; T) - y_j)^2 for every curve at once by Gauss-Newton in log T. Each
+    curve stops at its own first step below the tolerance, so its T does not depend on which other
+    curves are fitted with it (fitting a subset gives the same T as fitting all and selecting).
 
     Parameters
     ----------
@@ -481,16 +527,22 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
     y = np.asarray(y, float)
     u = np.log(_initial_T(t, y, exponent))
     kappa = float(exponent)
+    shape = u.shape
+    u, y = u.reshape(-1), y.reshape(-1, t.size)
+    active = np.arange(u.size)                       # curves still iterating
     for _ in range(max_iter):
-        T = np.exp(u)[..., None]
+        if active.size == 0:
+            return np.exp(u).reshape(shape)
+        T = np.exp(u[active])[:, None]
         base = 1.0 + t / T
-        r = base ** -kappa - y
+        r = base ** -kappa - y[active]
         J = kappa * base ** (-kappa - 1.0) * t / T
         step = -np.sum(J * r, axis=-1) / np.maximum(np.sum(J * J, axis=-1), 1e-300)
         step = np.clip(step, -1.0, 1.0)
-        u = u + step
-        if np.all(np.abs(step) < tol ** 0.5 * 1e-3):
-            return np.exp(u)
+        u[active] = u[active] + step
+        active = active[np.abs(step) >= tol ** 0.5 * 1e-3]
+    if active.size == 0:
+        return np.exp(u).reshape(shape)
     raise RuntimeError(f"fit of T did not converge in {max_iter} iterations (last step {np.max(np.abs(step)):.2e})")
 
 

@@ -83,11 +83,21 @@ def kernel_table(max_di: int, max_dj: int, dx: float, dy: float) -> np.ndarray:
     return offset_kernel(i, j, dx, dy)
 
 
-def wing_matrix(grid, symmetry: int = 1) -> np.ndarray:
+#: Bytes of the index and gather temporaries per row block of ``wing_matrix`` (about 6 arrays of
+#: block x N words each): the assembly's peak is the N x N result plus about this much.
+WING_BLOCK_BYTES = 32 * 2**20
+
+
+def wing_matrix(grid, symmetry: int = 1, block_rows: int | None = None) -> np.ndarray:
     """The wing matrix W of Eq. 16, rows = collocation elements, columns = doublet elements.
 
     W[e, e'] = K(col' - col, strip' - strip) + s K(col' - col, strip' + strip + 1) with
     0-based strips (Stark's nu + j - 1 with 1-based ones) and s = ``symmetry`` (Eq. 21).
+
+    The matrix is assembled in blocks of ``block_rows`` rows (default: as many as fit in
+    ``WING_BLOCK_BYTES`` of temporaries), so the peak memory is one N x N float64 array plus a
+    block's index arrays instead of several N x N temporaries; every entry is the same
+    elementwise expression as a one-shot assembly.
 
     Returns
     -------
@@ -95,10 +105,20 @@ def wing_matrix(grid, symmetry: int = 1) -> np.ndarray:
     """
     _check_symmetry(symmetry)
     table = kernel_table(grid.n_cols - 1, 2 * grid.j_s, grid.dx, grid.dy)
-    di = np.abs(grid.col[None, :] - grid.col[:, None])
-    dj = np.abs(grid.strip[None, :] - grid.strip[:, None])
-    dj_image = grid.strip[None, :] + grid.strip[:, None] + 1
-    return table[di, dj] + symmetry * table[di, dj_image]
+    col, strip = np.asarray(grid.col), np.asarray(grid.strip)
+    n = col.size
+    if block_rows is None:
+        block_rows = max(1, WING_BLOCK_BYTES // (6 * 8 * max(n, 1)))
+    if isinstance(block_rows, bool) or not isinstance(block_rows, (int, np.integer)) or block_rows < 1:
+        raise ValueError(f"`block_rows` must be a positive integer, got {block_rows!r}")
+    W = np.empty((n, n))
+    for start in range(0, n, block_rows):
+        rows = slice(start, min(start + block_rows, n))
+        di = np.abs(col[None, :] - col[rows, None])
+        dj = np.abs(strip[None, :] - strip[rows, None])
+        dj_image = strip[None, :] + strip[rows, None] + 1
+        np.add(table[di, dj], symmetry * table[di, dj_image], out=W[rows])
+    return W
 
 
 def wake_kernels(grid, n_offsets: int, symmetry: int = 1) -> np.ndarray:
