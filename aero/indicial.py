@@ -491,9 +491,9 @@ def _pairs_for_mean(c0, significant):
     whose C(0) is not a copy of an r = 2 column (Eq. 29 duplicates would count twice)."""
     used = significant.copy()
     r1, r2 = c0[0], c0[1]
-    for n in range(r1.shape[1]):
-        if any(np.allclose(r1[:, n], r2[:, k], rtol=1e-9, atol=0) for k in range(r2.shape[1])):
-            used[0, :, n] = False
+    # copy[n, k]: column n of r = 1 equals column k of r = 2 (np.allclose(..., rtol=1e-9, atol=0))
+    copy = np.all(np.abs(r1[:, :, None] - r2[:, None, :]) <= 1e-9 * np.abs(r2[:, None, :]), axis=0)
+    used[0][:, copy.any(axis=1)] = False
     return used
 
 

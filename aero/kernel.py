@@ -132,10 +132,10 @@ def wake_kernels(grid, n_offsets: int, symmetry: int = 1) -> np.ndarray:
     ndarray, shape (n_offsets, j_s, j_s)
     """
     _check_symmetry(symmetry)
-    d = np.arange(n_offsets)[:, None, None]
-    j = np.arange(grid.j_s)[None, :, None]
-    nu = np.arange(grid.j_s)[None, None, :]
-    return offset_kernel(d, nu - j, grid.dx, grid.dy) + symmetry * offset_kernel(d, nu + j + 1, grid.dx, grid.dy)
+    table = kernel_table(n_offsets - 1, 2 * grid.j_s, grid.dx, grid.dy)   # K is even in the strip offset
+    j = np.arange(grid.j_s)[:, None]
+    nu = np.arange(grid.j_s)[None, :]
+    return table[:, np.abs(nu - j)] + symmetry * table[:, nu + j + 1]
 
 
 def steady_wake_matrix(grid, symmetry: int = 1) -> np.ndarray:

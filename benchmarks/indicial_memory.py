@@ -6,7 +6,9 @@ steps (``grid.rule = "trailing_edge"``, as in benchmarks/budget.py), prints
 - the wall time of the indicial solve (``flutter.app.pipeline.indicial``: the case's scheme);
 - the "bare linear algebra" floor: one ``lu_factor`` of W plus the back-substitutions the solve
   needs (``lu_solve`` of the t = 0 right-hand sides, and with W^T of the trailing-edge selectors
-  and the weights), and the ratio solve / floor;
+  and the weights), and the ratio solve / floor; and benchmarks/indicial.py's floor, one LU plus
+  one back-substitution of the 2 n_m right-hand sides per step (what marching by solves costs),
+  the one issue 20's "1.2 times its bare linear algebra" refers to;
 - the peak traced memory (tracemalloc) of the solve, and of W alone for scale.
 
 Times are the best of several runs (one for the large grid); memory from a separate traced run.
@@ -64,19 +66,30 @@ def bare(case):
         lu = lu_factor(W)
         lu_solve(lu, rhs_T, trans=1)
         lu_solve(lu, w)
-    return run
+
+    def per_step():
+        lu = lu_factor(W)
+        for _ in range(case.grid.steps):
+            lu_solve(lu, w)
+    return run, per_step
 
 
 def report(label, case, repeat):
     pipeline.indicial(case)                          # warm-up
     t_solve = best_of(lambda: pipeline.indicial(case), repeat)
-    t_bare = best_of(bare(case), repeat)
+    minimal, per_step = bare(case)
+    t_bare = best_of(minimal, repeat)
+    t_steps = best_of(per_step, repeat)
     peak = traced_peak(lambda: pipeline.indicial(case))
     n = case.make_grid().n_elements
     print(f"{label} ({n} elements, {case.grid.steps} steps)", flush=True)
     print(f"  indicial solve                 {t_solve:9.4f} s", flush=True)
     print(f"  bare LU + back-substitutions   {t_bare:9.4f} s", flush=True)
-    print(f"  ratio solve / bare             {t_solve / t_bare:9.2f}   (target <= 1.2 on the paper case)", flush=True)
+    print(f"  ratio solve / bare             {t_solve / t_bare:9.2f}", flush=True)
+    print(f"  LU + {case.grid.steps} back-substitutions     {t_steps:9.4f} s   (benchmarks/indicial.py's floor: "
+          "one solve per step)", flush=True)
+    print(f"  ratio solve / that             {t_solve / t_steps:9.2f}   (issue 20 target <= 1.2 on the paper case)",
+          flush=True)
     print(f"  peak traced memory             {peak / 1e6:9.1f} MB  (8 N^2 = {8e-6 * n * n:.1f} MB; "
           f"{peak / (8.0 * n * n):.2f} x 8 N^2)", flush=True)
 
