@@ -23,7 +23,8 @@ modes at once:
 4. The pressure of Eq. 24 at t_{k+1} uses dphi_ij(t_{k+1}) - dphi_{i-1,j}(t_k) and sits on the
    upstream edge x_i, weighted by h_m(x_i, Y_j) (Eq. 26); the apparent mass uses
    -2 dphi(0) (Eq. 25).
-5. The steady limit K(inf) is solved directly with semi-infinite wake strips.
+5. The steady limit K(inf) is solved directly with semi-infinite wake strips: a rank-j_s change
+   of W in its trailing-edge columns, solved with W's LU by the Woodbury formula (``_steady``).
 
 Pressure schemes (``PRESSURES``; the potentials and the wake are the same in both):
 
@@ -241,7 +242,7 @@ def _significant(c0, rel: float = 1e-9):
 
 
 
-def _column_abs_sums(A, block_bytes: int = 32 * 2**20) -> np.ndarray:
+def _column_abs_sums(A, block_bytes: int = 8 * 2**20) -> np.ndarray:
     """Column sums of |A| over row blocks (no N x N temporary of |A|)."""
     rows = max(1, block_bytes // (8 * max(A.shape[1], 1)))
     sums = np.zeros(A.shape[1])

@@ -85,7 +85,7 @@ def kernel_table(max_di: int, max_dj: int, dx: float, dy: float) -> np.ndarray:
 
 #: Bytes of the index and gather temporaries per row block of ``wing_matrix`` (about 6 arrays of
 #: block x N words each): the assembly's peak is the N x N result plus about this much.
-WING_BLOCK_BYTES = 32 * 2**20
+WING_BLOCK_BYTES = 8 * 2**20
 
 
 def wing_matrix(grid, symmetry: int = 1, block_rows: int | None = None) -> np.ndarray:
