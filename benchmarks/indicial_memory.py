@@ -1,4 +1,4 @@
-"""Time and peak memory of the indicial solve against its bare linear algebra (issue 20).
+"""Time and peak memory of the indicial solve against its bare linear algebra.
 
 For the paper case (cases/cropped_delta.toml: 24 x 20, 100 steps) and the 96 x 80 grid with 400
 steps (``grid.rule = "trailing_edge"``, as in benchmarks/budget.py), prints
@@ -8,8 +8,8 @@ steps (``grid.rule = "trailing_edge"``, as in benchmarks/budget.py), prints
   needs (``lu_solve`` of the t = 0 right-hand sides, and with W^T of the trailing-edge selectors
   and the weights), and the ratio solve / floor; and benchmarks/indicial.py's floor, one LU plus
   one back-substitution of the 2 n_m right-hand sides per step (what marching by solves costs),
-  the one issue 20's "1.2 times its bare linear algebra" refers to;
-- the peak traced memory (tracemalloc) of the solve, and of W alone for scale.
+  the one the target of "1.2 times its bare linear algebra" refers to;
+- the peak traced memory (tracemalloc) of the solve, also as a multiple of 8 N^2 (the size of W).
 
 Times are the best of several runs (one for the large grid); memory from a separate traced run.
 Run: ``python benchmarks/indicial_memory.py [--skip-fine]``. To compare with older code, put that
@@ -88,7 +88,7 @@ def report(label, case, repeat):
     print(f"  ratio solve / bare             {t_solve / t_bare:9.2f}", flush=True)
     print(f"  LU + {case.grid.steps} back-substitutions     {t_steps:9.4f} s   (benchmarks/indicial.py's floor: "
           "one solve per step)", flush=True)
-    print(f"  ratio solve / that             {t_solve / t_steps:9.2f}   (issue 20 target <= 1.2 on the paper case)",
+    print(f"  ratio solve / that             {t_solve / t_steps:9.2f}   (target <= 1.2 on the paper case)",
           flush=True)
     print(f"  peak traced memory             {peak / 1e6:9.1f} MB  (8 N^2 = {8e-6 * n * n:.1f} MB; "
           f"{peak / (8.0 * n * n):.2f} x 8 N^2)", flush=True)

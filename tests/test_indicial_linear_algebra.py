@@ -1,4 +1,4 @@
-"""The indicial solver's linear algebra and fits (issue 20, "Speed of the main job"): T fitted only
+"""The indicial solver's linear algebra and fits: T fitted only
 on the significant pairs, the Woodbury steady solve, the row-block wing matrix."""
 import numpy as np
 import pytest
