@@ -112,6 +112,28 @@ def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
     assert "wrote" in out.splitlines()[-1]
 
 
+def test_run_prints_the_flutter_table_before_the_later_steps(tmp_path, capsys, monkeypatch):
+    """The flutter table is on stdout (flushed) as soon as the flutter step ends: when the
+    approximations step starts, stdout already holds it; the rest of stdout is unchanged."""
+    from flutter.app import report
+
+    seen = {}
+
+    def later(run):
+        seen["stdout"] = capsys.readouterr().out
+        raise RuntimeError("a later step failed")
+
+    steps = [s if s not in (report.approximations_step, report.response_step) else later for s in report.STEPS]
+    monkeypatch.setattr(report, "STEPS", steps)
+    case = write_case(tmp_path, SECTION.replace("n_speeds = 80", "n_speeds = 40"))
+    code, _, _ = run_cli(["run", case, "--out", tmp_path / "o"], capsys)
+    assert code == 1   # the later step's internal error
+    text = seen["stdout"]
+    assert text.startswith("Flutter and divergence") and "wrote" not in text
+    row = _row(text, "flutter")
+    assert float(row["TAS [m/s]"]) > 0
+
+
 @pytest.mark.parametrize("command", ["run", "indicial", "modes", "flutter"])
 def test_help_lists_outputs_exit_status_and_an_example(command, capsys):
     from flutter.app.cli import main

@@ -169,12 +169,22 @@ def _run(args, Progress):
 
     case = load_case(args.case)
     out = Path(args.out) if args.out else default_out(case)
+    shown = []
+
+    def show(summary, warnings):
+        # the flutter table as soon as the flutter step ends (the fits, responses and report follow)
+        for line in warnings:
+            print(line, file=sys.stderr)
+        if summary:
+            print(summary)
+        sys.stdout.flush()
+        shown.append(True)
+
     with staged_directory(out) as stage:
-        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, axis=args.axis)
-    for line in warnings:
-        print(line, file=sys.stderr)
-    if summary:
-        print(summary)
+        files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, on_summary=show,
+                                                  axis=args.axis)
+    if not shown:
+        show(summary, warnings)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")
     return 0
 

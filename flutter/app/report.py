@@ -308,17 +308,23 @@ REPORT_SECTIONS = [
 ]
 
 
-def run_all(case, folder: Path, Progress, with_summary: bool = False, **options):
+def run_all(case, folder: Path, Progress, with_summary: bool = False, on_summary=None, **options):
     """Run ``STEPS`` for ``case``, write results.json and the report into ``folder``.
 
     ``options`` reach the steps as ``run.options`` (``axis``: the V-g/V-f horizontal axis).
     Returns the written file names; with ``with_summary`` also the console summary (or "") and
     the warnings (``flutter.app.console``).
+
+    ``on_summary(summary, warnings)``, when given, is called as soon as ``flutter_step`` is done,
+    before the approximations, responses, figures of later steps and the report: the flutter table
+    is known then, and the user should not wait for the rest of the run to see it.
     """
     run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"),
               options=options)
     for step in STEPS:
         step(run)
+        if step is flutter_step and on_summary is not None:
+            on_summary(*_summary_and_warnings(run))
     run.files.append(write_json(run.folder / "results.json", run.results).name)
     sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
     text = _markdown(case, [md for md, _ in sections])
@@ -326,12 +332,16 @@ def run_all(case, folder: Path, Progress, with_summary: bool = False, **options)
     run.files.append(write_text(run.folder / "report.html", _html(case, text, run.folder)).name)
     if not with_summary:
         return run.files
+    return (run.files, *_summary_and_warnings(run))
+
+
+def _summary_and_warnings(run: Run):
+    """The console summary of the run's flutter result (or "") and its warnings."""
     result = run.data.get("flutter")
     if result is None:
-        return run.files, "", []
-    flight = case.sections["flight"]
-    return run.files, console.summary(result, case.name, flight.altitudes_m, flight.equivalent), \
-        console.warnings(result)
+        return "", []
+    flight = run.case.sections["flight"]
+    return console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent), console.warnings(result)
 
 
 # ----------------------------------------------------------------------------- figures and tables of Stark's paper
