@@ -202,6 +202,19 @@ def test_divergence_from_static_eigenproblem_matches_formula_and_real_root():
         assert real_root_near_zero(P.at(U=U_D * (1 - 1e-3)), 50.0) is None
 
 
+def test_real_root_scan_is_the_point_by_point_scan():
+    """The stacked scan of det T on the real axis (one T and one det call) holds the same values as
+    T evaluated point by point, so the root it brackets and refines is the same number."""
+    P = section_problem("phi", a=-0.2)
+    U_D = divergence_points(P, RHO)[0][0]
+    Q = P.at(U=U_D * 1.001)
+    x = np.geomspace(50e-12, 50.0, 400)
+    stacked = np.linalg.det(Q.T(x + 0j).real)
+    single = np.array([np.linalg.det(Q.T(np.array([xi + 0j]))[0].real) for xi in x])
+    assert np.array_equal(np.sign(stacked), np.sign(single))
+    assert np.allclose(stacked, single, rtol=1e-12, atol=0)
+
+
 def test_tracked_real_root_beyond_divergence_is_the_static_branch():
     r = solved("phi", "nonlinear")
     (d,) = r.divergence

@@ -227,10 +227,12 @@ def real_root_near_zero(problem, x_max, n_grid: int = 400):
     """Smallest positive real root of det T(x) in (0, x_max], or None.
 
     T is real on the positive real axis (analytic there), so det T(x) is a real function;
-    a log-spaced scan from 1e-12 x_max finds the first sign change, refined by brentq.
+    a log-spaced scan from 1e-12 x_max finds the first sign change, refined by brentq. The scan
+    is one stacked evaluation of T and of det (the same values as point by point; 24x faster than
+    the former Python loop on the typical section: benchmarks/divergence.py).
     """
     x = np.geomspace(1e-12 * x_max, x_max, n_grid)
-    f = np.array([np.linalg.det(problem.T(np.array([xi + 0j]))[0].real) for xi in x])
+    f = np.linalg.det(problem.T(x + 0j).real)
     sc = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
     if sc.size == 0:
         return None
