@@ -72,12 +72,22 @@ def test_missing_file_and_bad_toml(tmp_path, capsys):
     assert code == 2 and "is not valid TOML" in err and len(err.strip().splitlines()) == 1
 
 
-def test_run_writes_report_figures_and_results(tmp_path, capsys):
+def test_run_writes_report_figures_and_results(tmp_path, capsys, monkeypatch):
+    from flutter.app import cli
+    from tests.test_console import progress_lines
+
+    class Immediate(cli.Progress):   # progress lines of short steps too (the threshold is 1 s)
+        def __init__(self, label, stream=None, min_seconds=0.0):
+            super().__init__(label, stream, min_seconds=0.0)
+
+    monkeypatch.setattr(cli, "Progress", Immediate)
     case = write_case(tmp_path, BASE.replace("steps = 100", "steps = 30").replace("i_s = 24", "i_s = 12")
                       .replace("j_s = 20", "j_s = 10"))
     out = tmp_path / "out"
     code, stdout, err = run_cli(["run", case, "--out", out], capsys)
     assert code == 0, err
+    # the indicial step's progress: the march's 30 steps, then Figs. 2-4
+    assert progress_lines(err)["indicial steps and Figs. 2-4"][-1] == (33, 33), err
     names = {p.name for p in out.iterdir()}
     assert {"results.json", "report.md", "report.html", "fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png",
             "flutter_vg.png", "flutter_vf.png", "flutter_locus.png", "mode_shapes.png"} <= names

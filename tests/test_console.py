@@ -174,3 +174,39 @@ def test_response_summary_gives_each_coordinate_peak():
     # a result that did not reach its tolerance says so on the console, not only in the JSON
     r.message = "the contour integral did not reach tol=1e-10 (estimate 1.3e-08)"
     assert console.response_summary(r).splitlines()[-1] == f"warning: {r.message}"
+
+
+PROGRESS_LINE = r"^(?P<label>[^:]+(?::[^:]+)?): (?P<k>\d+)/(?P<n>\d+) \(\d+\.\d s\)$"
+
+
+def progress_lines(err):
+    """label -> [(k, n)] of the progress lines on stderr (flutter.app.cli.Progress's format)."""
+    import re
+
+    out = {}
+    for line in err.splitlines():
+        m = re.match(PROGRESS_LINE, line)
+        if m:
+            out.setdefault(m["label"], []).append((int(m["k"]), int(m["n"])))
+    return out
+
+
+def test_run_shows_progress_of_every_step(tmp_path, capsys, monkeypatch):
+    """Every step of `run` reports progress on stderr in Progress's format, closing with k = n
+    (here with the one-second threshold at 0, so that the short steps of this case show too)."""
+    from flutter.app import cli
+
+    class Immediate(cli.Progress):
+        def __init__(self, label, stream=None, min_seconds=0.0):
+            super().__init__(label, stream, min_seconds=0.0)
+
+    monkeypatch.setattr(cli, "Progress", Immediate)
+    code, out, err = run_cli(["run", ROOT / "cases" / "typical_section.toml", "--out", tmp_path / "o"], capsys)
+    assert code == 0, err
+    lines = progress_lines(err)
+    for label in ("structure and mode shapes", "flutter speeds and figures",
+                  "approximations: fits, speed loops and figure", "responses and figures"):
+        assert label in lines, (label, err)
+        k, n = lines[label][-1]
+        assert k == n and n >= 2, (label, lines[label])
+    assert out.startswith("Flutter and divergence")   # nothing of the progress on stdout

@@ -68,13 +68,14 @@ def _table_k(opts):
     return np.geomspace(opts.k_min, opts.k_max, opts.n_k)
 
 
-def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
+def fit_models(case, opts, phi, theodorsen=None, indicial_result=None, tick=None):
     """label -> fitted model for every method of ``opts`` (module docstring); and label -> method.
 
     One option set comes from the table (n_lags, lags, the k grid: ``k_fit`` of the oscillating
     data or k_min, k_max, n_k; coefficients, the phi exponent); each fit gets only its own
     options (``FitSpec.options_from``). A fit whose spec says ``fits_indicial`` fits the indicial
     run in 3-D; the others fit the table's source (2-D: the section's phi or exact Theodorsen).
+    ``tick()``, if given, is called after each fit (progress).
     """
     from aero import rational as rfa
 
@@ -97,12 +98,23 @@ def fit_models(case, opts, phi, theodorsen=None, indicial_result=None):
         model = spec.func(target, **kw)
         label = f"{method} ({kw['coefficients']})" if kw.get("coefficients") else method
         fits[label], methods[label] = model, method
+        if tick is not None:
+            tick()
     label = data.label if data is not None else opts.source
     return fits, methods, label
 
 
-def approximations(case, indicial_result=None) -> Approximations:
-    """Fit the case's ``[approximations]`` and solve every model against speed -> Approximations."""
+def progress_parts(case) -> int:
+    """How many times ``report_outputs`` calls its ``tick``: each fit, each model's speed loop (phi,
+    exact Theodorsen in 2-D, the fits) and the figure."""
+    opts = case.sections["approximations"]
+    return 2 * len(opts.methods) + 1 + (case.aero.model in TWO_D_MODELS) + 1
+
+
+def approximations(case, indicial_result=None, tick=None) -> Approximations:
+    """Fit the case's ``[approximations]`` and solve every model against speed -> Approximations.
+
+    ``tick()``, if given, is called after each fit and after each model's speed loop (progress)."""
     from flutter.statespace.comparison import compare_models
     from flutter.options import FlutterOptions
 
@@ -120,13 +132,14 @@ def approximations(case, indicial_result=None) -> Approximations:
         # Stark's phi model of the indicial coefficients (the paper's), whatever `aero.transfer` selects
         indicial_result = indicial_result if indicial_result is not None else pipeline.indicial(case)
         phi, theodorsen = AeroModel.from_indicial(indicial_result, T=case.aero.T), None
-    fits, methods, label = fit_models(case, opts, phi, theodorsen, indicial_result)
+    fits, methods, label = fit_models(case, opts, phi, theodorsen, indicial_result, tick=tick)
     models = {"phi": phi, **({"theodorsen": theodorsen} if two_d else {}), **fits}
     problem = pipeline.flutter_problem(case, aero=phi)
     flight = case.sections["flight"]
     options = case.sections.get("flutter") or FlutterOptions()
     comp = compare_models(problem, models, flight.speeds_m_s, flight.densities_kg_m3, options,
-                          reference="theodorsen" if two_d else "phi", two_dimensional=two_d)
+                          reference="theodorsen" if two_d else "phi", two_dimensional=two_d,
+                          progress=None if tick is None else (lambda k, n: tick()))
     return Approximations(opts, label, fits, methods, comp, problem)
 
 
@@ -239,11 +252,14 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 # ----------------------------------------------------------------------------- run
 
 
-def report_outputs(case, folder: Path, indicial_result=None):
-    """What ``run`` adds for a case with [approximations]: (JSON entry, figure names, markdown section)."""
-    approx = approximations(case, indicial_result)
+def report_outputs(case, folder: Path, indicial_result=None, tick=None):
+    """What ``run`` adds for a case with [approximations]: (JSON entry, figure names, markdown section).
+    ``tick()``, if given, is called ``progress_parts(case)`` times (progress)."""
+    approx = approximations(case, indicial_result, tick=tick)
     fig, _ = approx.comparison.plot()
     files = [save_figure(fig, Path(folder) / FIGURE).name]
+    if tick is not None:
+        tick()
     return rfa_payload(case, approx), files, markdown_section(approx)
 
 

@@ -55,6 +55,30 @@ class Run:
 # ----------------------------------------------------------------------------- steps
 
 
+class Ticks:
+    """One ``Progress`` line over the parts of a step (flutter.app.cli.Progress: shown when the step
+    takes longer than its ``min_seconds``): a solver's own ticks ``(k, n)`` come first (pass the
+    object as the solver's ``progress``), then ``tick()`` counts each of ``extra`` further parts (a
+    fit, a model's speed loop, a response, a figure). The last tick is ``k == n``, the closing line."""
+
+    def __init__(self, progress, extra: int):
+        self.progress, self.extra, self.n, self.k = progress, int(extra), 0, 0
+
+    def __call__(self, k: int, n: int) -> None:
+        self.k, self.n = k, n
+        self.progress(k, n + self.extra)
+
+    def tick(self, *_ignored) -> None:
+        self.k += 1
+        self.progress(self.k, self.n + self.extra)
+
+    def done(self) -> None:
+        """The closing line, if the parts counted fewer ticks than announced."""
+        if self.k < self.n + self.extra:
+            self.k = self.n + self.extra
+            self.progress(self.k, self.k)
+
+
 def indicial_step(run: Run) -> None:
     """3-D cases: indicial coefficients under both pressure schemes, Figs. 2-4 of Stark's paper."""
     from flutter.casefile import TWO_D_MODELS
@@ -62,14 +86,19 @@ def indicial_step(run: Run) -> None:
     case = run.case
     if case.aero.model in TWO_D_MODELS:
         return
-    schemes = pipeline.indicial_schemes(case, run.Progress("indicial steps"))
+    ticks = Ticks(run.Progress("indicial steps and Figs. 2-4"), 3)   # the march's steps, then 3 figures
+    schemes = pipeline.indicial_schemes(case, ticks)
     indicial = schemes[case.aero.pressure]
     run.data["indicial"] = indicial
     fig, _ = indicial.plot()
     run.figure(fig, "fig2_deficiency.png")
+    ticks.tick()
     run.results["indicial"] = indicial.to_dict()
     run.files.append(_theodorsen_figure(case, indicial, run.folder))
+    ticks.tick()
     comparison = _transfer_figure(case, schemes, run.folder)
+    ticks.tick()
+    ticks.done()
     run.files.append(comparison.pop("figure"))
     run.results["transfer_check"] = comparison
     run.data["transfer_check"] = comparison
@@ -82,13 +111,17 @@ def structure_step(run: Run) -> None:
     case = run.case
     if "structure" not in case.sections:
         return
+    ticks = Ticks(run.Progress("structure and mode shapes"), 2)
     modal = _flutter_subset(case, pipeline.modal_model(case))
+    ticks.tick()
     run.data["modal"] = modal
     run.results["modes"] = {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz}
     if modal.shapes is not None:
         grid = None if modal.two_dimensional else case.make_grid()
         fig, _ = plot_natural_modes(modal, grid)
         run.figure(fig, "mode_shapes.png")
+    ticks.tick()
+    ticks.done()
 
 
 def _flutter_subset(case, modal):
@@ -117,9 +150,12 @@ def flutter_step(run: Run) -> None:
     aero = pipeline.aero_model(case, run.data.get("indicial"))
     run.data["aero"] = aero
     run.results["flutter_aero_model"] = _aero_model_record(case, aero)
-    result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"),
-                                         progress=run.Progress("flutter speeds"),
-                                         axis=run.options.get("axis", "speed"), aero=aero)
+    from .report_flutter import FIGURES
+
+    ticks = Ticks(run.Progress("flutter speeds and figures"), len(FIGURES))
+    result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"), progress=ticks,
+                                         axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick)
+    ticks.done()
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
@@ -132,7 +168,11 @@ def approximations_step(run: Run) -> None:
         return
     from .approximations import report_outputs
 
-    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"))
+    from .approximations import progress_parts
+
+    ticks = Ticks(run.Progress("approximations: fits, speed loops and figure"), progress_parts(run.case))
+    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    ticks.done()
     run.files += figures
     run.results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
                                                               "flutter_table")}
@@ -146,7 +186,11 @@ def response_step(run: Run) -> None:
         return
     from .report_response import response_outputs
 
-    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"))
+    from .report_response import progress_parts
+
+    ticks = Ticks(run.Progress("responses and figures"), progress_parts(run.case))
+    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    ticks.done()
     run.results.update(extra)
     run.files += figures
     run.contributed["responses"] = (section, list(figures))

@@ -14,12 +14,13 @@ from .output import save_figure
 FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_locus.png"}
 
 
-def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed", aero=None):
+def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed", aero=None,
+                    on_figure=None):
     """Run the case's flutter analysis and write its figures into ``folder``.
 
     ``axis`` is the horizontal axis of the V-g and V-f figures: "speed", "k" or "1/k"
     (``flutter.plots.AXES``); ``aero`` the A(p) to use (default ``pipeline.aero_model(case,
-    indicial_result)``).
+    indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress).
 
     Returns
     -------
@@ -34,6 +35,8 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axi
     for kind, name in FIGURES.items():
         fig, _ = result.plot(kind, **({} if kind == "locus" else {"x": axis}))
         files.append(save_figure(fig, Path(folder) / name).name)
+        if on_figure is not None:
+            on_figure()
     return result, files, markdown_section(result)
 
 

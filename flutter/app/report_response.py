@@ -39,12 +39,20 @@ def _exact(case):
     return replace(case, aero=replace(case.aero, model="typical_section_theodorsen"))
 
 
-def response_outputs(case, folder: Path, indicial=None):
-    """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section)."""
+def progress_parts(case) -> int:
+    """How many times ``response_outputs`` calls its ``tick``: the fits, each response, two figures."""
+    return 1 + len(_models(case)) + 2
+
+
+def response_outputs(case, folder: Path, indicial=None, tick=None):
+    """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section).
+    ``tick()``, if given, is called ``progress_parts(case)`` times (progress)."""
+    tick = tick or (lambda: None)
     opts = case.sections["response"]
     runs, labels = [], []
     models = _models(case)
     fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
+    tick()
     for label, model in models:
         rational = model not in ("case", "typical_section_theodorsen")
         method = opts.method if rational or not METHODS[opts.method].needs_rational else "residues_contour"
@@ -54,13 +62,16 @@ def response_outputs(case, folder: Path, indicial=None):
             r = response(case, model, indicial, method, aero=fits.get(model))
         runs.append(r)
         labels.append(f"{label} ({r.model})" if label == "case" else label)
+        tick()
     main = runs[0]
     coord = main.names[0] if opts.input == "control_surface" or opts.coordinate[0] not in main.names \
         else opts.coordinate[0]
     fig, _ = plot_overlay(runs, coord, labels=labels)
     files = [save_figure(fig, folder / "response.png").name]
+    tick()
     fig, _ = main.plot_contour(others=runs[1:])
     files.append(save_figure(fig, folder / "response_splane.png").name)
+    tick()
     scale = float(abs(main.coordinate(coord)).max())
     diffs = {lab: float(abs(r.coordinate(coord) - main.coordinate(coord)).max() / scale)
              for lab, r in zip(labels[1:], runs[1:])}

@@ -185,7 +185,7 @@ class Comparison:
 
 
 def compare_models(problem, models: dict, speeds_m_s, densities_kg_m3, options: FlutterOptions | None = None,
-                   reference: str | None = None, two_dimensional: bool = False) -> Comparison:
+                   reference: str | None = None, two_dimensional: bool = False, progress=None) -> Comparison:
     """Roots against speed of every model in ``models`` (label -> aerodynamic model) on ``problem``.
 
     Parameters
@@ -202,6 +202,8 @@ def compare_models(problem, models: dict, speeds_m_s, densities_kg_m3, options: 
         Label of the reference model in ``models`` (distances are measured against it).
     two_dimensional : bool
         A 2-D case (the reference is then exact Theodorsen).
+    progress : callable(k, n), optional
+        Called after each model's speed loop (k of n models).
     """
     from dataclasses import replace
 
@@ -214,4 +216,6 @@ def compare_models(problem, models: dict, speeds_m_s, densities_kg_m3, options: 
         solver = solver_for(aero)
         res = FLUTTER_METHODS[solver](P, speeds_m_s, densities_kg_m3, options)
         out.append(ModelRoots(label, aero, solver, res))
+        if progress is not None:
+            progress(len(out), len(models))
     return Comparison(tuple(out), reference, np.asarray(speeds_m_s, float), tuple(densities_kg_m3), two_dimensional)
