@@ -95,3 +95,30 @@ def test_a_folder_without_write_permission_is_refused_before_any_work(tmp_path):
         assert done.returncode == 2 and len(lines) == 1, done.stderr
         assert lines[0].startswith(f"flutter-analysis: {expect} ") and "no permission to write into" in lines[0]
     assert list((home / "ro").iterdir()) == []
+
+
+def test_save_figure_keeps_an_outside_legend_and_the_labels_inside(tmp_path):
+    """save_figure lays the figure out (constrained layout, no bbox_inches="tight"): a legend
+    placed right of the axes and the axis labels lie inside the saved 120-dpi PNG of figsize."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    from flutter.app.output import save_figure
+
+    fig, ax = plt.subplots(figsize=(6.0, 3.0))
+    ax.plot([0, 1], [0, 1], label="mode 3 (14.6 Hz at 5 m/s): 36 % pitch")
+    legend = ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax.set_xlabel("airspeed U [m/s]")
+    ax.set_ylabel("damping g")
+    path = save_figure(fig, tmp_path / "f.png")
+    assert Image.open(path).size == (720, 360)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()   # the layout of the saved draw stays in the figure
+    box = fig.bbox
+    for artist in (legend, ax.xaxis.label, ax.yaxis.label):
+        e = artist.get_window_extent(renderer)
+        assert box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1, (artist, e, box)

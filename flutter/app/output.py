@@ -361,10 +361,32 @@ def _replace_results(out_dir: Path, stage: Path, written) -> None:
 
 
 def save_figure(fig, path) -> Path:
-    """Save a matplotlib figure as PNG and close it."""
+    """Save a matplotlib figure as PNG (120 dpi) and close it.
+
+    A figure without a layout engine gets the constrained layout, which keeps titles, labels and the
+    legends placed outside the axes inside the figure. ``bbox_inches="tight"`` did that with an extra
+    draw (about a third of the figure-saving time, issue 20), and ``Figure.savefig`` with a layout
+    engine also draws once more before printing; drawing the Agg canvas once (the layout is done in
+    that draw) and writing its pixels is 1.2-1.3x faster (benchmarks/run_pipeline.py --compare-figures).
+    """
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    if fig.get_layout_engine() is None:
+        fig.set_layout_engine("constrained")
+    if path.suffix.lower() != ".png":
+        fig.savefig(path, dpi=_DPI)
+    else:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from PIL import Image
+
+        fig.set_dpi(_DPI)
+        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas.draw()
+        Image.fromarray(np.asarray(canvas.buffer_rgba())).save(path, format="png", dpi=(_DPI, _DPI))
     plt.close(fig)
     return path
+
+
+#: Resolution of the saved figures [dots per inch].
+_DPI = 120
