@@ -45,7 +45,7 @@ def _use(save_figure):
 
 
 def _tight_save_figure(fig, path):
-    """The former flutter.app.output.save_figure (before issue 20)."""
+    """The former flutter.app.output.save_figure (bbox_inches="tight")."""
     path = Path(path)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

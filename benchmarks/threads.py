@@ -1,5 +1,5 @@
-"""OpenBLAS threads against time on small problems (issue 20, "a threading policy chosen by
-measurement"): the paper case's indicial solve and a 200-speed flutter sweep, each in a fresh
+"""OpenBLAS threads against time on small problems (to choose a threading policy by
+measurement): the paper case's indicial solve and a 200-speed flutter sweep, each in a fresh
 subprocess with OPENBLAS_NUM_THREADS = 1 and 2 (the variable is read when numpy loads OpenBLAS).
 
     python benchmarks/threads.py [cases/cropped_delta.toml] [repeats]

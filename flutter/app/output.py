@@ -365,7 +365,7 @@ def save_figure(fig, path) -> Path:
 
     A figure without a layout engine gets the constrained layout, which keeps titles, labels and the
     legends placed outside the axes inside the figure. ``bbox_inches="tight"`` did that with an extra
-    draw (about a third of the figure-saving time, issue 20), and ``Figure.savefig`` with a layout
+    draw (about a third of the figure-saving time), and ``Figure.savefig`` with a layout
     engine also draws once more before printing; drawing the Agg canvas once (the layout is done in
     that draw) and writing its pixels is 1.2-1.3x faster (benchmarks/run_pipeline.py --compare-figures).
     """
