@@ -144,3 +144,20 @@ def test_pressure_is_refused_for_the_two_dimensional_models(tmp_path, capsys):
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "`aero.pressure` is a setting of the 3-D indicial solver" in err and str(path) in err
     assert not (tmp_path / "f.json").exists()
+
+
+@pytest.mark.parametrize("given, expected", [({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2"),
+                                             ({"OMP_NUM_THREADS": "2"}, None)])
+def test_one_openblas_thread_unless_the_user_sets_one(given, expected):
+    """The application's threading policy (flutter/app/__init__.py, measured by benchmarks/threads.py):
+    one OpenBLAS thread, set before numpy loads OpenBLAS; a thread count the user gives is kept."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
+                                                            "OMP_NUM_THREADS")}
+    code = ("import sys, os, flutter.app; assert 'numpy' in sys.modules; "
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                          env={**env, **given, "PYTHONPATH": str(ROOT)})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == str(expected)

@@ -10,6 +10,18 @@
 This is the only layer that reads case files or writes files; it imports everything below it
 (``flutter.casefile``, the analyses, ``aero``, ``structures``).
 """
-from .pipeline import aero_model, flutter, flutter_problem, indicial, modal_model
+import os
+
+#: The threading policy of the application (benchmarks/threads.py): one OpenBLAS thread. Its
+#: problems are small (matrices of a few hundred rows, many of them): a second thread made the
+#: paper case's indicial solve 2-10x slower and a 200-speed flutter sweep 1.3x slower. A thread
+#: count the user sets (OPENBLAS_NUM_THREADS, GOTO_NUM_THREADS or OMP_NUM_THREADS, the variables
+#: OpenBLAS reads) is kept. OpenBLAS reads them when numpy loads it, so this holds for
+#: ``flutter-analysis`` and ``python -m flutter`` (nothing has loaded numpy before this line) and
+#: for a program that imports ``flutter.app`` before numpy.
+if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+from .pipeline import aero_model, flutter, flutter_problem, indicial, modal_model  # noqa: E402
 
 __all__ = ["aero_model", "flutter", "flutter_problem", "indicial", "modal_model"]
