@@ -106,8 +106,10 @@ def _mark_points(ax, result, y_of, with_divergence=True, x="speed"):
         text = f"{kind} {c.speed_m_s:.2f} m/s" + (f", {c.frequency_hz:.2f} Hz" if c.kind == "flutter" else "")
         row = row + 1 if last is not None and abs(xc - last) < 0.12 * (hi - lo) else 0
         last = xc
-        ax.text(xc, 1.02 + 0.07 * row, text, transform=top, fontsize=7, ha="center", va="bottom",
-                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.6", lw=0.5))
+        # rows in points, the unit of the title's pad (_title): they stay below it whatever the axes' height
+        ax.annotate(text, xy=(xc, 1.0), xycoords=top, xytext=(0, 4 + 14 * row), textcoords="offset points",
+                    fontsize=7, ha="center", va="bottom",
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.6", lw=0.5))
         rows = max(rows, row + 1)
     return rows
 
