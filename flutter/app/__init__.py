@@ -14,7 +14,9 @@ import os
 
 #: The threading policy of the application (benchmarks/threads.py): one OpenBLAS thread. Its
 #: problems are small (matrices of a few hundred rows, many of them): a second thread made the
-#: paper case's indicial solve 2-10x slower and a 200-speed flutter sweep 1.3x slower. A thread
+#: paper case's indicial solve 1.45-10x slower and a 200-speed flutter sweep 1.0-1.3x slower (the
+#: spread is the load of the shared 2-core machine), the in-process ``run`` of the cropped delta
+#: 4.9 s with one thread against 9.8 s with two (benchmarks/run_pipeline.py). A thread
 #: count the user sets (OPENBLAS_NUM_THREADS, GOTO_NUM_THREADS or OMP_NUM_THREADS, the variables
 #: OpenBLAS reads) is kept. OpenBLAS reads them when numpy loads it, so this holds for
 #: ``flutter-analysis`` and ``python -m flutter`` (nothing has loaded numpy before this line) and
