@@ -72,12 +72,22 @@ def test_missing_file_and_bad_toml(tmp_path, capsys):
     assert code == 2 and "is not valid TOML" in err and len(err.strip().splitlines()) == 1
 
 
-def test_run_writes_report_figures_and_results(tmp_path, capsys):
+def test_run_writes_report_figures_and_results(tmp_path, capsys, monkeypatch):
+    from flutter.app import cli
+    from tests.test_console import progress_lines
+
+    class Immediate(cli.Progress):   # progress lines of short steps too (the threshold is 1 s)
+        def __init__(self, label, stream=None, min_seconds=0.0):
+            super().__init__(label, stream, min_seconds=0.0)
+
+    monkeypatch.setattr(cli, "Progress", Immediate)
     case = write_case(tmp_path, BASE.replace("steps = 100", "steps = 30").replace("i_s = 24", "i_s = 12")
                       .replace("j_s = 20", "j_s = 10"))
     out = tmp_path / "out"
     code, stdout, err = run_cli(["run", case, "--out", out], capsys)
     assert code == 0, err
+    # the indicial step's progress: the march's 30 steps, then Figs. 2-4
+    assert progress_lines(err)["indicial steps and Figs. 2-4"][-1] == (33, 33), err
     names = {p.name for p in out.iterdir()}
     assert {"results.json", "report.md", "report.html", "fig2_deficiency.png", "fig3_generalized_theodorsen.png", "fig4_transfer.png",
             "flutter_vg.png", "flutter_vf.png", "flutter_locus.png", "mode_shapes.png"} <= names
@@ -134,3 +144,20 @@ def test_pressure_is_refused_for_the_two_dimensional_models(tmp_path, capsys):
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "`aero.pressure` is a setting of the 3-D indicial solver" in err and str(path) in err
     assert not (tmp_path / "f.json").exists()
+
+
+@pytest.mark.parametrize("given, expected", [({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2"),
+                                             ({"OMP_NUM_THREADS": "2"}, None)])
+def test_one_openblas_thread_unless_the_user_sets_one(given, expected):
+    """The application's threading policy (flutter/app/__init__.py, measured by benchmarks/threads.py):
+    one OpenBLAS thread, set before numpy loads OpenBLAS; a thread count the user gives is kept."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
+                                                            "OMP_NUM_THREADS")}
+    code = ("import sys, os, flutter.app; assert 'numpy' in sys.modules; "
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                          env={**env, **given, "PYTHONPATH": str(ROOT)})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == str(expected)

@@ -112,6 +112,28 @@ def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
     assert "wrote" in out.splitlines()[-1]
 
 
+def test_run_prints_the_flutter_table_before_the_later_steps(tmp_path, capsys, monkeypatch):
+    """The flutter table is on stdout (flushed) as soon as the flutter step ends: when the
+    approximations step starts, stdout already holds it; the rest of stdout is unchanged."""
+    from flutter.app import report
+
+    seen = {}
+
+    def later(run):
+        seen["stdout"] = capsys.readouterr().out
+        raise RuntimeError("a later step failed")
+
+    steps = [s if s not in (report.approximations_step, report.response_step) else later for s in report.STEPS]
+    monkeypatch.setattr(report, "STEPS", steps)
+    case = write_case(tmp_path, SECTION.replace("n_speeds = 80", "n_speeds = 40"))
+    code, _, _ = run_cli(["run", case, "--out", tmp_path / "o"], capsys)
+    assert code == 1   # the later step's internal error
+    text = seen["stdout"]
+    assert text.startswith("Flutter and divergence") and "wrote" not in text
+    row = _row(text, "flutter")
+    assert float(row["TAS [m/s]"]) > 0
+
+
 @pytest.mark.parametrize("command", ["run", "indicial", "modes", "flutter"])
 def test_help_lists_outputs_exit_status_and_an_example(command, capsys):
     from flutter.app.cli import main
@@ -152,3 +174,39 @@ def test_response_summary_gives_each_coordinate_peak():
     # a result that did not reach its tolerance says so on the console, not only in the JSON
     r.message = "the contour integral did not reach tol=1e-10 (estimate 1.3e-08)"
     assert console.response_summary(r).splitlines()[-1] == f"warning: {r.message}"
+
+
+PROGRESS_LINE = r"^(?P<label>[^:]+(?::[^:]+)?): (?P<k>\d+)/(?P<n>\d+) \(\d+\.\d s\)$"
+
+
+def progress_lines(err):
+    """label -> [(k, n)] of the progress lines on stderr (flutter.app.cli.Progress's format)."""
+    import re
+
+    out = {}
+    for line in err.splitlines():
+        m = re.match(PROGRESS_LINE, line)
+        if m:
+            out.setdefault(m["label"], []).append((int(m["k"]), int(m["n"])))
+    return out
+
+
+def test_run_shows_progress_of_every_step(tmp_path, capsys, monkeypatch):
+    """Every step of `run` reports progress on stderr in Progress's format, closing with k = n
+    (here with the one-second threshold at 0, so that the short steps of this case show too)."""
+    from flutter.app import cli
+
+    class Immediate(cli.Progress):
+        def __init__(self, label, stream=None, min_seconds=0.0):
+            super().__init__(label, stream, min_seconds=0.0)
+
+    monkeypatch.setattr(cli, "Progress", Immediate)
+    code, out, err = run_cli(["run", ROOT / "cases" / "typical_section.toml", "--out", tmp_path / "o"], capsys)
+    assert code == 0, err
+    lines = progress_lines(err)
+    for label in ("structure and mode shapes", "flutter speeds and figures",
+                  "approximations: fits, speed loops and figure", "responses and figures"):
+        assert label in lines, (label, err)
+        k, n = lines[label][-1]
+        assert k == n and n >= 2, (label, lines[label])
+    assert out.startswith("Flutter and divergence")   # nothing of the progress on stdout

@@ -55,6 +55,30 @@ class Run:
 # ----------------------------------------------------------------------------- steps
 
 
+class Ticks:
+    """One ``Progress`` line over the parts of a step (flutter.app.cli.Progress: shown when the step
+    takes longer than its ``min_seconds``): a solver's own ticks ``(k, n)`` come first (pass the
+    object as the solver's ``progress``), then ``tick()`` counts each of ``extra`` further parts (a
+    fit, a model's speed loop, a response, a figure). The last tick is ``k == n``, the closing line."""
+
+    def __init__(self, progress, extra: int):
+        self.progress, self.extra, self.n, self.k = progress, int(extra), 0, 0
+
+    def __call__(self, k: int, n: int) -> None:
+        self.k, self.n = k, n
+        self.progress(k, n + self.extra)
+
+    def tick(self, *_ignored) -> None:
+        self.k += 1
+        self.progress(self.k, self.n + self.extra)
+
+    def done(self) -> None:
+        """The closing line, if the parts counted fewer ticks than announced."""
+        if self.k < self.n + self.extra:
+            self.k = self.n + self.extra
+            self.progress(self.k, self.k)
+
+
 def indicial_step(run: Run) -> None:
     """3-D cases: indicial coefficients under both pressure schemes, Figs. 2-4 of Stark's paper."""
     from flutter.casefile import TWO_D_MODELS
@@ -62,14 +86,19 @@ def indicial_step(run: Run) -> None:
     case = run.case
     if case.aero.model in TWO_D_MODELS:
         return
-    schemes = pipeline.indicial_schemes(case, run.Progress("indicial steps"))
+    ticks = Ticks(run.Progress("indicial steps and Figs. 2-4"), 3)   # the march's steps, then 3 figures
+    schemes = pipeline.indicial_schemes(case, ticks)
     indicial = schemes[case.aero.pressure]
     run.data["indicial"] = indicial
     fig, _ = indicial.plot()
     run.figure(fig, "fig2_deficiency.png")
+    ticks.tick()
     run.results["indicial"] = indicial.to_dict()
     run.files.append(_theodorsen_figure(case, indicial, run.folder))
+    ticks.tick()
     comparison = _transfer_figure(case, schemes, run.folder)
+    ticks.tick()
+    ticks.done()
     run.files.append(comparison.pop("figure"))
     run.results["transfer_check"] = comparison
     run.data["transfer_check"] = comparison
@@ -82,13 +111,17 @@ def structure_step(run: Run) -> None:
     case = run.case
     if "structure" not in case.sections:
         return
+    ticks = Ticks(run.Progress("structure and mode shapes"), 2)
     modal = _flutter_subset(case, pipeline.modal_model(case))
+    ticks.tick()
     run.data["modal"] = modal
     run.results["modes"] = {"modes": list(modal.names), "natural_frequencies_hz": modal.natural_frequencies_hz}
     if modal.shapes is not None:
         grid = None if modal.two_dimensional else case.make_grid()
         fig, _ = plot_natural_modes(modal, grid)
         run.figure(fig, "mode_shapes.png")
+    ticks.tick()
+    ticks.done()
 
 
 def _flutter_subset(case, modal):
@@ -117,9 +150,12 @@ def flutter_step(run: Run) -> None:
     aero = pipeline.aero_model(case, run.data.get("indicial"))
     run.data["aero"] = aero
     run.results["flutter_aero_model"] = _aero_model_record(case, aero)
-    result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"),
-                                         progress=run.Progress("flutter speeds"),
-                                         axis=run.options.get("axis", "speed"), aero=aero)
+    from .report_flutter import FIGURES
+
+    ticks = Ticks(run.Progress("flutter speeds and figures"), len(FIGURES))
+    result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"), progress=ticks,
+                                         axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick)
+    ticks.done()
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
@@ -132,7 +168,11 @@ def approximations_step(run: Run) -> None:
         return
     from .approximations import report_outputs
 
-    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"))
+    from .approximations import progress_parts
+
+    ticks = Ticks(run.Progress("approximations: fits, speed loops and figure"), progress_parts(run.case))
+    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    ticks.done()
     run.files += figures
     run.results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
                                                               "flutter_table")}
@@ -146,7 +186,11 @@ def response_step(run: Run) -> None:
         return
     from .report_response import response_outputs
 
-    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"))
+    from .report_response import progress_parts
+
+    ticks = Ticks(run.Progress("responses and figures"), progress_parts(run.case))
+    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    ticks.done()
     run.results.update(extra)
     run.files += figures
     run.contributed["responses"] = (section, list(figures))
@@ -308,17 +352,23 @@ REPORT_SECTIONS = [
 ]
 
 
-def run_all(case, folder: Path, Progress, with_summary: bool = False, **options):
+def run_all(case, folder: Path, Progress, with_summary: bool = False, on_summary=None, **options):
     """Run ``STEPS`` for ``case``, write results.json and the report into ``folder``.
 
     ``options`` reach the steps as ``run.options`` (``axis``: the V-g/V-f horizontal axis).
     Returns the written file names; with ``with_summary`` also the console summary (or "") and
     the warnings (``flutter.app.console``).
+
+    ``on_summary(summary, warnings)``, when given, is called as soon as ``flutter_step`` is done,
+    before the approximations, responses, figures of later steps and the report: the flutter table
+    is known then, and the user should not wait for the rest of the run to see it.
     """
     run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"),
               options=options)
     for step in STEPS:
         step(run)
+        if step is flutter_step and on_summary is not None:
+            on_summary(*_summary_and_warnings(run))
     run.files.append(write_json(run.folder / "results.json", run.results).name)
     sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
     text = _markdown(case, [md for md, _ in sections])
@@ -326,12 +376,16 @@ def run_all(case, folder: Path, Progress, with_summary: bool = False, **options)
     run.files.append(write_text(run.folder / "report.html", _html(case, text, run.folder)).name)
     if not with_summary:
         return run.files
+    return (run.files, *_summary_and_warnings(run))
+
+
+def _summary_and_warnings(run: Run):
+    """The console summary of the run's flutter result (or "") and its warnings."""
     result = run.data.get("flutter")
     if result is None:
-        return run.files, "", []
-    flight = case.sections["flight"]
-    return run.files, console.summary(result, case.name, flight.altitudes_m, flight.equivalent), \
-        console.warnings(result)
+        return "", []
+    flight = run.case.sections["flight"]
+    return console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent), console.warnings(result)
 
 
 # ----------------------------------------------------------------------------- figures and tables of Stark's paper
