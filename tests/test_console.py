@@ -210,3 +210,33 @@ def test_run_shows_progress_of_every_step(tmp_path, capsys, monkeypatch):
         k, n = lines[label][-1]
         assert k == n and n >= 2, (label, lines[label])
     assert out.startswith("Flutter and divergence")   # nothing of the progress on stdout
+
+
+def test_modes_indicial_and_aerodynamics_only_runs_say_what_they_did(tmp_path, capsys):
+    """`modes` and `indicial` print a summary on stdout (they printed nothing); `run` on a case
+    without [structure] and [flight] says why there is no flutter table; `rfa --export` names the
+    files it wrote."""
+    from tests.conftest import run_cli
+
+    code, out, _ = run_cli(["modes", ROOT / "cases" / "goland.toml", "--json", tmp_path / "m.json"], capsys)
+    model = json.loads((tmp_path / "m.json").read_text())
+    assert code == 0 and out.startswith("Structure: goland: 4 generalized coordinates")
+    freqs = ", ".join(f"{k + 1}: {f:.4g}" for k, f in enumerate(model["natural_frequencies_hz"]))
+    assert out.splitlines()[-1] == f"natural modes [Hz]: {freqs}"
+    code, out, _ = run_cli(["indicial", ROOT / "cases" / "rectangular_ar3.toml", "--json", tmp_path / "i.json"], capsys)
+    ind = json.loads((tmp_path / "i.json").read_text())
+    assert code == 0 and f"characteristic time T = {ind['T_mean']:.4f} L/U" in out
+    assert "relative residual of the steady solve" in out
+    code, out, _ = run_cli(["run", ROOT / "cases" / "rectangular_ar3.toml", "--out", tmp_path / "ar3"], capsys)
+    assert code == 0
+    assert out.startswith("No flutter analysis: the case has no [structure] and [flight] tables")
+    text = (ROOT / "cases" / "typical_section.toml").read_text().split("[response]")[0]
+    path = tmp_path / "section.toml"
+    path.write_text(text)
+    code, out, err = run_cli(["rfa", path, "--json", tmp_path / "rfa.json", "--export", tmp_path / "ss",
+                              "--speed", "150"], capsys)
+    assert code == 0, err
+    written = sorted(p.name for p in (tmp_path / "ss").iterdir() if not p.name.startswith("."))  # not the marker
+    last = out.strip().splitlines()[-1]
+    assert last.startswith(f"wrote {len(written)} files to {tmp_path / 'ss'}/: ")
+    assert all(name in last for name in written) and "U = 150 m/s, rho = 1.225 kg/m^3" in last

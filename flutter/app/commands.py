@@ -44,6 +44,9 @@ def _indicial(args, Progress):
     result = pipeline.indicial(case, Progress("indicial steps"))
     payload = {**pipeline.header(case, "indicial"), **result.to_dict()}
     write_json(args.json, payload)
+    from . import console
+
+    print(console.indicial_summary(result, case.name), end="", file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
 
 
@@ -55,6 +58,9 @@ def _modes(args, Progress):
                {"key": section.damping.key, "values": list(section.damping.values), "basis": section.damping.basis}}
     payload = {**pipeline.header(case, "modes", options), **model.to_dict()}
     write_json(args.json, payload)
+    from . import console
+
+    print(console.modes_summary(model, case.name), end="", file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
 
 
@@ -146,12 +152,15 @@ def _rfa(args, Progress):
     if args.export is not None:
         rho = args.density if args.density is not None else case.sections["flight"].densities_kg_m3[0]
         with staged_directory(Path(args.export)) as stage:
-            export_state_spaces(approx, stage, args.speed, rho)
+            exported = export_state_spaces(approx, stage, args.speed, rho)
     payload = rfa_payload(case, approx)
     write_json(args.json, payload)
     from . import console
 
     print(console.rfa_summary(payload), end="")
+    if args.export is not None:
+        print(f"wrote {len(exported)} files to {args.export}/: {', '.join(exported)} "
+              f"(state spaces at U = {args.speed:g} m/s, rho = {rho:g} kg/m^3)")
     return 0
 
 

@@ -224,3 +224,31 @@ def response_summary(result) -> str:
     if result.message != "ok":
         lines += ["", f"warning: {result.message}"]
     return "\n".join(lines) + "\n"
+
+
+def modes_summary(model, case_name: str = "") -> str:
+    """The `modes` command's console lines: the generalized coordinates with their diagonal mass and
+    stiffness, then the natural modes of the undamped structure with their frequencies
+    (docs/structures.md)."""
+    import numpy as np
+
+    names = tuple(model.names)
+    M, K = np.asarray(model.M), np.asarray(model.K)
+    freqs = np.atleast_1d(model.natural_frequencies_hz)
+    lines = [f"Structure: {case_name}: {len(names)} generalized coordinates", "",
+             f"{'coordinate':16s} {'M_nn':>12s} {'K_nn':>12s}", f"{'-' * 16} {'-' * 12} {'-' * 12}"]
+    lines += [f"{name:16s} {M[i, i]:12.5g} {K[i, i]:12.5g}" for i, name in enumerate(names)]
+    lines += ["", "natural modes [Hz]: " + ", ".join(f"{k + 1}: {f:.4g}" for k, f in enumerate(freqs))]
+    return "\n".join(lines) + "\n"
+
+
+def indicial_summary(result, case_name: str = "") -> str:
+    """The `indicial` command's console lines: grid, steps, pressure scheme, T and the residuals of
+    the solves (docs/methods.md)."""
+    grid = result.grid
+    lines = [f"Indicial coefficients: {case_name}: {grid.i_s} x {grid.j_s} grid ({grid.n_elements} elements), "
+             f"{result.t.size} steps, pressure scheme {result.pressure!r}, modes {', '.join(result.modes)}",
+             f"  characteristic time T = {result.T_mean:.4f} L/U (phi(t) = 1/(1 + t/T)^{result.exponent}, mean over "
+             f"{int(result.T_used.sum())} pairs)"]
+    lines += [f"  relative residual of the {k.replace('_', ' ')}: {v:.2g}" for k, v in result.residuals.items()]
+    return "\n".join(lines) + "\n"

@@ -383,7 +383,11 @@ def _summary_and_warnings(run: Run):
     """The console summary of the run's flutter result (or "") and its warnings."""
     result = run.data.get("flutter")
     if result is None:
-        return "", []
+        missing = [s for s in ("structure", "flight") if s not in run.case.sections]
+        return (f"No flutter analysis: the case has no [{'] and ['.join(missing)}] "
+                f"table{'s' if len(missing) > 1 else ''} "
+                f"(aerodynamics only: the indicial coefficients, T and Stark's figures are in the report)"
+                if missing else ""), []
     flight = run.case.sections["flight"]
     return console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent), console.warnings(result)
 
