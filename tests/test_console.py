@@ -240,3 +240,22 @@ def test_modes_indicial_and_aerodynamics_only_runs_say_what_they_did(tmp_path, c
     last = out.strip().splitlines()[-1]
     assert last.startswith(f"wrote {len(written)} files to {tmp_path / 'ss'}/: ")
     assert all(name in last for name in written) and "U = 150 m/s, rho = 1.225 kg/m^3" in last
+
+
+def test_a_branch_unstable_from_the_first_speed_is_said_on_stdout(tmp_path, capsys):
+    """Typical section from 250 m/s (flutter at 218.59 m/s lies below the range): stdout says that
+    the pitch branch is unstable from the first speed (not 'no flutter'), stderr holds no stability
+    fact."""
+    from tests.conftest import run_cli
+
+    text = (ROOT / "cases" / "typical_section.toml").read_text().split("[approximations]")[0]
+    path = tmp_path / "section.toml"
+    path.write_text(text.replace("speed_range_m_s = [5.0, 400.0]", "speed_range_m_s = [250.0, 400.0]"))
+    assert "speed_range_m_s = [250.0, 400.0]" in path.read_text()
+    code, out, err = run_cli(["flutter", path], capsys)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "density 1.225 kg/m^3: no flutter onset between 250 and 400 m/s" in lines
+    assert any(l.startswith("density 1.225 kg/m^3: ") and "is unstable from the first speed 250 m/s" in l
+               for l in lines)
+    assert "unstable" not in err

@@ -96,9 +96,17 @@ def no_flutter_lines(result) -> list:
                                 or [result.speeds_m_s])
         lo, hi = (result.speeds_m_s[0], result.speeds_m_s[-1]) if result.method == "k" else \
             (float(np.nanmin(speeds)), float(np.nanmax(speeds)))
+        unstable = [u for u in result.unstable_at_start if u["density_kg_m3"] == rho]
         for kind, points in (("flutter", result.flutter), ("divergence", result.divergence)):
-            if not any(c.onset and c.density_kg_m3 == rho for c in points):
-                out.append(f"density {rho:.4g} kg/m^3: no {kind} between {lo:.4g} and {hi:.4g} m/s")
+            if any(c.onset and c.density_kg_m3 == rho for c in points):
+                continue
+            line = f"density {rho:.4g} kg/m^3: no {kind} between {lo:.4g} and {hi:.4g} m/s"
+            if kind == "flutter" and unstable:
+                line = f"density {rho:.4g} kg/m^3: no flutter onset between {lo:.4g} and {hi:.4g} m/s"
+            out.append(line)
+        for u in unstable:      # a stability fact: on stdout with the table, not among the warnings
+            out.append(f"density {rho:.4g} kg/m^3: {u['branch']} is unstable from the first speed "
+                       f"{u['speed_m_s']:g} m/s (g = {u['damping_g']:.2e}): flutter may lie below the range")
     return out
 
 
@@ -151,12 +159,10 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
 
 
 def warnings(result) -> list:
-    """Lines for stderr: lost roots, flags, count mismatches, branches unstable at the first speed,
-    points that did not converge; at most MAX_WARNINGS in full, then a count."""
+    """Lines for stderr: lost roots, flags, count mismatches, points that did not converge; at most
+    MAX_WARNINGS in full, then a count. (Branches unstable at the first speed are a stability fact:
+    ``no_flutter_lines`` puts them on stdout.)"""
     out = [f"warning: {f}" for f in result.flags]
-    for u in result.unstable_at_start:
-        out.append(f"warning: {u['branch']} (rho = {u['density_kg_m3']:g} kg/m^3) is unstable from the first speed "
-                   f"{u['speed_m_s']:g} m/s (g = {u['damping_g']:.2e}): flutter may lie below the range")
     bad = [c for c in result.count_checks if not c.ok]
     if bad and not any("winding count" in f for f in result.flags):
         out.append(f"warning: roots found differ from the winding-number count at {len(bad)} speeds")
