@@ -174,3 +174,25 @@ def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
     assert points["state_space"]["speed_m_s"] == pytest.approx(points["nonlinear"]["speed_m_s"], rel=1e-9)
     assert points["state_space"]["frequency_hz"] == pytest.approx(points["nonlinear"]["frequency_hz"], rel=1e-9)
     assert points["state_space"]["speed_m_s"] == pytest.approx(97.858, abs=5e-3)   # Roger's value in docs/validation.md
+
+
+def test_csv_has_the_equivalent_airspeed_and_the_altitude(tmp_path, capsys):
+    """The CSV's last two columns: EAS = TAS sqrt(rho/rho0) and the case's altitude of the row's
+    density (empty for a case that gives densities)."""
+    import csv as _csv
+
+    from flutter.atmosphere import RHO0_KG_M3
+    from flutter.atmosphere import density_kg_m3 as density
+
+    text = (ROOT / "cases" / "typical_section.toml").read_text().split("[approximations]")[0]
+    text = text.replace("densities_kg_m3 = [1.225]", "altitudes_m = [0.0, 3000.0]")
+    path = write_case(tmp_path, text)
+    assert "altitudes_m = [0.0, 3000.0]" in path.read_text()
+    code, _, err = run_cli(["flutter", path, "--csv", tmp_path / "out.csv"], capsys)
+    assert code == 0, err
+    rows = list(_csv.DictReader((tmp_path / "out.csv").open()))
+    assert {r["altitude_m"] for r in rows} == {"0", "3000"}
+    for r in rows[:: max(1, len(rows) // 20)]:
+        rho, tas = float(r["density_kg_m3"]), float(r["speed_m_s"])
+        assert float(r["eas_m_s"]) == pytest.approx(tas * (rho / RHO0_KG_M3) ** 0.5, rel=1e-9)
+        assert rho == pytest.approx(density(float(r["altitude_m"])), rel=1e-9)

@@ -78,7 +78,7 @@ def _flutter(args, Progress):
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
     if args.csv:
-        write_text(args.csv, result.csv_text())
+        write_text(args.csv, result.csv_text(case.sections["flight"].altitudes_m))
     to_stdout = args.json == "-"
     if args.json and not to_stdout:
         write_json(args.json, payload)

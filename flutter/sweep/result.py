@@ -370,27 +370,35 @@ class FlutterResult:
             "required_damping_crossings": self.required_damping_crossings(),
         }
 
-    def csv_text(self) -> str:
-        """One row per branch and speed: density, speed, branch, its index, Re s, Im s [rad/s], f [Hz], g,
-        reduced frequency k, residual, MAC."""
+    def csv_text(self, altitudes_m=None) -> str:
+        """One row per branch and speed: density, speed (TAS), branch, its index, Re s, Im s [rad/s],
+        f [Hz], g, reduced frequency k, residual, MAC, then the equivalent airspeed EAS [m/s] and
+        the altitude [m] of the density (``altitudes_m``, in the order of ``densities_kg_m3``;
+        empty when the case gives densities, not altitudes)."""
+        from flutter.atmosphere import equivalent_airspeed
+
+        altitude = {} if altitudes_m is None else dict(zip(self.densities_kg_m3, altitudes_m))
         out = io.StringIO()
         out.write("density_kg_m3,speed_m_s,branch,branch_index,re_s_rad_s,im_s_rad_s,frequency_hz,damping_g,"
-                  "reduced_frequency,residual,mac\n")
+                  "reduced_frequency,residual,mac,eas_m_s,altitude_m\n")
         for b in self.branches:
             f, g, k = b.frequency_hz, b.damping_g, b.reduced_frequency
+            eas = equivalent_airspeed(b.speeds_m_s, b.density_kg_m3)
+            alt = altitude.get(b.density_kg_m3)
+            alt = "" if alt is None else f"{alt:.10g}"
             for j in np.flatnonzero(b.present):
                 out.write(f"{b.density_kg_m3:.10g},{b.speeds_m_s[j]:.10g},{b.name},{b.index},{b.s[j].real:.12g},"
                           f"{b.s[j].imag:.12g},{f[j]:.12g},{_fmt(g[j])},{_fmt(k[j])},{_fmt(b.residuals[j])},"
-                          f"{_fmt(b.mac[j])}\n")
+                          f"{_fmt(b.mac[j])},{eas[j]:.10g},{alt}\n")
         return out.getvalue()
 
-    def to_csv(self, path):
-        """Write ``csv_text()`` to ``path``; returns the path (the CLI writes through
+    def to_csv(self, path, altitudes_m=None):
+        """Write ``csv_text(altitudes_m)`` to ``path``; returns the path (the CLI writes through
         ``flutter.app.output``, atomically)."""
         from pathlib import Path
 
         path = Path(path)
-        path.write_text(self.csv_text())
+        path.write_text(self.csv_text(altitudes_m))
         return path
 
     def plot(self, kind: str = "vg", ax=None, **kwargs):
