@@ -196,3 +196,16 @@ def test_csv_has_the_equivalent_airspeed_and_the_altitude(tmp_path, capsys):
         rho, tas = float(r["density_kg_m3"]), float(r["speed_m_s"])
         assert float(r["eas_m_s"]) == pytest.approx(tas * (rho / RHO0_KG_M3) ** 0.5, rel=1e-9)
         assert rho == pytest.approx(density(float(r["altitude_m"])), rel=1e-9)
+
+
+def test_k_method_labels_name_a_speed_of_the_flight_range(tmp_path, capsys):
+    """The k-method's branches start at U(k) of the highest k, below the flight speeds; their labels
+    are taken at the lowest speed within the range ("14.6 Hz at 0.6201 m/s" before)."""
+    text = (ROOT / "cases" / "typical_section.toml").read_text().split("[approximations]")[0]
+    path = write_case(tmp_path, text + '\n[flutter]\nmethod = "k"\n')
+    code, _, err = run_cli(["flutter", path, "--json", tmp_path / "k.json"], capsys)
+    assert code == 0, err
+    payload = json.loads((tmp_path / "k.json").read_text())
+    low = min(payload["flight"]["speeds_m_s"]) if "speeds_m_s" in payload["flight"] else 5.0
+    speeds = [float(re.search(r" at ([0-9.e+-]+) m/s\)", b["label"]).group(1)) for b in payload["branches"]]
+    assert speeds and all(s >= low * (1 - 1e-9) for s in speeds), speeds

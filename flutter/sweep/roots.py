@@ -110,6 +110,15 @@ def _frequency_at(branch, U):
     return float(np.interp(U, x, y)) if x[0] <= U <= x[-1] else np.nan
 
 
+def _label_sample(branch, lowest_speed):
+    """The sample a branch is labelled at: its lowest speed within the analysis' range (the k-method's
+    U(k) can lie below the flight speeds: 14.6 Hz "at 0.6201 m/s"), else its lowest sample."""
+    ok = np.flatnonzero(branch.present & (branch.speeds_m_s >= lowest_speed * (1 - 1e-12)))
+    if ok.size:
+        return int(ok[np.argmin(branch.speeds_m_s[ok])])
+    return branch.lowest
+
+
 def describe(result, problem):
     """The result with every branch indexed and labelled and every point described (docs/flutter.md §7).
 
@@ -133,7 +142,7 @@ def describe(result, problem):
 
         rank = {id(b): i + 1 for i, b in enumerate(sorted(mine, key=key))}
         for b in mine:
-            j = b.lowest
+            j = _label_sample(b, float(np.min(result.speeds_m_s)))
             v = None if j is None or b.vectors is None else b.vectors[:, j]
             coord, nat = _fractions(v, problem, Phi, nat_names)
             label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], b.speeds_m_s[j], coord, nat,
