@@ -259,3 +259,26 @@ def test_a_branch_unstable_from_the_first_speed_is_said_on_stdout(tmp_path, caps
     assert any(l.startswith("density 1.225 kg/m^3: ") and "is unstable from the first speed 250 m/s" in l
                for l in lines)
     assert "unstable" not in err
+
+
+def test_result_summary_and_case_replace_from_python(tmp_path):
+    """``FlutterResult.summary()`` is the console table of the `flutter` command; ``Case.replace``
+    changes one key and validates it as reading the file does."""
+    import pytest as _pytest
+
+    from flutter.app import flutter
+    from flutter.casefile import CaseError, load_case
+    from tests.conftest import run_cli  # noqa: F401  (the CLI's table is compared below)
+
+    case = load_case(ROOT / "cases" / "typical_section.toml")
+    result = flutter(case)
+    assert result.summary(case.name) == console.summary(result, case.name)
+    assert "method: nonlinear eigenvalue solution" in result.summary()
+    stiffer = case.replace("structure.pitch_frequency_rad_s", 110.0)
+    assert stiffer.sections["structure"].model != case.sections["structure"].model
+    assert case.replace("flight.n_speeds", 40).sections["flight"].n_speeds == 40
+    assert flutter(stiffer).first_flutter().speed_m_s > result.first_flutter().speed_m_s
+    with _pytest.raises(CaseError, match=r"`structure.pitch_frequency_rad_s`"):
+        case.replace("structure.pitch_frequency_rad_s", -1.0)
+    with _pytest.raises(CaseError, match=r"`structure.pitch_frequncy_rad_s` is not a key"):
+        case.replace("structure.pitch_frequncy_rad_s", 110.0)

@@ -49,6 +49,35 @@ class Case:
     aero: AeroOptions
     modes: tuple
     sections: dict = field(default_factory=dict)
+    data: dict = field(default=None, compare=False, repr=False)   # the parsed TOML it was read from
+
+    def replace(self, key: str, value) -> "Case":
+        """The case with one key changed and validated again, e.g.
+        ``case.replace("structure.pitch_frequency_rad_s", 110.0)`` or ``case.replace("flight.n_speeds", 40)``.
+
+        ``key`` is dotted: table names, then the key; an index selects an entry of an array of
+        tables (``"modes.0.name"``). A new key of an existing table is allowed (it is checked like
+        any other); ``value`` None removes the key. Raises CaseError as reading the file would.
+        """
+        import copy
+
+        if self.data is None:
+            raise CaseError(self.path, "`replace` needs a case read by load_case or parse_case")
+        data = copy.deepcopy(self.data)
+        *path, last = key.split(".")
+        node = data
+        for part in path:
+            try:
+                node = node[int(part)] if isinstance(node, list) else node.setdefault(part, {})
+            except (ValueError, IndexError, AttributeError):
+                raise CaseError(self.path, f"`{key}`: no table or array entry {part!r}") from None
+        if not isinstance(node, dict):
+            raise CaseError(self.path, f"`{key}`: {'.'.join(path)} is not a table")
+        if value is None:
+            node.pop(last, None)
+        else:
+            node[last] = value
+        return parse_case(data, self.path)
 
     @property
     def mode_names(self) -> tuple:
@@ -173,7 +202,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
         L = sections["structure"].reference_length_m if "structure" in sections else 1.0
     case = Case(path=file, name=name, source=source, description=description, planform=planform,
                 reference_length_m=L, control_surfaces=surfaces, grid=grid, aero=aero, modes=modes,
-                sections=sections)
+                sections=sections, data=data)
     if planform is not None:
         _check_grid_size(grid, file)
         try:

@@ -8,7 +8,7 @@ contract: ``method(problem, speeds_m_s, densities_kg_m3, options, progress=None)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from aero.registry import Registry, Spec
 from flutter.options import FlutterOptions
@@ -129,7 +129,8 @@ def analyze(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | None
     if spec.needs_rational and not _rational(problem.aero):
         raise ValueError(f"`flutter.method` = {options.method!r} needs a rational A(p) "
                          f"(got {type(problem.aero).__name__}); choose a rational `aero.transfer`")
-    return spec.func(problem, speeds_m_s, densities_kg_m3, options, progress=progress)
+    result = spec.func(problem, speeds_m_s, densities_kg_m3, options, progress=progress)
+    return replace(result, method_title=method_title(options.method))
 
 
 def method_title(name: str) -> str:

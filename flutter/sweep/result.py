@@ -282,6 +282,7 @@ class FlutterResult:
     options: dict = field(default_factory=dict)
     flags: tuple = ()
     region: object = None
+    method_title: str = ""
     unstable_at_start: tuple = ()
     reference_length_m: float = float("nan")
     reference_length_name: str = "reference length L"
@@ -401,6 +402,13 @@ class FlutterResult:
         path.write_text(self.csv_text(altitudes_m))
         return path
 
+    def summary(self, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False) -> str:
+        """The console table of the flutter and divergence points, their modes and the densities
+        without flutter (``flutter.sweep.summary``, docs/results.md §1), as text."""
+        from flutter.sweep.summary import summary
+
+        return summary(self, case_name, altitudes_m, equivalent_grid)
+
     def plot(self, kind: str = "vg", ax=None, **kwargs):
         """V-g (``"vg"``), V-f (``"vf"``) or root locus (``"locus"``) figure; returns (fig, ax).
 
@@ -426,7 +434,8 @@ def merge(results) -> FlutterResult:
                          humps=cat("humps"), count_checks=cat("count_checks"), modes=first.modes,
                          methods=first.methods, options=first.options, flags=cat("flags"), region=first.region,
                          unstable_at_start=cat("unstable_at_start"), reference_length_m=first.reference_length_m,
-                         reference_length_name=first.reference_length_name, g_required=first.g_required)
+                         reference_length_name=first.reference_length_name, g_required=first.g_required,
+                         method_title=first.method_title)
 
 
 def _fmt(x) -> str:

@@ -1,0 +1,169 @@
+"""The console summary of a flutter result: the flutter/divergence table and the warnings
+(docs/results.md). ``FlutterResult.summary()`` returns it; the commands print it.
+
+Per flutter and divergence point the table gives the true airspeed (TAS) and the equivalent
+airspeed EAS = TAS sqrt(rho/rho0) (rho0 = 1.2250 kg/m^3), the frequency, the reduced frequency
+k = omega b_ref/U (b_ref named in the heading: the root semichord L of a 3-D wing, the
+semichord b of a 2-D section), the dynamic pressure, the density (and the altitude where the
+case gives altitudes) and the branch; below the table each point's mode by its label and the
+kinetic-energy participation of its eigenvector, and for flutter the branches that coalesce.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from flutter.atmosphere import equivalent_airspeed
+
+__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
+
+#: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
+MAX_WARNINGS = 8
+
+
+def _altitude(result, altitudes_m, rho):
+    if altitudes_m is None:
+        return None
+    return dict(zip(result.densities_kg_m3, altitudes_m)).get(rho)
+
+
+def ordered_points(result) -> list:
+    """Flutter and divergence points in the case's order of densities, then by speed."""
+    order = {rho: i for i, rho in enumerate(result.densities_kg_m3)}
+    return sorted((*result.flutter, *result.divergence), key=lambda c: (order.get(c.density_kg_m3, 0), c.speed_m_s))
+
+
+def point_rows(result, altitudes_m=None) -> list:
+    """One row of strings per flutter and divergence point (onsets and recoveries), ``ordered_points``."""
+    rows = []
+    for c in ordered_points(result):
+        z = _altitude(result, altitudes_m, c.density_kg_m3)
+        kind = c.kind if c.onset else f"{c.kind} (recovery)"
+        rows.append([kind, f"{c.density_kg_m3:.4g}", "-" if z is None else f"{z:g}", f"{c.speed_m_s:.2f}",
+                     f"{float(equivalent_airspeed(c.speed_m_s, c.density_kg_m3)):.2f}",
+                     f"{c.frequency_hz:.3f}", "-" if not np.isfinite(c.reduced_frequency) else
+                     f"{c.reduced_frequency:.4f}", f"{c.dynamic_pressure_pa:.0f}",
+                     f"mode {c.branch_index}" if c.branch_index else c.branch])
+    return rows
+
+
+HEADER = ["kind", "rho [kg/m^3]", "altitude [m]", "TAS [m/s]", "EAS [m/s]", "f [Hz]", "k", "q [Pa]", "branch"]
+
+
+def _table(header, rows) -> list:
+    width = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, width)).rstrip()  # noqa: E731
+    return [line(header), line(["-" * w for w in width]), *(line(r) for r in rows)]
+
+
+def _shares(fractions, limit=3) -> str:
+    if not fractions:
+        return ""
+    items = sorted(fractions.items(), key=lambda kv: -kv[1])[:limit]
+    return ", ".join(f"{100 * f:.0f} % {name}" for name, f in items if f >= 0.05) or \
+        f"{100 * items[0][1]:.0f} % {items[0][0]}"
+
+
+def _point_details(result, c) -> list:
+    head = f"{c.kind} at {c.speed_m_s:.2f} m/s (rho = {c.density_kg_m3:.4g} kg/m^3)"
+    lines = []
+    if c.branch_label:
+        lines.append(f"  {head}: {c.branch_label}")
+    else:
+        lines.append(f"  {head}: branch {c.branch}")
+    if c.participation:
+        text = f"    eigenvector at the point: {_shares(c.participation)}"
+        if c.natural_participation:
+            text += f"; {_shares(c.natural_participation)}"
+        lines.append(text)
+    if c.kind == "flutter" and len(c.coalescing) == 2:
+        partner = next((b for b in result.branches if b.name == c.coalescing[1]
+                        and b.density_kg_m3 == c.density_kg_m3), None)
+        who = c.coalescing[1] if partner is None else f"mode {partner.index} ({partner.name})"
+        lines.append(f"    coalescing with {who}, {c.partner_frequency_hz:.3f} Hz at this speed")
+    return lines
+
+
+def no_flutter_lines(result) -> list:
+    """'no flutter between U1 and U2 m/s' per density without a flutter onset (and the same for divergence)."""
+    out = []
+    for rho in result.densities_kg_m3:
+        speeds = np.concatenate([b.speeds_m_s[b.present] for b in result.branches if b.density_kg_m3 == rho]
+                                or [result.speeds_m_s])
+        lo, hi = (result.speeds_m_s[0], result.speeds_m_s[-1]) if result.method == "k" else \
+            (float(np.nanmin(speeds)), float(np.nanmax(speeds)))
+        unstable = [u for u in result.unstable_at_start if u["density_kg_m3"] == rho]
+        for kind, points in (("flutter", result.flutter), ("divergence", result.divergence)):
+            if any(c.onset and c.density_kg_m3 == rho for c in points):
+                continue
+            line = f"density {rho:.4g} kg/m^3: no {kind} between {lo:.4g} and {hi:.4g} m/s"
+            if kind == "flutter" and unstable:
+                line = f"density {rho:.4g} kg/m^3: no flutter onset between {lo:.4g} and {hi:.4g} m/s"
+            out.append(line)
+        for u in unstable:      # a stability fact: on stdout with the table, not among the warnings
+            out.append(f"density {rho:.4g} kg/m^3: {u['branch']} is unstable from the first speed "
+                       f"{u['speed_m_s']:g} m/s (g = {u['damping_g']:.2e}): flutter may lie below the range")
+    return out
+
+
+def _required_damping(result) -> list:
+    crossings = result.required_damping_crossings()
+    if result.g_required is None:
+        return []
+    if not crossings:
+        return [f"No branch crosses the required damping g = {result.g_required:g}."]
+    lines = [f"Required damping g = {result.g_required:g} crossed:"]
+    for d in crossings:
+        way = "rising" if d["rising"] else "falling"
+        lines.append(f"  mode {d['branch_index']} ({d['branch']}) at {d['speed_m_s']:.2f} m/s, "
+                     f"{d['frequency_hz']:.3f} Hz ({way}, rho = {d['density_kg_m3']:.4g} kg/m^3)")
+    return lines
+
+
+def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False, title: str | None = None) -> str:
+    """The console summary of a FlutterResult (module docstring); ends with a newline.
+
+    Parameters
+    ----------
+    result : FlutterResult
+    case_name : str
+    altitudes_m : sequence of float, optional
+        Altitudes [m] of ``result.densities_kg_m3`` (same order), when the case gives altitudes.
+    equivalent_grid : bool
+        The speeds were given as equivalent airspeed (then each density has its own TAS grid).
+    title : str, optional
+        How the method is named (default: the result's ``method_title``, else its ``method``).
+    """
+    L = result.reference_length_m
+    title_line = f"Flutter and divergence{': ' + case_name if case_name else ''}"
+    method = title or result.method_title or result.method
+    lines = [title_line, f"method: {method}",
+             f"k = omega b_ref / U with b_ref = {result.reference_length_name} = {L:.4g} m; "
+             "EAS = TAS sqrt(rho / 1.225 kg/m^3)"]
+    if equivalent_grid:
+        lines.append("speeds given as equivalent airspeed: the true-airspeed grid differs per density")
+    lines.append("")
+    rows = point_rows(result, altitudes_m)
+    if rows:
+        header = HEADER if altitudes_m is not None else [h for h in HEADER if h != "altitude [m]"]
+        if altitudes_m is None:
+            rows = [r[:2] + r[3:] for r in rows]
+        lines += _table(header, rows)
+        lines.append("")
+        for c in ordered_points(result):
+            lines += _point_details(result, c)
+    lines += no_flutter_lines(result)
+    lines += _required_damping(result)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def warnings(result) -> list:
+    """Lines for stderr: lost roots, flags, count mismatches, points that did not converge; at most
+    MAX_WARNINGS in full, then a count. (Branches unstable at the first speed are a stability fact:
+    ``no_flutter_lines`` puts them on stdout.)"""
+    out = [f"warning: {f}" for f in result.flags]
+    bad = [c for c in result.count_checks if not c.ok]
+    if bad and not any("winding count" in f for f in result.flags):
+        out.append(f"warning: roots found differ from the winding-number count at {len(bad)} speeds")
+    if len(out) > MAX_WARNINGS:
+        out = out[:MAX_WARNINGS] + [f"warning: ... and {len(out) - MAX_WARNINGS} more (the JSON's `flags`)"]
+    return out
