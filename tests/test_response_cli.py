@@ -63,3 +63,14 @@ def test_errors_exit_2_with_one_line(tmp_path, capsys, keys, match):
 def test_more_errors_exit_2(tmp_path, capsys, keys, match):
     code, _out, err = run_cli(["response", case_with(tmp_path, **keys), "--json", tmp_path / "r.json"], capsys)
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+def test_user_text_names_the_model_not_its_class(tmp_path, capsys):
+    """The response's model is named as the case file names it ("phi" for the typical section's
+    Stark phi, the fit's method for a fitted model), never by a Python class ("AeroModel" before)."""
+    code, out, err = run_cli(["response", ROOT / "cases" / "typical_section.toml", "--json", tmp_path / "r.json"],
+                             capsys)
+    assert code == 0, err
+    payload = json.loads((tmp_path / "r.json").read_text())
+    assert payload["model"] == "phi" and "model phi," in out.splitlines()[0]
+    assert not any(name in out + json.dumps(payload) for name in ("AeroModel", "TheodorsenModel", "RationalModel"))

@@ -443,8 +443,22 @@ class ResponseResult:
 
 
 def _model_name(problem) -> str:
+    """How the user's text names the aerodynamic model (never a class name): a fit by its method
+    ("roger", "pade", ...), the phi models and exact Theodorsen by what they are."""
+    from aero.rational import PhiFrequencyModel
+    from aero.transfer import AeroModel, TheodorsenModel
+
     aero = problem.aero
-    return str(getattr(aero, "method", None) or type(aero).__name__)
+    if isinstance(aero, PhiFrequencyModel):
+        return "phi_frequency"
+    method = getattr(aero, "method", None)
+    if method:
+        return str(method)
+    if isinstance(aero, AeroModel):
+        return "phi"
+    if isinstance(aero, TheodorsenModel):
+        return "theodorsen"
+    return "the case's A(p)"
 
 
 def _pole_terms(system: ResponseSystem, poles, res, derivative=False):

@@ -162,7 +162,8 @@ def time_domain_aero(aero, index) -> TimeDomainAero:
         return _deficiency_aero(aero, idx, *_wagner_rate_exponentials(), "theodorsen")
     if is_rational(aero):
         return _rational_aero(aero.subset([aero.names[i] for i in idx]))
-    raise MarchError(f"`model`: time marching needs a phi, Theodorsen or rational model, got {type(aero).__name__}")
+    raise MarchError("`model`: time marching needs a phi, Theodorsen or rational model, got the oscillating solver "
+                     "or another model without a time-domain form")
 
 
 def raw_indicial_aero(aero, indicial, index) -> TimeDomainAero:

@@ -104,8 +104,9 @@ def rational_model(problem):
     """
     rat = problem.rational()
     if rat is None:
-        raise ValueError(f"`aero` must be a rational model (aero.rational.RationalModel) for a state space, "
-                         f"got {type(problem.aero).__name__}: fit it first (aero.rational)")
+        raise ValueError("`aero` must be a rational model (aero.rational.RationalModel) for a state space, "
+                         "got a model with a branch cut (phi, Theodorsen or the oscillating solver): fit it first "
+                         "(aero.rational)")
     return rat
 
 

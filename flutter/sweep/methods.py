@@ -128,7 +128,7 @@ def analyze(problem, speeds_m_s, densities_kg_m3, options: FlutterOptions | None
     spec = METHODS.spec(options.method)
     if spec.needs_rational and not _rational(problem.aero):
         raise ValueError(f"`flutter.method` = {options.method!r} needs a rational A(p) "
-                         f"(got {type(problem.aero).__name__}); choose a rational `aero.transfer`")
+                         "(the case's A(p) has a branch cut); choose a rational `aero.transfer`")
     result = spec.func(problem, speeds_m_s, densities_kg_m3, options, progress=progress)
     return replace(result, method_title=method_title(options.method))
 
