@@ -139,6 +139,50 @@ class TabulatedMode:
         return self._spline.ev(x, eta, dx=1)
 
 
+@dataclass(frozen=True, eq=False)
+class PiecewiseMode:
+    """A mode made of parts, each serving one region of the grid (a splined FE mode whose flap
+    carries its own spline).
+
+    Parameters
+    ----------
+    name : str
+    parts : tuple of (region, mode)
+        The first part serves the whole wing; each later part replaces it on the elements of its
+        region (membership by element centre, as ``evaluate``).
+
+    ``value`` and ``slope`` (ignoring regions) are the first part's; ``evaluate`` and
+    ``element_average_weights`` use each element's own part.
+    """
+
+    name: str
+    parts: tuple
+    region: str = "wing"
+
+    def value(self, x, eta):
+        return self.parts[0][1].value(x, eta)
+
+    def slope(self, x, eta):
+        return self.parts[0][1].slope(x, eta)
+
+
+def _on_regions(mode, grid, x, eta, derivative=False):
+    """Mode values (or slopes) at one point per element, zero off the mode's region; a
+    ``PiecewiseMode`` takes each element's value from the part of its region."""
+    def fn(m, xx, ee):
+        return m.slope(xx, ee) if derivative else m.value(xx, ee)
+
+    parts = getattr(mode, "parts", None)
+    if parts is None:
+        return np.where(grid.surface(mode.region), fn(mode, x, eta), 0.0)
+    out = np.zeros(grid.n_elements)
+    for k, (region, part) in enumerate(parts):
+        mask = grid.surface(region) if k else np.ones(grid.n_elements, bool)
+        if mask.any():
+            out[mask] = fn(part, x[mask], eta[mask])
+    return out
+
+
 def evaluate(mode, grid, where: str = "centre", derivative: bool = False) -> np.ndarray:
     """Mode values on the grid's elements, zero off the mode's region.
 
@@ -158,8 +202,7 @@ def evaluate(mode, grid, where: str = "centre", derivative: bool = False) -> np.
     """
     x = {"centre": grid.X, "upstream": grid.x_upstream, "downstream": grid.x_upstream + 2.0 * grid.dx}[where]
     eta = grid.Y / grid.planform.semispan
-    f = mode.slope(x, eta) if derivative else mode.value(x, eta)
-    return np.where(grid.surface(mode.region), f, 0.0)
+    return _on_regions(mode, grid, np.asarray(x, float), eta, derivative)
 
 
 def stark_modes(x_hinge: float = 1.75, flap: str = "flap") -> tuple:
@@ -233,6 +276,6 @@ def element_average_weights(grid, modes, trailing_edge: str = "collocation") -> 
     eta = grid.Y / grid.planform.semispan
     cols = []
     for mode in modes:
-        avg = 0.5 * sum(mode.value(mid + 0.5 * g * length, eta) for g in _GAUSS2)
+        avg = sum(_on_regions(mode, grid, mid + 0.5 * g * length, eta) for g in _GAUSS2) * 0.5
         cols.append(np.where(grid.surface(mode.region), avg * length / (2.0 * grid.dx), 0.0))
     return np.column_stack(cols) * (grid.element_area / grid.area)

@@ -1,0 +1,371 @@
+"""Finite-element modes from a neutral modal file, splined onto the aerodynamic grid.
+
+The file (``.npz``, or ``.json`` with the same keys for small hand-written models; docs/cases.md
+"The neutral modal file") holds the nodes, the mode shapes per unit modal coordinate, the natural
+frequencies and the generalized masses of a half model. ``read_modal_file`` checks it and converts
+it to SI; ``FEStructure.modal_model`` splines the z translations (and rotations) onto the
+aerodynamic shapes h_n (``structures.splines``) and returns the ModalModel the other kinds return:
+
+    h_n = z_n / (L s_n),   s_n = max_nodes |z_n| / L (sign: the largest value positive),
+    M_nn = M_gen,n / s_n^2,   K_nn = K_gen,n / s_n^2 (K_gen = (2 pi f)^2 M_gen when not given),
+    C_nn = 2 zeta_n omega_n M_nn,
+
+so that z = L sum h_n q_n with q_n = s_n q_fe,n.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aero.modes import PiecewiseMode
+
+from .modal import ModalModel, StructureError
+from .splines import BeamSpline, InfinitePlateSpline, RotationSlope, SLOPES
+
+#: Consistent unit sets: name -> (metres per length unit, kilograms per mass unit).
+UNITS = {"SI": (1.0, 1.0),                      # m, kg, s, N
+         "mm-t-s": (1e-3, 1e3),                 # mm, tonne, s, N (NASTRAN's usual metric set)
+         "in-lbf-s": (0.0254, 4.4482216152605 / 0.0254)}   # in, lbf s^2/in, s, lbf
+#: |K_gen - (2 pi f)^2 M_gen| <= KGEN_RTOL max(K_gen, (2 pi f)^2 M_gen) when both are given.
+KGEN_RTOL = 1e-3
+#: Two nodes closer than this fraction of the reference chord (2 L) are duplicates.
+DUPLICATE_RTOL = 1e-6
+SPLINE_KINDS = ("surface", "beam")
+REQUIRED = ("units", "node_ids", "node_xyz", "shapes", "frequencies_hz", "generalized_mass")
+OPTIONAL = ("generalized_stiffness", "damping_ratios", "mode_names", "symmetry")
+
+
+class ModalFileError(StructureError):
+    """A neutral modal file that cannot be read or breaks a rule; one line naming the file and the field."""
+
+
+@dataclass(frozen=True, eq=False)
+class ModalFile:
+    """The content of a neutral modal file, in SI.
+
+    Attributes
+    ----------
+    file : str
+    node_ids : ndarray, shape (n_nodes,), int
+    node_xyz : ndarray, shape (n_nodes, 3)
+        Aircraft frame [m]: x downstream, y to starboard, z up.
+    shapes : ndarray, shape (n_modes, n_nodes, 3 or 6)
+        Translations [m] (and rotations [rad]) per unit modal coordinate.
+    frequencies_hz, generalized_mass, generalized_stiffness, damping_ratios : ndarray, shape (n_modes,)
+        [Hz], [kg m^2], [N m] (from f and M_gen when not given), [-] (zeros when not given).
+    mode_names : tuple of str
+    symmetry : int or None
+        +1 symmetric, -1 antisymmetric half model (None: not stated).
+    units : str
+        The file's unit set (a key of ``UNITS``), already converted.
+    """
+
+    file: str
+    node_ids: np.ndarray
+    node_xyz: np.ndarray
+    shapes: np.ndarray
+    frequencies_hz: np.ndarray
+    generalized_mass: np.ndarray
+    generalized_stiffness: np.ndarray
+    damping_ratios: np.ndarray
+    mode_names: tuple
+    symmetry: int | None
+    units: str
+
+    @property
+    def n_modes(self) -> int:
+        return self.shapes.shape[0]
+
+    @property
+    def has_rotations(self) -> bool:
+        return self.shapes.shape[2] == 6
+
+
+def _load_raw(path: Path) -> dict:
+    name = str(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".npz", ".json"):
+        raise ModalFileError(f"{name}: `file` must end in .npz or .json, got {path.suffix!r}")
+    try:
+        if suffix == ".npz":
+            with np.load(path, allow_pickle=False) as data:
+                return {k: data[k] for k in data.files}
+        raw = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(raw, dict):
+            raise ValueError("the top level is not an object")
+        return raw
+    except FileNotFoundError:
+        raise ModalFileError(f"{name}: `file` not found") from None
+    except (OSError, ValueError, EOFError, KeyError, UnicodeDecodeError, Exception) as exc:  # zipfile.BadZipFile
+        raise ModalFileError(f"{name}: cannot be read (truncated or not a modal file): "
+                             f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+
+
+def _array(raw, key, name, ndim, dtype=float):
+    try:
+        arr = np.asarray(raw[key], dtype=dtype)
+    except (ValueError, TypeError):
+        raise ModalFileError(f"{name}: `{key}` must be a regular array of numbers") from None
+    if arr.ndim != ndim:
+        raise ModalFileError(f"{name}: `{key}` must have {ndim} dimension(s), got shape {arr.shape}")
+    if dtype is float and not np.all(np.isfinite(arr)):
+        raise ModalFileError(f"{name}: `{key}` must hold finite numbers (found NaN or inf)")
+    return arr
+
+
+def read_modal_file(path, reference_chord_m: float | None = None) -> ModalFile:
+    """Read and check a neutral modal file (.npz or .json), converting it to SI.
+
+    Parameters
+    ----------
+    path : str or Path
+    reference_chord_m : float, optional
+        The duplicate-node tolerance is ``DUPLICATE_RTOL`` times this length [m] (default: the
+        nodes' extent).
+
+    Raises
+    ------
+    ModalFileError
+        One line naming the file and the field: unreadable/truncated, missing key, unknown units,
+        non-finite numbers, inconsistent shapes, M_gen <= 0, K_gen far from (2 pi f)^2 M_gen,
+        duplicate node ids or positions.
+    """
+    path = Path(path)
+    name = str(path)
+    raw = _load_raw(path)
+    for key in REQUIRED:
+        if key not in raw:
+            raise ModalFileError(f"{name}: `{key}` is missing (required: {', '.join(REQUIRED)})")
+    unknown = sorted(set(raw) - set(REQUIRED) - set(OPTIONAL))
+    if unknown:
+        raise ModalFileError(f"{name}: `{unknown[0]}` is not a key of the modal file "
+                             f"(keys: {', '.join(REQUIRED + OPTIONAL)})")
+    units = str(np.asarray(raw["units"]).item()) if np.asarray(raw["units"]).ndim == 0 else None
+    if units not in UNITS:
+        raise ModalFileError(f"{name}: `units` must be one of {', '.join(map(repr, UNITS))}, got {raw['units']!r}")
+    ids = _array(raw, "node_ids", name, 1)
+    if np.any(ids != np.round(ids)):
+        raise ModalFileError(f"{name}: `node_ids` must be integers")
+    ids = ids.astype(np.int64)
+    xyz = _array(raw, "node_xyz", name, 2)
+    shapes = _array(raw, "shapes", name, 3)
+    f = _array(raw, "frequencies_hz", name, 1)
+    mgen = _array(raw, "generalized_mass", name, 1)
+    n_nodes, n_modes = ids.size, f.size
+    if n_modes == 0 or n_nodes == 0:
+        raise ModalFileError(f"{name}: `shapes` must hold at least one mode and one node")
+    if xyz.shape != (n_nodes, 3):
+        raise ModalFileError(f"{name}: `node_xyz` must have shape ({n_nodes}, 3) (one row per node id), "
+                             f"got {xyz.shape}")
+    if shapes.shape[:2] != (n_modes, n_nodes) or shapes.shape[2] not in (3, 6):
+        raise ModalFileError(f"{name}: `shapes` must have shape ({n_modes}, {n_nodes}, 3 or 6) "
+                             f"(modes x nodes x components), got {shapes.shape}")
+    if mgen.shape != (n_modes,):
+        raise ModalFileError(f"{name}: `generalized_mass` must hold {n_modes} numbers (one per mode), got {mgen.size}")
+    if np.any(mgen <= 0):
+        k = int(np.argmax(mgen <= 0))
+        raise ModalFileError(f"{name}: `generalized_mass` must be > 0, got {mgen[k]:g} for mode {k + 1}")
+    if np.any(f < 0):
+        raise ModalFileError(f"{name}: `frequencies_hz` must be >= 0, got {f.min():g}")
+    lf, mf = UNITS[units]
+    xyz, shapes = xyz * lf, shapes.copy()
+    shapes[:, :, :3] *= lf
+    mgen = mgen * mf * lf**2
+    w2m = (2 * np.pi * f) ** 2 * mgen
+    if "generalized_stiffness" in raw:
+        kgen = _array(raw, "generalized_stiffness", name, 1)
+        if kgen.shape != (n_modes,):
+            raise ModalFileError(f"{name}: `generalized_stiffness` must hold {n_modes} numbers, got {kgen.size}")
+        kgen = kgen * mf * lf**2
+        scale = np.maximum(np.maximum(np.abs(kgen), w2m), 1e-12 * max(w2m.max(), 1e-300))
+        err = np.abs(kgen - w2m) / scale
+        if np.any(err > KGEN_RTOL):
+            k = int(np.argmax(err))
+            raise ModalFileError(f"{name}: `generalized_stiffness` of mode {k + 1} differs from (2 pi f)^2 M_gen by "
+                                 f"{100 * err[k]:.3g} % (allowed {100 * KGEN_RTOL:g} %)")
+    else:
+        kgen = w2m
+    zeta = np.zeros(n_modes)
+    if "damping_ratios" in raw:
+        zeta = _array(raw, "damping_ratios", name, 1)
+        if zeta.shape != (n_modes,) or np.any(zeta < 0):
+            raise ModalFileError(f"{name}: `damping_ratios` must hold {n_modes} numbers >= 0")
+    names = tuple(f"mode_{k + 1}" for k in range(n_modes))
+    if "mode_names" in raw:
+        names = tuple(str(v) for v in np.asarray(raw["mode_names"]).ravel())
+        if len(names) != n_modes or len(set(names)) != n_modes:
+            raise ModalFileError(f"{name}: `mode_names` must hold {n_modes} distinct names")
+    symmetry = None
+    if "symmetry" in raw:
+        s = np.asarray(raw["symmetry"]).item()
+        symmetry = {"symmetric": 1, "antisymmetric": -1, 1: 1, -1: -1}.get(s)
+        if symmetry is None:
+            raise ModalFileError(f"{name}: `symmetry` must be 1 (\"symmetric\") or -1 (\"antisymmetric\"), got {s!r}")
+    if np.unique(ids).size != n_nodes:
+        u, c = np.unique(ids, return_counts=True)
+        raise ModalFileError(f"{name}: `node_ids` must be unique, node {u[c > 1][0]} appears {c.max()} times")
+    tol = DUPLICATE_RTOL * (reference_chord_m or max(np.ptp(xyz, axis=0).max(), 1e-300))
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(xyz).query_pairs(tol, output_type="ndarray")
+    if len(pairs):
+        a, b = pairs[0]
+        raise ModalFileError(f"{name}: `node_xyz`: nodes {ids[a]} and {ids[b]} coincide (closer than {tol:.3g} m, "
+                             f"{DUPLICATE_RTOL:g} of the reference chord)")
+    return ModalFile(file=name, node_ids=ids, node_xyz=xyz, shapes=shapes, frequencies_hz=f, generalized_mass=mgen,
+                     generalized_stiffness=kgen, damping_ratios=zeta, mode_names=names, symmetry=symmetry, units=units)
+
+
+def write_modal_file(path, *, units, node_ids, node_xyz, shapes, frequencies_hz, generalized_mass, **optional):
+    """Write a neutral modal file (.npz or .json by the suffix); keys as ``read_modal_file``."""
+    path = Path(path)
+    data = dict(units=units, node_ids=np.asarray(node_ids), node_xyz=np.asarray(node_xyz, float),
+                shapes=np.asarray(shapes, float), frequencies_hz=np.asarray(frequencies_hz, float),
+                generalized_mass=np.asarray(generalized_mass, float))
+    for key, value in optional.items():
+        if key not in OPTIONAL:
+            raise ValueError(f"`{key}` is not a key of the modal file")
+        data[key] = value if isinstance(value, str) else np.asarray(value)
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in data.items()}))
+    else:
+        np.savez(path, **data)
+    return path
+
+
+@dataclass(frozen=True)
+class SplineSpec:
+    """One spline of ``[[structure.splines]]``.
+
+    kind : "surface" (infinite plate) or "beam"; region : "wing" or a control surface;
+    nodes : node ids, or () for a box or the nodes no other spline names; box : (x_min, x_max,
+    y_min, y_max) [m] in the aircraft frame, or None; flexibility : attachment flexibility [L^2]
+    (surface); slope : "spline" or "rotations" (None: rotations when the file has them for a beam,
+    the spline's derivative for a surface).
+    """
+
+    kind: str = "surface"
+    region: str = "wing"
+    nodes: tuple = ()
+    box: tuple | None = None
+    flexibility: float = 0.0
+    slope: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class SplinedMode:
+    """One FE mode on the aerodynamic grid: h = spline(x, eta b) (column ``column``)."""
+
+    name: str
+    spline: object
+    column: int
+    semispan: float
+    region: str = "wing"
+
+    def value(self, x, eta):
+        x, eta = np.broadcast_arrays(np.asarray(x, float), np.asarray(eta, float))
+        return self.spline.value(x.ravel(), eta.ravel() * self.semispan, [self.column])[:, 0].reshape(x.shape)
+
+    def slope(self, x, eta):
+        x, eta = np.broadcast_arrays(np.asarray(x, float), np.asarray(eta, float))
+        return self.spline.slope(x.ravel(), eta.ravel() * self.semispan, [self.column])[:, 0].reshape(x.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class FEStructure:
+    """FE modes of a modal file with the splines that carry them onto a planform.
+
+    Parameters
+    ----------
+    modal : ModalFile
+    splines : tuple of SplineSpec
+        One per region; a "wing" spline is required.
+    reference_length_m : float
+        L [m]; node positions are taken relative to ``origin_m`` (the root leading edge).
+    semispan : float
+        b [L] of the planform.
+    origin_m : (float, float, float)
+        The root leading edge in the aircraft frame [m].
+    label : str
+        Named in errors (the case file's field).
+    """
+
+    modal: ModalFile
+    splines: tuple
+    reference_length_m: float
+    semispan: float
+    origin_m: tuple = (0.0, 0.0, 0.0)
+    label: str = "structure.splines"
+
+    def node_sets(self) -> list:
+        """Indices of the nodes of each spline (ids, box, or every node no other spline names)."""
+        m = self.modal
+        pos = {int(i): k for k, i in enumerate(m.node_ids)}
+        sets, claimed = [], np.zeros(m.node_ids.size, bool)
+        for k, sp in enumerate(self.splines):
+            if sp.nodes:
+                missing = [i for i in sp.nodes if int(i) not in pos]
+                if missing:
+                    raise StructureError(f"`{self.label}[{k}].nodes`: node {missing[0]} is not in {m.file}")
+                idx = np.array([pos[int(i)] for i in sp.nodes])
+            elif sp.box is not None:
+                x0, x1, y0, y1 = sp.box
+                x, y = m.node_xyz[:, 0], m.node_xyz[:, 1]
+                idx = np.flatnonzero((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1))
+            else:
+                idx = None
+            if idx is not None:
+                claimed[idx] = True
+            sets.append(idx)
+        rest = np.flatnonzero(~claimed)
+        return [rest if idx is None else idx for idx in sets]
+
+    def modal_model(self) -> ModalModel:
+        m, L = self.modal, self.reference_length_m
+        rel = (m.node_xyz - np.asarray(self.origin_m, float)) / L                     # [L]
+        z = m.shapes[:, :, 2].T / L                                                   # (nodes, modes) [L]
+        big = z[np.argmax(np.abs(z), axis=0), np.arange(m.n_modes)]
+        if np.any(big == 0):
+            k = int(np.argmax(big == 0))
+            raise StructureError(f"{m.file}: `shapes`: mode {k + 1} has no z translation at any node")
+        h = z / big
+        # rotations: dh/dy = R_x / big, dh/dx = -R_y / big (x, y in L, h = z / (L big))
+        rot = m.shapes[:, :, 3:5].transpose(1, 0, 2) / big[None, :, None] if m.has_rotations else None
+        parts = []
+        for k, (sp, idx) in enumerate(zip(self.splines, self.node_sets())):
+            label = f"{m.file}: `{self.label}[{k}]` ({sp.kind}, region {sp.region!r})"
+            if idx.size == 0:
+                raise StructureError(f"{label}: names no node")
+            x, y = rel[idx, 0], rel[idx, 1]
+            slope = sp.slope or ("rotations" if (sp.kind == "beam" and m.has_rotations) else "spline")
+            if slope == "rotations" and not m.has_rotations:
+                raise StructureError(f"{label}: `slope = \"rotations\"` needs shapes with 6 components "
+                                     f"(the file has translations only)")
+            rx = rot[idx, :, 0] if rot is not None else None
+            ry = rot[idx, :, 1] if rot is not None else None
+            if sp.kind == "beam":
+                spline = BeamSpline(x, y, h[idx], rx, ry, slope=slope, label=label)
+            elif slope == "rotations":
+                spline = RotationSlope(x, y, h[idx], ry, sp.flexibility, label=label)
+            else:
+                spline = InfinitePlateSpline(x, y, h[idx], sp.flexibility, label=label)
+            parts.append((sp.region, spline))
+        shapes = []
+        for n, name in enumerate(m.mode_names):
+            pieces = tuple((region, SplinedMode(name, spline, n, self.semispan)) for region, spline in parts)
+            shapes.append(pieces[0][1] if len(pieces) == 1 else PiecewiseMode(name, pieces))
+        s2 = big**2
+        M, K = m.generalized_mass / s2, m.generalized_stiffness / s2
+        C = 2.0 * m.damping_ratios * 2 * np.pi * m.frequencies_hz * M
+        return ModalModel(M=np.diag(M), K=np.diag(K), C=np.diag(C), names=m.mode_names, shapes=tuple(shapes),
+                          reference_length_m=L,
+                          description=f"FE modes of {Path(m.file).name} ({m.n_modes} modes, {m.node_ids.size} nodes, "
+                                      f"units {m.units}), splined: "
+                                      + ", ".join(f"{sp.kind} on {sp.region}" for sp in self.splines))
+
+
+__all__ = ["UNITS", "KGEN_RTOL", "DUPLICATE_RTOL", "SPLINE_KINDS", "SLOPES", "ModalFile", "ModalFileError",
+           "read_modal_file", "write_modal_file", "SplineSpec", "SplinedMode", "FEStructure"]
