@@ -8,7 +8,8 @@ table, the modal-model builder, the cost estimate of ``flutter.app.budget``, the
 * ``typical_section``: 2-D pitch-plunge(-flap) section (``structures.typical_section``);
 * ``plate``: Rayleigh-Ritz Kirchhoff plate over the planform for the case's ``[[modes]]``;
 * ``beam``: cantilever beam finite elements whose natural modes are the aero shapes;
-* ``matrices``: M, K (and C) given for the case's ``[[modes]]``.
+* ``matrices``: M, K (and C) given for the case's ``[[modes]]``;
+* ``fe_modes``: the modes of a neutral modal file (``structures.fe_modes``), splined onto the grid.
 
 """
 from __future__ import annotations
@@ -315,6 +316,47 @@ def _matrices(t: Table, partial, damping) -> ModalModel:
                       reference_length_m=partial["reference_length_m"] or 1.0)
 
 
+def _fe_modes(t: Table, partial, damping):
+    from pathlib import Path
+
+    from structures.fe_modes import SLOPES, SPLINE_KINDS, FEStructure, SplineSpec, read_modal_file
+
+    L = partial["reference_length_m"]
+    name = t.string("file")
+    path = Path(name)
+    if not path.is_absolute():
+        path = Path(partial["file"]).parent / path
+    origin = t.numbers("origin_m", [0.0, 0.0, 0.0])
+    if len(origin) != 3:
+        raise t.error("origin_m", f"must be [x, y, z] of the root leading edge [m], got {origin}")
+    modal = read_modal_file(path, reference_chord_m=2.0 * L)
+    symmetry = partial["aero"].symmetry
+    if modal.symmetry is not None and modal.symmetry != symmetry:
+        raise t.error("file", f"holds a half model of symmetry {modal.symmetry:+d} but `aero.symmetry` = {symmetry}")
+    names = ("wing", *(cs.name for cs in partial["control_surfaces"]))
+    specs = []
+    for s in t.tables("splines", []):
+        box = s.numbers("box", None) if s.has("box") else None
+        if box is not None and len(box) != 4:
+            raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m], got {box}")
+        nodes = tuple(int(v) for v in s.numbers("nodes", [])) if s.has("nodes") else ()
+        if nodes and box is not None:
+            raise s.error("nodes", "and `box` must not both be given")
+        specs.append(SplineSpec(kind=s.string("kind", "surface", choices=SPLINE_KINDS),
+                                region=s.string("region", "wing", choices=names), nodes=nodes,
+                                box=None if box is None else tuple(box),
+                                flexibility=s.number("flexibility", 0.0, low=0),
+                                slope=s.string("slope", None, choices=SLOPES) if s.has("slope") else None))
+        s.finish()
+    specs = specs or [SplineSpec()]
+    regions = [sp.region for sp in specs]
+    if "wing" not in regions or len(set(regions)) != len(regions):
+        raise t.error("splines", f"must hold one spline per region, one of them for region \"wing\"; got {regions}")
+    specs.sort(key=lambda sp: sp.region != "wing")
+    return FEStructure(modal=modal, splines=tuple(specs), reference_length_m=L, semispan=partial["planform"].semispan,
+                       origin_m=tuple(origin))
+
+
 # ---------------------------------------------------------------------------------- the kinds
 
 
@@ -350,5 +392,8 @@ for _spec in (
                       prose="beam finite elements", needs_planform=True, stiffness_field="bending_stiffness_n_m2"),
         StructureSpec("matrices", _matrices, "M, K (and C) given for the case's [[modes]]",
                       build=lambda model, modes: model, prose="given mass and stiffness matrices",
-                      uses_modes=True, stiffness_field="stiffness_matrix")):
+                      uses_modes=True, stiffness_field="stiffness_matrix"),
+        StructureSpec("fe_modes", _fe_modes, "the modes of a neutral modal file (.npz, .json), splined onto the grid",
+                      build=lambda model, modes: model.modal_model(), prose="finite-element modes splined onto the grid",
+                      needs_planform=True, stiffness_field="file")):
     STRUCTURE_KINDS.register(_spec)

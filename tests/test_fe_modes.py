@@ -1,0 +1,120 @@
+"""FE modes from a neutral modal file, splined onto the aerodynamic grid (structures.fe_modes,
+structures.splines, `structure.kind = "fe_modes"`)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import run_cli, write_case
+from structures.fe_modes import read_modal_file, write_modal_file
+from structures.modal import StructureError
+from structures.splines import BeamSpline, InfinitePlateSpline
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLAND = ROOT / "cases" / "goland.toml"
+DELTA = ROOT / "cases" / "cropped_delta.toml"
+
+
+# ----------------------------------------------------------------------------- splines
+
+
+def test_plate_spline_reproduces_planes_and_interpolates_nodes():
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(0, 2, 30), rng.uniform(0, 3, 30)
+    plane = 0.3 - 1.2 * x + 0.7 * y
+    wiggle = np.sin(x) * np.cos(2 * y)
+    sp = InfinitePlateSpline(x, y, np.column_stack([plane, wiggle]))
+    xe, ye = rng.uniform(-1, 3, 50), rng.uniform(-1, 4, 50)
+    np.testing.assert_allclose(sp.value(xe, ye)[:, 0], 0.3 - 1.2 * xe + 0.7 * ye, atol=1e-10)
+    np.testing.assert_allclose(sp.slope(xe, ye)[:, 0], -1.2, atol=1e-10)
+    np.testing.assert_allclose(sp.value(x, y)[:, 1], wiggle, atol=1e-10)     # zero flexibility: exact at nodes
+    smooth = InfinitePlateSpline(x, y, wiggle[:, None], flexibility=1.0)
+    assert np.max(np.abs(smooth.value(x, y)[:, 0] - wiggle)) > 1e-4         # flexibility smooths
+
+
+def test_plate_spline_slope_is_the_derivative():
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(0, 2, 25), rng.uniform(0, 3, 25)
+    sp = InfinitePlateSpline(x, y, (np.sin(2 * x) * y**2)[:, None])
+    xe, ye, d = rng.uniform(0.1, 1.9, 40), rng.uniform(0.1, 2.9, 40), 1e-6
+    fd = (sp.value(xe + d, ye) - sp.value(xe - d, ye)) / (2 * d)
+    np.testing.assert_allclose(sp.slope(xe, ye), fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
+
+
+def test_plate_spline_refuses_collinear_nodes():
+    t = np.linspace(0, 1, 10)
+    with pytest.raises(StructureError, match="beam spline"):
+        InfinitePlateSpline(0.6 + 0 * t, 3 * t, t[:, None])
+
+
+def test_beam_spline_reproduces_rigid_pitch_and_plunge():
+    y = np.linspace(0, 5, 6)
+    x = np.full(6, 0.66)
+    plunge, theta = 0.2, 0.05                      # w = 0.2 everywhere; pitch 0.05 rad nose up
+    w = np.column_stack([np.full(6, plunge), np.zeros(6)])
+    rx, ry = np.zeros((6, 2)), np.column_stack([np.zeros(6), np.full(6, theta)])
+    sp = BeamSpline(x, y, w, rx, ry, slope="rotations")
+    xe, ye = np.random.default_rng(3).uniform(0, 2, 30), np.random.default_rng(4).uniform(0, 5, 30)
+    np.testing.assert_allclose(sp.value(xe, ye)[:, 0], plunge, atol=1e-13)
+    np.testing.assert_allclose(sp.value(xe, ye)[:, 1], -(xe - 0.66) * theta, atol=1e-13)   # leading edge up
+    np.testing.assert_allclose(sp.slope(xe, ye)[:, 1], -theta, atol=1e-13)
+    # the same from fore and aft points (translations only)
+    xf = np.concatenate([np.full(6, 0.2), np.full(6, 1.8)])
+    yf = np.concatenate([y, y])
+    wf = np.column_stack([np.full(12, plunge), -(xf - 1.0) * theta])
+    sp2 = BeamSpline(xf, yf, wf, slope="spline")
+    np.testing.assert_allclose(sp2.value(xe, ye), np.column_stack([np.full(30, plunge), -(xe - 1.0) * theta]),
+                               atol=1e-13)
+
+
+# ----------------------------------------------------------------------------- Goland as FE nodes
+
+
+def _goland_file(path):
+    from flutter.casefile.loader import load_case
+
+    bw = load_case(GOLAND).sections["structure"].model
+    modes = bw.modes()
+    K, M = bw.beam.matrices()
+    v = modes.dofs[3:] * np.array([0.02, -0.5, 3.0, 0.1])[None, :]       # any scaling: M_gen is not 1
+    mgen = np.einsum("in,ij,jn->n", v, M, v)
+    d = np.vstack([np.zeros((3, v.shape[1])), v]).reshape(-1, 3, v.shape[1])   # (nodes, [w, w', theta], modes)
+    y = bw.beam.nodes_m
+    L = bw.reference_length_m
+    n = y.size
+    shapes = np.zeros((v.shape[1], n, 6))
+    shapes[:, :, 2] = d[:, 0].T
+    shapes[:, :, 3] = d[:, 1].T        # R_x = dw/dy
+    shapes[:, :, 4] = d[:, 2].T        # R_y = theta, nose up
+    xyz = np.column_stack([np.full(n, bw.x_ea * L), y, np.zeros(n)])
+    write_modal_file(path, units="SI", node_ids=np.arange(1, n + 1) * 10, node_xyz=xyz, shapes=shapes,
+                     frequencies_hz=modes.frequencies_hz, generalized_mass=mgen, symmetry="symmetric",
+                     generalized_stiffness=modes.omega**2 * mgen, mode_names=list(modes.names))
+    return path
+
+
+def _fe_case(case_path, modal_name, structure_lines):
+    text = case_path.read_text()
+    head, rest = text.split("[structure]", 1)
+    tail = rest[rest.index("\n[", 1):] if "\n[" in rest else ""
+    while tail.lstrip().startswith("[[structure."):
+        tail = tail[tail.index("\n[", 2):]
+    return head + f'[structure]\nkind = "fe_modes"\nfile = "{modal_name}"\n' + structure_lines + "\n" + tail
+
+
+def test_goland_beam_modes_as_fe_nodes_flutter(tmp_path):
+    from flutter.app.pipeline import flutter
+    from flutter.casefile.loader import load_case
+
+    _goland_file(tmp_path / "goland_modes.npz")
+    text = _fe_case(GOLAND, "goland_modes.npz", '[[structure.splines]]\nkind = "beam"\nslope = "rotations"\n')
+    text = text.replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    ref_text = GOLAND.read_text().replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    fe = flutter(load_case(write_case(tmp_path, text)))
+    ref = flutter(load_case(write_case(tmp_path, ref_text, "ref.toml")))
+    u_fe, u_ref = fe.flutter[0].speed_m_s, ref.flutter[0].speed_m_s
+    print("GOLAND", u_fe, u_ref, u_fe / u_ref - 1)
+    assert abs(u_fe / u_ref - 1) < 0.003, (u_fe, u_ref)
