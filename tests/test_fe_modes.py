@@ -118,3 +118,94 @@ def test_goland_beam_modes_as_fe_nodes_flutter(tmp_path):
     u_fe, u_ref = fe.flutter[0].speed_m_s, ref.flutter[0].speed_m_s
     print("GOLAND", u_fe, u_ref, u_fe / u_ref - 1)
     assert abs(u_fe / u_ref - 1) < 0.003, (u_fe, u_ref)
+
+
+# ----------------------------------------------------------------------------- cropped delta, scattered nodes
+
+
+def _convergence_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fe_modes_convergence",
+                                                  ROOT / "docs" / "scripts" / "fe_modes_convergence.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("n_wing, n_flap", [(40, 10), (200, 40)])
+def test_cropped_delta_plate_modes_at_scattered_nodes_give_the_plates_A(tmp_path, n_wing, n_flap):
+    err, _ = _convergence_script().a_error(n_wing, n_flap, workdir=tmp_path, slope="rotations")
+    assert err < 0.005, err
+
+
+# ----------------------------------------------------------------------------- bad files
+
+
+def _bad(tmp_path, capsys, mutate=None, raw=None, suffix=".npz", splines=""):
+    path = tmp_path / f"modes{suffix}"
+    if raw is not None:
+        path.write_bytes(raw)
+    else:
+        _goland_file(tmp_path / "good.npz")
+        data = dict(np.load(tmp_path / "good.npz"))
+        if mutate:
+            mutate(data)
+        np.savez(path, **data)
+    text = _fe_case(GOLAND, path.name, splines or '[[structure.splines]]\nkind = "beam"\n')
+    code, out, err = run_cli(["indicial", write_case(tmp_path, text), "--json", tmp_path / "x.json"], capsys)
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    return code, lines
+
+
+def test_bad_modal_files_fail_in_one_line(tmp_path, capsys):
+    _goland_file(tmp_path / "good.npz")
+    whole = (tmp_path / "good.npz").read_bytes()
+
+    def nan(d):
+        d["shapes"] = d["shapes"].copy()
+        d["shapes"][1, 3, 2] = np.nan
+
+    def zero_mass(d):
+        d["generalized_mass"] = d["generalized_mass"].copy()
+        d["generalized_mass"][2] = 0.0
+
+    cases = [(dict(raw=whole[: len(whole) // 2]), "cannot be read"),
+             (dict(mutate=lambda d: d.update(shapes=d["shapes"][:, :-1])), "`shapes` must have shape"),
+             (dict(mutate=nan), "`shapes` must hold finite numbers"),
+             (dict(mutate=zero_mass), "`generalized_mass` must be > 0"),
+             (dict(mutate=lambda d: d.update(units="furlongs")), "`units` must be one of"),
+             (dict(mutate=lambda d: d.update(generalized_stiffness=d["generalized_stiffness"] * 1.1)),
+              "`generalized_stiffness` of mode"),
+             (dict(mutate=lambda d: d.update(node_xyz=np.vstack([d["node_xyz"][:1], d["node_xyz"][:-1]]))),
+              "coincide"),
+             (dict(splines='[[structure.splines]]\nkind = "surface"\n'), "beam spline")]
+    for kwargs, message in cases:
+        code, lines = _bad(tmp_path, capsys, **kwargs)
+        assert code == 2, (message, lines)
+        assert len(lines) == 1 and message in lines[0] and "modes.npz" in lines[0], (message, lines)
+
+
+def test_json_modal_file_reads_as_the_npz(tmp_path):
+    _goland_file(tmp_path / "m.npz")
+    _goland_file(tmp_path / "m.json")
+    a, b = read_modal_file(tmp_path / "m.npz"), read_modal_file(tmp_path / "m.json")
+    np.testing.assert_allclose(a.shapes, b.shapes, rtol=1e-15)
+    assert a.mode_names == b.mode_names and a.symmetry == b.symmetry == 1
+    assert json.loads((tmp_path / "m.json").read_text())["units"] == "SI"
+
+
+def test_units_are_converted_on_reading(tmp_path):
+    _goland_file(tmp_path / "m.npz")
+    d = dict(np.load(tmp_path / "m.npz"))
+    si = read_modal_file(tmp_path / "m.npz")
+    d["units"], d["node_xyz"] = "mm-t-s", d["node_xyz"] * 1e3
+    d["shapes"] = d["shapes"].copy()
+    d["shapes"][:, :, :3] *= 1e3
+    d["generalized_mass"] = d["generalized_mass"] * 1e3          # kg m^2 = t mm^2 * 1e3 * 1e-6
+    d["generalized_stiffness"] = d["generalized_mass"] * (2 * np.pi * d["frequencies_hz"]) ** 2
+    np.savez(tmp_path / "mm.npz", **d)
+    mm = read_modal_file(tmp_path / "mm.npz")
+    np.testing.assert_allclose(mm.node_xyz, si.node_xyz, rtol=1e-12)
+    np.testing.assert_allclose(mm.shapes, si.shapes, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(mm.generalized_mass, si.generalized_mass, rtol=1e-12)
