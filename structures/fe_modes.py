@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -99,7 +100,7 @@ def _load_raw(path: Path) -> dict:
         return raw
     except FileNotFoundError:
         raise ModalFileError(f"{name}: `file` not found") from None
-    except (OSError, ValueError, EOFError, KeyError, UnicodeDecodeError, Exception) as exc:  # zipfile.BadZipFile
+    except Exception as exc:        # zipfile.BadZipFile, EOFError, OSError, ValueError, JSONDecodeError, ...
         raise ModalFileError(f"{name}: cannot be read (truncated or not a modal file): "
                              f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
 
@@ -324,6 +325,11 @@ class FEStructure:
         return [rest if idx is None else idx for idx in sets]
 
     def modal_model(self) -> ModalModel:
+        """The splined ModalModel (fitted once, then reused)."""
+        return self._modal_model
+
+    @cached_property
+    def _modal_model(self) -> ModalModel:
         m, L = self.modal, self.reference_length_m
         rel = (m.node_xyz - np.asarray(self.origin_m, float)) / L                     # [L]
         z = m.shapes[:, :, 2].T / L                                                   # (nodes, modes) [L]

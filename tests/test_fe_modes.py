@@ -209,3 +209,40 @@ def test_units_are_converted_on_reading(tmp_path):
     np.testing.assert_allclose(mm.node_xyz, si.node_xyz, rtol=1e-12)
     np.testing.assert_allclose(mm.shapes, si.shapes, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(mm.generalized_mass, si.generalized_mass, rtol=1e-12)
+
+
+def test_goland_from_fore_and_aft_points_without_rotations(tmp_path):
+    """The elastic axis plus fore and aft points, translations only (`slope = "spline"`): the twist
+    from the line through each station, the bending a natural cubic spline."""
+    from flutter.app.pipeline import flutter
+    from flutter.casefile.loader import load_case
+
+    _goland_file(tmp_path / "axis.npz")
+    d = dict(np.load(tmp_path / "axis.npz"))
+    xyz, sh = d["node_xyz"], d["shapes"]
+    n = xyz.shape[0]
+    offsets = (-0.5, 0.0, 0.5)                                  # [m] fore, on and aft of the axis
+    new_xyz = np.vstack([xyz + [o, 0, 0] for o in offsets])
+    new_sh = np.concatenate([np.stack([0 * sh[:, :, 2], 0 * sh[:, :, 2], sh[:, :, 2] - o * sh[:, :, 4]], 2)
+                             for o in offsets], axis=1)
+    write_modal_file(tmp_path / "fore_aft.json", units="SI", node_ids=np.arange(3 * n) + 1, node_xyz=new_xyz,
+                     shapes=new_sh, frequencies_hz=d["frequencies_hz"], generalized_mass=d["generalized_mass"],
+                     mode_names=list(d["mode_names"]))
+    text = _fe_case(GOLAND, "fore_aft.json", '[[structure.splines]]\nkind = "beam"\nslope = "spline"\n')
+    text = text.replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    ref_text = GOLAND.read_text().replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    u_fe = flutter(load_case(write_case(tmp_path, text))).flutter[0].speed_m_s
+    u_ref = flutter(load_case(write_case(tmp_path, ref_text, "ref.toml"))).flutter[0].speed_m_s
+    print("GOLAND_FORE_AFT", u_fe, u_ref, u_fe / u_ref - 1)
+    assert abs(u_fe / u_ref - 1) < 0.003, (u_fe, u_ref)
+
+
+def test_cropped_delta_flutter_from_scattered_nodes(tmp_path):
+    from flutter.app.pipeline import flutter
+    from flutter.casefile.loader import load_case
+
+    _, fe_case = _convergence_script().a_error(40, 10, workdir=tmp_path, slope="rotations", k_values=(0.5,))
+    u_fe = flutter(fe_case).flutter[0].speed_m_s
+    u_ref = flutter(load_case(DELTA)).flutter[0].speed_m_s
+    print("DELTA", u_fe, u_ref, u_fe / u_ref - 1)
+    assert abs(u_fe / u_ref - 1) < 0.005, (u_fe, u_ref)

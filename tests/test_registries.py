@@ -362,7 +362,7 @@ def test_state_space_needs_a_rational_transfer(tmp_path, capsys):
 def test_structure_kinds_say_what_they_are():
     from flutter.casefile.structure import STRUCTURE_KINDS
 
-    assert list(STRUCTURE_KINDS) == ["typical_section", "plate", "beam", "matrices"]
+    assert list(STRUCTURE_KINDS) == ["typical_section", "plate", "beam", "matrices", "fe_modes"]
     for spec in STRUCTURE_KINDS.values():
         assert callable(spec.func) and callable(spec.build) and spec.prose and spec.summary
     assert [n for n, s in STRUCTURE_KINDS.items() if s.uses_modes] == ["plate", "matrices"]

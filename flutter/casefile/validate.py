@@ -122,7 +122,10 @@ KNOWN_KEYS = {
                   "mass_per_length_kg_m", "bending_stiffness_n_m2", "torsion_stiffness_n_m2",
                   "elastic_axis_chord_fraction", "cg_chord_fraction", "elements", "n_modes", "stations_per_element",
                   # matrices
-                  "mass_matrix", "stiffness_matrix", "damping_matrix"),
+                  "mass_matrix", "stiffness_matrix", "damping_matrix",
+                  # fe_modes
+                  "file", "origin_m", "splines"),
+    "structure.splines": ("kind", "region", "nodes", "box", "flexibility", "slope"),
     "structure.flap": ("hinge", "cg_offset", "radius_of_gyration_squared", "frequency_rad_s", "static_moment_kg",
                        "inertia_kg_m", "hinge_stiffness_n"),
     "structure.damping": ("structural_damping", "damping_ratios", "basis"),
