@@ -131,7 +131,8 @@ class IndicialResult:
         correction that gives ``D``; None for "stark" (where D is Eq. 25 itself).
     T_failed : ndarray of bool, shape (2, nm, nm), optional
         "continuous": pairs with a significant deficiency that does not decay like phi (no interior
-        least-squares T; they are left out of T_mean and their T_pairs is NaN). None for "stark".
+        least-squares T; they are left out of T_mean and their T_pairs is NaN). "stark": the pairs
+        whose Gauss-Newton fit of T does not converge (left out likewise), None when there are none.
     """
 
     grid: object
@@ -380,8 +381,17 @@ def _stark_result(sums, dx, common) -> IndicialResult:
     sig = _significant(c0)
     T = np.full(sig.shape, np.nan)
     if sig.any():  # only the significant pairs are fitted (the others are NaN): most pairs are zeros
-        T[sig] = fit_characteristic_time(t - t[0], (K_inf[sig][:, None] - K[sig]) / c0[sig][:, None], exponent)
-    return IndicialResult(K=K, D=D, T_pairs=T, T_used=_pairs_for_mean(c0, sig), pressure="stark", **common)
+        T[sig] = fit_characteristic_time(t - t[0], (K_inf[sig][:, None] - K[sig]) / c0[sig][:, None], exponent,
+                                         on_failure="nan")
+    # a pair whose deficiency does not decay like phi (e.g. natural-mode coordinates mixing shapes of
+    # opposite-signed deficiencies) has no least-squares T: left out of T_mean, as in "continuous"
+    failed = sig & np.isnan(T)
+    used = _pairs_for_mean(c0, sig) & ~failed
+    if not used.any():
+        raise RuntimeError("no deficiency function of this grid decays like phi(t) = 1/(1 + t/T)^k: "
+                           "the characteristic time cannot be fitted (refine the grid or run more steps)")
+    return IndicialResult(K=K, D=D, T_pairs=T, T_used=used, pressure="stark",
+                          T_failed=failed if failed.any() else None, **common)
 
 
 def _continuous_result(sums, dx, common) -> IndicialResult:
@@ -498,7 +508,8 @@ def _pairs_for_mean(c0, significant):
     return used
 
 
-def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: float = 1e-13):
+def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: float = 1e-13,
+                            on_failure: str = "raise"):
     """Least-squares T of phi(t) = 1/(1 + t/T)^k to normalized deficiency functions.
 
     Minimizes sum_j (phi(t_j; T) - y_j)^2 for every curve at once by Gauss-Newton in log T. Each
@@ -513,6 +524,9 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
         Normalized deficiency values (1 at t = 0).
     exponent : int
         k.
+    on_failure : {"raise", "nan"}
+        A curve that has not converged in ``max_iter`` iterations (a deficiency that does not decay
+        like phi) raises, or gets T = NaN.
 
     Returns
     -------
@@ -522,7 +536,7 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
     Raises
     ------
     RuntimeError
-        If Gauss-Newton has not converged in ``max_iter`` iterations.
+        If Gauss-Newton has not converged in ``max_iter`` iterations (``on_failure="raise"``).
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -543,6 +557,9 @@ def fit_characteristic_time(t, y, exponent: int = 3, max_iter: int = 60, tol: fl
         u[active] = u[active] + step
         active = active[np.abs(step) >= tol ** 0.5 * 1e-3]
     if active.size == 0:
+        return np.exp(u).reshape(shape)
+    if on_failure == "nan":
+        u[active] = np.nan
         return np.exp(u).reshape(shape)
     raise RuntimeError(f"fit of T did not converge in {max_iter} iterations (last step {np.max(np.abs(step)):.2e})")
 

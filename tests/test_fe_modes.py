@@ -246,3 +246,49 @@ def test_cropped_delta_flutter_from_scattered_nodes(tmp_path):
     u_ref = flutter(load_case(DELTA)).flutter[0].speed_m_s
     print("DELTA", u_fe, u_ref, u_fe / u_ref - 1)
     assert abs(u_fe / u_ref - 1) < 0.005, (u_fe, u_ref)
+
+
+def test_splined_natural_modes_feed_the_indicial_solver(tmp_path):
+    """Natural-mode coordinates mix deficiency functions; pairs that do not decay like phi are left
+    out of T_mean (Stark's scheme as the continuous one) and K(inf) is the plate's, transformed."""
+    from flutter.app.pipeline import indicial
+
+    script = _convergence_script()
+    _, fe_case = script.a_error(40, 10, workdir=tmp_path, slope="rotations", k_values=(0.5,))
+    _, T = script.write_delta_file(tmp_path / "again.npz", 40, 10)
+    case, shapes, _, _ = script.delta_modes()
+    from aero.indicial import solve_indicial
+
+    ref = solve_indicial(case.make_grid(), shapes, n_steps=case.grid.steps, symmetry=1,
+                         exponent=case.aero.phi_exponent, pressure=case.aero.pressure)
+    fe = indicial(fe_case)
+    K_ref = np.einsum("mr,...mn,ns->...rs", T, ref.K_inf, T)
+    assert np.max(np.abs(fe.K_inf - K_ref)) < 0.005 * np.max(np.abs(K_ref))
+    assert np.isfinite(fe.T_mean) and fe.T_mean > 0
+
+
+def test_fit_of_T_can_mark_curves_that_do_not_decay_like_phi():
+    from aero.indicial import fit_characteristic_time
+
+    t = np.linspace(0, 20, 60)
+    good = (1 + t / 2.0) ** -3
+    bad = np.cos(t)                                         # oscillates: no least-squares T
+    T = fit_characteristic_time(t, np.vstack([good, bad]), 3, on_failure="nan")
+    assert abs(T[0] - 2.0) < 1e-8 and np.isnan(T[1])
+    with pytest.raises(RuntimeError):
+        fit_characteristic_time(t, np.vstack([good, bad]), 3)
+
+
+def test_more_bad_inputs_fail_in_one_line(tmp_path, capsys):
+    _goland_file(tmp_path / "good.npz")
+    good = dict(np.load(tmp_path / "good.npz"))
+    cases = [(dict(mutate=lambda d: d.update(symmetry="antisymmetric")), "`aero.symmetry`"),
+             (dict(mutate=lambda d: d.update(colour=np.ones(3))), "`colour` is not a key"),
+             (dict(mutate=lambda d: d.pop("generalized_mass")), "`generalized_mass` is missing"),
+             (dict(splines='[[structure.splines]]\nkind = "beam"\nnodes = [10, 20, 99999]\n'), "node 99999"),
+             (dict(raw=b'{"units": "SI", "node_ids": [1, 2'), "cannot be read")]
+    for kwargs, message in cases:
+        suffix = ".json" if "raw" in kwargs else ".npz"
+        code, lines = _bad(tmp_path, capsys, suffix=suffix, **kwargs)
+        assert code == 2 and len(lines) == 1 and message in lines[0], (message, lines)
+    assert good["units"] == "SI"
