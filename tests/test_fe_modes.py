@@ -292,3 +292,33 @@ def test_more_bad_inputs_fail_in_one_line(tmp_path, capsys):
         code, lines = _bad(tmp_path, capsys, suffix=suffix, **kwargs)
         assert code == 2 and len(lines) == 1 and message in lines[0], (message, lines)
     assert good["units"] == "SI"
+
+
+def test_generalized_matrices_follow_the_file(tmp_path):
+    """M = M_gen / s^2, K = K_gen / s^2, C = 2 zeta omega M with s the mode's largest |z| / L, and the
+    natural frequencies are the file's."""
+    from flutter.casefile.loader import load_case
+
+    _goland_file(tmp_path / "g.npz")
+    d = dict(np.load(tmp_path / "g.npz"))
+    d["damping_ratios"] = np.array([0.01, 0.02, 0.0, 0.03])
+    np.savez(tmp_path / "g.npz", **d)
+    case = load_case(write_case(tmp_path, _fe_case(GOLAND, "g.npz", '[[structure.splines]]\nkind = "beam"\n')))
+    model = case.sections["structure"].modal_model(case)
+    L = case.reference_length_m
+    z = d["shapes"][:, :, 2]
+    s = z[np.arange(4), np.argmax(np.abs(z), axis=1)] / L
+    np.testing.assert_allclose(np.diag(model.M), d["generalized_mass"] / s**2, rtol=1e-12)
+    np.testing.assert_allclose(np.sort(model.natural_frequencies_hz), np.sort(d["frequencies_hz"]), rtol=1e-10)
+    w = 2 * np.pi * d["frequencies_hz"]
+    np.testing.assert_allclose(np.diag(model.C), 2 * d["damping_ratios"] * w * d["generalized_mass"] / s**2,
+                               rtol=1e-12)
+    assert model.names == tuple(d["mode_names"])
+    h = np.array([m.value(np.full(21, float(case.sections["structure"].model.modal.node_xyz[0, 0] / L)),
+                          np.linspace(0, 1, 21)) for m in model.shapes])
+    assert np.max(np.abs(h)) == pytest.approx(1.0, rel=1e-12)      # max |h| = 1 at the nodes
+
+
+def test_spline_node_ids_must_be_integers(tmp_path, capsys):
+    code, lines = _bad(tmp_path, capsys, splines='[[structure.splines]]\nkind = "beam"\nnodes = [10.5, 20]\n')
+    assert code == 2 and len(lines) == 1 and "structure.splines" in lines[0] and "integers" in lines[0], lines

@@ -339,7 +339,10 @@ def _fe_modes(t: Table, partial, damping):
         box = s.numbers("box", None) if s.has("box") else None
         if box is not None and len(box) != 4:
             raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m], got {box}")
-        nodes = tuple(int(v) for v in s.numbers("nodes", [])) if s.has("nodes") else ()
+        ids = s.numbers("nodes", []) if s.has("nodes") else []
+        if any(v != int(v) for v in ids):
+            raise s.error("nodes", f"must be node ids (integers), got {ids}")
+        nodes = tuple(int(v) for v in ids)
         if nodes and box is not None:
             raise s.error("nodes", "and `box` must not both be given")
         specs.append(SplineSpec(kind=s.string("kind", "surface", choices=SPLINE_KINDS),
