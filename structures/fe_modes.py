@@ -1,6 +1,6 @@
 """Finite-element modes from a neutral modal file, splined onto the aerodynamic grid.
 
-The file (``.npz``, or ``.json`` with the same keys for small hand-written models; docs/cases.md
+The file (``.npz``, or ``.json`` / ``.csv`` for small hand-written models; docs/cases.md
 "The neutral modal file") holds the nodes, the mode shapes per unit modal coordinate, the natural
 frequencies and the generalized masses of a half model. ``read_modal_file`` checks it and converts
 it to SI; ``FEStructure.modal_model`` splines the z translations (and rotations) onto the
@@ -88,9 +88,11 @@ class ModalFile:
 def _load_raw(path: Path) -> dict:
     name = str(path)
     suffix = path.suffix.lower()
-    if suffix not in (".npz", ".json"):
-        raise ModalFileError(f"{name}: `file` must end in .npz or .json, got {path.suffix!r}")
+    if suffix not in (".npz", ".json", ".csv"):
+        raise ModalFileError(f"{name}: `file` must end in .npz, .json or .csv, got {path.suffix!r}")
     try:
+        if suffix == ".csv":
+            return _read_csv(path.read_text(encoding="utf-8"))
         if suffix == ".npz":
             with np.load(path, allow_pickle=False) as data:
                 return {k: data[k] for k in data.files}
@@ -103,6 +105,49 @@ def _load_raw(path: Path) -> dict:
     except Exception as exc:        # zipfile.BadZipFile, EOFError, OSError, ValueError, JSONDecodeError, ...
         raise ModalFileError(f"{name}: cannot be read (truncated or not a modal file): "
                              f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+
+
+_COMPONENTS = ("T1", "T2", "T3", "R1", "R2", "R3")
+
+
+def _read_csv(text: str) -> dict:
+    """The CSV layout: ``# key = v1, v2, ...`` lines for the per-file and per-mode keys, then a
+    table with a header ``node_id, x, y, z, T1_1, T2_1, T3_1[, R1_1, R2_1, R3_1], T1_2, ...``
+    (component, underscore, 1-based mode number) and one row per node."""
+    raw, rows = {}, []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            key, sep, value = line[1:].partition("=")
+            if not sep:
+                continue
+            items = [v.strip() for v in value.split(",")]
+            key = key.strip()
+            if key in ("units", "symmetry"):
+                raw[key] = items[0]
+            elif key == "mode_names":
+                raw[key] = items
+            else:
+                raw[key] = [float(v) for v in items]
+        elif line.strip():
+            rows.append([v.strip() for v in line.split(",")])
+    if not rows:
+        raise ValueError("no node table")
+    header, body = rows[0], rows[1:]
+    if header[:4] != ["node_id", "x", "y", "z"]:
+        raise ValueError(f"the table's header must start with node_id, x, y, z, got {', '.join(header[:4])}")
+    if any(len(r) != len(header) for r in body):
+        raise ValueError(f"every row needs {len(header)} values (a truncated line?)")
+    table = np.array([[float(v) for v in r] for r in body]).reshape(len(body), len(header))
+    cols = header[4:]
+    n_comp = 6 if "R1_1" in cols else 3
+    n_modes = len(cols) // n_comp
+    expect = [f"{c}_{k + 1}" for k in range(n_modes) for c in _COMPONENTS[:n_comp]]
+    if cols != expect:
+        raise ValueError(f"the shape columns must be {', '.join(expect[:n_comp])}, ... per mode")
+    raw["node_ids"] = table[:, 0]
+    raw["node_xyz"] = table[:, 1:4]
+    raw["shapes"] = table[:, 4:].reshape(len(body), n_modes, n_comp).transpose(1, 0, 2)
+    return raw
 
 
 def _array(raw, key, name, ndim, dtype=float):
@@ -221,7 +266,7 @@ def read_modal_file(path, reference_chord_m: float | None = None) -> ModalFile:
 
 
 def write_modal_file(path, *, units, node_ids, node_xyz, shapes, frequencies_hz, generalized_mass, **optional):
-    """Write a neutral modal file (.npz or .json by the suffix); keys as ``read_modal_file``."""
+    """Write a neutral modal file (.npz, .json or .csv by the suffix); keys as ``read_modal_file``."""
     path = Path(path)
     data = dict(units=units, node_ids=np.asarray(node_ids), node_xyz=np.asarray(node_xyz, float),
                 shapes=np.asarray(shapes, float), frequencies_hz=np.asarray(frequencies_hz, float),
@@ -232,6 +277,18 @@ def write_modal_file(path, *, units, node_ids, node_xyz, shapes, frequencies_hz,
         data[key] = value if isinstance(value, str) else np.asarray(value)
     if path.suffix.lower() == ".json":
         path.write_text(json.dumps({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in data.items()}))
+    elif path.suffix.lower() == ".csv":
+        sh = data["shapes"]
+        n_comp = sh.shape[2]
+        lines = [f"# {k} = " + (v if isinstance(v, str) else ", ".join(str(x) if isinstance(x, str) else repr(x)
+                                                         for x in np.atleast_1d(v).tolist()))
+                 for k, v in data.items() if k not in ("node_ids", "node_xyz", "shapes")]
+        lines.append(", ".join(["node_id", "x", "y", "z"] + [f"{c}_{k + 1}" for k in range(sh.shape[0])
+                                                             for c in _COMPONENTS[:n_comp]]))
+        for i, nid in enumerate(data["node_ids"]):
+            lines.append(", ".join([str(int(nid))] + [repr(float(v)) for v in data["node_xyz"][i]]
+                                   + [repr(float(v)) for v in sh[:, i, :].ravel()]))
+        path.write_text("\n".join(lines) + "\n")
     else:
         np.savez(path, **data)
     return path

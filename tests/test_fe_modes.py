@@ -322,3 +322,16 @@ def test_generalized_matrices_follow_the_file(tmp_path):
 def test_spline_node_ids_must_be_integers(tmp_path, capsys):
     code, lines = _bad(tmp_path, capsys, splines='[[structure.splines]]\nkind = "beam"\nnodes = [10.5, 20]\n')
     assert code == 2 and len(lines) == 1 and "structure.splines" in lines[0] and "integers" in lines[0], lines
+
+
+def test_csv_modal_file_reads_as_the_npz(tmp_path):
+    _goland_file(tmp_path / "m.npz")
+    _goland_file(tmp_path / "m.csv")
+    a, b = read_modal_file(tmp_path / "m.npz"), read_modal_file(tmp_path / "m.csv")
+    for key in ("node_ids", "node_xyz", "shapes", "frequencies_hz", "generalized_mass", "generalized_stiffness"):
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=1e-15)
+    assert a.mode_names == b.mode_names and b.symmetry == 1 and b.units == "SI"
+    lines = (tmp_path / "m.csv").read_text().splitlines()
+    (tmp_path / "cut.csv").write_text("\n".join(lines[:-1] + [lines[-1][: len(lines[-1]) // 2]]))
+    with pytest.raises(StructureError, match=r"cut\.csv: cannot be read .*truncated"):
+        read_modal_file(tmp_path / "cut.csv")
