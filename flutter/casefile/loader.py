@@ -58,6 +58,8 @@ class Case:
         ``key`` is dotted: table names, then the key; an index selects an entry of an array of
         tables (``"modes.0.name"``). A new key of an existing table is allowed (it is checked like
         any other); ``value`` None removes the key. Raises CaseError as reading the file would.
+        It starts from the TOML data the case was read from: changes made with
+        ``dataclasses.replace`` are not part of that data and are not carried over.
         """
         import copy
 
