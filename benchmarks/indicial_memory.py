@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 import tracemalloc
 from dataclasses import replace
 from pathlib import Path
@@ -35,15 +34,7 @@ from aero import kernel  # noqa: E402
 from aero.modes import mode_arrays  # noqa: E402
 from flutter.app import pipeline  # noqa: E402
 from flutter.casefile import load_case  # noqa: E402
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from indicial import best_of  # noqa: E402  (benchmarks/ is the script's folder)
 
 
 def traced_peak(fn):

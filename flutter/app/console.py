@@ -3,14 +3,8 @@
 ``response``, ``modes`` and ``indicial``.
 
 Pure functions from results to text; the commands decide where it goes: the summary on stdout (on
-stderr when ``--json -`` puts the JSON on stdout), the warnings on stderr.
-
-Per flutter and divergence point the table gives the true airspeed (TAS) and the equivalent
-airspeed EAS = TAS sqrt(rho/rho0) (rho0 = 1.2250 kg/m^3), the frequency, the reduced frequency
-k = omega b_ref/U (b_ref named in the heading: the root semichord L of a 3-D wing, the
-semichord b of a 2-D section), the dynamic pressure, the density (and the altitude where the
-case gives altitudes) and the branch; below the table each point's mode by its label and the
-kinetic-energy participation of its eigenvector, and for flutter the branches that coalesce.
+stderr when ``--json -`` puts the JSON on stdout), the warnings on stderr. What the flutter table
+holds is said in ``flutter.sweep.summary``.
 """
 from __future__ import annotations
 
