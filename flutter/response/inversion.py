@@ -269,21 +269,17 @@ def has_branch_cut(aero) -> bool:
     return not is_rational(aero)
 
 
-#: Relative residual of T_uu a lag root must meet (``lag_roots``).
-LAG_ROOT_RESIDUAL = 1e-8
-
-
 def lag_roots(system: "ResponseSystem") -> np.ndarray:
     """The lag roots of a rational model [rad/s]: zeros of det T_uu beside the lag poles.
 
     Eigenvalues lambda of ``rational_state_space(system)`` whose lag participation
     Re sum_lag conj(l_k) r_k exceeds ``flutter.statespace.model.LAG_SHARE`` (its labels' rule), kept when ||T_uu(lambda) v|| is below
-    ``LAG_ROOT_RESIDUAL`` relative (``flutter.nep.relative_residual``, v the coordinate part of the
+    ``flutter.statespace.model.ROOT_RESIDUAL`` relative (the rule of ``verified_roots``; v the coordinate part of the
     eigenvector): an eigenvalue that a non-minimal realization puts on a pole is no zero of det T.
     Empty for models with a branch cut (``has_branch_cut``).
     """
     from flutter.nep import relative_residual
-    from flutter.statespace.model import LAG_SHARE
+    from flutter.statespace.model import LAG_SHARE, ROOT_RESIDUAL
 
     if has_branch_cut(system.problem.aero):
         return np.zeros(0, complex)
@@ -297,7 +293,7 @@ def lag_roots(system: "ResponseSystem") -> np.ndarray:
     cand, V = lam[share > LAG_SHARE], X[:n, share > LAG_SHARE]
     with np.errstate(all="ignore"):
         res = relative_residual(system.T(cand), system.dT(cand), cand, V.T)
-    keep = np.isfinite(res) & (res <= LAG_ROOT_RESIDUAL)
+    keep = np.isfinite(res) & (res <= ROOT_RESIDUAL)
     out = cand[keep]
     return out[np.lexsort((out.imag, out.real))]
 
