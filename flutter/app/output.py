@@ -360,6 +360,10 @@ def _replace_results(out_dir: Path, stage: Path, written) -> None:
     os.replace(stage / MARKER, out_dir / MARKER)
 
 
+#: Resolution of the saved figures [dots per inch].
+_DPI = 120
+
+
 def save_figure(fig, path) -> Path:
     """Save a matplotlib figure as PNG (120 dpi) and close it.
 
@@ -378,15 +382,11 @@ def save_figure(fig, path) -> Path:
         fig.savefig(path, dpi=_DPI)
     else:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from PIL import Image
+        from matplotlib.image import imsave
 
         fig.set_dpi(_DPI)
         canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
         canvas.draw()
-        Image.fromarray(np.asarray(canvas.buffer_rgba())).save(path, format="png", dpi=(_DPI, _DPI))
+        imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI)
     plt.close(fig)
     return path
-
-
-#: Resolution of the saved figures [dots per inch].
-_DPI = 120
