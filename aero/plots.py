@@ -302,3 +302,74 @@ def plot_transfer_comparison(omega, A_model, A_ref, m, n, labels=("phi model", "
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     return fig, ax
+
+
+def plot_t_correlation(correlation, samples=(), held_out=(), ax=None):
+    """T/b against A per taper ratio: the samples (markers), the correlation (lines) and held-out
+    planforms (stars); beside it the relative residual T_corr/T - 1 of the samples against A.
+
+    Parameters
+    ----------
+    correlation : aero.correlation.Correlation
+    samples : sequence of aero.correlation.PlanformT
+        The training set (one pressure scheme).
+    held_out : sequence of (label, A, tau, T [L/U])
+        Planforms left out of the fit.
+    ax : pair of matplotlib Axes, optional
+
+    Returns
+    -------
+    (fig, (ax_T, ax_residual))
+    """
+    import numpy as np
+
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10.0, 4.2))
+    ax_T, ax_r = ax
+    fig = ax_T.figure
+    from matplotlib import cm
+
+    (a0, a1), (t0, t1) = correlation.aspect_ratio_range, correlation.taper_range
+    A = np.geomspace(a0, a1, 120)
+    tapers = sorted({s.taper for s in samples}) or list(np.linspace(t0, t1, 6))
+    shown = tapers if len(tapers) <= 6 else [tapers[i] for i in np.linspace(0, len(tapers) - 1, 6).round().astype(int)]
+    colour = cm.viridis
+    for tau in shown:
+        c = colour((tau - t0) / max(t1 - t0, 1e-12))
+        b = A * (1 + tau) / 2
+        ax_T.plot(A, correlation.T(A, np.full_like(A, tau)) / b, color=c, lw=1.2, label=f"tau = {tau:.2g}")
+        pts = [s for s in samples if abs(s.taper - tau) < 1e-12]
+        ax_T.plot([s.aspect_ratio for s in pts], [s.T_semispan for s in pts], "o", ms=3, color=c)
+    for k, (label, a, tau, T) in enumerate(held_out):
+        ax_T.plot([a], [T / (a * (1 + tau) / 2)], "*", ms=11, mec="k", mfc="none")
+        ax_T.annotate(label, (a, T / (a * (1 + tau) / 2)), textcoords="offset points",
+                      xytext=(8, 6) if k % 2 else (-8, -12), ha="left" if k % 2 else "right", fontsize=8)
+    ticks = [v for v in (1, 1.5, 2, 3, 4, 6, 8, 12, 16) if a0 <= v <= a1]
+    for axis in (ax_T, ax_r):
+        axis.set_xscale("log")
+        axis.set_xticks(ticks, [f"{v:g}" for v in ticks])
+        axis.minorticks_off()
+    ax_T.set_xlabel("aspect ratio A")
+    ax_T.set_ylabel("T / b  [semispans]")
+    ax_T.set_title(f"T(A, tau), pressure {correlation.pressure!r}: {correlation.target}, "
+                   f"{len(correlation.terms)} terms", fontsize=9)
+    ax_T.legend(fontsize=7)
+    if samples:
+        a = np.array([s.aspect_ratio for s in samples])
+        tau = np.array([s.taper for s in samples])
+        rel = correlation.T(a, tau) / np.array([s.T for s in samples]) - 1.0
+        sc = ax_r.scatter(a, 100 * rel, c=tau, cmap=colour, vmin=t0, vmax=t1, s=10)
+        fig.colorbar(sc, ax=ax_r, label="taper ratio tau")
+    for label, a_h, tau_h, T in held_out:
+        ax_r.plot([a_h], [100 * (correlation.T(a_h, tau_h) / T - 1)], "*", ms=11, mec="k", mfc="none")
+    ax_r.axhline(0.0, color="0.5", lw=0.8)
+    ax_r.set_xlabel("aspect ratio A")
+    ax_r.set_ylabel("T_corr / T - 1  [%]")
+    ax_r.set_title(f"residual: RMS {100 * correlation.residual.get('rms_rel', np.nan):.2f} %, "
+                   f"max {100 * correlation.residual.get('max_rel', np.nan):.2f} %", fontsize=9)
+    return fig, (ax_T, ax_r)
