@@ -128,8 +128,11 @@ def test_wheel_holds_every_subpackage_and_imports_outside_the_tree(tmp_path):
     in_wheel = {n.rpartition("/")[0] for n in names if n.endswith("__init__.py")}
     assert source_packages <= in_wheel, sorted(source_packages - in_wheel)
     code = ("import sys, flutter, aero, structures, flutter.nep, flutter.casefile, flutter.app.cli\n"
+            "from importlib import resources\n"
+            "from aero.correlation import DATA_FILE, load_correlation\n"
             "print(flutter.__file__); print(flutter.app.cli.__file__)\n"
-            "print(flutter.casefile.load_case(sys.argv[1]).name)")
+            "print(flutter.casefile.load_case(sys.argv[1]).name)\n"
+            "print(resources.files('aero').joinpath(DATA_FILE)); print(load_correlation().T(2.4, 0.17))")
     # -S: no site-packages processing, so the editable install's path hook does not apply;
     # the dependencies (numpy, ...) come from the interpreter's purelib/platlib directories.
     deps = [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]
@@ -137,9 +140,12 @@ def test_wheel_holds_every_subpackage_and_imports_outside_the_tree(tmp_path):
     done = subprocess.run([sys.executable, "-S", "-c", code, str(ROOT / "cases" / "typical_section.toml")],
                           capture_output=True, text=True, cwd=tmp_path, env=env)
     assert done.returncode == 0, done.stderr[-3000:]
-    first, second, name = done.stdout.splitlines()
+    first, second, name, data_file, T = done.stdout.splitlines()
     assert first.startswith(str(site)) and second.startswith(str(site))
     assert name == "typical_section"
+    # the package data of aero.correlation (pyproject's package-data) is read from the wheel
+    assert data_file.startswith(str(site)) and "aero/data/t_correlation.json" in names
+    assert 2.3 < float(T) < 2.7
 
 
 def _readme_python_example():

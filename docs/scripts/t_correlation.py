@@ -11,7 +11,9 @@ settings and, as given in cases/*.toml (their own grid, modes and steps), throug
 ``flutter.app.pipeline``.
 
 Writes aero/data/t_correlation.json and docs/figures/t_correlation.png; prints the tables of
-docs/validation.md §11. Run: python docs/scripts/t_correlation.py [--processes 2]
+docs/validation.md §11. Run: python docs/scripts/t_correlation.py [--processes 2]; with
+``--flutter`` (after the data file exists) it prints instead the flutter speeds of the cropped
+delta with the phi model of each pressure scheme, T fitted against T = "correlation".
 """
 from __future__ import annotations
 
@@ -85,6 +87,26 @@ def case_grid_four_modes(case) -> dict:
 DEGREES = (1, 2, 3)
 
 
+def flutter_cost(name: str = "cropped_delta") -> None:
+    """Flutter of a bundled case with the phi model (``aero.transfer = "phi"``) of each pressure
+    scheme, T fitted against T = "correlation" (the speeds of docs/validation.md §11)."""
+    from flutter.app import flutter
+    from flutter.app.pipeline import indicial
+    from flutter.casefile import load_case
+
+    base = load_case(ROOT / "cases" / f"{name}.toml").replace("aero.transfer", "phi")
+    print(f"\n| {name}: pressure | T fitted [L/U] | U_F, f_F fitted | T correlation | U_F, f_F correlation "
+          "| change |\n|---|---|---|---|---|---|")
+    for pressure in ("stark", "continuous"):
+        fitted = base.replace("aero.pressure", pressure)
+        corr = fitted.replace("aero.T", "correlation")
+        T_fit = indicial(fitted).T_mean
+        a, b = (flutter(c).first_flutter() for c in (fitted, corr))
+        print(f"| {pressure} | {T_fit:.4f} | {a.speed_m_s:.3f} m/s, {a.frequency_hz:.4f} Hz | {corr.aero.T:.4f} | "
+              f"{b.speed_m_s:.3f} m/s, {b.frequency_hz:.4f} Hz | {100 * (b.speed_m_s / a.speed_m_s - 1):+.2f} %, "
+              f"{100 * (b.frequency_hz / a.frequency_hz - 1):+.2f} % |")
+
+
 def choose(samples):
     """Every (variable, target, degree) with its held-out error, best first by 5-fold RMS
     relative error; the quartics of each form follow, for comparison only."""
@@ -103,9 +125,14 @@ def choose(samples):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--flutter", action="store_true",
+                        help="only the flutter speeds of cropped_delta with fitted T against T = 'correlation'")
     parser.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "t_correlation.png"))
     parser.add_argument("--data", default=str(ROOT / "aero" / "data" / "t_correlation.json"))
     args = parser.parse_args()
+    if args.flutter:
+        flutter_cost()
+        return
     points = [(float(A), float(t)) for A in ASPECT_RATIOS for t in TAPERS if not near_held_out(A, t)]
     excluded = [(float(A), float(t)) for A in ASPECT_RATIOS for t in TAPERS if near_held_out(A, t)]
     t0 = time.perf_counter()
@@ -151,7 +178,7 @@ def main():
         out["selection"][p] = [{"variable": v, "target": t, "degree": d, "cv_rms_rel": c.residual["cv_rms_rel"],
                                 "cv_max_rel": c.residual["cv_max_rel"], "rms_rel": c.residual["rms_rel"]}
                                for _, v, t, d, c in table]
-        out["samples"][p] = [[round(s.aspect_ratio, 6), s.taper, round(s.T, 6), round(s.phi_rms, 6), round(s.phi_max, 6)]
+        out["samples"][p] = [[s.aspect_ratio, s.taper, s.T, round(s.phi_rms, 6), round(s.phi_max, 6)]
                              for s in samples]
         out["held_out"][p] = {}
         print(f"\n## pressure {p!r}: forms by 5-fold held-out RMS relative error\n\n"

@@ -45,7 +45,8 @@ def header(case, command: str, options: dict | None = None) -> dict:
 
     from flutter.casefile import TWO_D_MODELS
 
-    aero = {"aero_model": case.aero.model, "phi_exponent": case.aero.phi_exponent, "T": case.aero.T}
+    aero = {"aero_model": case.aero.model, "phi_exponent": case.aero.phi_exponent, "T": case.aero.T,
+            "T_source": case.aero.T_source}
     if case.aero.model not in TWO_D_MODELS:   # the 3-D solver's grid and settings only where they apply
         aero = {"grid": {"i_s": case.grid.i_s, "j_s": case.grid.j_s, "steps": case.grid.steps,
                          "rule": case.grid.rule},
@@ -73,7 +74,8 @@ def aero_model(case, indicial_result=None):
       fitted to the oscillating solver's A(ik) on the case's grid at 6 values of k
       (``aero.rational.phi_frequency``) -> PhiFrequencyModel (an AeroModel);
     * "phi": Eq. 34 from the indicial coefficients (``indicial_result``, computed when not
-      given) of ``aero.pressure``, T = ``aero.T`` or the fit -> AeroModel;
+      given) of ``aero.pressure``, T = ``aero.T`` (a number, or ``aero.correlation``'s value when
+      the file says T = "correlation", resolved when the case was read) or the fit -> AeroModel;
     * "roger", "minimum_state": the rational fit with 4 lags to the oscillating solver
       -> aero.rational.RationalModel.
     """

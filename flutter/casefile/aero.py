@@ -19,6 +19,9 @@ TWO_D_MODELS = ("typical_section_phi", "typical_section_theodorsen")
 #: ``pressure``, or a fit of ``aero.rational.FITS`` whose spec says ``transfer`` fitted to the
 #: oscillating solver with 4 lags ("roger", "minimum_state": it adds aerodynamic-lag roots).
 DEFAULT_TRANSFER = "phi_frequency"
+#: ``[aero] T = "correlation"``: T of ``aero.correlation.load_correlation`` at the planform's
+#: aspect ratio and taper (``resolve_correlation_T``; docs/cases.md, docs/validation.md §11).
+CORRELATION = "correlation"
 
 
 def transfers() -> tuple:
@@ -36,12 +39,15 @@ class AeroOptions:
     phi_exponent : k of phi(t) = 1/(1 + t/T)^k (3 for finite wings, 1 in 2-D).
     model : one of AERO_MODELS.
     T : characteristic time [L/U] overriding the indicial fit (None: the fit; 4 for
-        ``typical_section_phi`` unless given).
+        ``typical_section_phi`` unless given); with ``T_source`` = "correlation" the value of
+        ``aero.correlation`` at the case's planform (``resolve_correlation_T``).
     pressure : pressure scheme of the indicial solver, a key of ``aero.indicial.PRESSURES``
         ("stark": Eqs. 24-26, reproduces Stark's tables; "continuous": second order in time,
         consistent with the oscillating solver).
     transfer : which A(p) the flutter analysis of a 3-D case uses, one of ``transfers()`` (None for
         the 2-D models, whose A(p) is ``model``).
+    T_source : where T comes from: "fit" (T None: fitted by the analysis), "given" (a number in
+        the file) or "correlation" (``[aero] T = "correlation"``).
     """
 
     symmetry: int = 1
@@ -50,6 +56,7 @@ class AeroOptions:
     T: float | None = None
     pressure: str = "stark"
     transfer: str | None = "phi_frequency"
+    T_source: str = "fit"
 
 
 def parse_aero(t: Table) -> AeroOptions:
@@ -62,12 +69,102 @@ def parse_aero(t: Table) -> AeroOptions:
             raise t.error(key, "is not used by `aero.model` = 'typical_section_theodorsen'")
     if model in TWO_D_MODELS and t.has("pressure"):
         raise t.error("pressure", f"is a setting of the 3-D indicial solver, not of `aero.model` = {model!r}")
-    T = t.number("T", 4.0 if model == "typical_section_phi" else None, low=0, low_open=True)
+    correlation = t.has("T") and isinstance(t.data["T"], str)
+    if correlation:
+        if t.string("T") != CORRELATION:
+            raise t.error("T", f"must be a number > 0 or {CORRELATION!r}, got {t.data['T']!r}")
+        if model in TWO_D_MODELS:
+            raise t.error("T", f"= {CORRELATION!r} is a correlation of the 3-D indicial solver's T, not for "
+                               f"`aero.model` = {model!r}")
+        T = None
+    else:
+        T = t.number("T", 4.0 if model == "typical_section_phi" else None, low=0, low_open=True)
     k = t.integer("phi_exponent", 1 if model in TWO_D_MODELS else 3, low=1)
     pressure = t.string("pressure", "stark", choices=tuple(PRESSURES))
     if model in TWO_D_MODELS and t.has("transfer"):
         raise t.error("transfer", f"is a setting of the 3-D models, not of `aero.model` = {model!r}")
     transfer = t.string("transfer", None if model in TWO_D_MODELS else DEFAULT_TRANSFER, choices=transfers())
-    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure, transfer=transfer)
+    if correlation:
+        _check_correlation_settings(t, symmetry, k, pressure, transfer)
+    source = CORRELATION if correlation else "fit" if T is None else "given"
+    opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure, transfer=transfer,
+                       T_source=source)
     t.finish()
     return opts
+
+
+def _check_correlation_settings(t: Table, symmetry: int, k: int, pressure: str, transfer: str) -> None:
+    """``T = "correlation"`` only with the settings the correlation was built for (the shipped
+    data file's ``built_for``) and the A(p) that uses the indicial T (``transfer = "phi"``)."""
+    from aero.correlation import correlation_data
+
+    built = correlation_data()["built_for"]
+    rule = f"= {CORRELATION!r}"
+    if transfer != "phi":
+        raise t.error("T", f"{rule} is the T of the indicial phi model: it needs `aero.transfer` = 'phi' "
+                           f"(got {transfer!r}, which fits its own T to the oscillating solver)")
+    if k != built["phi_exponent"]:
+        raise t.error("T", f"{rule} was built for `aero.phi_exponent` = {built['phi_exponent']}, got {k}")
+    if symmetry != built["symmetry"]:
+        raise t.error("T", f"{rule} was built for `aero.symmetry` = {built['symmetry']} (symmetric motion), "
+                           f"got {symmetry}")
+    if pressure not in correlation_data()["correlations"]:
+        raise t.error("T", f"{rule} has no correlation for `aero.pressure` = {pressure!r}")
+
+
+def resolve_correlation_T(aero: AeroOptions, planform, modes, file: str) -> AeroOptions:
+    """``aero`` with T of the shipped correlation at the planform's (A, taper) when
+    ``T_source`` is "correlation", else ``aero`` itself.
+
+    The case must lie in the correlation's range and its modes on the wing must be the
+    correlation's mode set (``aero.correlation.CORRELATION_MODES``: modes 1-4 of Stark's Eq. 27
+    given as ``[[modes]]``, any names and order, each up to a constant factor); modes on control
+    surfaces are allowed and do not enter T (the correlation is of the wing's four modes).
+
+    Raises
+    ------
+    CaseError
+        One line naming the file, ``aero.T`` and the rule broken.
+    """
+    from dataclasses import replace
+
+    from aero.correlation import CORRELATION_MODES, load_correlation
+
+    from .validate import CaseError
+
+    if aero.T_source != CORRELATION:
+        return aero
+    corr = load_correlation(aero.pressure)
+    rule = f"`aero.T` = {CORRELATION!r}"
+    A, tau = planform.aspect_ratio, planform.taper
+    if not corr.in_range(A, tau):
+        (a0, a1), (t0, t1) = corr.aspect_ratio_range, corr.taper_range
+        raise CaseError(file, f"{rule} holds for aspect ratio {a0:g} ... {a1:g} and taper {t0:g} ... {t1:g}; "
+                              f"the `planform` has A = {A:.4g}, taper = {tau:.4g}")
+    if not modes:
+        raise CaseError(file, f"{rule} was built for the modes 1-4 of Stark's Eq. 27 given as [[modes]]; "
+                              f"this case takes its modes from [structure]")
+    wing = [m for m in modes if m.region == "wing"]
+    matched = [_matching(m, CORRELATION_MODES) for m in wing]
+    if None in matched or sorted(matched) != list(range(len(CORRELATION_MODES))):
+        names = ", ".join(m.name for m in CORRELATION_MODES)
+        raise CaseError(file, f"{rule} was built for the wing modes {names} of Stark's Eq. 27 (h = 1, g(eta), x, "
+                              f"x g(eta), g = 1.2 eta^2 - 0.2 eta^4), each once; the case's wing modes "
+                              f"({', '.join(m.name for m in wing) or 'none'}) differ")
+    return replace(aero, T=float(corr.T(A, tau)))
+
+
+def _matching(mode, reference) -> int | None:
+    """Index of the reference polynomial mode that ``mode`` equals up to a constant factor, or None."""
+    from aero.modes import PolynomialMode
+
+    if not isinstance(mode, PolynomialMode) or mode.x_shift != 0:
+        return None
+    own = {(int(a), int(b)): float(c) for a, b, c in mode.terms if c != 0}
+    for i, ref in enumerate(reference):
+        target = {(a, b): c for a, b, c in ref.terms}
+        if own.keys() == target.keys():
+            ratios = [own[key] / target[key] for key in target]
+            if all(abs(r - ratios[0]) <= 1e-9 * abs(ratios[0]) for r in ratios):
+                return i
+    return None

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from aero.grid import GridError, Planform, make_grid
 
-from .aero import TWO_D_MODELS, AeroOptions, parse_aero
+from .aero import TWO_D_MODELS, AeroOptions, parse_aero, resolve_correlation_T
 from .approximations import parse_approximations
 from .flight import parse_flight
 from .flutter import parse_flutter
@@ -190,6 +190,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     names = [m.name for m in modes]
     if len(set(names)) != len(names):
         raise CaseError(file, f"`modes.name` must be unique, got {names}")
+    aero = resolve_correlation_T(aero, planform, modes, file)   # T = "correlation": a number from here on
     partial = dict(file=file, planform=planform, reference_length_m=L, modes=modes,
                    control_surfaces=surfaces, grid=grid, aero=aero)
     sections = {}
