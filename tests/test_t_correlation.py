@@ -116,7 +116,7 @@ def _case(**aero):
     data = copy.deepcopy(CROPPED_DELTA)
     data["aero"].update(T="correlation", transfer="phi")
     data["aero"].update(aero)
-    return data
+    return {**data, "aero": {k: v for k, v in data["aero"].items() if v is not None}}
 
 
 @pytest.mark.parametrize("pressure", ["stark", "continuous"])
@@ -193,3 +193,17 @@ def test_correlation_is_refused_for_modes_from_the_structure_and_for_2d_models()
     with pytest.raises(CaseError, match=r"`aero\.T` = 'correlation' is a correlation of the 3-D .* "
                                          r"'typical_section_phi'"):
         parse_case(section, "ts.toml")
+
+
+def test_flutter_with_the_correlations_T_costs_a_fifth_of_a_percent(cropped_delta_indicial):
+    """The cropped delta's flutter point with the phi model of Stark's scheme (transfer = "phi"),
+    T fitted (2.5995 L/U) against T = "correlation" (2.5288 L/U), on the same indicial run.
+    Regression pins from docs/scripts/t_correlation.py --flutter (docs/validation.md §11):
+    97.386 and 97.595 m/s."""
+    from flutter.app import pipeline
+
+    fitted = parse_case(_case(T=None), "cd.toml")
+    corr = parse_case(_case(), "cd.toml")
+    a, b = (pipeline.flutter(c, indicial_result=cropped_delta_indicial).first_flutter() for c in (fitted, corr))
+    assert a.speed_m_s == pytest.approx(97.386, abs=2e-3) and b.speed_m_s == pytest.approx(97.595, abs=2e-3)
+    assert abs(b.speed_m_s / a.speed_m_s - 1) < 0.005 and abs(b.frequency_hz / a.frequency_hz - 1) < 0.002
