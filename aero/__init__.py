@@ -11,6 +11,7 @@ docs/theodorsen.md, docs/oscillating.md):
 * ``oscillating``: the frequency-domain solver on the same grid;
 * ``theodorsen``: F_k = e^z E_k(z), the generalized Theodorsen function, C(k), Wagner;
 * ``transfer``: A(p) of Eq. 34 (``AeroModel``), exact 2-D models, the ``TransferModel`` contract;
+* ``correlation``: T of one planform, and the shipped correlation T(A, tau) (``aero/data``);
 * ``plots``: the paper's figures.
 
 ``aero`` never imports ``structures`` or ``flutter``.

@@ -207,3 +207,10 @@ def test_flutter_with_the_correlations_T_costs_a_fifth_of_a_percent(cropped_delt
     a, b = (pipeline.flutter(c, indicial_result=cropped_delta_indicial).first_flutter() for c in (fitted, corr))
     assert a.speed_m_s == pytest.approx(97.386, abs=2e-3) and b.speed_m_s == pytest.approx(97.595, abs=2e-3)
     assert abs(b.speed_m_s / a.speed_m_s - 1) < 0.005 and abs(b.frequency_hz / a.frequency_hz - 1) < 0.002
+
+
+def test_T_source_of_the_2d_default():
+    section = tomllib.loads((ROOT / "cases" / "typical_section.toml").read_text())
+    section["aero"].pop("T", None)
+    case = parse_case(section, "ts.toml")
+    assert (case.aero.T, case.aero.T_source) == (4.0, "default")

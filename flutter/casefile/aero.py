@@ -47,7 +47,8 @@ class AeroOptions:
     transfer : which A(p) the flutter analysis of a 3-D case uses, one of ``transfers()`` (None for
         the 2-D models, whose A(p) is ``model``).
     T_source : where T comes from: "fit" (T None: fitted by the analysis), "given" (a number in
-        the file) or "correlation" (``[aero] T = "correlation"``).
+        the file), "default" (4 of ``typical_section_phi``) or "correlation"
+        (``[aero] T = "correlation"``).
     """
 
     symmetry: int = 1
@@ -86,7 +87,7 @@ def parse_aero(t: Table) -> AeroOptions:
     transfer = t.string("transfer", None if model in TWO_D_MODELS else DEFAULT_TRANSFER, choices=transfers())
     if correlation:
         _check_correlation_settings(t, symmetry, k, pressure, transfer)
-    source = CORRELATION if correlation else "fit" if T is None else "given"
+    source = CORRELATION if correlation else "given" if t.has("T") else "fit" if T is None else "default"
     opts = AeroOptions(symmetry=symmetry, phi_exponent=k, model=model, T=T, pressure=pressure, transfer=transfer,
                        T_source=source)
     t.finish()
