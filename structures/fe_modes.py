@@ -15,7 +15,7 @@ so that z = L sum h_n q_n with q_n = s_n q_fe,n.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -36,7 +36,7 @@ KGEN_RTOL = 1e-3
 DUPLICATE_RTOL = 1e-6
 SPLINE_KINDS = ("surface", "beam")
 REQUIRED = ("units", "node_ids", "node_xyz", "shapes", "frequencies_hz", "generalized_mass")
-OPTIONAL = ("generalized_stiffness", "damping_ratios", "mode_names", "symmetry")
+OPTIONAL = ("generalized_stiffness", "damping_ratios", "mode_names", "symmetry", "mode_numbers")
 
 
 class ModalFileError(StructureError):
@@ -62,6 +62,9 @@ class ModalFile:
         +1 symmetric, -1 antisymmetric half model (None: not stated).
     units : str
         The file's unit set (a key of ``UNITS``), already converted.
+    mode_numbers : ndarray, shape (n_modes,), int
+        The FE model's mode numbers (``mode_numbers`` of the file; default 1, 2, ...), which
+        ``structure.mode_numbers`` selects by.
     """
 
     file: str
@@ -75,6 +78,7 @@ class ModalFile:
     mode_names: tuple
     symmetry: int | None
     units: str
+    mode_numbers: np.ndarray = None
 
     @property
     def n_modes(self) -> int:
@@ -244,6 +248,12 @@ def read_modal_file(path, reference_chord_m: float | None = None) -> ModalFile:
         names = tuple(str(v) for v in np.asarray(raw["mode_names"]).ravel())
         if len(names) != n_modes or len(set(names)) != n_modes:
             raise ModalFileError(f"{name}: `mode_names` must hold {n_modes} distinct names")
+    numbers = np.arange(1, n_modes + 1)
+    if "mode_numbers" in raw:
+        numbers = _array(raw, "mode_numbers", name, 1)
+        if numbers.shape != (n_modes,) or np.any(numbers != np.round(numbers)) or np.unique(numbers).size != n_modes:
+            raise ModalFileError(f"{name}: `mode_numbers` must hold {n_modes} distinct integers (one per mode)")
+        numbers = numbers.astype(np.int64)
     symmetry = None
     if "symmetry" in raw:
         s = np.asarray(raw["symmetry"]).item()
@@ -262,7 +272,40 @@ def read_modal_file(path, reference_chord_m: float | None = None) -> ModalFile:
         raise ModalFileError(f"{name}: `node_xyz`: nodes {ids[a]} and {ids[b]} coincide (closer than {tol:.3g} m, "
                              f"{DUPLICATE_RTOL:g} of the reference chord)")
     return ModalFile(file=name, node_ids=ids, node_xyz=xyz, shapes=shapes, frequencies_hz=f, generalized_mass=mgen,
-                     generalized_stiffness=kgen, damping_ratios=zeta, mode_names=names, symmetry=symmetry, units=units)
+                     generalized_stiffness=kgen, damping_ratios=zeta, mode_names=names, symmetry=symmetry, units=units,
+                     mode_numbers=numbers)
+
+
+def select_modes(modal: ModalFile, mode_numbers=None, frequency_range_hz=None) -> ModalFile:
+    """The modes of ``modal`` whose ``mode_numbers`` are listed and whose frequency lies in
+    ``frequency_range_hz`` = (low, high) [Hz] (None: no condition), in the file's order.
+
+    Truncating the modal basis gives the flutter of the reduced model: the dropped modes take part
+    neither in the dynamics nor as static (residual) flexibility (docs/structures.md section 7).
+
+    Raises
+    ------
+    ModalFileError
+        A listed number that is not in the file, or a selection that keeps no mode.
+    """
+    keep = np.ones(modal.n_modes, bool)
+    if mode_numbers is not None:
+        missing = sorted(set(int(v) for v in mode_numbers) - set(modal.mode_numbers.tolist()))
+        if missing:
+            raise ModalFileError(f"{modal.file}: mode number {missing[0]} is not in the file (its modes: "
+                                 f"{', '.join(map(str, modal.mode_numbers[:12]))}{' ...' if modal.n_modes > 12 else ''})")
+        keep &= np.isin(modal.mode_numbers, np.asarray(list(mode_numbers), int))
+    if frequency_range_hz is not None:
+        lo, hi = frequency_range_hz
+        keep &= (modal.frequencies_hz >= lo) & (modal.frequencies_hz <= hi)
+    if not keep.any():
+        raise ModalFileError(f"{modal.file}: the mode selection keeps no mode (frequencies "
+                             f"{modal.frequencies_hz.min():.4g} .. {modal.frequencies_hz.max():.4g} Hz)")
+    k = np.flatnonzero(keep)
+    return replace(modal, shapes=modal.shapes[k], frequencies_hz=modal.frequencies_hz[k],
+                   generalized_mass=modal.generalized_mass[k], generalized_stiffness=modal.generalized_stiffness[k],
+                   damping_ratios=modal.damping_ratios[k], mode_names=tuple(modal.mode_names[i] for i in k),
+                   mode_numbers=modal.mode_numbers[k])
 
 
 def write_modal_file(path, *, units, node_ids, node_xyz, shapes, frequencies_hz, generalized_mass, **optional):
@@ -431,4 +474,4 @@ class FEStructure:
 
 
 __all__ = ["UNITS", "KGEN_RTOL", "DUPLICATE_RTOL", "SPLINE_KINDS", "SLOPES", "ModalFile", "ModalFileError",
-           "read_modal_file", "write_modal_file", "SplineSpec", "SplinedMode", "FEStructure"]
+           "read_modal_file", "write_modal_file", "select_modes", "SplineSpec", "SplinedMode", "FEStructure"]

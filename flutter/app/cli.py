@@ -68,9 +68,11 @@ def build_parser() -> argparse.ArgumentParser:
     for name, command in commands.COMMANDS.items():
         p = sub.add_parser(name, help=command.help, description=command.help, epilog=command.epilog or None,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
-        p.add_argument("case", help="case file (TOML)")
+        if command.takes_case:
+            p.add_argument("case", help="case file (TOML)")
         command.arguments(p)
-        _limit_arguments(p)
+        if command.takes_case:
+            _limit_arguments(p)
     return parser
 
 
@@ -115,7 +117,8 @@ def main(argv=None) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("always", UnusedOptionWarning)
             warnings.showwarning = _one_line_warnings()
-            prepare(args)
+            if command.takes_case:
+                prepare(args)
             code = int(command.run(args, Progress) or 0)
         signals.check()
         return code

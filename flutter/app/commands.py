@@ -24,6 +24,7 @@ class Command:
     arguments: Callable
     run: Callable
     epilog: str = ""   # the --help text after the options: outputs, exit status, an example
+    takes_case: bool = True   # the positional CASE.toml, its checks and resource estimate (cli.prepare)
 
 
 EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule;\n"
@@ -210,6 +211,18 @@ def _run_arguments(p):
                         "k = omega b_ref/U or 1/k")
 
 
+def _import_modes_arguments(p):
+    from . import import_modes
+
+    import_modes.arguments(p)
+
+
+def _import_modes(args, Progress):
+    from . import import_modes
+
+    return import_modes.run(args, Progress)
+
+
 COMMANDS = {
     "response": Command("time response at the [response] speed: Laplace inversion (Bromwich line or residues + "
                         "contour), rational residues, state space or time marching", _response_arguments, _response,
@@ -245,4 +258,11 @@ COMMANDS = {
                            "               structural or lag), flutter and divergence per fit (docs/statespace.md)\n"
                            "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
                            "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
+    "import-modes": Command("FE normal modes (NASTRAN f06 + bdf, op2 + bdf with the extra [nastran], or a neutral "
+                            "file) to the neutral modal file of `structure.kind = \"fe_modes\"`",
+                            _import_modes_arguments, _import_modes,
+                            _epilog("  MODES (-o): the neutral modal file (docs/cases.md)\n"
+                                    "  stdout: the nodes, modes, frequencies and the mass normalization found",
+                                    "flutter-analysis import-modes wing.f06 wing.bdf --units mm-t-s -o wing_modes.npz"),
+                            takes_case=False),
 }

@@ -319,7 +319,7 @@ def _matrices(t: Table, partial, damping) -> ModalModel:
 def _fe_modes(t: Table, partial, damping):
     from pathlib import Path
 
-    from structures.fe_modes import SLOPES, SPLINE_KINDS, FEStructure, SplineSpec, read_modal_file
+    from structures.fe_modes import SLOPES, SPLINE_KINDS, FEStructure, SplineSpec, read_modal_file, select_modes
 
     L = partial["reference_length_m"]
     name = t.string("file")
@@ -330,6 +330,18 @@ def _fe_modes(t: Table, partial, damping):
     if len(origin) != 3:
         raise t.error("origin_m", f"must be [x, y, z] of the root leading edge [m], got {origin}")
     modal = read_modal_file(path, reference_chord_m=2.0 * L)
+    numbers = None
+    if t.has("mode_numbers"):
+        numbers = t.numbers("mode_numbers")
+        if not numbers or any(v != int(v) for v in numbers) or len(set(numbers)) != len(numbers):
+            raise t.error("mode_numbers", f"must be a non-empty list of distinct mode numbers (integers), got {numbers}")
+    band = None
+    if t.has("frequency_range_hz"):
+        band = t.numbers("frequency_range_hz")
+        if len(band) != 2 or not (0 <= band[0] <= band[1]):
+            raise t.error("frequency_range_hz", f"must be [low, high] with 0 <= low <= high [Hz], got {band}")
+    if numbers is not None or band is not None:
+        modal = select_modes(modal, None if numbers is None else [int(v) for v in numbers], band)
     symmetry = partial["aero"].symmetry
     if modal.symmetry is not None and modal.symmetry != symmetry:
         raise t.error("file", f"holds a half model of symmetry {modal.symmetry:+d} but `aero.symmetry` = {symmetry}")

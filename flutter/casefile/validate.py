@@ -124,7 +124,7 @@ KNOWN_KEYS = {
                   # matrices
                   "mass_matrix", "stiffness_matrix", "damping_matrix",
                   # fe_modes
-                  "file", "origin_m", "splines"),
+                  "file", "origin_m", "splines", "mode_numbers", "frequency_range_hz"),
     "structure.splines": ("kind", "region", "nodes", "box", "flexibility", "slope"),
     "structure.flap": ("hinge", "cg_offset", "radius_of_gyration_squared", "frequency_rad_s", "static_moment_kg",
                        "inertia_kg_m", "hinge_stiffness_n"),
