@@ -11,11 +11,8 @@ from typing import Callable
 
 from . import pipeline
 from flutter.casefile import load_case
+from .errors import InputError  # noqa: F401  (commands.InputError: the CLI catches it)
 from .output import staged_directory, write_json, write_text
-
-
-class InputError(ValueError):
-    """Bad command-line input (not in a case file): reported with exit status 2."""
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .commands import InputError
+from .errors import InputError
 from .output import check_output_file
 
 F06 = (".f06",)
