@@ -444,7 +444,8 @@ class FEStructure:
         for k, (sp, idx) in enumerate(zip(self.splines, self.node_sets())):
             label = f"{m.file}: `{self.label}[{k}]` ({sp.kind}, region {sp.region!r})"
             if idx.size == 0:
-                raise StructureError(f"{label}: names no node")
+                what = "`box` must contain" if sp.box is not None else "must name"
+                raise StructureError(f"{label}: {what} at least one node of the file (it names none)")
             x, y = rel[idx, 0], rel[idx, 1]
             slope = sp.slope or ("rotations" if (sp.kind == "beam" and m.has_rotations) else "spline")
             if slope == "rotations" and not m.has_rotations:

@@ -18,7 +18,9 @@ from flutter.casefile import load_case
 from test_flutter import assert_no_swaps
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
-BUNDLED = [p.stem for p in sorted(CASES.glob("*.toml")) if {"structure", "flight"} <= set(load_case(p).sections)]
+# cases in sub-folders (cases/fe_wing/fe_wing.toml, beside its modal file) by their path without ".toml"
+BUNDLED = [p.relative_to(CASES).with_suffix("").as_posix() for p in sorted(CASES.rglob("*.toml"))
+           if {"structure", "flight"} <= set(load_case(p).sections)]
 
 
 @lru_cache(maxsize=None)
@@ -84,6 +86,8 @@ PINS = {
     "goland": [(1.02, 171.1818233674, 10.93825707144, "torsion_1"),
                (1.225, 159.2012666813, 10.9479797064, "torsion_1")],
     "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "pitch_bending")],  # 5 modes, leading-edge grid
+    # FE modes of cases/fe_wing/fe_wing_modes.csv (docs/scripts/make_fe_wing.py), 12 x 10 grid, 60 steps
+    "fe_wing/fe_wing": [(1.225, 93.68427914191643, 12.978926294951327, "mode_3")],
 }
 
 

@@ -422,7 +422,7 @@ ZERO_ALLOWED = {"eta_inner", "terms", "x_shift", "flexural_rigidity_n_m", "poiss
                 "plunge_stiffness_n_m", "pitch_stiffness_n_m_rad", "rotation_stiffness_n_m_rad",
                 "translation_stiffness_n_m", "amplitude", "elastic_axis", "cg_offset", "frequency_ratio",
                 "sweep_every", "mac_min", "max_halvings", "g_required", "shift_rad_s", "structural_damping",
-                "hinge", "frequency_rad_s"}
+                "hinge", "frequency_rad_s", "box"}       # box: [x_min, x_max, y_min, y_max] [m] of FE nodes
 
 
 def _numeric_paths(value, prefix=()):
@@ -444,7 +444,7 @@ def _walk_cases():
     import tomllib
 
     out = []
-    for path in sorted((ROOT / "cases").glob("*.toml")):
+    for path in sorted((ROOT / "cases").rglob("*.toml")):      # sub-folders too (cases/fe_wing/)
         data = tomllib.loads(path.read_text())
         out += [(path, data, p) for p in _numeric_paths(data)]
     path = ROOT / "cases" / "typical_section.toml"

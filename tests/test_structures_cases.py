@@ -44,7 +44,7 @@ def test_modes_command_writes_the_documented_json(name, tmp_path, capsys):
 
 
 def test_every_case_names_its_source():
-    for path in CASES.glob("*.toml"):
+    for path in CASES.rglob("*.toml"):
         assert load_case(path).source, path.name
 
 

@@ -104,7 +104,7 @@ def _bundled():
 
     from tests.conftest import ROOT
 
-    return [(p, tomllib.loads(p.read_text())) for p in sorted((ROOT / "cases").glob("*.toml"))]
+    return [(p, tomllib.loads(p.read_text())) for p in sorted((ROOT / "cases").rglob("*.toml"))]
 
 
 BUNDLED = _bundled()
@@ -219,7 +219,7 @@ def test_known_keys_cover_every_key_the_parsers_read(monkeypatch):
 
     monkeypatch.setattr(Table, "_get", record_get)
     monkeypatch.setattr(Table, "has", record_has)
-    texts = [p.read_text(encoding="utf-8", errors="replace") for p in sorted((ROOT / "cases").glob("*.toml"))]
+    texts = [p.read_text(encoding="utf-8", errors="replace") for p in sorted((ROOT / "cases").rglob("*.toml"))]
     texts += [p.read_text(encoding="utf-8", errors="replace") for p in sorted((ROOT / "tests" / "malformed").glob("*.toml"))]
     texts.append(re.search(r"```toml\n(.*?)```", (ROOT / "docs" / "cases.md").read_text(), re.S).group(1))
     for text in texts:

@@ -349,8 +349,9 @@ def _fe_modes(t: Table, partial, damping):
     specs = []
     for s in t.tables("splines", []):
         box = s.numbers("box", None) if s.has("box") else None
-        if box is not None and len(box) != 4:
-            raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m], got {box}")
+        if box is not None and (len(box) != 4 or box[0] > box[1] or box[2] > box[3]):
+            raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m] with x_min <= x_max and "
+                                 f"y_min <= y_max, got {box}")
         ids = s.numbers("nodes", []) if s.has("nodes") else []
         if any(v != int(v) for v in ids):
             raise s.error("nodes", f"must be node ids (integers), got {ids}")

@@ -48,6 +48,11 @@ PHYSICAL_RANGES = {
     "structure.n_modes": (1, 1000),
     "structure.stations_per_element": (1, 10_000_000),
     "structure.quadrature_points": (1, 100_000),
+    # fe_modes: positions in the aircraft frame [m] (10 km covers any airframe)
+    "structure.origin_m": (-1e4, 1e4),
+    "structure.splines.box": (-1e4, 1e4),
+    "structure.splines.flexibility": (0.0, 1e6),
+    "structure.frequency_range_hz": (0.0, 1e6),
     "flutter.n_nodes": (16, 100_000_000),
     "flutter.n_k": (10, 1_000_000_000),
     "flutter.sweep_every": (0, 1_000_000),
