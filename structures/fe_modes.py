@@ -424,6 +424,20 @@ class FEStructure:
         rest = np.flatnonzero(~claimed)
         return [rest if idx is None else idx for idx in sets]
 
+    def node_shapes(self) -> tuple:
+        """(x, y, h) of the FE nodes for figures: positions [m] from ``origin_m`` in the aircraft
+        frame, and each mode's h = z / (L s_n) there (nodes x modes; the values the splines fit)."""
+        m, L = self.modal, self.reference_length_m
+        rel = m.node_xyz - np.asarray(self.origin_m, float)
+        z = m.shapes[:, :, 2].T / L
+        big = z[np.argmax(np.abs(z), axis=0), np.arange(m.n_modes)]
+        return rel[:, 0], rel[:, 1], z / np.where(big != 0, big, 1.0)
+
+    @property
+    def n_modes(self) -> int:
+        """The number of modes of the file (after the case's selection)."""
+        return self.modal.n_modes
+
     def modal_model(self) -> ModalModel:
         """The splined ModalModel (fitted once, then reused)."""
         return self._modal_model

@@ -146,3 +146,54 @@ def plot_natural_modes(model, grid=None, fig=None):
     fig.colorbar(art, ax=axes.ravel().tolist(), shrink=0.8, label=r"deflection $h_r / \max|h_r|$")
     fig.suptitle("natural modes of the structure (in vacuo), seen from above, flow from the top", fontsize=10)
     return fig, axes
+
+
+def plot_fe_modes(fe, model, grid, fig=None):
+    """Each FE mode splined onto the aerodynamic grid beside the FE nodes: one planform view per
+    mode (h_n on the element centres, span across, chord down, flow from the top) with the nodes
+    as markers coloured by their own h_n = z_n / (L s_n) on the same scale, so a node whose colour
+    differs from the surface under it shows where the spline departs from the FE model.
+
+    Parameters
+    ----------
+    fe : structures.fe_modes.FEStructure
+    model : ModalModel
+        ``fe.modal_model()`` (its shapes are the splined modes, in the file's order).
+    grid : aero.grid.Grid
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from aero.modes import evaluate
+
+    n = len(model.shapes)
+    L = model.reference_length_m
+    xn, yn, hn = fe.node_shapes()
+    b = grid.planform.semispan
+    slender = b > 2.0 * float(np.ptp(grid.X))
+    cols = min(n, 2 if slender else 3)
+    rows = -(-n // cols)
+    height = (1.6 if slender else 3.0) * rows + 0.6
+    fig = plt.figure(figsize=(4.2 * cols if slender else 3.6 * cols, height), layout="constrained") \
+        if fig is None else fig
+    axes = fig.subplots(rows, cols, squeeze=False)
+    f = fe.modal.frequencies_hz
+    for r, ax in enumerate(axes.flat):
+        if r >= n:
+            ax.set_visible(False)
+            continue
+        h = evaluate(model.shapes[r], grid)
+        art = ax.tripcolor(grid.Y * L, grid.X * L, h, shading="gouraud", cmap="RdBu_r", vmin=-1, vmax=1)
+        ax.scatter(yn, xn, c=hn[:, r], cmap="RdBu_r", vmin=-1, vmax=1, s=14, edgecolors="k", linewidths=0.4)
+        ax.set_aspect("equal")
+        ax.invert_yaxis()
+        ax.set_title(f"{model.names[r]}: {f[r]:.3g} Hz", fontsize=9)
+        ax.set_xlabel(r"span $y$ [m]", fontsize=8)
+        ax.set_ylabel(r"chord $x$ [m]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.colorbar(art, ax=axes.ravel().tolist(), shrink=0.8, label=r"$h_n = z_n / (L s_n)$")
+    fig.suptitle(f"FE modes splined onto the grid (surface) and at the {xn.size} FE nodes (markers), "
+                 f"seen from above", fontsize=10)
+    return fig, axes

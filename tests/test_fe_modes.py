@@ -335,3 +335,90 @@ def test_csv_modal_file_reads_as_the_npz(tmp_path):
     (tmp_path / "cut.csv").write_text("\n".join(lines[:-1] + [lines[-1][: len(lines[-1]) // 2]]))
     with pytest.raises(StructureError, match=r"cut\.csv: cannot be read .*truncated"):
         read_modal_file(tmp_path / "cut.csv")
+
+
+# ----------------------------------------------------------------------------- the bundled FE case
+
+FE_WING = ROOT / "cases" / "fe_wing" / "fe_wing.toml"
+
+
+def test_bundled_fe_wing_runs_end_to_end_with_the_fe_nodes_figure(tmp_path, capsys):
+    """`flutter-analysis run cases/fe_wing/fe_wing.toml`: the flutter table (pinned in
+    tests/test_flutter_cases.py), the report with the splined modes beside the FE nodes."""
+    out = tmp_path / "out"
+    code, stdout, err = run_cli(["run", FE_WING, "--out", out], capsys)
+    assert code == 0, err
+    assert "93.68" in stdout and "fe_modes.png" in stdout
+    assert (out / "fe_modes.png").stat().st_size > 10_000
+    assert "fe_modes.png" in (out / "report.md").read_text()
+
+
+def test_modes_figure_draws_the_fe_nodes(tmp_path, capsys):
+    _goland_file(tmp_path / "g.npz")
+    case = write_case(tmp_path, _fe_case(GOLAND, "g.npz", '[[structure.splines]]\nkind = "beam"\n'))
+    code, _, err = run_cli(["modes", case, "--json", tmp_path / "m.json", "--figure", tmp_path / "m.png"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "m.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".m.*"))                       # the temporary name is gone
+
+
+def test_a_flap_carries_its_own_spline():
+    """fe_wing's flap spline (its box of nodes) gives the shapes on the flap's elements, the wing
+    spline (every other node) those elsewhere; naming the flap's nodes by id is the same spline."""
+    from dataclasses import replace
+
+    from aero.modes import evaluate
+    from flutter.casefile.loader import load_case
+
+    case = load_case(FE_WING)
+    fe = case.sections["structure"].model
+    wing_idx, flap_idx = fe.node_sets()
+    assert wing_idx.size + flap_idx.size == fe.modal.node_ids.size and not set(wing_idx) & set(flap_idx)
+    model = fe.modal_model()
+    grid = case.make_grid()
+    flap = case.control_surfaces[0]
+    xc, eta = grid.X, grid.Y / case.planform.semispan
+    on_flap = flap.contains(xc, eta)
+    assert 0 < on_flap.sum() < on_flap.size
+    x, y, h = fe.node_shapes()
+    L = fe.reference_length_m
+    wing_sp = InfinitePlateSpline(x[wing_idx] / L, y[wing_idx] / L, h[wing_idx])
+    flap_sp = InfinitePlateSpline(x[flap_idx] / L, y[flap_idx] / L, h[flap_idx])
+    H = np.stack([evaluate(m, grid) for m in model.shapes], axis=1)
+    Y = eta * fe.semispan
+    np.testing.assert_allclose(H[on_flap], flap_sp.value(xc[on_flap], Y[on_flap]), atol=1e-10)
+    np.testing.assert_allclose(H[~on_flap], wing_sp.value(xc[~on_flap], Y[~on_flap]), atol=1e-10)
+    # the hinge line is a discontinuity: wing and flap splines differ there
+    assert np.max(np.abs(wing_sp.value(xc[on_flap], Y[on_flap]) - H[on_flap])) > 1e-3
+    by_id = replace(fe, splines=(fe.splines[0], replace(fe.splines[1], box=None,
+                                                        nodes=tuple(fe.modal.node_ids[flap_idx].tolist()))))
+    H2 = np.stack([evaluate(m, grid) for m in by_id.modal_model().shapes], axis=1)
+    np.testing.assert_allclose(H2, H, atol=1e-12)
+
+
+def test_mode_selection_keys_and_rigid_modes_in_a_case(tmp_path, capsys):
+    """`structure.mode_numbers` and `structure.frequency_range_hz` keep the file's modes they name;
+    a rigid-body mode (f = 0) is kept with zero stiffness."""
+    from flutter.casefile.loader import load_case
+
+    _goland_file(tmp_path / "g.npz")
+    d = dict(np.load(tmp_path / "g.npz"))
+    d["mode_numbers"] = np.array([11, 12, 13, 14])
+    np.savez(tmp_path / "g.npz", **d)
+    beam = '[[structure.splines]]\nkind = "beam"\n'
+    sel = load_case(write_case(tmp_path, _fe_case(GOLAND, "g.npz", "mode_numbers = [12, 14]\n" + beam)))
+    assert sel.sections["structure"].modal_model(sel).names == (d["mode_names"][1], d["mode_names"][3])
+    f = d["frequencies_hz"]
+    band = load_case(write_case(tmp_path, _fe_case(GOLAND, "g.npz", f"frequency_range_hz = [0, {f[1] * 1.01}]\n"
+                                                   + beam)))
+    assert band.sections["structure"].modal_model(band).n_modes == 2
+    code, _, err = run_cli(["modes", write_case(tmp_path, _fe_case(GOLAND, "g.npz", "mode_numbers = [1]\n" + beam)),
+                            "--json", tmp_path / "x.json"], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "mode number 1 is not in the file" in lines[0], lines
+    d["frequencies_hz"] = np.concatenate([[0.0], f[1:]])
+    d["generalized_stiffness"] = (2 * np.pi * d["frequencies_hz"]) ** 2 * d["generalized_mass"]
+    np.savez(tmp_path / "rigid.npz", **d)
+    rigid = load_case(write_case(tmp_path, _fe_case(GOLAND, "rigid.npz", beam)))
+    model = rigid.sections["structure"].modal_model(rigid)
+    assert model.K[0, 0] == 0.0 and model.M[0, 0] > 0

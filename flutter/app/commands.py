@@ -56,10 +56,41 @@ def _modes(args, Progress):
                {"key": section.damping.key, "values": list(section.damping.values), "basis": section.damping.basis}}
     payload = {**pipeline.header(case, "modes", options), **model.to_dict()}
     write_json(args.json, payload)
+    if args.figure:
+        _modes_figure(case, model, args.figure)
     from . import console
 
     print(console.modes_summary(model, case.name), end="", file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
+
+
+def _modes_arguments(p):
+    _json_argument(p)
+    p.add_argument("--figure", metavar="FILE", help="also draw the natural modes to FILE (.png); with "
+                   "`structure.kind = \"fe_modes\"` each splined FE mode on the grid beside the FE nodes")
+
+
+def _modes_figure(case, model, path):
+    from structures.plots import plot_fe_modes, plot_natural_modes
+
+    from .output import save_figure
+
+    section = case.sections["structure"]
+    if section.kind == "fe_modes":
+        fig, _ = plot_fe_modes(section.model, model, case.make_grid())
+    else:
+        fig, _ = plot_natural_modes(model, None if model.two_dimensional else case.make_grid())
+    import os
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.stem}.{os.getpid()}.tmp{path.suffix}"       # written, then renamed
+    try:
+        save_figure(fig, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def _flutter(args, Progress):
@@ -237,8 +268,9 @@ COMMANDS = {
                         _epilog("  FILE (--json): the indicial coefficients K(t), K(inf), C(0), D and T",
                                 "flutter-analysis indicial cases/cropped_delta.toml --json indicial.json")),
     "modes": Command("generalized mass, stiffness, damping and natural frequencies of the structure",
-                     _json_argument, _modes,
-                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes",
+                     _modes_arguments, _modes,
+                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes\n"
+                             "  --figure FILE: the natural modes (fe_modes: the splined FE modes and the FE nodes)",
                              "flutter-analysis modes cases/goland.toml --json modes.json")),
     "flutter": Command("roots against speed (nonlinear eigenvalue solver, k or p-k), flutter and divergence points",
                        _flutter_arguments, _flutter,

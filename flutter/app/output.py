@@ -67,7 +67,7 @@ def to_jsonable(obj):
 # ------------------------------------------------------------------------------ path checks
 
 #: Command-line destinations of output files and folders: argparse dest -> option.
-FILE_ARGUMENTS = {"json": "--json", "csv": "--csv"}
+FILE_ARGUMENTS = {"json": "--json", "csv": "--csv", "figure": "--figure"}
 DIR_ARGUMENTS = {"out": "--out", "export": "--export"}
 
 

@@ -120,6 +120,12 @@ def structure_step(run: Run) -> None:
         grid = None if modal.two_dimensional else case.make_grid()
         fig, _ = plot_natural_modes(modal, grid)
         run.figure(fig, "mode_shapes.png")
+        section = case.sections["structure"]
+        if section.kind == "fe_modes":      # the splined FE modes beside the FE nodes
+            from structures.plots import plot_fe_modes
+
+            fig, _ = plot_fe_modes(section.model, pipeline.modal_model(case), grid)
+            run.figure(fig, "fe_modes.png")
     ticks.tick()
     ticks.done()
 
@@ -310,6 +316,9 @@ def model_section(run: Run):
         text += "\n" + _aero_model_section(record)
     if figures:
         text += "\n![Natural modes of the structure](mode_shapes.png)\n"
+    if "fe_modes.png" in run.files:
+        figures.append("fe_modes.png")
+        text += "\n![FE modes splined onto the grid, the FE nodes as markers](fe_modes.png)\n"
     return text, figures
 
 
