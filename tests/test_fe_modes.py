@@ -422,3 +422,26 @@ def test_mode_selection_keys_and_rigid_modes_in_a_case(tmp_path, capsys):
     rigid = load_case(write_case(tmp_path, _fe_case(GOLAND, "rigid.npz", beam)))
     model = rigid.sections["structure"].modal_model(rigid)
     assert model.K[0, 0] == 0.0 and model.M[0, 0] > 0
+
+
+def test_a_huge_modal_file_is_refused_by_the_resource_estimate_before_the_spline(tmp_path, capsys):
+    """20 000 nodes in one surface spline: the N + 3 system alone is 8 (N + 3)^2 x 6 bytes = 19 GB;
+    the case loads (the spline is not fitted while it is read) and the estimate refuses it in one
+    line naming `structure.file` (exit 2) before any work."""
+    from flutter.casefile.loader import load_case
+
+    rng = np.random.default_rng(5)
+    n = 20_000
+    xyz = np.column_stack([rng.uniform(0, 2, n), rng.uniform(0, 1.4, n), np.zeros(n)])
+    shapes = np.zeros((1, n, 3))
+    shapes[0, :, 2] = 1.0 + xyz[:, 0]
+    write_modal_file(tmp_path / "huge.npz", units="SI", node_ids=np.arange(n) + 1, node_xyz=xyz, shapes=shapes,
+                     frequencies_hz=[5.0], generalized_mass=[1.0])
+    text = FE_WING.read_text().replace('file = "fe_wing_modes.csv"', 'file = "huge.npz"')
+    text = text[: text.index("[[structure.splines]]")] + text[text.index("[flight]"):]
+    case_path = write_case(tmp_path, text)
+    assert not load_case(case_path).sections["structure"].cheap
+    code, out, err = run_cli(["modes", case_path, "--json", tmp_path / "m.json"], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "structure.file" in lines[0] and "20000 nodes" in lines[0], lines
+    assert not (tmp_path / "m.json").exists()

@@ -36,6 +36,11 @@ BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
 QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
 QUADRATURE_S = 2e-8              # per Gauss point and mode pair [s]
+SPLINE_DENSE_COPIES = 6.0        # the N + 3 system, its LU and the solve's work arrays, in 8 (N + 3)^2 bytes
+SPLINE_CUBIC_S = 2e-10           # LU of the N + 3 system [s / N^3]
+SPLINE_KERNEL_BYTES = 80.0       # per node and point: the cached kernels and their temporaries [bytes]
+SPLINE_KERNEL_S = 1e-6           # per node and point: value and slope kernels of every point set used [s]
+SPLINE_CHEAP_NODES = 3000        # splines this small (and N x points <= 2e7) are fitted while the case is read
 
 
 @dataclass(frozen=True)
@@ -395,6 +400,31 @@ def _plate_cost(model, case):
     return [("structure.quadrature_points", str(q), QUADRATURE_BYTES * points * nm, QUADRATURE_S * points * nm * nm)]
 
 
+def _fe_sizes(model, n_points):
+    sizes = [int(idx.size) for idx in model.node_sets()]
+    return sizes, sum(sizes) * n_points
+
+
+def _fe_points(case) -> int:
+    return int(case.make_grid().n_elements) if case is not None and case.planform is not None else 0
+
+
+def _fe_cheap(model) -> bool:
+    sizes, _ = _fe_sizes(model, 0)
+    return max(sizes) <= SPLINE_CHEAP_NODES and sum(sizes) * 10_000 <= 2e7
+
+
+def _fe_cost(model, case):
+    """The surface splines' N + 3 systems (dense LU) and their kernels on the grid's elements."""
+    points = _fe_points(case)
+    sizes, products = _fe_sizes(model, points)
+    big = max(sizes)
+    return [("structure.file", f"{big} nodes in the largest spline, {len(sizes)} spline(s)",
+             8.0 * (big + 3) ** 2 * SPLINE_DENSE_COPIES, SPLINE_CUBIC_S * sum(n**3 for n in sizes)),
+            ("grid.i_s", f"{sum(sizes)} nodes x {points} elements", SPLINE_KERNEL_BYTES * products,
+             SPLINE_KERNEL_S * products)]
+
+
 for _spec in (
         StructureSpec("typical_section", _typical_section, "2-D pitch-plunge(-flap) section",
                       build=lambda model, modes: model.modal_model(), prose="a two-dimensional typical section",
@@ -409,7 +439,7 @@ for _spec in (
         StructureSpec("matrices", _matrices, "M, K (and C) given for the case's [[modes]]",
                       build=lambda model, modes: model, prose="given mass and stiffness matrices",
                       uses_modes=True, stiffness_field="stiffness_matrix"),
-        StructureSpec("fe_modes", _fe_modes, "the modes of a neutral modal file (.npz, .json), splined onto the grid",
+        StructureSpec("fe_modes", _fe_modes, "the modes of a neutral modal file (.npz, .json, .csv), splined onto the grid",
                       build=lambda model, modes: model.modal_model(), prose="finite-element modes splined onto the grid",
-                      needs_planform=True, stiffness_field="file")):
+                      cost=_fe_cost, cheap=_fe_cheap, needs_planform=True, stiffness_field="file")):
     STRUCTURE_KINDS.register(_spec)
