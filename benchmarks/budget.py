@@ -70,6 +70,43 @@ def structure_rows(elements, points):
         row(f"plate, {q} quadrature points", budget.structure_parts(case), peak, seconds)
 
 
+def fe_rows(nodes):
+    """fe_modes: one surface spline on N scattered nodes of cases/fe_wing (its 12 x 10 grid made
+    24 x 20), fitted and evaluated (values and slopes of 5 modes) on the elements."""
+    import tempfile
+
+    import numpy as np
+
+    from aero.modes import evaluate
+    from structures.fe_modes import write_modal_file
+
+    text = (ROOT / "cases" / "fe_wing" / "fe_wing.toml").read_text()
+    text = text[: text.index("[[structure.splines]]")] + text[text.index("[flight]"):]
+    text = text.replace("i_s = 12\nj_s = 10", "i_s = 24\nj_s = 20")
+    folder = Path(tempfile.mkdtemp())
+    rng = np.random.default_rng(0)
+    for n in nodes:
+        xyz = np.column_stack([rng.uniform(0, 2, n), rng.uniform(0, 1.4, n), np.zeros(n)])
+        shapes = np.zeros((5, n, 3))
+        for k in range(5):
+            shapes[k, :, 2] = np.cos((k + 1) * xyz[:, 0]) * (1 + xyz[:, 1] ** 2)
+        write_modal_file(folder / f"n{n}.npz", units="SI", node_ids=np.arange(n) + 1, node_xyz=xyz, shapes=shapes,
+                         frequencies_hz=np.arange(1.0, 6.0), generalized_mass=np.ones(5))
+        case = _with(text.replace('file = "fe_wing_modes.csv"', f'file = "{folder / f"n{n}.npz"}"'), "steps = 60",
+                     "steps = 60", str(folder / "case.toml"))
+
+        def work(case=case):
+            model = case.sections["structure"].model
+            object.__setattr__(model, "__dict__", {k: v for k, v in model.__dict__.items() if k != "_modal_model"})
+            grid = case.make_grid()
+            for mode in model.modal_model().shapes:
+                evaluate(mode, grid)
+                mode.slope(grid.X, grid.Y / grid.planform.semispan)
+
+        peak, seconds = measure(work)
+        row(f"fe_modes, {n} nodes, 24 x 20 grid", budget.structure_parts(case), peak, seconds)
+
+
 def flutter_rows(settings):
     section = (ROOT / "cases" / "typical_section.toml").read_text()
     for label, extra, n_speeds in settings:
@@ -124,6 +161,7 @@ def main(argv=None):
     response_rows([("residues_contour", 501), ("residues_contour", 1000), ("residues_contour", 20000), ("time_marching", 20000),
                    ("bromwich", 501), ("bromwich", 5000 if args.quick else 20000)])
     structure_rows([20, 400] if args.quick else [20, 400, 1000], [16, 64] if args.quick else [16, 64, 200])
+    fe_rows([500, 2000] if args.quick else [500, 2000, 4000])
     flutter_rows([("nonlinear, 128 nodes", "", 80), ("nonlinear, 512 nodes", "\n[flutter]\nn_nodes = 512\n", 80),
                   ("nonlinear, 128 nodes", "", 400), ("k-method, 400 k", '\n[flutter]\nmethod = "k"\n', 80),
                   ("k-method, 20000 k", '\n[flutter]\nmethod = "k"\nn_k = 20000\n', 80),
