@@ -348,7 +348,7 @@ def test_bundled_fe_wing_runs_end_to_end_with_the_fe_nodes_figure(tmp_path, caps
     out = tmp_path / "out"
     code, stdout, err = run_cli(["run", FE_WING, "--out", out], capsys)
     assert code == 0, err
-    assert "93.68" in stdout and "fe_modes.png" in stdout
+    assert "86.15" in stdout and "fe_modes.png" in stdout
     assert (out / "fe_modes.png").stat().st_size > 10_000
     assert "fe_modes.png" in (out / "report.md").read_text()
 
@@ -445,3 +445,26 @@ def test_a_huge_modal_file_is_refused_by_the_resource_estimate_before_the_spline
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and "structure.file" in lines[0] and "20000 nodes" in lines[0], lines
     assert not (tmp_path / "m.json").exists()
+
+
+def test_bundled_fe_wing_is_what_its_script_writes_and_matches_the_plate(tmp_path):
+    """cases/fe_wing/fe_wing_modes.csv is docs/scripts/make_fe_wing.py's output (the plate's natural
+    modes at 60 + 15 seeded nodes and the edges), and its splined A(ik) on the case's 12 x 10 grid is
+    within 0.5 % of the plate's on the same grid (measured 0.18 %; a flap-edge node left to the
+    wing spline made it 8 %)."""
+    from aero.oscillating import oscillating_transfer
+    from flutter.casefile.loader import load_case
+
+    script = _convergence_script()
+    _, T = script.write_delta_file(tmp_path / "again.csv", 60, 15, 0)
+    a, b = read_modal_file(tmp_path / "again.csv"), read_modal_file(FE_WING.parent / "fe_wing_modes.csv")
+    np.testing.assert_array_equal(a.shapes, b.shapes)
+    np.testing.assert_array_equal(a.node_xyz, b.node_xyz)
+    fe = load_case(FE_WING)
+    _, shapes, _, _ = script.delta_modes()
+    grid, p = fe.make_grid(), 1j * np.array([0.1, 0.5, 1.0])
+    A_ref = np.einsum("mr,kmn,ns->krs", T, oscillating_transfer(grid, shapes, p, symmetry=1).A, T)
+    A_fe = oscillating_transfer(grid, fe.sections["structure"].modal_model(fe).shapes, p, symmetry=1).A
+    err = np.max(np.abs(A_fe - A_ref)) / np.max(np.abs(A_ref))
+    print("FE_WING dA", err)
+    assert err < 0.005, err

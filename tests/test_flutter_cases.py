@@ -87,7 +87,7 @@ PINS = {
                (1.225, 159.2012666813, 10.9479797064, "torsion_1")],
     "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "pitch_bending")],  # 5 modes, leading-edge grid
     # FE modes of cases/fe_wing/fe_wing_modes.csv (docs/scripts/make_fe_wing.py), 12 x 10 grid, 60 steps
-    "fe_wing/fe_wing": [(1.225, 93.68427914191643, 12.978926294951327, "mode_3")],
+    "fe_wing/fe_wing": [(1.225, 86.14714049560243, 13.202811096387373, "mode_3")],
 }
 
 

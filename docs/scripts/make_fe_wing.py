@@ -30,7 +30,10 @@ N_WING, N_FLAP, SEED = 60, 15, 0
 def case_text(modal_name: str) -> str:
     delta = load_case(ROOT / "cases" / "cropped_delta.toml")
     f, b = delta.control_surfaces[0], delta.planform.semispan
-    box = [f.x_hinge, 2.0, round(f.eta_inner * b, 12), round(f.eta_outer * b, 12)]
+    # the flap's nodes, its edges included (write_delta_file puts nodes on them), with 1 nm to spare:
+    # a flap-edge node left to the wing spline would carry the flap's motion into the wing
+    eps = 1e-9
+    box = [f.x_hinge - eps, 2.0 + eps, f.eta_inner * b - eps, f.eta_outer * b + eps]
     return f'''# FE modes of a swept wing with an unswept trailing edge, splined onto Stark's elements.
 # Written by docs/scripts/make_fe_wing.py (which says how): the natural modes of the illustrative
 # Rayleigh-Ritz plate of cases/cropped_delta.toml sampled at {N_WING} + {N_FLAP} scattered nodes plus the
