@@ -366,7 +366,7 @@ def test_structure_kinds_say_what_they_are():
     for spec in STRUCTURE_KINDS.values():
         assert callable(spec.func) and callable(spec.build) and spec.prose and spec.summary
     assert [n for n, s in STRUCTURE_KINDS.items() if s.uses_modes] == ["plate", "matrices"]
-    assert [n for n, s in STRUCTURE_KINDS.items() if s.cost is not None] == ["plate", "beam"]
+    assert [n for n, s in STRUCTURE_KINDS.items() if s.cost is not None] == ["plate", "beam", "fe_modes"]
 
 
 def test_a_registered_transfer_gets_its_reason_in_the_report(new_entries):
