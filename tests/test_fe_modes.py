@@ -458,8 +458,9 @@ def test_bundled_fe_wing_is_what_its_script_writes_and_matches_the_plate(tmp_pat
     script = _convergence_script()
     _, T = script.write_delta_file(tmp_path / "again.csv", 60, 15, 0)
     a, b = read_modal_file(tmp_path / "again.csv"), read_modal_file(FE_WING.parent / "fe_wing_modes.csv")
-    np.testing.assert_array_equal(a.shapes, b.shapes)
-    np.testing.assert_array_equal(a.node_xyz, b.node_xyz)
+    np.testing.assert_array_equal(a.node_xyz, b.node_xyz)       # the seeded nodes
+    # the plate's eigenvectors to rounding (LAPACK builds differ in the last digits)
+    np.testing.assert_allclose(a.shapes, b.shapes, rtol=0, atol=1e-8 * np.abs(b.shapes).max())
     fe = load_case(FE_WING)
     _, shapes, _, _ = script.delta_modes()
     grid, p = fe.make_grid(), 1j * np.array([0.1, 0.5, 1.0])

@@ -410,7 +410,10 @@ def _fe_points(case) -> int:
 
 
 def _fe_cheap(model) -> bool:
-    sizes, _ = _fe_sizes(model, 0)
+    try:
+        sizes, _ = _fe_sizes(model, 0)
+    except StructureError:          # a spline's nodes are wrong: build now, which reports it in one line
+        return True
     return max(sizes) <= SPLINE_CHEAP_NODES and sum(sizes) * 10_000 <= 2e7
 
 
