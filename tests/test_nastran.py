@@ -335,3 +335,45 @@ def test_import_modes_bad_files_and_arguments_fail_in_one_line(goland_nastran, t
             continue
         assert code == 2 and len(err) == 1 and message in err[0], (args, err)
         assert not out.exists()
+
+
+def test_nastran_signs_reach_the_aerodynamic_slope(tmp_path):
+    """A rigid pitch written as NASTRAN would (z = -(x - x0) theta, R2 = theta: nose up, right-handed
+    about +y) reaches the aerodynamics with dh/dx = -R_y / s from the rotations equal to the
+    translations' own slope; and a z-down model read with --axes=-x,y,-z gives the same shape."""
+    from structures.fe_modes import FEStructure, SplineSpec, write_modal_file
+
+    rng = np.random.default_rng(3)
+    n, theta, x0 = 12, 0.02, 0.5
+    xyz = np.column_stack([rng.uniform(0, 2, n), rng.uniform(0, 3, n), np.zeros(n)])
+    vec = np.zeros((1, n, 6))
+    vec[0, :, 2] = -(xyz[:, 0] - x0) * theta
+    vec[0, :, 4] = theta
+    ids = np.arange(1, n + 1)
+    write_f06(tmp_path / "p.f06", [1], [(2 * np.pi * 3.0) ** 2], [1.0], ids, vec)
+    write_bdf(tmp_path / "p.bdf", ids, xyz, [0] * n, [0] * n, {})
+    # the same model in a basic frame with x forward and z down
+    flip = np.diag([-1.0, 1.0, -1.0])
+    vec_d = vec.copy()
+    vec_d[0, :, :3] = vec[0, :, :3] @ flip
+    vec_d[0, :, 3:] = vec[0, :, 3:] @ flip
+    write_f06(tmp_path / "d.f06", [1], [(2 * np.pi * 3.0) ** 2], [1.0], ids, vec_d)
+    write_bdf(tmp_path / "d.bdf", ids, xyz @ flip, [0] * n, [0] * n, {})
+    slopes = []
+    for stem, axes in (("p", ("x", "y", "z")), ("d", ("-x", "y", "-z"))):
+        d = nastran.modal_data(nastran.read_f06(tmp_path / f"{stem}.f06"), nastran.read_bdf(tmp_path / f"{stem}.bdf"),
+                               axes=axes)
+        path = write_modal_file(tmp_path / f"{stem}.npz", **d)
+        modal = read_modal_file(path)
+        for slope in ("rotations", "spline"):
+            fe = FEStructure(modal=modal, splines=(SplineSpec(slope=slope),), reference_length_m=1.0, semispan=3.0)
+            mode = fe.modal_model().shapes[0]
+            xe, eta = rng.uniform(0.2, 1.8, 20), rng.uniform(0.1, 0.9, 20)
+            slopes.append(mode.slope(xe, eta))
+            s = np.max(np.abs(d["shapes"][0, :, 2]))             # h = z / s, the largest |z| made +1
+            sign = np.sign(d["shapes"][0, np.argmax(np.abs(d["shapes"][0, :, 2])), 2])
+            # E13.6 prints 7 digits: 1e-5 of h (order 1) and of the slope
+            np.testing.assert_allclose(mode.value(xe, eta), -(xe - x0) * theta / (sign * s), atol=1e-5)
+    for other in slopes[1:]:
+        np.testing.assert_allclose(other, slopes[0], atol=1e-5 * np.abs(slopes[0]).max())
+    assert np.all(slopes[0] != 0)

@@ -41,7 +41,7 @@ def arguments(p) -> None:
                         "f = 0 and zero generalized stiffness)")
     p.add_argument("--axes", default="x,y,z", metavar="AX",
                    help="the aerodynamic frame's x (downstream), y (starboard), z (up) as signed axes of the FE "
-                        "basic frame, e.g. -x,y,-z for x forward and z down; default x,y,z")
+                        "basic frame, e.g. --axes=-x,y,-z for x forward and z down; default x,y,z")
     p.add_argument("--symmetry", choices=("symmetric", "antisymmetric"),
                    help="record the half model's symmetry in the file (checked against `aero.symmetry`)")
 
