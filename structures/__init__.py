@@ -4,6 +4,9 @@
 * ``structures.typical_section``: 2-D pitch-plunge(-flap) section;
 * ``structures.plate``: Rayleigh-Ritz Kirchhoff plate over a planform, support and hinge springs;
 * ``structures.beam``: cantilever bending-torsion beam elements and their modes as aero shapes;
+* ``structures.fe_modes``, ``structures.splines``: FE modes of a neutral modal file, splined onto the grid;
+* ``structures.nastran``: NASTRAN f06 + bdf normal modes (numpy only); ``structures.nastran_op2``: op2
+  through pyNastran (the optional extra ``[nastran]``);
 * ``structures.plots``: mode-shape figures.
 
 See docs/structures.md for the equations and sign conventions. ``structures`` uses
