@@ -335,3 +335,137 @@ def test_csv_modal_file_reads_as_the_npz(tmp_path):
     (tmp_path / "cut.csv").write_text("\n".join(lines[:-1] + [lines[-1][: len(lines[-1]) // 2]]))
     with pytest.raises(StructureError, match=r"cut\.csv: cannot be read .*truncated"):
         read_modal_file(tmp_path / "cut.csv")
+
+
+# ----------------------------------------------------------------------------- the bundled FE case
+
+FE_WING = ROOT / "cases" / "fe_wing" / "fe_wing.toml"
+
+
+def test_bundled_fe_wing_runs_end_to_end_with_the_fe_nodes_figure(tmp_path, capsys):
+    """`flutter-analysis run cases/fe_wing/fe_wing.toml`: the flutter table (pinned in
+    tests/test_flutter_cases.py), the report with the splined modes beside the FE nodes."""
+    out = tmp_path / "out"
+    code, stdout, err = run_cli(["run", FE_WING, "--out", out], capsys)
+    assert code == 0, err
+    assert "86.15" in stdout and "fe_modes.png" in stdout
+    assert (out / "fe_modes.png").stat().st_size > 10_000
+    assert "fe_modes.png" in (out / "report.md").read_text()
+
+
+def test_modes_figure_draws_the_fe_nodes(tmp_path, capsys):
+    _goland_file(tmp_path / "g.npz")
+    case = write_case(tmp_path, _fe_case(GOLAND, "g.npz", '[[structure.splines]]\nkind = "beam"\n'))
+    code, _, err = run_cli(["modes", case, "--json", tmp_path / "m.json", "--figure", tmp_path / "m.png"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "m.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".m.*"))                       # the temporary name is gone
+
+
+def test_a_flap_carries_its_own_spline():
+    """fe_wing's flap spline (its box of nodes) gives the shapes on the flap's elements, the wing
+    spline (every other node) those elsewhere; naming the flap's nodes by id is the same spline."""
+    from dataclasses import replace
+
+    from aero.modes import evaluate
+    from flutter.casefile.loader import load_case
+
+    case = load_case(FE_WING)
+    fe = case.sections["structure"].model
+    wing_idx, flap_idx = fe.node_sets()
+    assert wing_idx.size + flap_idx.size == fe.modal.node_ids.size and not set(wing_idx) & set(flap_idx)
+    model = fe.modal_model()
+    grid = case.make_grid()
+    flap = case.control_surfaces[0]
+    xc, eta = grid.X, grid.Y / case.planform.semispan
+    on_flap = flap.contains(xc, eta)
+    assert 0 < on_flap.sum() < on_flap.size
+    x, y, h = fe.node_shapes()
+    L = fe.reference_length_m
+    wing_sp = InfinitePlateSpline(x[wing_idx] / L, y[wing_idx] / L, h[wing_idx])
+    flap_sp = InfinitePlateSpline(x[flap_idx] / L, y[flap_idx] / L, h[flap_idx])
+    H = np.stack([evaluate(m, grid) for m in model.shapes], axis=1)
+    Y = eta * fe.semispan
+    np.testing.assert_allclose(H[on_flap], flap_sp.value(xc[on_flap], Y[on_flap]), atol=1e-10)
+    np.testing.assert_allclose(H[~on_flap], wing_sp.value(xc[~on_flap], Y[~on_flap]), atol=1e-10)
+    # the hinge line is a discontinuity: wing and flap splines differ there
+    assert np.max(np.abs(wing_sp.value(xc[on_flap], Y[on_flap]) - H[on_flap])) > 1e-3
+    by_id = replace(fe, splines=(fe.splines[0], replace(fe.splines[1], box=None,
+                                                        nodes=tuple(fe.modal.node_ids[flap_idx].tolist()))))
+    H2 = np.stack([evaluate(m, grid) for m in by_id.modal_model().shapes], axis=1)
+    np.testing.assert_allclose(H2, H, atol=1e-12)
+
+
+def test_mode_selection_keys_and_rigid_modes_in_a_case(tmp_path, capsys):
+    """`structure.mode_numbers` and `structure.frequency_range_hz` keep the file's modes they name;
+    a rigid-body mode (f = 0) is kept with zero stiffness."""
+    from flutter.casefile.loader import load_case
+
+    _goland_file(tmp_path / "g.npz")
+    d = dict(np.load(tmp_path / "g.npz"))
+    d["mode_numbers"] = np.array([11, 12, 13, 14])
+    np.savez(tmp_path / "g.npz", **d)
+    beam = '[[structure.splines]]\nkind = "beam"\n'
+    sel = load_case(write_case(tmp_path, _fe_case(GOLAND, "g.npz", "mode_numbers = [12, 14]\n" + beam)))
+    assert sel.sections["structure"].modal_model(sel).names == (d["mode_names"][1], d["mode_names"][3])
+    f = d["frequencies_hz"]
+    band = load_case(write_case(tmp_path, _fe_case(GOLAND, "g.npz", f"frequency_range_hz = [0, {f[1] * 1.01}]\n"
+                                                   + beam)))
+    assert band.sections["structure"].modal_model(band).n_modes == 2
+    code, _, err = run_cli(["modes", write_case(tmp_path, _fe_case(GOLAND, "g.npz", "mode_numbers = [1]\n" + beam)),
+                            "--json", tmp_path / "x.json"], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "mode number 1 is not in the file" in lines[0], lines
+    d["frequencies_hz"] = np.concatenate([[0.0], f[1:]])
+    d["generalized_stiffness"] = (2 * np.pi * d["frequencies_hz"]) ** 2 * d["generalized_mass"]
+    np.savez(tmp_path / "rigid.npz", **d)
+    rigid = load_case(write_case(tmp_path, _fe_case(GOLAND, "rigid.npz", beam)))
+    model = rigid.sections["structure"].modal_model(rigid)
+    assert model.K[0, 0] == 0.0 and model.M[0, 0] > 0
+
+
+def test_a_huge_modal_file_is_refused_by_the_resource_estimate_before_the_spline(tmp_path, capsys):
+    """20 000 nodes in one surface spline: the N + 3 system alone is 8 (N + 3)^2 x 6 bytes = 19 GB;
+    the case loads (the spline is not fitted while it is read) and the estimate refuses it in one
+    line naming `structure.file` (exit 2) before any work."""
+    from flutter.casefile.loader import load_case
+
+    rng = np.random.default_rng(5)
+    n = 20_000
+    xyz = np.column_stack([rng.uniform(0, 2, n), rng.uniform(0, 1.4, n), np.zeros(n)])
+    shapes = np.zeros((1, n, 3))
+    shapes[0, :, 2] = 1.0 + xyz[:, 0]
+    write_modal_file(tmp_path / "huge.npz", units="SI", node_ids=np.arange(n) + 1, node_xyz=xyz, shapes=shapes,
+                     frequencies_hz=[5.0], generalized_mass=[1.0])
+    text = FE_WING.read_text().replace('file = "fe_wing_modes.csv"', 'file = "huge.npz"')
+    text = text[: text.index("[[structure.splines]]")] + text[text.index("[flight]"):]
+    case_path = write_case(tmp_path, text)
+    assert not load_case(case_path).sections["structure"].cheap
+    code, out, err = run_cli(["modes", case_path, "--json", tmp_path / "m.json"], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "structure.file" in lines[0] and "20000 nodes" in lines[0], lines
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_bundled_fe_wing_is_what_its_script_writes_and_matches_the_plate(tmp_path):
+    """cases/fe_wing/fe_wing_modes.csv is docs/scripts/make_fe_wing.py's output (the plate's natural
+    modes at 60 + 15 seeded nodes and the edges), and its splined A(ik) on the case's 12 x 10 grid is
+    within 0.5 % of the plate's on the same grid (measured 0.18 %; a flap-edge node left to the
+    wing spline made it 8 %)."""
+    from aero.oscillating import oscillating_transfer
+    from flutter.casefile.loader import load_case
+
+    script = _convergence_script()
+    _, T = script.write_delta_file(tmp_path / "again.csv", 60, 15, 0)
+    a, b = read_modal_file(tmp_path / "again.csv"), read_modal_file(FE_WING.parent / "fe_wing_modes.csv")
+    np.testing.assert_array_equal(a.node_xyz, b.node_xyz)       # the seeded nodes
+    # the plate's eigenvectors to rounding (LAPACK builds differ in the last digits)
+    np.testing.assert_allclose(a.shapes, b.shapes, rtol=0, atol=1e-8 * np.abs(b.shapes).max())
+    fe = load_case(FE_WING)
+    _, shapes, _, _ = script.delta_modes()
+    grid, p = fe.make_grid(), 1j * np.array([0.1, 0.5, 1.0])
+    A_ref = np.einsum("mr,kmn,ns->krs", T, oscillating_transfer(grid, shapes, p, symmetry=1).A, T)
+    A_fe = oscillating_transfer(grid, fe.sections["structure"].modal_model(fe).shapes, p, symmetry=1).A
+    err = np.max(np.abs(A_fe - A_ref)) / np.max(np.abs(A_ref))
+    print("FE_WING dA", err)
+    assert err < 0.005, err

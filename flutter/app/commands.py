@@ -11,11 +11,8 @@ from typing import Callable
 
 from . import pipeline
 from flutter.casefile import load_case
+from .errors import InputError  # noqa: F401  (commands.InputError: the CLI catches it)
 from .output import staged_directory, write_json, write_text
-
-
-class InputError(ValueError):
-    """Bad command-line input (not in a case file): reported with exit status 2."""
 
 
 @dataclass(frozen=True)
@@ -24,6 +21,7 @@ class Command:
     arguments: Callable
     run: Callable
     epilog: str = ""   # the --help text after the options: outputs, exit status, an example
+    takes_case: bool = True   # the positional CASE.toml, its checks and resource estimate (cli.prepare)
 
 
 EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule;\n"
@@ -58,10 +56,41 @@ def _modes(args, Progress):
                {"key": section.damping.key, "values": list(section.damping.values), "basis": section.damping.basis}}
     payload = {**pipeline.header(case, "modes", options), **model.to_dict()}
     write_json(args.json, payload)
+    if args.figure:
+        _modes_figure(case, model, args.figure)
     from . import console
 
     print(console.modes_summary(model, case.name), end="", file=sys.stderr if args.json == "-" else sys.stdout)
     return 0
+
+
+def _modes_arguments(p):
+    _json_argument(p)
+    p.add_argument("--figure", metavar="FILE", help="also draw the natural modes to FILE (.png); with "
+                   "`structure.kind = \"fe_modes\"` each splined FE mode on the grid beside the FE nodes")
+
+
+def _modes_figure(case, model, path):
+    from structures.plots import plot_fe_modes, plot_natural_modes
+
+    from .output import save_figure
+
+    section = case.sections["structure"]
+    if section.kind == "fe_modes":
+        fig, _ = plot_fe_modes(section.model, model, case.make_grid())
+    else:
+        fig, _ = plot_natural_modes(model, None if model.two_dimensional else case.make_grid())
+    import os
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.stem}.{os.getpid()}.tmp{path.suffix}"       # written, then renamed
+    try:
+        save_figure(fig, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def _flutter(args, Progress):
@@ -210,6 +239,18 @@ def _run_arguments(p):
                         "k = omega b_ref/U or 1/k")
 
 
+def _import_modes_arguments(p):
+    from . import import_modes
+
+    import_modes.arguments(p)
+
+
+def _import_modes(args, Progress):
+    from . import import_modes
+
+    return import_modes.run(args, Progress)
+
+
 COMMANDS = {
     "response": Command("time response at the [response] speed: Laplace inversion (Bromwich line or residues + "
                         "contour), rational residues, state space or time marching", _response_arguments, _response,
@@ -227,8 +268,9 @@ COMMANDS = {
                         _epilog("  FILE (--json): the indicial coefficients K(t), K(inf), C(0), D and T",
                                 "flutter-analysis indicial cases/cropped_delta.toml --json indicial.json")),
     "modes": Command("generalized mass, stiffness, damping and natural frequencies of the structure",
-                     _json_argument, _modes,
-                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes",
+                     _modes_arguments, _modes,
+                     _epilog("  FILE (--json): M, K, C, natural frequencies and natural modes\n"
+                             "  --figure FILE: the natural modes (fe_modes: the splined FE modes and the FE nodes)",
                              "flutter-analysis modes cases/goland.toml --json modes.json")),
     "flutter": Command("roots against speed (nonlinear eigenvalue solver, k or p-k), flutter and divergence points",
                        _flutter_arguments, _flutter,
@@ -245,4 +287,11 @@ COMMANDS = {
                            "               structural or lag), flutter and divergence per fit (docs/statespace.md)\n"
                            "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
                            "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
+    "import-modes": Command("FE normal modes (NASTRAN f06 + bdf, op2 + bdf with the extra [nastran], or a neutral "
+                            "file) to the neutral modal file of `structure.kind = \"fe_modes\"`",
+                            _import_modes_arguments, _import_modes,
+                            _epilog("  MODES (-o): the neutral modal file (docs/cases.md)\n"
+                                    "  stdout: the nodes, modes, frequencies and the mass normalization found",
+                                    "flutter-analysis import-modes wing.f06 wing.bdf --units mm-t-s -o wing_modes.npz"),
+                            takes_case=False),
 }

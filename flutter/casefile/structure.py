@@ -36,6 +36,11 @@ BEAM_CUBIC_S = 2e-10             # dense symmetric-definite eigenproblem [s / n^
 SHAPE_BYTES = 200.0              # per station and mode of the beam shapes [bytes]
 QUADRATURE_BYTES = 120.0         # per Gauss point and mode of the plate integrals [bytes]
 QUADRATURE_S = 2e-8              # per Gauss point and mode pair [s]
+SPLINE_DENSE_COPIES = 6.0        # the N + 3 system, its LU and the solve's work arrays, in 8 (N + 3)^2 bytes
+SPLINE_CUBIC_S = 2e-10           # LU of the N + 3 system [s / N^3]
+SPLINE_KERNEL_BYTES = 80.0       # per node and point: the cached kernels and their temporaries [bytes]
+SPLINE_KERNEL_S = 1e-6           # per node and point: value and slope kernels of every point set used [s]
+SPLINE_CHEAP_NODES = 3000        # splines this small (and N x points <= 2e7) are fitted while the case is read
 
 
 @dataclass(frozen=True)
@@ -319,7 +324,7 @@ def _matrices(t: Table, partial, damping) -> ModalModel:
 def _fe_modes(t: Table, partial, damping):
     from pathlib import Path
 
-    from structures.fe_modes import SLOPES, SPLINE_KINDS, FEStructure, SplineSpec, read_modal_file
+    from structures.fe_modes import SLOPES, SPLINE_KINDS, FEStructure, SplineSpec, read_modal_file, select_modes
 
     L = partial["reference_length_m"]
     name = t.string("file")
@@ -330,6 +335,18 @@ def _fe_modes(t: Table, partial, damping):
     if len(origin) != 3:
         raise t.error("origin_m", f"must be [x, y, z] of the root leading edge [m], got {origin}")
     modal = read_modal_file(path, reference_chord_m=2.0 * L)
+    numbers = None
+    if t.has("mode_numbers"):
+        numbers = t.numbers("mode_numbers")
+        if not numbers or any(v != int(v) for v in numbers) or len(set(numbers)) != len(numbers):
+            raise t.error("mode_numbers", f"must be a non-empty list of distinct mode numbers (integers), got {numbers}")
+    band = None
+    if t.has("frequency_range_hz"):
+        band = t.numbers("frequency_range_hz")
+        if len(band) != 2 or not (0 <= band[0] <= band[1]):
+            raise t.error("frequency_range_hz", f"must be [low, high] with 0 <= low <= high [Hz], got {band}")
+    if numbers is not None or band is not None:
+        modal = select_modes(modal, None if numbers is None else [int(v) for v in numbers], band)
     symmetry = partial["aero"].symmetry
     if modal.symmetry is not None and modal.symmetry != symmetry:
         raise t.error("file", f"holds a half model of symmetry {modal.symmetry:+d} but `aero.symmetry` = {symmetry}")
@@ -337,8 +354,9 @@ def _fe_modes(t: Table, partial, damping):
     specs = []
     for s in t.tables("splines", []):
         box = s.numbers("box", None) if s.has("box") else None
-        if box is not None and len(box) != 4:
-            raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m], got {box}")
+        if box is not None and (len(box) != 4 or box[0] > box[1] or box[2] > box[3]):
+            raise s.error("box", f"must be [x_min, x_max, y_min, y_max] [m] with x_min <= x_max and "
+                                 f"y_min <= y_max, got {box}")
         ids = s.numbers("nodes", []) if s.has("nodes") else []
         if any(v != int(v) for v in ids):
             raise s.error("nodes", f"must be node ids (integers), got {ids}")
@@ -382,6 +400,34 @@ def _plate_cost(model, case):
     return [("structure.quadrature_points", str(q), QUADRATURE_BYTES * points * nm, QUADRATURE_S * points * nm * nm)]
 
 
+def _fe_sizes(model, n_points):
+    sizes = [int(idx.size) for idx in model.node_sets()]
+    return sizes, sum(sizes) * n_points
+
+
+def _fe_points(case) -> int:
+    return int(case.make_grid().n_elements) if case is not None and case.planform is not None else 0
+
+
+def _fe_cheap(model) -> bool:
+    try:
+        sizes, _ = _fe_sizes(model, 0)
+    except StructureError:          # a spline's nodes are wrong: build now, which reports it in one line
+        return True
+    return max(sizes) <= SPLINE_CHEAP_NODES and sum(sizes) * 10_000 <= 2e7
+
+
+def _fe_cost(model, case):
+    """The surface splines' N + 3 systems (dense LU) and their kernels on the grid's elements."""
+    points = _fe_points(case)
+    sizes, products = _fe_sizes(model, points)
+    big = max(sizes)
+    return [("structure.file", f"{big} nodes in the largest spline, {len(sizes)} spline(s)",
+             8.0 * (big + 3) ** 2 * SPLINE_DENSE_COPIES, SPLINE_CUBIC_S * sum(n**3 for n in sizes)),
+            ("grid.i_s", f"{sum(sizes)} nodes x {points} elements", SPLINE_KERNEL_BYTES * products,
+             SPLINE_KERNEL_S * products)]
+
+
 for _spec in (
         StructureSpec("typical_section", _typical_section, "2-D pitch-plunge(-flap) section",
                       build=lambda model, modes: model.modal_model(), prose="a two-dimensional typical section",
@@ -396,7 +442,7 @@ for _spec in (
         StructureSpec("matrices", _matrices, "M, K (and C) given for the case's [[modes]]",
                       build=lambda model, modes: model, prose="given mass and stiffness matrices",
                       uses_modes=True, stiffness_field="stiffness_matrix"),
-        StructureSpec("fe_modes", _fe_modes, "the modes of a neutral modal file (.npz, .json), splined onto the grid",
+        StructureSpec("fe_modes", _fe_modes, "the modes of a neutral modal file (.npz, .json, .csv), splined onto the grid",
                       build=lambda model, modes: model.modal_model(), prose="finite-element modes splined onto the grid",
-                      needs_planform=True, stiffness_field="file")):
+                      cost=_fe_cost, cheap=_fe_cheap, needs_planform=True, stiffness_field="file")):
     STRUCTURE_KINDS.register(_spec)
