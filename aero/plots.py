@@ -77,7 +77,7 @@ def plot_deficiency(result, ax=None, r: int = 2, weighting=None):
         panel.set_title(f"n = {result.modes[n]}" if ax is None else "", fontsize=9)
         panel.set_ylim(0, 1.05)
         panel.grid(True, alpha=0.3)
-    panels[0].legend(fontsize=6)
+    panels[0].legend(fontsize=8.5)
     for panel in panels:
         panel.set_xlabel((r"$t - t_1$" if result.pressure == "stark" else r"$t$") + "  [L/U]", fontsize=8)
     panels[0].set_ylabel(rf"$C^{r}_{{mn}}(t)\,/\,C^{r}_{{mn}}(0)$  [–]", fontsize=8)

@@ -105,7 +105,7 @@ def two_d():
     sel = [10, 30, 50, 70, 79]
     print("| branch | model | " + " | ".join(f"U = {speeds[i]:.0f}" for i in sel) + " |")
     print("|---|---|" + "---|" * len(sel))
-    for branch in ("plunge", "pitch"):
+    for branch in ("mode 1", "mode 2"):
         g = comp.distances("phi")[branch]["g_ref"]
         print(f"| {branch} | g exact | " + " | ".join(f"{g[i]:.3f}" for i in sel) + " |")
         for label in ("phi", "phi_frequency", "jones (rt_jones)", "roger"):

@@ -46,8 +46,8 @@ def test_summary_row_carries_tas_eas_frequency_k_q_and_mode(result):
     assert float(row["q [Pa]"]) == pytest.approx(0.5 * 1.225 * f.speed_m_s**2, abs=0.5)
     assert "b_ref = semichord b = 1 m" in text
     assert "nonlinear eigenvalue solution" in text
-    assert "mode 2 (16.1 Hz at 5 m/s): 99 % pitch" in text
-    assert "coalescing with mode 1 (plunge)" in text
+    assert "mode 2 (16.1 Hz at 5 m/s): 94 % pitch, 6 % plunge" in text
+    assert "coalescing with mode 1," in text
 
 
 def test_range_without_flutter_says_so():
@@ -62,7 +62,7 @@ def test_altitude_column_equivalent_note_and_required_damping(result):
     text = console.summary(r, altitudes_m=[0.0], equivalent_grid=True)
     assert "altitude [m]" in text and "the true-airspeed grid differs per density" in text
     (c,) = [d for d in r.required_damping_crossings() if d["rising"]]
-    assert f"mode 2 (pitch) at {c['speed_m_s']:.2f} m/s" in text
+    assert f"mode 2 at {c['speed_m_s']:.2f} m/s" in text
     assert c["speed_m_s"] > result.flutter[0].speed_m_s   # g = 0.03 is reached after g = 0
 
 

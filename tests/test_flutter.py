@@ -109,7 +109,7 @@ def test_nonlinear_and_k_method_flutter_agree_on_the_imaginary_axis(theory):
     """On Re s = 0 both solve T(i w; U) v = 0: speed and frequency agree to 1e-6 (measured ~1e-13)."""
     nl, km = solved(theory, "nonlinear"), solved(theory, "k")
     f_nl, f_k = nl.first_flutter(), km.first_flutter()
-    assert f_nl is not None and f_k is not None and f_nl.branch == f_k.branch == "pitch"
+    assert f_nl is not None and f_k is not None and f_nl.branch == f_k.branch == "mode 2"
     assert abs(f_nl.speed_m_s - f_k.speed_m_s) <= 1e-6 * f_k.speed_m_s
     assert abs(f_nl.frequency_hz - f_k.frequency_hz) <= 1e-6 * f_k.frequency_hz
     assert f_nl.residual <= 1e-12 and f_k.residual <= 1e-12
@@ -144,7 +144,7 @@ def test_count_checks_and_residuals_at_every_speed():
 def test_branches_vary_continuously_no_mode_swap():
     r = solved("phi", "nonlinear")
     complex_branches = [b for b in r.branches if not b.is_real]
-    assert [b.name for b in complex_branches] == ["plunge", "pitch"]
+    assert [b.name for b in complex_branches] == ["mode 1", "mode 2"]
     assert_no_swaps(r)
 
 
@@ -251,7 +251,7 @@ def test_every_method_follows_the_result_contract(method, tmp_path):
 
     r = solved("theodorsen", method)
     assert isinstance(r, FlutterResult) and r.method == method
-    assert {b.name for b in r.branches} >= {"plunge", "pitch"}
+    assert {b.name for b in r.branches} >= {"mode 1", "mode 2"}
     for b in r.branches:
         assert b.s.shape == b.speeds_m_s.shape == b.residuals.shape == b.mac.shape
     d = to_jsonable(r.to_dict())
@@ -323,8 +323,9 @@ def test_crossing_frequencies_keep_their_identity_or_veer_continuously(eps):
     r = nonlinear(P, np.linspace(5.0, 60.0, 40), [1.0])
     fine = nonlinear(P, np.linspace(5.0, 60.0, 40 * 8 - 7), [1.0])  # every 8th speed is a coarse one
     assert r.ok and not r.flags and fine.ok and not fine.flags
-    a, b = r.branch("a"), r.branch("b")
-    for name in ("a", "b"):  # the same assignment whatever the speed grid: no swap
+    a, b = r.branch("mode 1"), r.branch("mode 2")     # they start at 40 and 60 rad/s: mode 1 is a
+    assert max(a.participation, key=a.participation.get) == "a" and max(b.participation, key=b.participation.get) == "b"
+    for name in ("mode 1", "mode 2"):  # the same assignment whatever the speed grid: no swap
         coarse, ref = r.branch(name).s, fine.branch(name).s[::8]
         assert np.max(np.abs(coarse - ref) / np.abs(ref)) <= 1e-10
     if eps <= 1e-4:

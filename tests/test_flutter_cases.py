@@ -80,10 +80,10 @@ def test_classical_methods_find_the_same_flutter_points(name):
 # 11.09384268278 Hz and 159.5706024013 m/s, 11.09862318405 Hz; cropped delta 97.38629088621 m/s,
 # 13.41169709412 Hz.
 PINS = {
-    "typical_section": [(1.225, 218.5911238570, 10.44144855731, "pitch")],
-    "goland": [(1.02, 171.1818233674, 10.93825707144, "torsion_1"),
-               (1.225, 159.2012666813, 10.9479797064, "torsion_1")],
-    "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "pitch_bending")],  # 5 modes, leading-edge grid
+    "typical_section": [(1.225, 218.5911238570, 10.44144855731, "mode 2")],
+    "goland": [(1.02, 171.1818233674, 10.93825707144, "mode 2"),
+               (1.225, 159.2012666813, 10.9479797064, "mode 2")],
+    "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "mode 3")],  # 5 modes, leading-edge grid
 }
 
 

@@ -51,10 +51,10 @@ def test_flutter_command_writes_the_documented_json(tmp_path):
     (f,) = r["flutter"]
     assert {"speed_m_s", "frequency_hz", "branch", "density_kg_m3", "reduced_frequency", "coalescing",
             "eigenvector", "participation"} <= set(f)
-    assert f["branch"] == "pitch" and abs(f["speed_m_s"] - 218.591123857) < 1e-6
+    assert f["branch"] == "mode 2" and abs(f["speed_m_s"] - 218.591123857) < 1e-6
     # k = omega b / U with b = 1 m
     assert f["reduced_frequency"] == pytest.approx(2 * 3.141592653589793 * f["frequency_hz"] / f["speed_m_s"])
-    assert set(f["coalescing"]) == {"pitch", "plunge"}
+    assert set(f["coalescing"]) == {"mode 2", "mode 1"}
     assert sum(f["participation"].values()) == pytest.approx(1.0)
     (dv,) = r["divergence"]
     assert {"speed_m_s", "frequency_hz", "branch", "density_kg_m3"} <= set(dv)
@@ -123,7 +123,7 @@ def test_mode_subset_runs_a_smaller_problem():
     P = pipeline.flutter_problem(case)
     assert P.n == 1 and P.names == ("pitch",)
     r = pipeline.flutter(case, method="pk")
-    assert [b.name for b in r.branches] == ["pitch"]
+    assert [b.name for b in r.branches] == ["mode 1"] and set(r.branches[0].participation) == {"pitch"}
 
 
 def test_a_flutter_key_the_method_does_not_read_is_warned_in_one_line(tmp_path, capsys):

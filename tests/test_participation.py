@@ -6,7 +6,8 @@ import pytest
 import scipy.linalg
 
 from flutter.casefile import parse_case
-from flutter.sweep.roots import (branch_label, coordinates_are_natural, energy_fractions, natural_fractions)
+from flutter.sweep.roots import (branch_label, coordinate_shares, coordinates_are_natural, energy_fractions,
+                                 natural_fractions)
 from tests.conftest import ROOT
 
 SECTION = (ROOT / "cases" / "typical_section.toml").read_text()
@@ -54,6 +55,24 @@ def test_label_reads_like_the_documented_example():
         "mode 1 (4 Hz at 5 m/s): 90 % a; 97 % natural mode 1 (4.12 Hz)"
 
 
+def test_coordinate_shares_are_nonnegative_with_a_coupled_mass_matrix():
+    # a strongly coupled M (a Ritz plate's, a beam's bending-torsion coupling): the exact split of
+    # v^H M v has entries < 0 and > 1 for some v, the diagonal shares never
+    M = np.array([[1.0, 0.9], [0.9, 1.0]])
+    v = np.array([1.0, -0.5])
+    # exact split: (1 - 0.45, 0.25 - 0.45) / 0.35 = 157 %, -57 %, what the console used to print
+    assert energy_fractions(v, M) == pytest.approx([0.55 / 0.35, -0.2 / 0.35], rel=1e-12)
+    shares = coordinate_shares(v, M)
+    assert np.all(shares >= 0) and shares.sum() == pytest.approx(1.0, abs=1e-14)
+    assert shares == pytest.approx([1.0 / 1.25, 0.25 / 1.25], rel=1e-14)
+    for _ in range(20):
+        A = spd(5)
+        u = rng.standard_normal(5) + 1j * rng.standard_normal(5)
+        sh = coordinate_shares(u, A)
+        assert np.all(sh >= 0) and sh.sum() == pytest.approx(1.0, abs=1e-12)
+        assert coordinate_shares((1 - 2j) * u, A) == pytest.approx(sh, rel=1e-12)
+
+
 @pytest.fixture(scope="module")
 def section_result():
     from flutter.app import pipeline
@@ -73,14 +92,15 @@ def test_branches_are_indexed_by_frequency_at_the_lowest_speed(section_result):
         assert sum(b.participation.values()) == pytest.approx(1.0)
         assert set(b.participation) == {"plunge", "pitch"}
         assert b.natural_participation is not None and sum(b.natural_participation.values()) == pytest.approx(1.0)
-    pitch = r.branch("pitch")
-    assert pitch.label.startswith("mode 2 (16.1 Hz at 5 m/s): 99 % pitch; 100 % natural mode 2 (16.3 Hz)")
+    pitch = r.branch("mode 2")
+    # diagonal shares |v_j|^2 M_jj / sum (coordinate_shares): the exact split read "99 % pitch"
+    assert pitch.label.startswith("mode 2 (16.1 Hz at 5 m/s): 94 % pitch, 6 % plunge; 100 % natural mode 2 (16.3 Hz)")
 
 
 def test_flutter_point_says_what_coalesces_and_its_reduced_frequency(section_result):
     (f,) = section_result.flutter
-    assert f.coalescing == ("pitch", "plunge")
-    assert f.branch_index == 2 and f.branch_label == section_result.branch("pitch").label
+    assert f.coalescing == ("mode 2", "mode 1") and f.branch == "mode 2"
+    assert f.branch_index == 2 and f.branch_label == section_result.branch("mode 2").label
     # k = omega b / U, b = 1 m (the section's semichord)
     assert section_result.reference_length_m == 1.0
     assert f.reduced_frequency == pytest.approx(2 * np.pi * f.frequency_hz * 1.0 / f.speed_m_s, rel=1e-14)
@@ -88,7 +108,7 @@ def test_flutter_point_says_what_coalesces_and_its_reduced_frequency(section_res
     assert min(f.natural_participation.values()) > 0.05
     # its partner's frequency at the flutter speed lies between the two natural frequencies
     assert 6.3 < f.partner_frequency_hz < f.frequency_hz
-    b = section_result.branch("pitch")
+    b = section_result.branch("mode 2")
     k = b.reduced_frequency
     assert k == pytest.approx(np.abs(b.s.imag) * 1.0 / b.speeds_m_s, rel=1e-14)
 
@@ -105,7 +125,7 @@ def test_reduced_frequency_axes_of_the_plots(section_result):
     import matplotlib.pyplot as plt
 
     fig, ax = section_result.plot("vg", x="k")
-    b = section_result.branch("plunge")
+    b = section_result.branch("mode 1")
     lines = [ln for ln in ax.get_lines() if ln.get_label() == b.label.split(";")[0]]
     assert lines and np.allclose(lines[0].get_xdata(), b.reduced_frequency, equal_nan=True)
     assert "reduced frequency" in ax.get_xlabel()

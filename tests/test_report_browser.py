@@ -3,7 +3,9 @@
 A copy of the page gets a small probe script that records, after the page has loaded, every
 image's natural width, every error event (a resource that failed, a script error), the text of
 the summary table and the positions (getBoundingClientRect) of the summary table and of the
-first figure at a 1280 px wide window; `--dump-dom` prints the DOM with the probe's JSON. The
+first figure at a 1280 px wide window, every image's rendered width and smallest legend font
+(``data-legend-px``), the width of the text column and every table's width; `--dump-dom` prints the
+DOM with the probe's JSON. The
 test skips where no browser is installed, except when the environment variable CI is set (then a
 missing browser is a failure: .ci/run installs it).
 """
@@ -29,7 +31,14 @@ console.error = function () { window.__probe.errors.push(Array.prototype.join.ca
 window.addEventListener('load', function () {
   var p = window.__probe, imgs = document.images;
   p.images = [];
-  for (var i = 0; i < imgs.length; i++) p.images.push({alt: imgs[i].alt, w: imgs[i].naturalWidth});
+  for (var i = 0; i < imgs.length; i++) p.images.push({alt: imgs[i].alt, w: imgs[i].naturalWidth,
+    rendered: imgs[i].clientWidth, legendPx: parseFloat(imgs[i].dataset.legendPx || 'NaN')});
+  var main = document.querySelector('main'), cs = getComputedStyle(main);
+  p.column = main.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight);
+  p.tables = Array.prototype.map.call(document.querySelectorAll('table'), function (t) {
+    return {w: t.scrollWidth, box: t.getBoundingClientRect().width, head: t.rows[0].textContent.slice(0, 60),
+            align: Array.prototype.map.call(t.rows[t.rows.length - 1].cells, function (c) {
+              return [c.textContent, getComputedStyle(c).textAlign]; })}; });
   var h = document.getElementById('summary'), t = h;
   while (t && t.tagName !== 'TABLE') t = t.nextElementSibling;
   p.table = t ? Array.prototype.map.call(t.rows, function (r) {
@@ -119,3 +128,42 @@ def test_summary_table_is_above_the_first_figure_at_1280_px(report):
     assert probe["width"] == 1280
     assert probe["tableBottom"] is not None and probe["firstImageTop"] is not None
     assert probe["tableBottom"] < probe["firstImageTop"]
+
+
+def test_no_figure_is_upscaled_and_legend_text_is_at_least_10_px(report):
+    """Each figure at its natural size at most (rendered width <= the PNG's pixel width) and legend
+    text >= 10 px on the screen: the PNG's smallest legend font (pixels, recorded by save_figure)
+    times the rendered / natural scale."""
+    images = report["probe"]["images"]
+    assert images
+    for img in images:
+        assert 0 < img["rendered"] <= img["w"] + 0.5, img
+        if img["legendPx"] is not None:     # (NaN, null in JSON: a figure without a legend)
+            assert img["legendPx"] * img["rendered"] / img["w"] >= 10.0, img
+    # the V-g figure (1200 px) is shown unscaled in the 1176 px column, nearly: at least 95 %
+    (vg,) = [i for i in images if "V-g" in i["alt"]]
+    assert vg["rendered"] / vg["w"] >= 0.95 and vg["legendPx"] == pytest.approx(15.0)   # 9 pt at 120 dpi
+
+
+def test_tables_fit_the_column_and_numbers_are_right_aligned(report):
+    probe = report["probe"]
+    assert probe["tables"]
+    for t in probe["tables"]:
+        assert t["w"] <= probe["column"] + 0.5, t
+    summary = probe["table"]
+    head = summary[0]
+    assert "eigenvector at the point" in head
+    (points,) = [t for t in probe["tables"] if t["head"].startswith("kind")]
+    align = {cell: a for cell, a in points["align"]}
+    speed = summary[-1][head.index("true airspeed [m/s]")]
+    assert align[speed] == "right"
+    assert align[summary[-1][0]] == "left"        # "flutter"
+
+
+def test_the_flutter_branch_has_one_name_in_the_report(report):
+    """The summary's mode cell and results.json's branch name are the same "mode N"."""
+    table = report["probe"]["table"]
+    head = table[0]
+    (row,) = [r for r in table[1:] if r[0] == "flutter"]
+    name = report["results"]["flutter"]["flutter"][0]["branch"]
+    assert name.startswith("mode ") and row[head.index("mode")].startswith(name + " (")

@@ -269,7 +269,7 @@ def test_rt_jones_flutter_speed_within_one_percent_of_exact_theodorsen(sweeps, s
     out, exact, _ = sweeps
     problem, x_ea = section
     fj, fe = out["rt_jones"].first_flutter(), exact.first_flutter()
-    assert fj.branch == fe.branch == "pitch"
+    assert fj.branch == fe.branch == "mode 2"
     assert abs(fj.speed_m_s / fe.speed_m_s - 1) < 0.01
     assert abs(fj.frequency_hz / fe.frequency_hz - 1) < 0.01
     P = replace(problem, aero=jones_section(x_ea, RT_JONES)).at(U=fj.speed_m_s)
@@ -285,7 +285,7 @@ def test_rt_jones_flutter_speed_within_one_percent_of_exact_theodorsen(sweeps, s
 def test_sweep_labels_and_branch_names(sweeps):
     res = sweeps[0]["rt_jones"]
     names = [b.name for b in res.branches]
-    assert names[:2] == ["plunge", "pitch"] and sorted(names[2:]) == ["lag:1", "lag:2"]
+    assert names[:2] == ["mode 1", "mode 2"] and sorted(names[2:]) == ["lag:1", "lag:2"]
     assert [root_kind(n) for n in names] == ["structural"] * 2 + ["lag"] * 2
     assert res.method == "state_space" and res.max_residual < 1e-10
     # lag roots start near the poles -beta U/b at the first speed
@@ -301,7 +301,7 @@ def test_state_space_branches_follow_the_nonlinear_method_on_the_same_model(sect
     P = replace(problem, aero=jones_section(x_ea, RT_JONES))
     nl = METHODS["nonlinear"](P, speeds, [1.225])
     ss = sweeps[0]["rt_jones"]
-    for name in ("plunge", "pitch"):
+    for name in ("mode 1", "mode 2"):
         a, b = nl.branch(name).s, ss.branch(name).s
         both = np.isfinite(a) & np.isfinite(b)
         assert both.sum() > 0.8 * speeds.size
@@ -355,9 +355,9 @@ def test_rfa_jones_models_through_the_state_space(section):
 # (aero.rational.OscillatingSource, the bundled grids), printed by benchmarks/rfa_flutter.py (2026-12).
 # Each pin is checked below: T(i omega_F; U_F) of the oscillating solver is singular at it.
 K_METHOD_OSCILLATING = {
-    "cropped_delta": {1.225: ("pitch_bending", 97.8515504781316, 13.386210675545922)},
-    "goland": {1.02: ("torsion_1", 171.14728746949385, 10.940874231956418),
-               1.225: ("torsion_1", 159.15979479342886, 10.94941373608177)},
+    "cropped_delta": {1.225: ("mode 3", 97.8515504781316, 13.386210675545922)},
+    "goland": {1.02: ("mode 2", 171.14728746949385, 10.940874231956418),
+               1.225: ("mode 2", 159.15979479342886, 10.94941373608177)},
 }
 
 
@@ -427,9 +427,9 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
     assert [m.solver for m in comp.models] == ["nonlinear", "nonlinear", "state_space"]
     rows = {r["model"]: r for r in comp.flutter_table()}
     assert rows["theodorsen"]["d_speed"] == 0.0 and abs(rows["jones"]["d_speed"]) < 0.01
-    assert np.nanmax(comp.distances("theodorsen")["pitch"]["distance"]) == 0.0
+    assert np.nanmax(comp.distances("theodorsen")["mode 2"]["distance"]) == 0.0
     d = comp.distances("jones")
-    assert set(d) == {"plunge", "pitch"} and np.nanmax(d["plunge"]["distance"]) < 0.2
+    assert set(d) == {"mode 1", "mode 2"} and np.nanmax(d["mode 1"]["distance"]) < 0.2
     bins = comp.by_angle("phi")
     assert sum(n for _, _, n, *_ in bins) == np.count_nonzero(
         np.isfinite(np.concatenate([v["distance"] for v in comp.distances("phi").values()]))

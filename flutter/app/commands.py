@@ -74,7 +74,8 @@ def _flutter(args, Progress):
     case = load_case(args.case)
     if args.method is not None:
         _check_method(args.method, case)
-    result = pipeline.flutter(case, Progress("flutter speeds"), method=args.method)
+    method = args.method or getattr(case.sections.get("flutter"), "method", None) or "nonlinear"
+    result = pipeline.flutter(case, Progress(f"flutter {PROGRESS_UNITS.get(method, 'speeds')}"), method=args.method)
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
     if args.csv:
@@ -91,6 +92,11 @@ def _flutter(args, Progress):
     if to_stdout:
         sys.stdout.write(json.dumps(to_jsonable(payload), indent=1, allow_nan=False) + "\n")
     return 0
+
+
+#: What a flutter method's progress ticks count (the k-method and the state space solve a density at a
+#: time: "flutter densities: 1/1", not "flutter speeds: 1/1").
+PROGRESS_UNITS = {"k": "densities", "state_space": "densities"}
 
 
 def _flutter_arguments(p):
@@ -191,7 +197,7 @@ def _run(args, Progress):
 
     with staged_directory(out) as stage:
         files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, on_summary=show,
-                                                  axis=args.axis)
+                                                  axis=args.axis, vg_range=args.vg_range)
     if not shown:
         show(summary, warnings)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")
@@ -207,7 +213,10 @@ def _run_arguments(p):
     p.add_argument("--out", metavar="DIR", help="output folder (default: out/<case name>)")
     p.add_argument("--axis", choices=("speed", "k", "1/k"), default="speed",
                    help="horizontal axis of the V-g and V-f figures: airspeed (default), reduced frequency "
-                        "k = omega b_ref/U or 1/k")
+                        "k = omega b_ref/U (logarithmic) or 1/k")
+    p.add_argument("--vg-range", choices=("default", "all"), default="default",
+                   help="vertical range of the V-g figure: within g = +-0.5 but containing every crossing and hump "
+                        "(default), or every branch's whole range (all)")
 
 
 COMMANDS = {

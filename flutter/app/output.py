@@ -363,9 +363,21 @@ def _replace_results(out_dir: Path, stage: Path, written) -> None:
 #: Resolution of the saved figures [dots per inch].
 _DPI = 120
 
+#: PNG text key of the smallest legend font of a saved figure, in pixels of the PNG (the report
+#: shows figures at most at their pixel size and checks legend text >= 10 px: docs/results.md).
+LEGEND_PX_KEY = "Legend-Min-Px"
+
+
+def legend_font_px(fig, dpi: float = _DPI) -> float | None:
+    """Smallest font size [px at ``dpi``] of the legend texts of ``fig`` (None without a legend)."""
+    legends = [ax.get_legend() for ax in fig.get_axes()] + list(fig.legends)
+    sizes = [t.get_fontsize() for lg in legends if lg is not None for t in lg.get_texts() if t.get_text()]
+    return min(sizes) * dpi / 72.0 if sizes else None
+
 
 def save_figure(fig, path) -> Path:
-    """Save a matplotlib figure as PNG (120 dpi) and close it.
+    """Save a matplotlib figure as PNG (120 dpi) and close it; a PNG records the smallest legend font
+    in pixels (``LEGEND_PX_KEY``, ``legend_font_px``) for the report.
 
     A figure without a layout engine gets the constrained layout, which keeps titles, labels and the
     legends placed outside the axes inside the figure. ``bbox_inches="tight"`` did that with an extra
@@ -378,6 +390,8 @@ def save_figure(fig, path) -> Path:
     path = Path(path)
     if fig.get_layout_engine() is None:
         fig.set_layout_engine("constrained")
+    px = legend_font_px(fig)
+    metadata = {} if px is None else {LEGEND_PX_KEY: f"{px:.3f}"}
     if path.suffix.lower() != ".png":
         fig.savefig(path, dpi=_DPI)
     else:
@@ -387,6 +401,6 @@ def save_figure(fig, path) -> Path:
         fig.set_dpi(_DPI)
         canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
         canvas.draw()
-        imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI)
+        imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI, metadata=metadata)
     plt.close(fig)
     return path

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -154,7 +155,8 @@ def flutter_step(run: Run) -> None:
 
     ticks = Ticks(run.Progress("flutter speeds and figures"), len(FIGURES))
     result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"), progress=ticks,
-                                         axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick)
+                                         axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick,
+                                         vg_range=run.options.get("vg_range", "default"))
     ticks.done()
     run.files += figures
     run.data["flutter"] = result
@@ -206,14 +208,15 @@ STEPS = [indicial_step, structure_step, flutter_step, approximations_step, respo
 def _points_table(result, altitudes) -> str:
     head = ["kind", "density [kg/m³]"] + (["altitude [m]"] if altitudes is not None else []) + \
         ["true airspeed [m/s]", "equivalent airspeed [m/s]", "frequency [Hz]", "reduced frequency k [–]",
-         "dynamic pressure [Pa]", "mode", "coalescing with"]
+         "dynamic pressure [Pa]", "mode", "eigenvector at the point", "coalescing with"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     names = {(b.name, b.density_kg_m3): b for b in result.branches}
     for row, c in zip(console.point_rows(result, altitudes), console.ordered_points(result)):
         cells = row[:2] + ([row[2]] if altitudes is not None else []) + row[3:8]
         cells.append(c.branch_label or c.branch)
+        cells.append(console.point_shares(c) or "–")
         partner = names.get((c.coalescing[1], c.density_kg_m3)) if len(c.coalescing) == 2 else None
-        cells.append("–" if partner is None else f"mode {partner.index} ({c.partner_frequency_hz:.2f} Hz at this speed)")
+        cells.append("–" if partner is None else f"{partner.name} ({c.partner_frequency_hz:.2f} Hz at this speed)")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -239,7 +242,7 @@ def summary_section(run: Run):
         if crossings:
             parts.append(f"Required damping g = {result.g_required:g} is crossed by:")
             parts.append("")
-            parts += [f"- mode {d['branch_index']} ({d['branch']}) at {d['speed_m_s']:.2f} m/s, "
+            parts += [f"- {d['branch']} at {d['speed_m_s']:.2f} m/s, "
                       f"{d['frequency_hz']:.3f} Hz, density {d['density_kg_m3']:.4g} kg/m³"
                       f" ({'rising' if d['rising'] else 'falling'})" for d in crossings]
         else:
@@ -548,18 +551,18 @@ def _markdown(case, sections) -> str:
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-serif;line-height:1.5;
 color:#1d232a;background:#fff;margin:0}
-main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem 4rem}
+main{max-width:1240px;margin:0 auto;padding:1.5rem 2rem 4rem;box-sizing:border-box}
 h1{font-size:1.7rem;margin:.5rem 0 .25rem;border-bottom:2px solid #2b5797;padding-bottom:.3rem}
 h2{font-size:1.3rem;margin-top:2.2rem;color:#2b5797;border-bottom:1px solid #d0d7de;padding-bottom:.2rem}
 h3{font-size:1.05rem;margin-top:1.5rem}
-table{border-collapse:collapse;margin:.8rem 0;font-size:.9rem;display:block;overflow-x:auto}
-th,td{border:1px solid #d0d7de;padding:.3rem .6rem;text-align:right;vertical-align:top}
-td{white-space:nowrap}
-th{background:#f0f3f6;text-align:center;font-weight:600}
-td:first-child,td:last-child,td:nth-last-child(2){text-align:left;white-space:normal;min-width:8rem}
+table{border-collapse:collapse;margin:.8rem 0;font-size:.9rem;max-width:100%}
+th,td{border:1px solid #d0d7de;padding:.3rem .5rem;text-align:left;vertical-align:top;overflow-wrap:anywhere}
+td.num{text-align:right;white-space:nowrap;font-variant-numeric:tabular-nums}
+th{background:#f0f3f6;font-weight:600}
+th.num{text-align:right}
 tr:nth-child(even) td{background:#fafbfc}
 figure{margin:1.2rem 0}
-figure img{width:100%;height:auto;display:block;border:1px solid #e5e8eb}
+figure img{max-width:100%;height:auto;display:block;border:1px solid #e5e8eb;box-sizing:border-box}
 figcaption{font-size:.85rem;color:#57606a;margin-top:.3rem}
 code{background:#f0f3f6;padding:0 .2rem;border-radius:3px}
 """
@@ -571,14 +574,62 @@ def _inline(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
 
 
+def png_info(data: bytes) -> dict:
+    """Pixel size, resolution and text chunks of a PNG: {"width", "height" [px], "dpi" (None without a
+    pHYs chunk in metres), "text": {key: value}} (the PNG specification's IHDR, pHYs and tEXt chunks)."""
+    import struct
+
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG file")
+    info = {"width": None, "height": None, "dpi": None, "text": {}}
+    pos = 8
+    while pos + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"IHDR":
+            info["width"], info["height"] = struct.unpack(">II", body[:8])
+        elif kind == b"pHYs" and body[8:9] == b"\x01":
+            info["dpi"] = struct.unpack(">I", body[:4])[0] * 0.0254
+        elif kind == b"tEXt" and b"\x00" in body:
+            key, value = body.split(b"\x00", 1)
+            info["text"][key.decode("latin-1")] = value.decode("latin-1")
+        elif kind == b"IEND":
+            break
+        pos += 12 + length
+    return info
+
+
 def _image(src: str, alt: str, folder: Path | None) -> str:
+    """A figure at its natural size: ``width``/``height`` its pixels (1 PNG pixel = 1 CSS px, so never
+    up-scaled and sharp), ``max-width: 100%`` so a wider one shrinks to the column; ``data-legend-px``
+    the smallest legend font in PNG pixels (``flutter.app.output.LEGEND_PX_KEY``)."""
+    from .output import LEGEND_PX_KEY
+
     path = None if folder is None else Path(folder) / src
+    size = ""
     if path is not None and path.is_file():
-        data = base64.b64encode(path.read_bytes()).decode("ascii")
-        url = f"data:image/png;base64,{data}"
+        raw = path.read_bytes()
+        url = f"data:image/png;base64,{base64.b64encode(raw).decode('ascii')}"
+        try:
+            info = png_info(raw)
+        except ValueError:
+            info = None
+        if info and info["width"]:
+            size = f" width=\"{info['width']}\" height=\"{info['height']}\""
+            if LEGEND_PX_KEY in info["text"]:
+                size += f" data-legend-px=\"{html.escape(info['text'][LEGEND_PX_KEY])}\""
     else:
         url = html.escape(src)
-    return f"<figure><img src=\"{url}\" alt=\"{html.escape(alt)}\"><figcaption>{html.escape(alt)}</figcaption></figure>"
+    return (f"<figure><img src=\"{url}\" alt=\"{html.escape(alt)}\"{size}>"
+            f"<figcaption>{html.escape(alt)}</figcaption></figure>")
+
+
+_NUMBER = re.compile(r"[-+−]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?( ?%)?|[–-]")
+
+
+def _numeric(cell: str) -> bool:
+    """A table cell that is a number (or a dash for none): right-aligned in report.html."""
+    return bool(_NUMBER.fullmatch(cell.strip().strip("`")))
 
 
 def _html(case, markdown_text: str, folder: Path | None = None) -> str:
@@ -598,8 +649,12 @@ def _html(case, markdown_text: str, folder: Path | None = None) -> str:
                 table.append(cells)
             continue
         if table:
-            head = "<thead><tr>" + "".join(f"<th>{_inline(c)}</th>" for c in table[0]) + "</tr></thead>"
-            body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in table[1:])
+            cls = [' class="num"' if table[1:] and all(_numeric(r[i]) for r in table[1:] if i < len(r)) else ""
+                   for i in range(max(len(r) for r in table))]
+            head = "<thead><tr>" + "".join(f"<th{cls[i]}>{_inline(c)}</th>" for i, c in enumerate(table[0])) + \
+                "</tr></thead>"
+            body = "".join("<tr>" + "".join(f"<td{cls[i]}>{_inline(c)}</td>" for i, c in enumerate(r)) + "</tr>"
+                           for r in table[1:])
             out.append(f"<table>{head}<tbody>{body}</tbody></table>")
             table = []
         if line.startswith("#"):

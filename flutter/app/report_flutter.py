@@ -15,12 +15,14 @@ FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_loc
 
 
 def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed", aero=None,
-                    on_figure=None):
+                    on_figure=None, vg_range: str = "default"):
     """Run the case's flutter analysis and write its figures into ``folder``.
 
     ``axis`` is the horizontal axis of the V-g and V-f figures: "speed", "k" or "1/k"
     (``flutter.plots.AXES``); ``aero`` the A(p) to use (default ``pipeline.aero_model(case,
-    indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress).
+    indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress);
+    ``vg_range`` the V-g figure's vertical range ("default": within +-0.5 but every crossing and hump,
+    "all": every branch's whole range; ``flutter.plots.sweep.g_limits``).
 
     Returns
     -------
@@ -32,8 +34,11 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axi
     """
     result = pipeline.flutter(case, progress=progress, aero=aero, indicial_result=indicial_result)
     files = []
+    altitudes = case.sections["flight"].altitudes_m
     for kind, name in FIGURES.items():
-        fig, _ = result.plot(kind, **({} if kind == "locus" else {"x": axis}))
+        options = {"altitudes_m": altitudes, **({} if kind == "locus" else {"x": axis}),
+                   **({"g_range": vg_range} if kind == "vg" else {})}
+        fig, _ = result.plot(kind, **options)
         files.append(save_figure(fig, Path(folder) / name).name)
         if on_figure is not None:
             on_figure()

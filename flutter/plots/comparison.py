@@ -117,4 +117,4 @@ def _draw(ax, comparison, rho, lag, legend):
     ax.set_title(f"root loci, U = {U[0]:.4g} ... {U[-1]:.4g} m/s, rho = {rho:g} kg/m^3")
     ax.grid(True, alpha=0.3)
     if legend:
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=9, loc="upper left")

@@ -69,5 +69,5 @@ def plot_splane(result, ax=None, others=()):
     ax.set_xlabel("Re s [rad/s]")
     ax.set_ylabel("Im s [rad/s]")
     ax.set_title(f"{result.method}: inversion path and roots")
-    ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7)
+    ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=9)
     return fig, ax

@@ -15,7 +15,7 @@ import numpy as np
 
 from aero.plots import axes
 
-__all__ = ["plot_vg", "plot_vf", "plot_locus", "PLOTS"]
+__all__ = ["plot_vg", "plot_vf", "plot_locus", "g_limits", "PLOTS", "LEGEND_FONT_PT", "G_LIMIT"]
 
 _STYLES = ("-", "--", ":", "-.")
 
@@ -35,13 +35,29 @@ def _colors(result):
     return {nm: cycle[i % len(cycle)] for i, nm in enumerate(names)}
 
 
-def _label(result, b):
+#: Font size [pt] of legends and point labels: 9 pt at 120 dpi is 15 px in the PNG, >= 10 px in the
+#: report as long as a figure is shown at >= 2/3 of its pixel width (tests/test_report_browser.py).
+LEGEND_FONT_PT = 9.0
+
+#: Default V-g range: every crossing and hump is inside, but g is shown within +-0.5 at most
+#: (strongly damped aerodynamic roots below -1 crush the curves that matter); ``g_range="all"`` widens it.
+G_LIMIT = 0.5
+
+
+def _label(result, b, altitudes_m=None):
     text = b.label or b.name
     if b.label:   # the short form for a legend: "mode 3 (14.6 Hz at 5 m/s): 36 % pitch, 22 % plunge"
         text = text.split(";")[0]
-    if len(result.densities_kg_m3) > 1:
-        return rf"{text}, $\rho$ = {b.density_kg_m3:g} kg/m$^3$"
+    if len(result.densities_kg_m3) > 1 or altitudes_m is not None:
+        return f"{text}, {_condition(result, b.density_kg_m3, altitudes_m)}"
     return text
+
+
+def _condition(result, rho, altitudes_m=None):
+    """"rho = 1.225 kg/m^3" (4 significant digits), with "altitude 3000 m" where the case gives altitudes."""
+    text = rf"$\rho$ = {rho:.4g} kg/m$^3$"
+    alt = None if altitudes_m is None else dict(zip(result.densities_kg_m3, altitudes_m)).get(rho)
+    return text if alt is None else f"altitude {alt:g} m, {text}"
 
 
 def _style(result, b):
@@ -76,6 +92,8 @@ def _check_axis(x):
 def _speed_axis(ax, result, x="speed"):
     if x == "speed":
         ax.set_xlim(result.speeds_m_s[0], result.speeds_m_s[-1])
+    else:   # k spans decades (0.03 ... 30 on the typical section): a linear axis crushes every branch below k = 1
+        ax.set_xscale("log")
     label = AXES[x]
     if x != "speed":
         label += f" ($b_\\mathrm{{ref}}$ = {result.reference_length_name}, {result.reference_length_m:.4g} m)"
@@ -84,7 +102,15 @@ def _speed_axis(ax, result, x="speed"):
 
 
 def _legend(ax):
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False)
+    ax.legend(fontsize=LEGEND_FONT_PT, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              frameon=False)
+
+
+def _near(ax, a, b, lo, hi):
+    """Two point labels at abscissae a, b would overlap: closer than 12 % of the axis (log axes: in log)."""
+    if ax.get_xscale() == "log" and min(a, b, lo) > 0:
+        return abs(np.log(a / b)) < 0.12 * np.log(hi / lo)
+    return abs(a - b) < 0.12 * (hi - lo)
 
 
 def _mark_points(ax, result, y_of, with_divergence=True, x="speed"):
@@ -104,11 +130,11 @@ def _mark_points(ax, result, y_of, with_divergence=True, x="speed"):
         ax.axvline(xc, color="k", lw=0.6, ls=":", zorder=1)
         kind = "F" if c.kind == "flutter" else "D"
         text = f"{kind} {c.speed_m_s:.2f} m/s" + (f", {c.frequency_hz:.2f} Hz" if c.kind == "flutter" else "")
-        row = row + 1 if last is not None and abs(xc - last) < 0.12 * (hi - lo) else 0
+        row = row + 1 if last is not None and _near(ax, xc, last, lo, hi) else 0
         last = xc
         # rows in points, the unit of the title's pad (_title): they stay below it whatever the axes' height
-        ax.annotate(text, xy=(xc, 1.0), xycoords=top, xytext=(0, 4 + 14 * row), textcoords="offset points",
-                    fontsize=7, ha="center", va="bottom",
+        ax.annotate(text, xy=(xc, 1.0), xycoords=top, xytext=(0, 4 + 16 * row), textcoords="offset points",
+                    fontsize=LEGEND_FONT_PT, ha="center", va="bottom",
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.6", lw=0.5))
         rows = max(rows, row + 1)
     return rows
@@ -118,17 +144,38 @@ METHOD_TITLES = {"nonlinear": "nonlinear eigenvalue solution", "k": "k-method", 
 
 
 def _title(ax, text, result, n_rows=1):
-    ax.set_title(f"{text} ({METHOD_TITLES.get(result.method, result.method)})", pad=6 + 14 * n_rows)
+    ax.set_title(f"{text} ({METHOD_TITLES.get(result.method, result.method)})", pad=6 + 16 * n_rows)
 
 
-def plot_vg(result, ax=None, x="speed", g_required=None):
+def g_limits(result, g_required=None, g_range="default"):
+    """(low, high) of the V-g axis: the range of every branch's g, clipped to +-``G_LIMIT`` (0.5) unless
+    ``g_range`` = "all", but always containing g = 0, ``g_required``, every hump's g and the damping
+    at every sample next to a crossing of 0 (so that each crossing and hump is drawn); 5 % margins."""
+    g_all = np.concatenate([b.damping_g[np.isfinite(b.damping_g)] for b in result.branches] or [np.zeros(0)])
+    if g_all.size == 0:
+        g_all = np.zeros(1)
+    must = [0.0] + ([] if g_required is None else [g_required]) + [h.damping_g for h in result.humps]
+    lo, hi = float(g_all.min()), float(g_all.max())
+    if g_range != "all":
+        lo, hi = max(lo, -G_LIMIT), min(hi, G_LIMIT)
+    lo, hi = min([lo] + must), max([hi] + must)
+    if hi - lo < 1e-3:
+        lo, hi = lo - 0.05, hi + 0.05
+    return lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)
+
+
+def plot_vg(result, ax=None, x="speed", g_required=None, g_range="default", altitudes_m=None):
     """Damping against airspeed (or k, 1/k: module docstring), one labelled line per branch; (fig, ax).
 
     g = 2 Re s/Im s for the nonlinear and p-k methods; for the k-method the structural damping
     required for neutral stability. ``g_required`` (default ``result.g_required``) is drawn as a
-    dashed line.
+    black dashed line of its own, labelled. The vertical range is ``g_limits`` (``g_range="all"``:
+    every branch's whole range); ``altitudes_m`` (in the order of the densities) names the altitude
+    in the legend.
     """
     _check_axis(x)
+    if g_range not in ("default", "all"):
+        raise ValueError(f"`g_range` must be 'default' or 'all', got {g_range!r}")
     fig, ax = _axes(ax)
     colors = _colors(result)
     ax.axhline(0.0, color="k", lw=0.8, zorder=1)
@@ -136,16 +183,14 @@ def plot_vg(result, ax=None, x="speed", g_required=None):
         g = b.damping_g
         if not np.any(np.isfinite(g)):
             continue
-        ax.plot(_abscissa(b, x), g, _style(result, b), color=colors[b.name], label=_label(result, b), zorder=2)
+        ax.plot(_abscissa(b, x), g, _style(result, b), color=colors[b.name], label=_label(result, b, altitudes_m),
+                zorder=2)
     g_req = result.g_required if g_required is None else g_required
     if g_req is not None:
-        ax.axhline(g_req, color="tab:red", lw=1.0, ls="--", zorder=1.5, label=f"required damping $g$ = {g_req:g}")
+        ax.axhline(g_req, color="k", lw=1.4, ls=(0, (6, 3)), zorder=1.5,
+                   label=f"required damping $g_\\mathrm{{req}}$ = {g_req:g}")
     _speed_axis(ax, result, x)
-    g_all = np.concatenate([b.damping_g[np.isfinite(b.damping_g)] for b in result.branches] or [np.zeros(1)])
-    if g_all.size:
-        lo = max(np.percentile(g_all, 2), -2.0)
-        hi = min(max(np.percentile(g_all, 98), 0.1, (g_req or 0.0) * 1.5), 2.0)
-        ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    ax.set_ylim(*g_limits(result, g_req, g_range))
     rows = _mark_points(ax, result, lambda c: 0.0, x=x)
     if result.method == "k":
         ax.set_ylabel(r"required structural damping $g$ (k-method)")
@@ -156,14 +201,15 @@ def plot_vg(result, ax=None, x="speed", g_required=None):
     return fig, ax
 
 
-def plot_vf(result, ax=None, x="speed"):
+def plot_vf(result, ax=None, x="speed", altitudes_m=None):
     """Frequency Im s/2pi against airspeed (or k, 1/k), one labelled line per branch; (fig, ax)."""
     _check_axis(x)
     fig, ax = _axes(ax)
     colors = _colors(result)
     for b in result.branches:
         f = np.where(b.present, b.frequency_hz, np.nan)
-        ax.plot(_abscissa(b, x), f, _style(result, b), color=colors[b.name], label=_label(result, b), zorder=2)
+        ax.plot(_abscissa(b, x), f, _style(result, b), color=colors[b.name], label=_label(result, b, altitudes_m),
+                zorder=2)
     _speed_axis(ax, result, x)
     rows = _mark_points(ax, result, lambda c: c.frequency_hz, x=x)
     ax.set_ylabel(r"frequency $f = \mathrm{Im}\,s / 2\pi$ [Hz]")
@@ -172,7 +218,7 @@ def plot_vf(result, ax=None, x="speed"):
     return fig, ax
 
 
-def plot_locus(result, ax=None, frequency_hz_max=None):
+def plot_locus(result, ax=None, frequency_hz_max=None, altitudes_m=None):
     """Root locus in the s-plane (Re s, Im s) [rad/s], branches labelled, speed increasing along
     the arrows; the search region's boundary when known; (fig, ax)."""
     fig, ax = _axes(ax, figsize=(10.0, 6.5))
@@ -181,7 +227,8 @@ def plot_locus(result, ax=None, frequency_hz_max=None):
         s = b.s[b.present]
         if s.size == 0:
             continue
-        ax.plot(s.real, s.imag, _style(result, b), color=colors[b.name], label=_label(result, b), zorder=2)
+        ax.plot(s.real, s.imag, _style(result, b), color=colors[b.name], label=_label(result, b, altitudes_m),
+                zorder=2)
         ax.plot(s.real[:1], s.imag[:1], "o", color=colors[b.name], ms=4)
         if s.size > 1:
             ax.annotate("", xy=(s.real[-1], s.imag[-1]), xytext=(s.real[-2], s.imag[-2]),

@@ -9,8 +9,9 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from flutter.sweep.result import Crossing, Hump
 
-__all__ = ["mac_matrix", "participation", "energy_fractions", "natural_fractions", "coordinates_are_natural",
-           "branch_label", "describe", "name_roots", "natural_frequencies", "divergence_points",
+__all__ = ["mac_matrix", "participation", "coordinate_shares", "energy_fractions", "natural_fractions",
+           "coordinates_are_natural",
+           "branch_label", "branch_name", "describe", "name_roots", "natural_frequencies", "divergence_points",
            "real_root_near_zero", "find_humps", "sign_changes", "check_speeds", "check_densities",
            "divergence_crossings"]
 
@@ -29,12 +30,27 @@ def participation(V, M):
     return e / np.maximum(e.sum(axis=0, keepdims=True), 1e-300)
 
 
+def coordinate_shares(v, M):
+    """Shares of the eigenvector v in the generalized coordinates: |v_j|^2 M_jj / sum_k |v_k|^2 M_kk.
+
+    The kinetic energy each coordinate would have alone (the diagonal of v^H M v), normalized:
+    >= 0 and summing to 1 by construction, also when M couples coordinates (the exact split
+    ``energy_fractions`` then has negative entries and entries above 1: "145 % bending_1"). This is
+    the share every branch label, point and output uses (docs/flutter.md §7).
+    v (n,) complex, M (n, n) -> (n,) float.
+    """
+    e = np.abs(np.asarray(v, dtype=complex)) ** 2 * np.abs(np.diag(np.asarray(M)))
+    total = e.sum()
+    return e / total if total > 0 else np.full(e.shape, np.nan)
+
+
 def energy_fractions(v, M):
     """Fractions of the kinetic energy of the eigenvector v in each generalized coordinate.
 
     e_j = Re(conj(v_j) (M v)_j) / (v^H M v): the split of v^H M v into the rows of M v
     (docs/flutter.md §7). They sum to 1; with a mass matrix that couples coordinates an entry
-    can be negative (cross kinetic energy). For a diagonal M it is |v_j|^2 M_jj / sum.
+    can be negative (cross kinetic energy), so the outputs use ``coordinate_shares`` instead.
+    For a diagonal M it is |v_j|^2 M_jj / sum.
     v (n,) complex, M (n, n) -> (n,) float.
     """
     v = np.asarray(v, dtype=complex)
@@ -94,7 +110,7 @@ def _natural_basis(problem):
 def _fractions(v, problem, Phi, natural_names):
     if v is None or not np.all(np.isfinite(v)):
         return {}, None
-    coord = dict(zip(problem.names, map(float, energy_fractions(v, problem.M))))
+    coord = dict(zip(problem.names, map(float, coordinate_shares(v, problem.M))))
     nat = None if natural_names is None else dict(zip(natural_names, map(float, natural_fractions(v, problem.M, Phi))))
     return coord, nat
 
@@ -119,58 +135,96 @@ def _label_sample(branch, lowest_speed):
     return branch.lowest
 
 
+def branch_name(index: int) -> str:
+    """The one name of a structural branch in every output (console, JSON, CSV, legends, report):
+    "mode 3", its index (docs/flutter.md §7)."""
+    return f"mode {index}"
+
+
+def _is_lag(name: str) -> bool:
+    return name.startswith("lag:")
+
+
 def describe(result, problem):
-    """The result with every branch indexed and labelled and every point described (docs/flutter.md §7).
+    """The result with every branch indexed, named and labelled and every point described (docs/flutter.md §7).
 
     Per density, branches are numbered 1, 2, ... by (lowest speed where they exist, frequency
-    there); each gets the kinetic-energy fractions of its eigenvector at that speed in the
-    generalized coordinates (``energy_fractions``) and, where the coordinates are not natural
-    modes, in the natural modes (``natural_fractions``), and a label (``branch_label``). A flutter
-    point gets its eigenvector's fractions, k = omega L/U and the branches that coalesce: its own
-    and the other complex branch of its density whose frequency at the flutter speed is nearest.
+    there), aerodynamic-lag roots last; each structural branch is renamed ``branch_name(index)``
+    ("mode 3": the name the console, JSON, CSV, figures and report all use; lag roots keep their
+    "lag:" names) and gets the shares of its eigenvector at that speed in the generalized
+    coordinates (``coordinate_shares``) and, where the coordinates are not natural modes, in the
+    natural modes (``natural_fractions``), and a label (``branch_label``). A flutter point gets its
+    eigenvector's shares, k = omega L/U and the branches that coalesce: its own and the other complex
+    branch of its density whose frequency at the flutter speed is nearest. A divergence point is the
+    real-root branch through s = 0: the tracked one where the method follows real roots (nonlinear),
+    else the next index after the density's branches (k, p-k, state space), so that the rule is one
+    for every method; its label gives the divergence speed.
     """
     Phi, nat_names = (None, None) if coordinates_are_natural(problem.M, problem.K) else _natural_basis(problem)
     L = problem.L
-    branches = []
+    branches, rename = [], {}
     for rho in result.densities_kg_m3:
         mine = [b for b in result.branches if b.density_kg_m3 == rho]
 
         def key(b):  # aerodynamic-lag branches of rational models ("lag:1", ...) after the structural ones
             j = b.lowest
-            lag = b.name.startswith("lag:")
+            lag = _is_lag(b.name)
             return (lag, np.inf, np.inf) if j is None else (lag, b.speeds_m_s[j], abs(b.s[j]))
 
         rank = {id(b): i + 1 for i, b in enumerate(sorted(mine, key=key))}
+        diverging = {c.branch: c.speed_m_s for c in result.divergence if c.density_kg_m3 == rho}
         for b in mine:
             j = _label_sample(b, float(np.min(result.speeds_m_s)))
             v = None if j is None or b.vectors is None else b.vectors[:, j]
             coord, nat = _fractions(v, problem, Phi, nat_names)
-            label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], b.speeds_m_s[j], coord, nat,
-                                                      b.is_real)
-            branches.append(replace(b, index=rank[id(b)], label=label, participation=coord,
+            U_label = b.speeds_m_s[j] if j is not None else np.nan
+            if b.is_real and b.name.startswith("real:") and b.name[5:] in diverging:
+                U_label = diverging[b.name[5:]]      # through s = 0 at U_D (tracked once it enters the band)
+            label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], U_label, coord, nat, b.is_real)
+            name = b.name if _is_lag(b.name) else branch_name(rank[id(b)])
+            rename[(b.name, rho)] = name
+            branches.append(replace(b, name=name, index=rank[id(b)], label=label, participation=coord,
                                     natural_participation=nat, reference_length_m=L))
     by_name = {(b.name, b.density_kg_m3): b for b in branches}
+    next_index = {rho: 1 + max([b.index for b in branches if b.density_kg_m3 == rho and not _is_lag(b.name)] or [0])
+                  for rho in result.densities_kg_m3}
+
+    def new_name(old, rho):
+        return rename.get((old, rho), old)
 
     def point(c):
         coord, nat = _fractions(c.vector, problem, Phi, nat_names)
-        # a divergence point is named by its dominant coordinate: its branch is the real root, if tracked
-        b = by_name.get(((f"real:{c.branch}" if c.kind == "divergence" else c.branch), c.density_kg_m3))
+        # a divergence point is the real root through s = 0: its branch, if tracked
+        old = f"real:{c.branch}" if c.kind == "divergence" else c.branch
+        b = by_name.get((new_name(old, c.density_kg_m3), c.density_kg_m3))
         extra = {}
         if c.kind == "flutter":
             others = [(abs(_frequency_at(o, c.speed_m_s) - c.frequency_hz), o) for o in branches
                       if o.density_kg_m3 == c.density_kg_m3 and o is not b and not o.is_real]
             others = [t for t in others if np.isfinite(t[0])]
+            name = new_name(c.branch, c.density_kg_m3)
             if others:
                 _, o = min(others, key=lambda t: t[0])
-                extra = dict(coalescing=(c.branch, o.name), partner_frequency_hz=_frequency_at(o, c.speed_m_s))
+                extra = dict(coalescing=(name, o.name), partner_frequency_hz=_frequency_at(o, c.speed_m_s))
             else:
-                extra = dict(coalescing=(c.branch,))
-        return replace(c, reduced_frequency=2 * np.pi * c.frequency_hz * L / c.speed_m_s,
-                       branch_label="" if b is None else b.label, branch_index=0 if b is None else b.index,
-                       participation=coord, natural_participation=nat, **extra)
+                extra = dict(coalescing=(name,))
+        if b is not None:
+            index, label, name = b.index, b.label, b.name
+        elif c.kind == "divergence":      # not tracked (k, p-k, state space): the next index of its density
+            index = next_index[c.density_kg_m3]
+            next_index[c.density_kg_m3] += 1
+            name, label = branch_name(index), branch_label(index, 0.0, c.speed_m_s, coord, nat, real=True)
+        else:
+            index, label, name = 0, "", new_name(c.branch, c.density_kg_m3)
+        return replace(c, branch=name, reduced_frequency=2 * np.pi * c.frequency_hz * L / c.speed_m_s,
+                       branch_label=label, branch_index=index, participation=coord, natural_participation=nat,
+                       **extra)
 
+    humps = tuple(replace(h, branch=new_name(h.branch, h.density_kg_m3)) for h in result.humps)
+    unstable = tuple({**u, "branch": new_name(u["branch"], u["density_kg_m3"])} for u in result.unstable_at_start)
     return replace(result, branches=tuple(branches), flutter=tuple(point(c) for c in result.flutter),
-                   divergence=tuple(point(c) for c in result.divergence), reference_length_m=L)
+                   divergence=tuple(point(c) for c in result.divergence), humps=humps,
+                   unstable_at_start=unstable, reference_length_m=L)
 
 
 def name_roots(V, M, names, taken=(), real=None) -> list:

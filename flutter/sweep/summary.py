@@ -14,7 +14,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
+__all__ = ["summary", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
 
 #: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
 MAX_WARNINGS = 8
@@ -42,7 +42,7 @@ def point_rows(result, altitudes_m=None) -> list:
                      f"{float(equivalent_airspeed(c.speed_m_s, c.density_kg_m3)):.2f}",
                      f"{c.frequency_hz:.3f}", "-" if not np.isfinite(c.reduced_frequency) else
                      f"{c.reduced_frequency:.4f}", f"{c.dynamic_pressure_pa:.0f}",
-                     f"mode {c.branch_index}" if c.branch_index else c.branch])
+                     c.branch])
     return rows
 
 
@@ -63,6 +63,17 @@ def _shares(fractions, limit=3) -> str:
         f"{100 * items[0][1]:.0f} % {items[0][0]}"
 
 
+def point_shares(c) -> str:
+    """"82 % plunge, 18 % pitch; 87 % natural mode 1 (6.34 Hz), 13 % natural mode 2 (16.3 Hz)": the
+    shares of a point's eigenvector (coordinates, then natural modes; docs/flutter.md §7)."""
+    if not c.participation:
+        return ""
+    text = _shares(c.participation)
+    if c.natural_participation:
+        text += f"; {_shares(c.natural_participation)}"
+    return text
+
+
 def _point_details(result, c) -> list:
     head = f"{c.kind} at {c.speed_m_s:.2f} m/s (rho = {c.density_kg_m3:.4g} kg/m^3)"
     lines = []
@@ -71,14 +82,11 @@ def _point_details(result, c) -> list:
     else:
         lines.append(f"  {head}: branch {c.branch}")
     if c.participation:
-        text = f"    eigenvector at the point: {_shares(c.participation)}"
-        if c.natural_participation:
-            text += f"; {_shares(c.natural_participation)}"
-        lines.append(text)
+        lines.append(f"    eigenvector at the point: {point_shares(c)}")
     if c.kind == "flutter" and len(c.coalescing) == 2:
         partner = next((b for b in result.branches if b.name == c.coalescing[1]
                         and b.density_kg_m3 == c.density_kg_m3), None)
-        who = c.coalescing[1] if partner is None else f"mode {partner.index} ({partner.name})"
+        who = c.coalescing[1] if partner is None else partner.name
         lines.append(f"    coalescing with {who}, {c.partner_frequency_hz:.3f} Hz at this speed")
     return lines
 
@@ -114,7 +122,7 @@ def _required_damping(result) -> list:
     lines = [f"Required damping g = {result.g_required:g} crossed:"]
     for d in crossings:
         way = "rising" if d["rising"] else "falling"
-        lines.append(f"  mode {d['branch_index']} ({d['branch']}) at {d['speed_m_s']:.2f} m/s, "
+        lines.append(f"  {d['branch']} at {d['speed_m_s']:.2f} m/s, "
                      f"{d['frequency_hz']:.3f} Hz ({way}, rho = {d['density_kg_m3']:.4g} kg/m^3)")
     return lines
 
