@@ -282,3 +282,67 @@ def test_result_summary_and_case_replace_from_python(tmp_path):
         case.replace("structure.pitch_frequency_rad_s", -1.0)
     with _pytest.raises(CaseError, match=r"`structure.pitch_frequncy_rad_s` is not a key"):
         case.replace("structure.pitch_frequncy_rad_s", 110.0)
+
+
+def test_least_damping_of_each_branch_and_its_instability_on_stdout(result):
+    from flutter.sweep.margins import least_damping
+
+    facts = {d["branch"]: d for d in least_damping(result)}
+    (f,) = result.flutter
+    # mode 2 flutters: its largest g in the range is positive and it is unstable from the flutter speed
+    assert facts["mode 2"]["damping_g_max"] > 0 and facts["mode 2"]["unstable_from_m_s"] == f.speed_m_s
+    b = result.branch("mode 1")
+    assert facts["mode 1"]["damping_g_max"] == np.nanmax(b.damping_g)
+    assert facts["mode 1"]["unstable_from_m_s"] is None
+    text = console.summary(result)
+    assert "Least damping of each branch between 5 and 400 m/s" in text
+    assert f"unstable from {f.speed_m_s:.2f} m/s" in text
+    # the real (divergence) branch is no oscillating mode: not in the damping table
+    assert "mode 3" not in facts
+
+
+def test_design_margins_against_one_point_one_five_dive_speed(result):
+    """CS 25.629(b): V_F against 1.15 V_D in EAS; AC 25.629-1B: g up to 1.15 V_D against g_required."""
+    from flutter.sweep.margins import design_margins
+
+    (f,) = result.flutter              # 218.59 m/s at 1.225 kg/m^3: EAS = TAS to 3e-6 (rho0 = 1.2250)
+    eas = float(equivalent_airspeed(f.speed_m_s, 1.225))
+    r = replace(result, dive_speeds_eas_m_s=(180.0,), g_required=0.03)
+    (m,) = design_margins(r)
+    assert m["envelope_eas_m_s"] == pytest.approx(207.0, abs=1e-12)
+    assert m["flutter_margin"] == pytest.approx(eas / 207.0 - 1, rel=1e-12) and m["cleared"]
+    g_max = max(np.max(b.damping_g[np.isfinite(b.damping_g) & (b.speeds_m_s <= 207.0)])
+                for b in r.branches if not b.is_real)
+    assert m["damping_g_max"] == pytest.approx(g_max) and m["damping_margin"] == pytest.approx(0.03 - g_max)
+    text = console.summary(r)
+    assert "1.15 V_D = 207.00 m/s EAS" in text and f"{100 * (eas / 207 - 1):+.1f} % against 1.15 V_D" in text
+    assert "clear of the envelope" in text and "against g_required = 0.03: met" in text
+    # V_D = 200: 1.15 V_D = 230 lies above the flutter speed
+    (m,) = design_margins(replace(r, dive_speeds_eas_m_s=(200.0,)))
+    assert m["flutter_margin"] < 0 and not m["cleared"]
+    assert "INSIDE the envelope" in console.summary(replace(r, dive_speeds_eas_m_s=(200.0,)))
+    # a range that ends below 1.15 V_D cannot show the margin
+    short = pipeline.flutter(section("speed_range_m_s = [5.0, 400.0]", "speed_range_m_s = [5.0, 150.0]"))
+    (m,) = design_margins(replace(short, dive_speeds_eas_m_s=(180.0,)))
+    assert not m["covered"] and not m["cleared"]
+    assert "NOT SHOWN" in console.summary(replace(short, dive_speeds_eas_m_s=(180.0,)))
+    assert r.to_dict()["design_margins"][0]["flutter_margin"] == pytest.approx(eas / 207.0 - 1)
+
+
+def test_dive_speed_key_one_or_one_per_density(tmp_path):
+    from flutter.casefile import CaseError
+
+    one = section("n_speeds = 80", "n_speeds = 40\ndive_speed_eas_m_s = 150.0")
+    assert one.sections["flight"].dive_speeds_eas_m_s == (150.0,)
+    assert pipeline.flutter(one).dive_speeds_eas_m_s == (150.0,)
+    with pytest.raises(CaseError, match="dive_speed_eas_m_s.*one per density/altitude \\(1\\), got 2"):
+        section("n_speeds = 80", "n_speeds = 40\ndive_speed_eas_m_s = [150.0, 160.0]")
+
+
+def test_humps_are_stated_with_their_threshold(result):
+    from flutter.sweep.result import Hump
+
+    r = replace(result, humps=(Hump("mode 1", 1.225, 120.0, -0.02, 7.0),))
+    text = console.summary(r)
+    assert "hump: mode 1 (rho = 1.225 kg/m^3) rises to g = -0.0200 at 120.00 m/s" in text
+    assert "within 0.05 of 0" in text

@@ -201,7 +201,8 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
         result = merge(parts)
     else:
         result = analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
-    return replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required)
+    return replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required,
+                   dive_speeds_eas_m_s=flight.dive_speeds_eas_m_s)
 
 
 def check_k_range(case, problem, options, speeds) -> None:

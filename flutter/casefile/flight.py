@@ -5,7 +5,9 @@ the 1976 U.S. Standard Atmosphere, ``flutter.atmosphere``). Speeds are a range
 (``speed_range_m_s`` and ``n_speeds``) or an explicit increasing list (``speeds_m_s``), of true
 airspeed (the default) or of equivalent airspeed (``airspeed = "equivalent"``: then every
 density has its own true-airspeed grid TAS = EAS sqrt(rho0/rho)). ``g_required`` is the
-required damping line of the V-g plots.
+required damping line of the V-g plots; ``dive_speed_eas_m_s`` the design dive speed V_D (EAS),
+one for all densities or one per density, for the flutter and damping margins against 1.15 V_D
+(docs/results.md §5).
 """
 from __future__ import annotations
 
@@ -42,6 +44,9 @@ class FlightConditions:
     g_required : float or None
         Required structural damping g (e.g. 0.03): the line on the V-g plots and the speed
         where each branch's g crosses it.
+    dive_speeds_eas_m_s : tuple of float or None
+        Design dive speed V_D [m/s, equivalent airspeed] per density (the margins of
+        ``flutter.sweep.margins.design_margins``), else None.
     """
 
     densities_kg_m3: tuple
@@ -51,6 +56,7 @@ class FlightConditions:
     speed_list_m_s: tuple | None = None
     airspeed: str = "true"
     g_required: float | None = None
+    dive_speeds_eas_m_s: tuple | None = None
 
     @property
     def speeds_m_s(self) -> np.ndarray:
@@ -75,7 +81,8 @@ class FlightConditions:
                 "altitudes_m": None if self.altitudes_m is None else list(self.altitudes_m),
                 "airspeed": self.airspeed, "speeds_m_s": self.speeds_m_s,
                 "true_airspeeds_m_s": [self.true_airspeeds_m_s(d) for d in self.densities_kg_m3],
-                "g_required": self.g_required}
+                "g_required": self.g_required,
+                "dive_speeds_eas_m_s": None if self.dive_speeds_eas_m_s is None else list(self.dive_speeds_eas_m_s)}
 
 
 def _speeds(t: Table):
@@ -110,7 +117,22 @@ def parse_flight(t: Table, partial: dict) -> FlightConditions:
     speed_range, n, speed_list = _speeds(t)
     airspeed = t.string("airspeed", "true", choices=AIRSPEEDS)
     g_required = t.number("g_required", None, low=0.0, high=1.0)
+    dive = _dive_speeds(t, len(densities))
     t.finish()
     return FlightConditions(densities_kg_m3=densities, speed_range_m_s=speed_range, n_speeds=n,
                             altitudes_m=altitudes, speed_list_m_s=speed_list, airspeed=airspeed,
-                            g_required=g_required)
+                            g_required=g_required, dive_speeds_eas_m_s=dive)
+
+
+def _dive_speeds(t: Table, n_densities: int):
+    """``dive_speed_eas_m_s``: one V_D [m/s EAS] for every density, or a list of one per density."""
+    key = "dive_speed_eas_m_s"
+    if not t.has(key):
+        return None
+    if isinstance(t.raw(key), list):
+        speeds = t.numbers(key, low=0, low_open=True)
+        if len(speeds) != n_densities:
+            raise t.error(key, f"must be one speed or a list of one per density/altitude ({n_densities}), "
+                               f"got {len(speeds)}")
+        return tuple(speeds)
+    return (t.number(key, low=0, low_open=True),) * n_densities

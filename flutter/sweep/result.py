@@ -267,6 +267,9 @@ class FlutterResult:
         What b_ref is ("root semichord L" for a 3-D wing, "semichord b" for a 2-D section).
     g_required : float or None
         Required structural damping: ``required_damping_crossings()`` and the V-g line.
+    dive_speeds_eas_m_s : tuple of float or None
+        Design dive speed V_D [m/s EAS] per density (``[flight] dive_speed_eas_m_s``): the flutter and
+        damping margins against 1.15 V_D (``flutter.sweep.margins.design_margins``).
     """
 
     method: str
@@ -287,6 +290,7 @@ class FlutterResult:
     reference_length_m: float = float("nan")
     reference_length_name: str = "reference length L"
     g_required: float | None = None
+    dive_speeds_eas_m_s: tuple | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "speeds_m_s", _frozen_array(self.speeds_m_s, float))
@@ -348,6 +352,8 @@ class FlutterResult:
     # ------------------------------------------------------------------ output
     def to_dict(self) -> dict:
         """JSON-ready dictionary (complex numbers as [re, im], NaN as None via flutter.app.output)."""
+        from flutter.sweep import margins
+
         return {
             "method": self.method,
             "methods": self.methods,
@@ -369,6 +375,10 @@ class FlutterResult:
             "reference_length": self.reference_length_name,
             "g_required": self.g_required,
             "required_damping_crossings": self.required_damping_crossings(),
+            "least_damping": margins.least_damping(self),
+            "hump_threshold_g": float(self.options.get("hump_g", -0.05)) if isinstance(self.options, dict) else None,
+            "dive_speeds_eas_m_s": None if self.dive_speeds_eas_m_s is None else list(self.dive_speeds_eas_m_s),
+            "design_margins": margins.design_margins(self),
         }
 
     def csv_text(self, altitudes_m=None) -> str:
@@ -435,7 +445,7 @@ def merge(results) -> FlutterResult:
                          methods=first.methods, options=first.options, flags=cat("flags"), region=first.region,
                          unstable_at_start=cat("unstable_at_start"), reference_length_m=first.reference_length_m,
                          reference_length_name=first.reference_length_name, g_required=first.g_required,
-                         method_title=first.method_title)
+                         method_title=first.method_title, dive_speeds_eas_m_s=first.dive_speeds_eas_m_s)
 
 
 def _fmt(x) -> str:

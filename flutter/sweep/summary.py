@@ -14,7 +14,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
+__all__ = ["summary", "stability_lines", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
 
 #: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
 MAX_WARNINGS = 8
@@ -127,6 +127,55 @@ def _required_damping(result) -> list:
     return lines
 
 
+def stability_lines(result, altitudes_m=None) -> list:
+    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §5): the
+    least damping of each branch in the speed range, the humps and, with dive speeds, the flutter
+    margin against 1.15 V_D (EAS, CS 25.629(b)) and the damping margin against g_required."""
+    from flutter.sweep import margins
+
+    rows = []
+    for d in margins.least_damping(result):
+        z = _altitude(result, altitudes_m, d["density_kg_m3"])
+        note = "" if d["unstable_from_m_s"] is None else f"unstable from {d['unstable_from_m_s']:.2f} m/s"
+        rows.append([d["branch"], f"{d['density_kg_m3']:.4g}"] + ([] if altitudes_m is None else [f"{z:g}"]) +
+                    [f"{d['damping_g_max']:+.4f}", f"{d['speed_m_s']:.2f}", f"{d['frequency_hz']:.3f}", note])
+    lines = []
+    if rows:
+        U = result.speeds_m_s
+        head = ["branch", "rho [kg/m^3]"] + ([] if altitudes_m is None else ["altitude [m]"]) + \
+            ["least damping g", "at TAS [m/s]", "f [Hz]", "note"]
+        lines += ["", f"Least damping of each branch between {U[0]:.4g} and {U[-1]:.4g} m/s (largest g):",
+                  *_table(head, rows)]
+    humps = margins.hump_facts(result)
+    if humps:
+        lines.append("")
+    for h in humps:
+        lines.append(f"hump: {h['branch']} (rho = {h['density_kg_m3']:.4g} kg/m^3) rises to g = {h['damping_g']:+.4f} "
+                     f"at {h['speed_m_s']:.2f} m/s, {h['frequency_hz']:.3f} Hz, and recedes without crossing 0 "
+                     f"(a hump: a maximum of g within {abs(h['threshold_g']):g} of 0, `flutter.hump_g`)")
+    for m in margins.design_margins(result):
+        z = _altitude(result, altitudes_m, m["density_kg_m3"])
+        where = f"rho = {m['density_kg_m3']:.4g} kg/m^3" + ("" if z is None else f", altitude {z:g} m")
+        lines += ["", f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
+                      f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)"]
+        if m["flutter_eas_m_s"] is not None:
+            verdict = "clear of" if m["flutter_margin"] > 0 else "INSIDE"
+            lines.append(f"  flutter margin (CS 25.629(b)): V_F = {m['flutter_eas_m_s']:.2f} m/s EAS, "
+                         f"{100 * m['flutter_margin']:+.1f} % against 1.15 V_D: {verdict} the envelope")
+        elif m["covered"]:
+            lines.append(f"  flutter margin (CS 25.629(b)): no flutter up to {m['analysed_to_eas_m_s']:.2f} m/s EAS, "
+                         f"> {100 * (m['analysed_to_eas_m_s'] / m['envelope_eas_m_s'] - 1):+.1f} % against 1.15 V_D")
+        else:
+            lines.append(f"  flutter margin (CS 25.629(b)): NOT SHOWN: the speed range ends at "
+                         f"{m['analysed_to_eas_m_s']:.2f} m/s EAS, below 1.15 V_D")
+        if m["damping_g_max"] is not None:
+            ref = "g_required" if result.g_required is not None else "0 (no g_required given)"
+            ok = "met" if m["damping_margin"] >= 0 else "NOT MET"
+            lines.append(f"  damping margin (AC 25.629-1B): largest g up to 1.15 V_D = {m['damping_g_max']:+.4f} "
+                         f"({m['branch']}), {m['damping_margin']:+.4f} against {ref} = {m['g_reference']:g}: {ok}")
+    return lines
+
+
 def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False, title: str | None = None) -> str:
     """The console summary of a FlutterResult (module docstring); ends with a newline.
 
@@ -161,6 +210,7 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
             lines += _point_details(result, c)
     lines += no_flutter_lines(result)
     lines += _required_damping(result)
+    lines += stability_lines(result, altitudes_m)
     return "\n".join(lines).rstrip() + "\n"
 
 
