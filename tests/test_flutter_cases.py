@@ -94,3 +94,86 @@ def test_regression_pins_of_the_bundled_flutter_points(name):
         c = r.first_flutter(rho)
         assert c.branch == branch
         assert abs(c.speed_m_s - U) <= 1e-8 * U and abs(c.frequency_hz - f) <= 1e-8 * f
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_the_flutter_branch_has_one_name_in_console_json_csv_and_legends(name):
+    """The name of the flutter branch ("mode N") is the same in the console summary, the JSON point
+    and branch, the CSV rows and the V-g/V-f/locus legends, and the shares of its eigenvector at the
+    flutter point are >= 0 and sum to 1 in every JSON entry."""
+    import csv
+    import io
+
+    import matplotlib.pyplot as plt
+
+    from flutter.app import console
+
+    case, _ = case_and_aero(name)
+    r = result(name)
+    flight = case.sections["flight"]
+    first = r.first_flutter()
+    branch = first.branch
+    assert branch.startswith("mode ") and branch == f"mode {first.branch_index}"
+    text = console.summary(r, name, flight.altitudes_m)
+    table_row = next(line for line in text.splitlines() if line.startswith("flutter "))
+    assert table_row.split()[-1] == branch.split()[-1] and f"): {branch} (" in text
+    data = r.to_dict()
+    (entry,) = [p for p in data["flutter"] if p["speed_m_s"] == first.speed_m_s]
+    assert entry["branch"] == branch and entry["branch_label"].startswith(branch + " (")
+    assert branch in {b["name"] for b in data["branches"]}
+    rows = list(csv.DictReader(io.StringIO(r.csv_text(flight.altitudes_m))))
+    assert {row["branch_index"] for row in rows if row["branch"] == branch} == {str(first.branch_index)}
+    for kind in ("vg", "vf", "locus"):
+        fig, ax = r.plot(kind)
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert any(t.startswith(branch + " (") for t in labels), labels
+        plt.close(fig)
+    for p in data["flutter"] + data["divergence"] + data["branches"]:
+        for shares in (p["participation"], p["natural_participation"] or {}):
+            if shares:
+                assert min(shares.values()) >= 0 and abs(sum(shares.values()) - 1) <= 1e-6, (p.get("branch"), shares)
+
+
+def test_vg_default_range_holds_every_crossing_and_hump_within_half():
+    """V-g: the default vertical range lies within g = +-0.5 (plus 5 % margins) and holds g = 0,
+    g_required and every hump; `g_range="all"` shows every branch's whole range; the k axis is
+    logarithmic; g_required is a black dashed line of its own."""
+    from dataclasses import replace
+
+    import matplotlib.pyplot as plt
+
+    from flutter.plots.sweep import G_LIMIT, g_limits
+    from flutter.sweep.result import Hump
+
+    r = replace(result("typical_section"), g_required=0.03,
+                humps=(Hump("mode 1", 1.225, 100.0, -0.04, 7.0),))
+    g = np.concatenate([b.damping_g[np.isfinite(b.damping_g)] for b in r.branches])
+    assert g.max() > G_LIMIT          # the flutter branch reaches g > 0.5 at 400 m/s: clipped by default
+    lo, hi = g_limits(r, 0.03)
+    assert -G_LIMIT * 1.1 - 1e-12 <= lo < -0.04 and 0.03 < hi <= G_LIMIT * 1.1 + 1e-12
+    lo_all, hi_all = g_limits(r, 0.03, "all")
+    assert lo_all <= g.min() and hi_all >= g.max()
+    fig, ax = r.plot("vg")
+    assert ax.get_ylim() == pytest.approx((lo, hi))
+    (req,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("required damping")]
+    assert req.get_color() == "k" and req.get_linestyle() != "-"
+    modes = [ln for ln in ax.get_lines() if ln.get_label().startswith("mode ")]
+    assert modes and all((ln.get_color(), ln.get_linestyle()) != (req.get_color(), req.get_linestyle())
+                         for ln in modes)
+    plt.close(fig)
+    fig, ax = r.plot("vg", x="k")
+    assert ax.get_xscale() == "log"
+    plt.close(fig)
+    with pytest.raises(ValueError, match="g_range"):
+        r.plot("vg", g_range="some")
+
+
+def test_legends_name_the_altitude_and_four_digit_densities():
+    import matplotlib.pyplot as plt
+
+    r = result("goland")
+    fig, ax = r.plot("vg", altitudes_m=[1800.0, 0.0])
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("altitude 1800 m" in t and "1.02 kg" in t for t in labels)
+    assert any("altitude 0 m" in t and "1.225 kg" in t for t in labels)
+    plt.close(fig)

@@ -164,7 +164,7 @@ def test_readme_python_example_runs_and_uses_only_public_names(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     assert (tmp_path / "vg.png").stat().st_size > 1000
     lines = done.stdout.splitlines()
-    assert re.fullmatch(r"flutter at 218\.\d\d m/s, 10\.\d{3} Hz \(branch \w+\)", lines[0]), done.stdout
+    assert re.fullmatch(r"flutter at 218\.\d\d m/s, 10\.\d{3} Hz \(branch mode \d+\)", lines[0]), done.stdout
     assert lines[1] == "Flutter and divergence: typical_section"          # result.summary(), the console table
     stiffer = re.fullmatch(r"(\d+\.\d\d) m/s with a 10 % stiffer pitch spring", lines[-1])
     assert stiffer and float(stiffer.group(1)) > 218.6, done.stdout      # case.replace: a stiffer pitch flutters later

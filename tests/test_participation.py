@@ -135,3 +135,19 @@ def test_reduced_frequency_axes_of_the_plots(section_result):
     plt.close(fig)
     with pytest.raises(ValueError, match="`x` must be one of"):
         section_result.plot("vg", x="mach")
+
+
+def test_divergence_has_one_name_and_its_speed_for_every_method():
+    """The typical section's divergence U_D = 282.84 m/s (bω_θ √(μr²/(2(1/2 + a))), docs/flutter.md §8):
+    "mode 3" with the nonlinear method (the tracked real root), the k and the p-k method (not tracked:
+    the next index), and the label gives U_D, not the 315 m/s where the tracker first sees the root."""
+    case = parse_case(tomllib.loads(SECTION.replace("n_speeds = 80", "n_speeds = 40")), "x.toml")
+    from flutter.app import pipeline
+
+    for method in ("nonlinear", "k", "pk"):
+        r = pipeline.flutter(case, method=method)
+        (d,) = r.divergence
+        assert d.speed_m_s == pytest.approx(282.8427124746, rel=1e-9)
+        assert d.branch == "mode 3" and d.branch_index == 3, method
+        assert d.branch_label.startswith("mode 3 (real root at 282.8 m/s)"), (method, d.branch_label)
+        assert min(d.participation.values()) >= 0 and sum(d.participation.values()) == pytest.approx(1.0)

@@ -7,7 +7,7 @@ airspeed (the default) or of equivalent airspeed (``airspeed = "equivalent"``: t
 density has its own true-airspeed grid TAS = EAS sqrt(rho0/rho)). ``g_required`` is the
 required damping line of the V-g plots; ``dive_speed_eas_m_s`` the design dive speed V_D (EAS),
 one for all densities or one per density, for the flutter and damping margins against 1.15 V_D
-(docs/results.md §5).
+(docs/results.md §6).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Stability facts and design margins of a flutter result (docs/results.md §5).
+"""Stability facts and design margins of a flutter result (docs/results.md §6).
 
 * ``least_damping(result)``: per density and structural branch, the largest damping g (the least
   damped point) within the analysed speed range, where it is and from which speed the branch is

@@ -128,7 +128,7 @@ def _required_damping(result) -> list:
 
 
 def stability_lines(result, altitudes_m=None) -> list:
-    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §5): the
+    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §6): the
     least damping of each branch in the speed range, the humps and, with dive speeds, the flutter
     margin against 1.15 V_D (EAS, CS 25.629(b)) and the damping margin against g_required."""
     from flutter.sweep import margins
