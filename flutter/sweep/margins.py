@@ -18,7 +18,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed, true_airspeed
 
-__all__ = ["least_damping", "hump_facts", "design_margins", "ENVELOPE_FACTOR"]
+__all__ = ["ENVELOPE_FACTOR", "design_margins", "hump_facts", "least_damping"]
 
 #: CS 25.629(b)(1): the aeroplane is free from aeroelastic instability up to 1.15 V_D (V_D in EAS).
 ENVELOPE_FACTOR = 1.15

@@ -156,8 +156,8 @@ def stability_lines(result, altitudes_m=None) -> list:
     for m in margins.design_margins(result):
         z = _altitude(result, altitudes_m, m["density_kg_m3"])
         where = f"rho = {m['density_kg_m3']:.4g} kg/m^3" + ("" if z is None else f", altitude {z:g} m")
-        lines += ["", f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
-                      f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)"]
+        lines += ["", (f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
+                       f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)")]
         if m["flutter_eas_m_s"] is not None:
             verdict = "clear of" if m["flutter_margin"] > 0 else "INSIDE"
             lines.append(f"  flutter margin (CS 25.629(b)): V_F = {m['flutter_eas_m_s']:.2f} m/s EAS, "
