@@ -63,3 +63,26 @@ def test_run_axis_option_puts_reduced_frequency_on_the_vg_figure(tmp_path, capsy
     with pytest.raises(SystemExit) as exc:
         main(["run", str(case), "--axis", "mach"])
     assert exc.value.code == 2
+
+
+def test_run_vg_range_option_reaches_the_vg_figure(tmp_path, capsys, monkeypatch):
+    import pytest
+
+    from flutter.app import report_flutter
+    from flutter.app.cli import main
+
+    seen = []
+    original = report_flutter.flutter_outputs
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("vg_range"))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(report_flutter, "flutter_outputs", spy)
+    case = write_case(tmp_path, SECTION)
+    code, _, err = run_cli(["run", case, "--out", tmp_path / "o", "--vg-range", "all"], capsys)
+    assert code == 0, err
+    assert seen == ["all"]
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(case), "--vg-range", "some"])
+    assert exc.value.code == 2

@@ -167,3 +167,19 @@ def test_the_flutter_branch_has_one_name_in_the_report(report):
     (row,) = [r for r in table[1:] if r[0] == "flutter"]
     name = report["results"]["flutter"]["flutter"][0]["branch"]
     assert name.startswith("mode ") and row[head.index("mode")].startswith(name + " (")
+
+
+def test_one_headline_flutter_speed_and_one_indicial_t(report):
+    """The report states the case's flutter speed as the headline; the other models are in a table
+    titled as a comparison with each one's difference from it; the fitted T of phi_frequency is named
+    as that fit's parameter, the indicial T only in the aerodynamics section."""
+    md = (report["folder"] / "report.md").read_text()
+    speed = report["results"]["flutter"]["flutter"][0]["speed_m_s"]
+    assert "### Comparison of aerodynamic models: flutter speed against the headline" in md
+    assert f"The headline flutter speed is the case's own model's, in the summary: {speed:.2f} m/s" in md
+    head = md.split("### Comparison of aerodynamic models")[0]
+    assert "indicial T" not in head and "Fitted T of `phi_frequency` = " in head
+    rows = [line for line in md.splitlines() if line.startswith("| roger |")]
+    (roger,) = rows
+    U = float(roger.split("|")[5])
+    assert f"{U - speed:+.2f} m/s" in roger

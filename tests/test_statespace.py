@@ -435,11 +435,20 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
         np.isfinite(np.concatenate([v["distance"] for v in comp.distances("phi").values()]))
         & (np.concatenate([v["angle_deg"] for v in comp.distances("phi").values()]) > 0))
     fig, (a1, a2) = comp.plot()
-    crosses = [ln for ln in a1.lines if ln.get_marker() == "x"]
+    # panel 1: each model's eigenvalue distance from the reference against speed, log scale
+    assert a1.get_yscale() == "log" and "distance from the reference model" in a1.get_title()
+    (phi_line,) = [ln for ln in a1.lines if ln.get_label() == "phi: mode 2"]
+    np.testing.assert_allclose(phi_line.get_xdata(), speeds)
+    np.testing.assert_allclose(phi_line.get_ydata(), comp.distances("phi")["mode 2"]["distance"])
+    assert not [ln for ln in a1.lines if ln.get_label().startswith("theodorsen")]   # the reference itself
+    # panel 2: the s-plane where they differ, the lag roots drawn above the cut (a band beneath them)
+    crosses = [ln for ln in a2.lines if ln.get_marker() == "x"]
     assert len(crosses) == 1 and np.all(np.asarray(crosses[0].get_ydata()) == 0)  # real lag roots
-    assert any(isinstance(c, PolyCollection) for c in a1.collections)  # the cut
-    assert a2.get_title() == "structural roots near the imaginary axis"
-    assert not [ln for ln in a2.lines if ln.get_marker() == "x"]
+    (cut,) = [ln for ln in a2.lines if ln.get_label().startswith("branch cut")]
+    assert cut.get_zorder() < crosses[0].get_zorder()
+    assert not any(isinstance(c, PolyCollection) for c in a2.collections)  # no hatched band over them
+    lo, hi = a2.get_xlim()
+    assert lo <= np.min(crosses[0].get_xdata()) and "where the models differ" in a2.get_title()
     with pytest.raises(ValueError, match="`reference` must be one of the models"):
         compare_models(problem, models, speeds, [1.225], reference="exact")
 

@@ -252,27 +252,42 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 # ----------------------------------------------------------------------------- run
 
 
-def report_outputs(case, folder: Path, indicial_result=None, tick=None):
+def report_outputs(case, folder: Path, indicial_result=None, tick=None, headline=None):
     """What ``run`` adds for a case with [approximations]: (JSON entry, figure names, markdown section).
-    ``tick()``, if given, is called ``progress_parts(case)`` times (progress)."""
+    ``tick()``, if given, is called ``progress_parts(case)`` times (progress); ``headline`` is the
+    case's own FlutterResult (the one flutter speed per density of the summary), against which the
+    comparison table gives each model's difference."""
     approx = approximations(case, indicial_result, tick=tick)
     fig, _ = approx.comparison.plot()
     files = [save_figure(fig, Path(folder) / FIGURE).name]
     if tick is not None:
         tick()
-    return rfa_payload(case, approx), files, markdown_section(approx)
+    return rfa_payload(case, approx), files, markdown_section(approx, headline)
 
 
-def markdown_section(approx: Approximations) -> str:
+def markdown_section(approx: Approximations, headline=None) -> str:
+    """The report's section of the approximations: the comparison of models, titled as one, with each
+    model's flutter speed against the headline (``headline``: the case's FlutterResult; without it
+    against the comparison's reference), the eigenvalue distances and the root-loci figure."""
     comp = approx.comparison
     ref = comp.reference
+    rho = comp.densities_kg_m3[0]
+    first = None if headline is None else headline.first_flutter(rho)
+    if first is not None:
+        against = (f"The headline flutter speed is the case's own model's, in the summary: {first.speed_m_s:.2f} m/s, "
+                   f"{first.frequency_hz:.3f} Hz at {rho:.4g} kg/m³. The models below are a comparison with it, "
+                   "not further answers; the last column is each one's difference from the headline.")
+        column = "U − headline"
+    else:
+        against = f"Differences are against the reference model, {ref}."
+        column = "U vs reference"
     lines = ["## Rational approximations and their aerodynamic-lag roots", "",
              f"Fitted to: {approx.source_label}; methods {', '.join(approx.fits)}. Rational fits are solved "
              "as state-space systems (all roots, lag roots included), phi, phi_frequency and exact Theodorsen "
-             f"by the nonlinear eigenvalue solver. Reference: {ref}.", "",
-             "| model | solver | poles [U/L] | max fit error | flutter U [m/s] | f [Hz] | U vs reference |",
+             f"by the nonlinear eigenvalue solver. Reference of the eigenvalue distances: {ref}.", "",
+             "### Comparison of aerodynamic models: flutter speed against the headline", "", against, "",
+             f"| model | solver | poles [U/L] | max fit error | flutter U [m/s] | f [Hz] | {column} |",
              "|---|---|---|---|---|---|---|"]
-    rho = comp.densities_kg_m3[0]
     for m in comp.models:
         model = m.model
         poles = getattr(model, "poles", None)
@@ -282,7 +297,11 @@ def markdown_section(approx: Approximations) -> str:
         r = [x for x in comp.flutter_table() if x["model"] == m.label and x["density_kg_m3"] == rho]
         if r:
             r = min(r, key=lambda x: x["speed_m_s"])
-            d = "-" if not np.isfinite(r["d_speed"]) else f"{100 * r['d_speed']:+.3f} %"
+            if first is not None:
+                dU = r["speed_m_s"] - first.speed_m_s
+                d = f"{dU:+.2f} m/s ({100 * dU / first.speed_m_s:+.2f} %)"
+            else:
+                d = "-" if not np.isfinite(r["d_speed"]) else f"{100 * r['d_speed']:+.3f} %"
             lines.append(f"| {m.label} | {m.solver} | {pl} | {e} | {r['speed_m_s']:.5g} | {r['frequency_hz']:.5g} "
                          f"| {d} |")
         else:

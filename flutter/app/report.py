@@ -173,7 +173,8 @@ def approximations_step(run: Run) -> None:
     from .approximations import progress_parts
 
     ticks = Ticks(run.Progress("approximations: fits, speed loops and figure"), progress_parts(run.case))
-    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick,
+                                               headline=run.data.get("flutter"))
     ticks.done()
     run.files += figures
     run.results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
@@ -270,7 +271,7 @@ def _aero_sentence(case, run) -> str:
             f"{case.grid.j_s} spanwise strips), {case.grid.steps} time steps, {scheme}; "
             + (f"the unsteady forces use φ(t) = 1/(1 + t/T)^{a.phi_exponent} with T = {T:.4f} root semichords/U "
                f"(Eq. 34)." if a.transfer == "phi" else
-               f"indicial T = {T:.4f} root semichords/U (Eq. 34)."))
+               "the unsteady forces of the flutter analysis are the model named below."))
 
 
 def _structure_sentence(case, modal) -> str:
@@ -442,8 +443,11 @@ def _aero_model_record(case, aero) -> dict:
 
 def _aero_model_section(record) -> str:
     text = f"Aerodynamic model of the flutter analysis: `{record['model']}`, {record['why']}."
-    if "T" in record:
+    if "T" in record and record["model"] == "phi":
         text += f" T = {record['T']:.4f} L/U."
+    elif "T" in record:   # one T per report: the fit's own parameter, named as such
+        text += (f" Fitted T of `{record['model']}` = {record['T']:.4f} L/U (a parameter of this fit, not the "
+                 "indicial coefficients' T of the aerodynamics section).")
     if "fit_error_max" in record:
         text += (f" Largest fit error per entry (scaled by the entry's max over k) at the {len(record['fit_k'])} "
                  f"fitted k: {100 * record['fit_error_max']:.3f} %.")

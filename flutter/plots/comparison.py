@@ -5,7 +5,7 @@ import numpy as np
 
 from aero.plots import axes
 
-__all__ = ["plot_root_loci", "draws_branch_cut"]
+__all__ = ["plot_root_loci", "draws_branch_cut", "DIFFER"]
 
 
 def draws_branch_cut(comparison) -> bool:
@@ -27,30 +27,90 @@ def _model_colors(comparison):
 def plot_root_loci(comparison, ax=None, density_kg_m3=None, lag=True):
     """Roots against speed of every model of a ``flutter.statespace.comparison.Comparison``; (fig, axes).
 
-    Structural branches are lines (the reference model, exact Theodorsen in 2-D, thick grey;
-    state-space solutions solid, nonlinear-solver ones dashed), a dot at the first speed and an
-    arrow at the last; aerodynamic-lag roots of the rational models are drawn apart, as small
-    crosses at every speed; flutter points are circles on the imaginary axis. The branch cut of
-    the phi and Theodorsen models (the negative real axis) is a hatched band, drawn when a model
-    has it (``draws_branch_cut``); the rational
-    models have their poles there instead. Without ``ax`` the figure has two panels: the whole
-    plane with the lag roots, and the structural roots near the imaginary axis (up to 3 times the
-    highest flutter frequency).
+    Without ``ax`` (and with a reference model) the figure shows what the comparison is about, in
+    two panels one above the other: (1) each model's relative eigenvalue distance
+    |s - s_ref|/|s_ref| from the reference model against speed, per structural branch (log scale:
+    at the scale of the whole s-plane the models' structural roots overlap); (2) the s-plane zoomed
+    on the region near the negative real axis where they differ (the samples whose distance exceeds
+    ``DIFFER`` or whose reference root lies more than 20 deg from the imaginary axis, with the lag roots
+    of the rational models), the branch cut of phi and Theodorsen drawn as a thin grey band beneath
+    the roots (``draws_branch_cut``). With ``ax``, or without a reference, one s-plane panel.
+
+    Structural branches are lines (the reference model thick grey; state-space solutions solid,
+    nonlinear-solver ones dashed), a dot at the first speed and an arrow at the last; aerodynamic-lag
+    roots small crosses at every speed, drawn above the cut; flutter points circles on the imaginary axis.
     """
     rho = comparison.densities_kg_m3[0] if density_kg_m3 is None else density_kg_m3
-    if ax is None:
+    if ax is None and comparison.reference is not None:
         import matplotlib.pyplot as plt
 
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(13.0, 6.0))
-        _draw(a1, comparison, rho, lag, legend=True)
-        _draw(a2, comparison, rho, lag=False, legend=False)
-        _zoom(a2, comparison, rho)
-        a2.set_title("structural roots near the imaginary axis")
-        fig.tight_layout()
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(10.0, 9.0), height_ratios=(1.0, 1.2))
+        _distances(a1, comparison, rho)
+        _draw(a2, comparison, rho, lag, legend=True)
+        _zoom_where_they_differ(a2, comparison, rho)
+        a2.set_title("where the models differ: the s-plane near the negative real axis")
         return fig, (a1, a2)
-    fig, ax = axes(ax, (7.5, 6.5))
+    fig, ax = axes(ax, (10.0, 6.5))
     _draw(ax, comparison, rho, lag, legend=True)
     return fig, ax
+
+
+#: Relative eigenvalue distance above which a sample counts as "differing" for the zoomed panel.
+DIFFER = 1e-2
+
+_BRANCH_STYLES = ("-", "--", ":", "-.")
+
+
+def _distances(ax, comparison, rho):
+    colors = _model_colors(comparison)
+    names = sorted({b.name for m in comparison.models for b in m.structural() if b.density_kg_m3 == rho},
+                   key=lambda n: (len(n), n))
+    style = {n: _BRANCH_STYLES[i % len(_BRANCH_STYLES)] for i, n in enumerate(names)}
+    for m in comparison.models:
+        if m.label == comparison.reference:
+            continue
+        for name, d in comparison.distances(m.label, rho).items():
+            dist = np.where(d["distance"] > 0, d["distance"], np.nan)
+            if np.any(np.isfinite(dist)):
+                ax.plot(d["speeds"], dist, style[name], color=colors[m.label], lw=1.3, label=f"{m.label}: {name}")
+    ax.axhline(DIFFER, color="0.5", lw=0.8, ls=":", label=f"{DIFFER:g} (zoomed below)")
+    ax.set_yscale("log")
+    ax.set_xlabel("airspeed U [m/s]")
+    ax.set_ylabel(r"$|s - s_\mathrm{ref}| / |s_\mathrm{ref}|$")
+    ax.set_title(f"eigenvalue distance from the reference model ({comparison.reference}), rho = {rho:g} kg/m^3")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False)
+
+
+def _zoom_where_they_differ(ax, comparison, rho):
+    """Limits of the s-plane panel: the roots of the samples that differ (``plot_root_loci``), the lag
+    roots, and the origin; the whole structural locus when nothing differs."""
+    pts = []
+    for m in comparison.models:
+        if m.label == comparison.reference:
+            continue
+        ref = {b.name: b for b in comparison.model(comparison.reference).structural() if b.density_kg_m3 == rho}
+        for b in m.structural():
+            r = ref.get(b.name)
+            if b.density_kg_m3 != rho or r is None:
+                continue
+            with np.errstate(invalid="ignore", divide="ignore"):
+                d = np.abs(b.s - r.s) / np.abs(r.s)
+                angle = np.degrees(np.arctan2(-r.s.real, r.s.imag))
+            sel = np.isfinite(d) & ((d > DIFFER) | (angle > 20.0))
+            pts += [b.s[sel], r.s[sel]]
+        if m.rational:
+            pts += [b.s[b.present] for b in m.lag() if b.density_kg_m3 == rho]
+    s = np.concatenate(pts) if pts else np.zeros(0, complex)
+    s = s[np.isfinite(s)]
+    if s.size == 0:
+        _zoom(ax, comparison, rho)
+        return
+    lo, hi = min(s.real.min(), 0.0), max(s.real.max(), 0.0)
+    top = max(s.imag.max(), 0.0)
+    span = max(hi - lo, top, 1e-6)
+    ax.set_xlim(lo - 0.06 * span, hi + 0.06 * span)
+    ax.set_ylim(-0.06 * span, top + 0.08 * span)
 
 
 def _zoom(ax, comparison, rho):
@@ -96,7 +156,7 @@ def _draw(ax, comparison, rho, lag, legend):
         if lag and m.rational:
             pts = np.concatenate([b.s[b.present] for b in m.lag() if b.density_kg_m3 == rho] or [np.zeros(0)])
             if pts.size:
-                ax.plot(pts.real, pts.imag, "x", ms=3, mew=0.8, color=style["color"],
+                ax.plot(pts.real, pts.imag, "x", ms=5, mew=1.0, color=style["color"], zorder=4,
                         label=f"{m.label}: aerodynamic-lag roots")
                 lo = min(lo, pts.real.min())
         for c in m.result.flutter:
@@ -104,9 +164,9 @@ def _draw(ax, comparison, rho, lag, legend):
                 ax.plot([0.0], [c.s.imag], "o", mfc="none", ms=7, color=style["color"])
     span = max(hi - lo, top, 1.0)
     left = lo - 0.05 * span
-    if draws_branch_cut(comparison):
-        ax.fill_between([left, 0.0], -0.012 * span, 0.012 * span, color="0.6", alpha=0.35, hatch="////", lw=0,
-                        label="branch cut of phi and Theodorsen (s < 0 real)")
+    if draws_branch_cut(comparison):   # beneath the roots (the lag roots lie on it)
+        ax.plot([left, 0.0], [0.0, 0.0], color="0.55", lw=5.0, alpha=0.35, solid_capstyle="butt", zorder=0.5,
+                label="branch cut of phi and Theodorsen (s < 0 real)")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlim(left, max(hi, 0.0) + 0.05 * span)
@@ -117,4 +177,4 @@ def _draw(ax, comparison, rho, lag, legend):
     ax.set_title(f"root loci, U = {U[0]:.4g} ... {U[-1]:.4g} m/s, rho = {rho:g} kg/m^3")
     ax.grid(True, alpha=0.3)
     if legend:
-        ax.legend(fontsize=9, loc="upper left")
+        ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False)
