@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["density_kg_m3", "pressure_pa", "temperature_k", "geopotential_m", "true_airspeed",
-           "equivalent_airspeed", "RHO0_KG_M3", "MAX_ALTITUDE_M"]
+           "equivalent_airspeed", "speed_of_sound_m_s", "altitude_of_density_m", "RHO0_KG_M3", "MAX_ALTITUDE_M",
+           "GAMMA_AIR"]
 
 G0 = 9.80665          # [m/s^2]
 M0 = 0.0289644        # [kg/mol]
@@ -102,3 +103,26 @@ def equivalent_airspeed(tas_m_s, rho_kg_m3):
 def true_airspeed(eas_m_s, rho_kg_m3):
     """TAS = EAS sqrt(rho0/rho) [m/s]."""
     return np.asarray(eas_m_s, dtype=float) * np.sqrt(RHO0_KG_M3 / np.asarray(rho_kg_m3, dtype=float))
+
+
+#: Ratio of specific heats of air (the standard's 1.4).
+GAMMA_AIR = 1.4
+
+
+def speed_of_sound_m_s(z_m):
+    """Speed of sound a = sqrt(gamma R* T / M0) [m/s] at geometric altitude z [m] (340.29 m/s at sea level)."""
+    return np.sqrt(GAMMA_AIR * R_STAR * temperature_k(z_m) / M0)
+
+
+def altitude_of_density_m(rho_kg_m3: float) -> float:
+    """The geometric altitude [m] whose standard density is ``rho_kg_m3`` (density falls with altitude
+    below 86 km; densities above the -5000 m or below the 86 km value are clipped to those ends)."""
+    from scipy.optimize import brentq
+
+    lo, hi = -5000.0, MAX_ALTITUDE_M
+    rho = float(rho_kg_m3)
+    if rho >= float(density_kg_m3(lo)):
+        return lo
+    if rho <= float(density_kg_m3(hi)):
+        return hi
+    return float(brentq(lambda z: float(density_kg_m3(z)) - rho, lo, hi, xtol=1e-6))

@@ -346,3 +346,34 @@ def test_humps_are_stated_with_their_threshold(result):
     text = console.summary(r)
     assert "hump: mode 1 (rho = 1.225 kg/m^3) rises to g = -0.0200 at 120.00 m/s" in text
     assert "within 0.05 of 0" in text
+
+
+def test_results_outside_the_models_range_are_stated_on_stdout_and_in_the_json(result):
+    """Mach > 0.3 at the ISA speed of sound (340.29 m/s at sea level: sqrt(1.4 R* 288.15 K / M0)), a
+    flutter k outside the fitted k range, fewer than 8 elements per wake wavelength 2 pi/(k dx)."""
+    from flutter.atmosphere import speed_of_sound_m_s
+    from flutter.sweep.validity import model_range
+
+    assert float(speed_of_sound_m_s(0.0)) == pytest.approx(340.294, abs=1e-3)   # the ISA table's 340.29
+    (f,) = result.flutter
+    (d,) = result.divergence
+    found = {(x["check"], x["kind"]): x for x in result.model_range}   # pipeline.flutter on the section
+    assert found[("mach", "flutter")]["value"] == pytest.approx(f.speed_m_s / 340.294, rel=1e-5)
+    assert found[("mach", "divergence")]["value"] == pytest.approx(d.speed_m_s / 340.294, rel=1e-5)
+    assert not [x for x in result.model_range if x["check"] != "mach"]   # 2-D, not fitted
+    text = console.summary(result)
+    assert "Outside the model's range" in text and "Mach 0.642 > 0.3 at the speed of sound 340.3 m/s" in text
+    assert result.to_dict()["model_range"] == list(result.model_range)
+    # the fitted range and the grid, on the same point (k = 0.3001)
+    k = f.reduced_frequency
+    checks = {x["check"]: x for x in model_range(result, [1e6], k_fit=(0.5, 2.0), element_chord=3.0)}
+    assert set(checks) == {"k_fit", "grid"}
+    assert checks["grid"]["value"] == pytest.approx(2 * np.pi / (k * 3.0))
+    assert model_range(result, [1e6], k_fit=(0.1, 2.0), element_chord=0.1) == []   # 209 elements, inside
+
+
+def test_speed_of_sound_of_a_density_without_altitude():
+    from flutter.atmosphere import altitude_of_density_m, density_kg_m3
+
+    assert altitude_of_density_m(float(density_kg_m3(3000.0))) == pytest.approx(3000.0, abs=1e-3)
+    assert altitude_of_density_m(1e3) == -5000.0

@@ -201,8 +201,37 @@ def flutter(case, progress=None, aero=None, indicial_result=None, method=None):
         result = merge(parts)
     else:
         result = analyze(problem, flight.speeds_m_s, flight.densities_kg_m3, options, progress=progress)
-    return replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required,
-                   dive_speeds_eas_m_s=flight.dive_speeds_eas_m_s)
+    result = replace(result, reference_length_name=reference_length_name(case), g_required=flight.g_required,
+                     dive_speeds_eas_m_s=flight.dive_speeds_eas_m_s)
+    return replace(result, model_range=tuple(model_range_findings(case, problem, result)))
+
+
+def fitted_k_range(aero):
+    """(k_min, k_max) of the reduced frequencies an A(p) fit used (phi_frequency, roger, minimum_state),
+    or None for a model that is not fitted (phi from the indicial coefficients, the 2-D sections)."""
+    import numpy as np
+
+    if getattr(aero, "fit_error", None) is None:
+        return None
+    k = getattr(aero, "k_fit", None)
+    k = getattr(aero, "k", None) if k is None else k
+    k = np.atleast_1d(np.asarray(k, dtype=float)) if k is not None else np.zeros(0)
+    return (float(k.min()), float(k.max())) if k.size >= 2 else None
+
+
+def model_range_findings(case, problem, result) -> list:
+    """``flutter.sweep.validity.model_range`` of a case's result: the speed of sound of each density
+    (ISA temperature of the case's altitude, else of the standard altitude of the density), the fitted k
+    range of its A(p) and the chordwise element size of its grid (3-D)."""
+    from flutter.atmosphere import altitude_of_density_m, speed_of_sound_m_s
+    from flutter.casefile import TWO_D_MODELS
+    from flutter.sweep.validity import model_range
+
+    flight = case.sections["flight"]
+    z = flight.altitudes_m or [altitude_of_density_m(r) for r in flight.densities_kg_m3]
+    sound = [float(a) for a in speed_of_sound_m_s(list(z))]
+    dx = None if case.aero.model in TWO_D_MODELS else 2.0 * float(case.make_grid().dx)
+    return model_range(result, sound, fitted_k_range(problem.aero), dx)
 
 
 def check_k_range(case, problem, options, speeds) -> None:

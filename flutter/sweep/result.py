@@ -270,6 +270,9 @@ class FlutterResult:
     dive_speeds_eas_m_s : tuple of float or None
         Design dive speed V_D [m/s EAS] per density (``[flight] dive_speed_eas_m_s``): the flutter and
         damping margins against 1.15 V_D (``flutter.sweep.margins.design_margins``).
+    model_range : tuple of dict
+        Points outside the model's range (``flutter.sweep.validity.model_range``: Mach > 0.3, k outside
+        the fit, too few elements per wavelength), each with its ``message``.
     """
 
     method: str
@@ -291,11 +294,12 @@ class FlutterResult:
     reference_length_name: str = "reference length L"
     g_required: float | None = None
     dive_speeds_eas_m_s: tuple | None = None
+    model_range: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "speeds_m_s", _frozen_array(self.speeds_m_s, float))
         for key in ("densities_kg_m3", "branches", "flutter", "divergence", "humps", "count_checks", "modes",
-                    "flags", "unstable_at_start"):
+                    "flags", "unstable_at_start", "model_range"):
             object.__setattr__(self, key, tuple(getattr(self, key)))
 
     # ------------------------------------------------------------------ summaries
@@ -379,6 +383,7 @@ class FlutterResult:
             "hump_threshold_g": float(self.options.get("hump_g", -0.05)) if isinstance(self.options, dict) else None,
             "dive_speeds_eas_m_s": None if self.dive_speeds_eas_m_s is None else list(self.dive_speeds_eas_m_s),
             "design_margins": margins.design_margins(self),
+            "model_range": list(self.model_range),
         }
 
     def csv_text(self, altitudes_m=None) -> str:
@@ -445,7 +450,8 @@ def merge(results) -> FlutterResult:
                          methods=first.methods, options=first.options, flags=cat("flags"), region=first.region,
                          unstable_at_start=cat("unstable_at_start"), reference_length_m=first.reference_length_m,
                          reference_length_name=first.reference_length_name, g_required=first.g_required,
-                         method_title=first.method_title, dive_speeds_eas_m_s=first.dive_speeds_eas_m_s)
+                         method_title=first.method_title, dive_speeds_eas_m_s=first.dive_speeds_eas_m_s,
+                         model_range=cat("model_range"))
 
 
 def _fmt(x) -> str:

@@ -210,6 +210,9 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
             lines += _point_details(result, c)
     lines += no_flutter_lines(result)
     lines += _required_damping(result)
+    if result.model_range:
+        lines += ["", "Outside the model's range (docs/limits.md):"]
+        lines += [f"  {d['message']}" for d in result.model_range]
     lines += stability_lines(result, altitudes_m)
     return "\n".join(lines).rstrip() + "\n"
 
