@@ -377,3 +377,22 @@ def test_speed_of_sound_of_a_density_without_altitude():
 
     assert altitude_of_density_m(float(density_kg_m3(3000.0))) == pytest.approx(3000.0, abs=1e-3)
     assert altitude_of_density_m(1e3) == -5000.0
+
+
+@pytest.mark.parametrize("method,label", [("k", "flutter densities"), ("pk", "flutter speeds")])
+def test_progress_label_counts_what_the_method_ticks(tmp_path, capsys, monkeypatch, method, label):
+    """The k-method ticks once per density: its progress line reads "flutter densities: 1/1"."""
+    from flutter.app import commands
+
+    seen = []
+    original = commands.pipeline.flutter
+
+    def spy(case, progress=None, **kwargs):
+        seen.append(progress.label)
+        return original(case, progress, **kwargs)
+
+    monkeypatch.setattr(commands.pipeline, "flutter", spy)
+    case = write_case(tmp_path, SECTION.replace("n_speeds = 80", "n_speeds = 10"))
+    code, _, err = run_cli(["flutter", case, "--method", method], capsys)
+    assert code == 0, err
+    assert seen == [label]
