@@ -83,6 +83,10 @@ def test_run_vg_range_option_reaches_the_vg_figure(tmp_path, capsys, monkeypatch
     code, _, err = run_cli(["run", case, "--out", tmp_path / "o", "--vg-range", "all"], capsys)
     assert code == 0, err
     assert seen == ["all"]
+    # the summary section carries the stability facts and the model's range, as the console does
+    md = (tmp_path / "o" / "report.md").read_text().split("## Model")[0]
+    assert "Least damping of each branch in the speed range" in md and "| mode 2 | 1.225 |" in md
+    assert "Outside the model's range" in md and "Mach 0.642 > 0.3" in md
     with pytest.raises(SystemExit) as exc:
         main(["run", str(case), "--vg-range", "some"])
     assert exc.value.code == 2

@@ -248,6 +248,20 @@ def summary_section(run: Run):
                       f" ({'rising' if d['rising'] else 'falling'})" for d in crossings]
         else:
             parts.append(f"No branch crosses the required damping g = {result.g_required:g}.")
+    if result.model_range:
+        parts += ["", "Outside the model's range (docs/limits.md):", ""]
+        parts += [f"- {d['message'].replace('kg/m^3', 'kg/m³')}" for d in result.model_range]
+    from flutter.sweep.summary import hump_lines, least_damping_rows, margin_lines
+
+    head, rows = least_damping_rows(result, flight.altitudes_m)
+    if rows:
+        parts += ["", "Least damping of each branch in the speed range (docs/results.md §6):", "",
+                  "| " + " | ".join(h.replace("kg/m^3", "kg/m³") for h in head) + " |", "|" + "---|" * len(head)]
+        parts += ["| " + " | ".join(c or "–" for c in r) + " |" for r in rows]
+    notes = hump_lines(result) + margin_lines(result, flight.altitudes_m)
+    if notes:
+        parts.append("")
+        parts += [f"- {line.strip().replace('kg/m^3', 'kg/m³')}" for line in notes]
     return "\n".join(parts) + "\n", []
 
 

@@ -62,17 +62,18 @@ def markdown_section(result) -> str:
     lines += [f"![{CAPTIONS[k]}]({v})\n" for k, v in FIGURES.items()]
     lines += ["### Branches", "",
               "Each branch is a root of the flutter equation followed against airspeed, numbered by its frequency "
-              "at the lowest speed; participation is the share of the eigenvector's kinetic energy in each "
-              "coordinate (and in each natural mode), docs/flutter.md §7.", "",
-              "| mode | density [kg/m³] | frequency at the lowest speed [Hz] | lowest speed [m/s] | participation | name |",
-              "|---|---|---|---|---|---|"]
+              "at the lowest speed (\"mode N\", the name every output uses); participation is the diagonal "
+              "kinetic-energy share |v_j|² M_jj / Σ of the eigenvector in each coordinate (and its share in each "
+              "natural mode), docs/flutter.md §7.", "",
+              "| branch | density [kg/m³] | frequency at the lowest speed [Hz] | lowest speed [m/s] | participation |",
+              "|---|---|---|---|---|"]
     for b in sorted(result.branches, key=lambda b: (b.density_kg_m3, b.index)):
         j = b.lowest
         if j is None:
             continue
         share = b.label.split(": ", 1)[1] if ": " in b.label else ""
-        lines.append(f"| {b.index} | {b.density_kg_m3:.4g} | {b.frequency_hz[j]:.3f} | {b.speeds_m_s[j]:.4g} | "
-                     f"{share} | `{b.name}` |")
+        lines.append(f"| {b.name} | {b.density_kg_m3:.4g} | {b.frequency_hz[j]:.3f} | {b.speeds_m_s[j]:.4g} | "
+                     f"{share} |")
     lines.append("")
     if result.count_checks:
         n_ok = sum(c.ok for c in result.count_checks)

@@ -14,7 +14,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "stability_lines", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
+__all__ = ["summary", "stability_lines", "least_damping_rows", "hump_lines", "margin_lines", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
 
 #: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
 MAX_WARNINGS = 8
@@ -127,10 +127,8 @@ def _required_damping(result) -> list:
     return lines
 
 
-def stability_lines(result, altitudes_m=None) -> list:
-    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §6): the
-    least damping of each branch in the speed range, the humps and, with dive speeds, the flutter
-    margin against 1.15 V_D (EAS, CS 25.629(b)) and the damping margin against g_required."""
+def least_damping_rows(result, altitudes_m=None) -> tuple:
+    """(header, rows) of the least-damping table (``flutter.sweep.margins.least_damping``), as strings."""
     from flutter.sweep import margins
 
     rows = []
@@ -139,25 +137,32 @@ def stability_lines(result, altitudes_m=None) -> list:
         note = "" if d["unstable_from_m_s"] is None else f"unstable from {d['unstable_from_m_s']:.2f} m/s"
         rows.append([d["branch"], f"{d['density_kg_m3']:.4g}"] + ([] if altitudes_m is None else [f"{z:g}"]) +
                     [f"{d['damping_g_max']:+.4f}", f"{d['speed_m_s']:.2f}", f"{d['frequency_hz']:.3f}", note])
+    head = ["branch", "rho [kg/m^3]"] + ([] if altitudes_m is None else ["altitude [m]"]) + \
+        ["least damping g", "at TAS [m/s]", "f [Hz]", "note"]
+    return head, rows
+
+
+def hump_lines(result) -> list:
+    """One line per hump with the threshold it was found with (``flutter.sweep.margins.hump_facts``)."""
+    from flutter.sweep import margins
+
+    return [f"hump: {h['branch']} (rho = {h['density_kg_m3']:.4g} kg/m^3) rises to g = {h['damping_g']:+.4f} "
+            f"at {h['speed_m_s']:.2f} m/s, {h['frequency_hz']:.3f} Hz, and recedes without crossing 0 "
+            f"(a hump: a maximum of g within {abs(h['threshold_g']):g} of 0, `flutter.hump_g`)"
+            for h in margins.hump_facts(result)]
+
+
+def margin_lines(result, altitudes_m=None) -> list:
+    """Per density with a dive speed: a heading line, then the flutter and the damping margin
+    (``flutter.sweep.margins.design_margins``); the margin lines start with two spaces."""
+    from flutter.sweep import margins
+
     lines = []
-    if rows:
-        U = result.speeds_m_s
-        head = ["branch", "rho [kg/m^3]"] + ([] if altitudes_m is None else ["altitude [m]"]) + \
-            ["least damping g", "at TAS [m/s]", "f [Hz]", "note"]
-        lines += ["", f"Least damping of each branch between {U[0]:.4g} and {U[-1]:.4g} m/s (largest g):",
-                  *_table(head, rows)]
-    humps = margins.hump_facts(result)
-    if humps:
-        lines.append("")
-    for h in humps:
-        lines.append(f"hump: {h['branch']} (rho = {h['density_kg_m3']:.4g} kg/m^3) rises to g = {h['damping_g']:+.4f} "
-                     f"at {h['speed_m_s']:.2f} m/s, {h['frequency_hz']:.3f} Hz, and recedes without crossing 0 "
-                     f"(a hump: a maximum of g within {abs(h['threshold_g']):g} of 0, `flutter.hump_g`)")
     for m in margins.design_margins(result):
         z = _altitude(result, altitudes_m, m["density_kg_m3"])
         where = f"rho = {m['density_kg_m3']:.4g} kg/m^3" + ("" if z is None else f", altitude {z:g} m")
-        lines += ["", (f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
-                       f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)")]
+        lines.append(f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
+                     f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)")
         if m["flutter_eas_m_s"] is not None:
             verdict = "clear of" if m["flutter_margin"] > 0 else "INSIDE"
             lines.append(f"  flutter margin (CS 25.629(b)): V_F = {m['flutter_eas_m_s']:.2f} m/s EAS, "
@@ -173,6 +178,24 @@ def stability_lines(result, altitudes_m=None) -> list:
             ok = "met" if m["damping_margin"] >= 0 else "NOT MET"
             lines.append(f"  damping margin (AC 25.629-1B): largest g up to 1.15 V_D = {m['damping_g_max']:+.4f} "
                          f"({m['branch']}), {m['damping_margin']:+.4f} against {ref} = {m['g_reference']:g}: {ok}")
+    return lines
+
+
+def stability_lines(result, altitudes_m=None) -> list:
+    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §6): the
+    least damping of each branch in the speed range, the humps and, with dive speeds, the flutter
+    margin against 1.15 V_D (EAS, CS 25.629(b)) and the damping margin against g_required."""
+    head, rows = least_damping_rows(result, altitudes_m)
+    lines = []
+    if rows:
+        U = result.speeds_m_s
+        lines += ["", f"Least damping of each branch between {U[0]:.4g} and {U[-1]:.4g} m/s (largest g):",
+                  *_table(head, rows)]
+    humps = hump_lines(result)
+    if humps:
+        lines += ["", *humps]
+    for line in margin_lines(result, altitudes_m):
+        lines += ([] if line.startswith("  ") else [""]) + [line]
     return lines
 
 
