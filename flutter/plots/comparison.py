@@ -58,7 +58,7 @@ def plot_root_loci(comparison, ax=None, density_kg_m3=None, lag=True):
 #: Relative eigenvalue distance above which a sample counts as "differing" for the zoomed panel.
 DIFFER = 1e-2
 
-_BRANCH_STYLES = ("-", "--", ":", "-.")
+_BRANCH_STYLES = ("-", "--", ":", "-.", (0, (6, 1.5, 1, 1.5, 1, 1.5)), (0, (10, 3)), (0, (1, 3)))
 
 
 def _distances(ax, comparison, rho):
@@ -72,7 +72,7 @@ def _distances(ax, comparison, rho):
         for name, d in comparison.distances(m.label, rho).items():
             dist = np.where(d["distance"] > 0, d["distance"], np.nan)
             if np.any(np.isfinite(dist)):
-                ax.plot(d["speeds"], dist, style[name], color=colors[m.label], lw=1.3, label=f"{m.label}: {name}")
+                ax.plot(d["speeds"], dist, ls=style[name], color=colors[m.label], lw=1.3, label=f"{m.label}: {name}")
     ax.axhline(DIFFER, color="0.5", lw=0.8, ls=":", label=f"{DIFFER:g} (zoomed below)")
     ax.set_yscale("log")
     ax.set_xlabel("airspeed U [m/s]")
@@ -83,13 +83,15 @@ def _distances(ax, comparison, rho):
 
 
 def _zoom_where_they_differ(ax, comparison, rho):
-    """Limits of the s-plane panel: the roots of the samples that differ (``plot_root_loci``), the lag
-    roots, and the origin; the whole structural locus when nothing differs."""
-    pts = []
+    """Limits of the s-plane panel: the structural roots of the samples that differ (``plot_root_loci``)
+    and the origin, widened towards the negative real axis to hold the lag roots up to 3 times that
+    extent (far lag roots, at -beta U/L of the largest pole, would shrink the rest to a line); the
+    whole structural locus when nothing differs."""
+    pts, lag = [], []
+    ref = {b.name: b for b in comparison.model(comparison.reference).structural() if b.density_kg_m3 == rho}
     for m in comparison.models:
         if m.label == comparison.reference:
             continue
-        ref = {b.name: b for b in comparison.model(comparison.reference).structural() if b.density_kg_m3 == rho}
         for b in m.structural():
             r = ref.get(b.name)
             if b.density_kg_m3 != rho or r is None:
@@ -100,7 +102,7 @@ def _zoom_where_they_differ(ax, comparison, rho):
             sel = np.isfinite(d) & ((d > DIFFER) | (angle > 20.0))
             pts += [b.s[sel], r.s[sel]]
         if m.rational:
-            pts += [b.s[b.present] for b in m.lag() if b.density_kg_m3 == rho]
+            lag += [b.s[b.present] for b in m.lag() if b.density_kg_m3 == rho]
     s = np.concatenate(pts) if pts else np.zeros(0, complex)
     s = s[np.isfinite(s)]
     if s.size == 0:
@@ -108,6 +110,11 @@ def _zoom_where_they_differ(ax, comparison, rho):
         return
     lo, hi = min(s.real.min(), 0.0), max(s.real.max(), 0.0)
     top = max(s.imag.max(), 0.0)
+    span = max(hi - lo, top, 1e-6)
+    x = np.concatenate(lag).real if lag else np.zeros(0)
+    x = x[np.isfinite(x) & (x >= lo - 3.0 * span)]
+    if x.size:
+        lo, hi = min(lo, x.min()), max(hi, x.max())
     span = max(hi - lo, top, 1e-6)
     ax.set_xlim(lo - 0.06 * span, hi + 0.06 * span)
     ax.set_ylim(-0.06 * span, top + 0.08 * span)
