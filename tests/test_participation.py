@@ -151,3 +151,19 @@ def test_divergence_has_one_name_and_its_speed_for_every_method():
         assert d.branch == "mode 3" and d.branch_index == 3, method
         assert d.branch_label.startswith("mode 3 (real root at 282.8 m/s)"), (method, d.branch_label)
         assert min(d.participation.values()) >= 0 and sum(d.participation.values()) == pytest.approx(1.0)
+
+
+def test_flags_name_branches_by_their_new_names():
+    from flutter.sweep.roots import _renamed_flag
+
+    rename = {("pitch", 1.225): "mode 2", ("pitch", 1.02): "mode 3", ("plunge", 1.225): "mode 1"}
+    assert _renamed_flag("rho = 1.225, pitch: p-k iteration lost the root at U = 3 m/s", rename, [1.225, 1.02]) == \
+        "rho = 1.225, mode 2: p-k iteration lost the root at U = 3 m/s"
+    assert _renamed_flag("rho = 1.02, pitch: lost", rename, [1.225, 1.02]) == "rho = 1.02, mode 3: lost"
+    # without a density the name is changed only where it is the same at every density
+    assert _renamed_flag("pitch: flutter point did not converge", rename, [1.225, 1.02]) == \
+        "pitch: flutter point did not converge"
+    assert _renamed_flag("plunge: flutter point did not converge", rename, [1.225]) == \
+        "mode 1: flutter point did not converge"
+    assert _renamed_flag("rho = 1.225, U = 3 m/s: 2 roots tracked", rename, [1.225]) == \
+        "rho = 1.225, U = 3 m/s: 2 roots tracked"

@@ -221,10 +221,29 @@ def describe(result, problem):
                        **extra)
 
     humps = tuple(replace(h, branch=new_name(h.branch, h.density_kg_m3)) for h in result.humps)
+    flags = tuple(_renamed_flag(f, rename, result.densities_kg_m3) for f in result.flags)
     unstable = tuple({**u, "branch": new_name(u["branch"], u["density_kg_m3"])} for u in result.unstable_at_start)
     return replace(result, branches=tuple(branches), flutter=tuple(point(c) for c in result.flutter),
                    divergence=tuple(point(c) for c in result.divergence), humps=humps,
-                   unstable_at_start=unstable, reference_length_m=L)
+                   unstable_at_start=unstable, flags=flags, reference_length_m=L)
+
+
+def _renamed_flag(flag: str, rename: dict, densities) -> str:
+    """A flag with the branch it names ("rho = 1.225, pitch: ..." or "pitch: ...") under its new name."""
+    import re
+
+    m = re.match(r"(rho = (\S+), )?([^\s:,][^:,]*): ", flag)
+    if not m:
+        return flag
+    old = m.group(3)
+    if m.group(2) is not None:
+        rhos = [r for r in densities if f"{r:g}" == m.group(2)]
+    else:
+        rhos = list(densities)
+    new = {rename[(old, r)] for r in rhos if (old, r) in rename}
+    if len(new) != 1:
+        return flag
+    return flag[:m.start(3)] + new.pop() + flag[m.end(3):]
 
 
 def name_roots(V, M, names, taken=(), real=None) -> list:
