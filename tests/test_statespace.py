@@ -269,7 +269,7 @@ def test_rt_jones_flutter_speed_within_one_percent_of_exact_theodorsen(sweeps, s
     out, exact, _ = sweeps
     problem, x_ea = section
     fj, fe = out["rt_jones"].first_flutter(), exact.first_flutter()
-    assert fj.branch == fe.branch == "pitch"
+    assert fj.branch == fe.branch == "mode 2"
     assert abs(fj.speed_m_s / fe.speed_m_s - 1) < 0.01
     assert abs(fj.frequency_hz / fe.frequency_hz - 1) < 0.01
     P = replace(problem, aero=jones_section(x_ea, RT_JONES)).at(U=fj.speed_m_s)
@@ -285,7 +285,7 @@ def test_rt_jones_flutter_speed_within_one_percent_of_exact_theodorsen(sweeps, s
 def test_sweep_labels_and_branch_names(sweeps):
     res = sweeps[0]["rt_jones"]
     names = [b.name for b in res.branches]
-    assert names[:2] == ["plunge", "pitch"] and sorted(names[2:]) == ["lag:1", "lag:2"]
+    assert names[:2] == ["mode 1", "mode 2"] and sorted(names[2:]) == ["lag:1", "lag:2"]
     assert [root_kind(n) for n in names] == ["structural"] * 2 + ["lag"] * 2
     assert res.method == "state_space" and res.max_residual < 1e-10
     # lag roots start near the poles -beta U/b at the first speed
@@ -301,7 +301,7 @@ def test_state_space_branches_follow_the_nonlinear_method_on_the_same_model(sect
     P = replace(problem, aero=jones_section(x_ea, RT_JONES))
     nl = METHODS["nonlinear"](P, speeds, [1.225])
     ss = sweeps[0]["rt_jones"]
-    for name in ("plunge", "pitch"):
+    for name in ("mode 1", "mode 2"):
         a, b = nl.branch(name).s, ss.branch(name).s
         both = np.isfinite(a) & np.isfinite(b)
         assert both.sum() > 0.8 * speeds.size
@@ -355,9 +355,9 @@ def test_rfa_jones_models_through_the_state_space(section):
 # (aero.rational.OscillatingSource, the bundled grids), printed by benchmarks/rfa_flutter.py (2026-12).
 # Each pin is checked below: T(i omega_F; U_F) of the oscillating solver is singular at it.
 K_METHOD_OSCILLATING = {
-    "cropped_delta": {1.225: ("pitch_bending", 97.8515504781316, 13.386210675545922)},
-    "goland": {1.02: ("torsion_1", 171.14728746949385, 10.940874231956418),
-               1.225: ("torsion_1", 159.15979479342886, 10.94941373608177)},
+    "cropped_delta": {1.225: ("mode 3", 97.8515504781316, 13.386210675545922)},
+    "goland": {1.02: ("mode 2", 171.14728746949385, 10.940874231956418),
+               1.225: ("mode 2", 159.15979479342886, 10.94941373608177)},
 }
 
 
@@ -427,19 +427,28 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
     assert [m.solver for m in comp.models] == ["nonlinear", "nonlinear", "state_space"]
     rows = {r["model"]: r for r in comp.flutter_table()}
     assert rows["theodorsen"]["d_speed"] == 0.0 and abs(rows["jones"]["d_speed"]) < 0.01
-    assert np.nanmax(comp.distances("theodorsen")["pitch"]["distance"]) == 0.0
+    assert np.nanmax(comp.distances("theodorsen")["mode 2"]["distance"]) == 0.0
     d = comp.distances("jones")
-    assert set(d) == {"plunge", "pitch"} and np.nanmax(d["plunge"]["distance"]) < 0.2
+    assert set(d) == {"mode 1", "mode 2"} and np.nanmax(d["mode 1"]["distance"]) < 0.2
     bins = comp.by_angle("phi")
     assert sum(n for _, _, n, *_ in bins) == np.count_nonzero(
         np.isfinite(np.concatenate([v["distance"] for v in comp.distances("phi").values()]))
         & (np.concatenate([v["angle_deg"] for v in comp.distances("phi").values()]) > 0))
     fig, (a1, a2) = comp.plot()
-    crosses = [ln for ln in a1.lines if ln.get_marker() == "x"]
+    # panel 1: each model's eigenvalue distance from the reference against speed, log scale
+    assert a1.get_yscale() == "log" and "distance from the reference model" in a1.get_title()
+    (phi_line,) = [ln for ln in a1.lines if ln.get_label() == "phi: mode 2"]
+    np.testing.assert_allclose(phi_line.get_xdata(), speeds)
+    np.testing.assert_allclose(phi_line.get_ydata(), comp.distances("phi")["mode 2"]["distance"])
+    assert not [ln for ln in a1.lines if ln.get_label().startswith("theodorsen")]   # the reference itself
+    # panel 2: the s-plane where they differ, the lag roots drawn above the cut (a band beneath them)
+    crosses = [ln for ln in a2.lines if ln.get_marker() == "x"]
     assert len(crosses) == 1 and np.all(np.asarray(crosses[0].get_ydata()) == 0)  # real lag roots
-    assert any(isinstance(c, PolyCollection) for c in a1.collections)  # the cut
-    assert a2.get_title() == "structural roots near the imaginary axis"
-    assert not [ln for ln in a2.lines if ln.get_marker() == "x"]
+    (cut,) = [ln for ln in a2.lines if ln.get_label().startswith("branch cut")]
+    assert cut.get_zorder() < crosses[0].get_zorder()
+    assert not any(isinstance(c, PolyCollection) for c in a2.collections)  # no hatched band over them
+    lo, hi = a2.get_xlim()
+    assert lo <= np.min(crosses[0].get_xdata()) and "where the models differ" in a2.get_title()
     with pytest.raises(ValueError, match="`reference` must be one of the models"):
         compare_models(problem, models, speeds, [1.225], reference="exact")
 

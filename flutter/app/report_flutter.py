@@ -15,12 +15,14 @@ FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_loc
 
 
 def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed", aero=None,
-                    on_figure=None):
+                    on_figure=None, vg_range: str = "default"):
     """Run the case's flutter analysis and write its figures into ``folder``.
 
     ``axis`` is the horizontal axis of the V-g and V-f figures: "speed", "k" or "1/k"
     (``flutter.plots.AXES``); ``aero`` the A(p) to use (default ``pipeline.aero_model(case,
-    indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress).
+    indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress);
+    ``vg_range`` the V-g figure's vertical range ("default": within +-0.5 but every crossing and hump,
+    "all": every branch's whole range; ``flutter.plots.sweep.g_limits``).
 
     Returns
     -------
@@ -32,8 +34,11 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axi
     """
     result = pipeline.flutter(case, progress=progress, aero=aero, indicial_result=indicial_result)
     files = []
+    altitudes = case.sections["flight"].altitudes_m
     for kind, name in FIGURES.items():
-        fig, _ = result.plot(kind, **({} if kind == "locus" else {"x": axis}))
+        options = {"altitudes_m": altitudes, **({} if kind == "locus" else {"x": axis}),
+                   **({"g_range": vg_range} if kind == "vg" else {})}
+        fig, _ = result.plot(kind, **options)
         files.append(save_figure(fig, Path(folder) / name).name)
         if on_figure is not None:
             on_figure()
@@ -57,17 +62,18 @@ def markdown_section(result) -> str:
     lines += [f"![{CAPTIONS[k]}]({v})\n" for k, v in FIGURES.items()]
     lines += ["### Branches", "",
               "Each branch is a root of the flutter equation followed against airspeed, numbered by its frequency "
-              "at the lowest speed; participation is the share of the eigenvector's kinetic energy in each "
-              "coordinate (and in each natural mode), docs/flutter.md §7.", "",
-              "| mode | density [kg/m³] | frequency at the lowest speed [Hz] | lowest speed [m/s] | participation | name |",
-              "|---|---|---|---|---|---|"]
+              "at the lowest speed (\"mode N\", the name every output uses); participation is the diagonal "
+              "kinetic-energy share |v_j|² M_jj / Σ of the eigenvector in each coordinate (and its share in each "
+              "natural mode), docs/flutter.md §7.", "",
+              "| branch | density [kg/m³] | frequency at the lowest speed [Hz] | lowest speed [m/s] | participation |",
+              "|---|---|---|---|---|"]
     for b in sorted(result.branches, key=lambda b: (b.density_kg_m3, b.index)):
         j = b.lowest
         if j is None:
             continue
         share = b.label.split(": ", 1)[1] if ": " in b.label else ""
-        lines.append(f"| {b.index} | {b.density_kg_m3:.4g} | {b.frequency_hz[j]:.3f} | {b.speeds_m_s[j]:.4g} | "
-                     f"{share} | `{b.name}` |")
+        lines.append(f"| {b.name} | {b.density_kg_m3:.4g} | {b.frequency_hz[j]:.3f} | {b.speeds_m_s[j]:.4g} | "
+                     f"{share} |")
     lines.append("")
     if result.count_checks:
         n_ok = sum(c.ok for c in result.count_checks)

@@ -14,7 +14,7 @@ import numpy as np
 
 from flutter.atmosphere import equivalent_airspeed
 
-__all__ = ["summary", "ordered_points", "point_rows", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
+__all__ = ["summary", "stability_lines", "least_damping_rows", "hump_lines", "margin_lines", "ordered_points", "point_rows", "point_shares", "no_flutter_lines", "warnings", "HEADER", "MAX_WARNINGS"]
 
 #: Warnings printed in full before the rest is only counted (all are in the JSON's flags).
 MAX_WARNINGS = 8
@@ -42,7 +42,7 @@ def point_rows(result, altitudes_m=None) -> list:
                      f"{float(equivalent_airspeed(c.speed_m_s, c.density_kg_m3)):.2f}",
                      f"{c.frequency_hz:.3f}", "-" if not np.isfinite(c.reduced_frequency) else
                      f"{c.reduced_frequency:.4f}", f"{c.dynamic_pressure_pa:.0f}",
-                     f"mode {c.branch_index}" if c.branch_index else c.branch])
+                     c.branch])
     return rows
 
 
@@ -63,6 +63,17 @@ def _shares(fractions, limit=3) -> str:
         f"{100 * items[0][1]:.0f} % {items[0][0]}"
 
 
+def point_shares(c) -> str:
+    """"82 % plunge, 18 % pitch; 87 % natural mode 1 (6.34 Hz), 13 % natural mode 2 (16.3 Hz)": the
+    shares of a point's eigenvector (coordinates, then natural modes; docs/flutter.md §7)."""
+    if not c.participation:
+        return ""
+    text = _shares(c.participation)
+    if c.natural_participation:
+        text += f"; {_shares(c.natural_participation)}"
+    return text
+
+
 def _point_details(result, c) -> list:
     head = f"{c.kind} at {c.speed_m_s:.2f} m/s (rho = {c.density_kg_m3:.4g} kg/m^3)"
     lines = []
@@ -71,14 +82,11 @@ def _point_details(result, c) -> list:
     else:
         lines.append(f"  {head}: branch {c.branch}")
     if c.participation:
-        text = f"    eigenvector at the point: {_shares(c.participation)}"
-        if c.natural_participation:
-            text += f"; {_shares(c.natural_participation)}"
-        lines.append(text)
+        lines.append(f"    eigenvector at the point: {point_shares(c)}")
     if c.kind == "flutter" and len(c.coalescing) == 2:
         partner = next((b for b in result.branches if b.name == c.coalescing[1]
                         and b.density_kg_m3 == c.density_kg_m3), None)
-        who = c.coalescing[1] if partner is None else f"mode {partner.index} ({partner.name})"
+        who = c.coalescing[1] if partner is None else partner.name
         lines.append(f"    coalescing with {who}, {c.partner_frequency_hz:.3f} Hz at this speed")
     return lines
 
@@ -114,8 +122,80 @@ def _required_damping(result) -> list:
     lines = [f"Required damping g = {result.g_required:g} crossed:"]
     for d in crossings:
         way = "rising" if d["rising"] else "falling"
-        lines.append(f"  mode {d['branch_index']} ({d['branch']}) at {d['speed_m_s']:.2f} m/s, "
+        lines.append(f"  {d['branch']} at {d['speed_m_s']:.2f} m/s, "
                      f"{d['frequency_hz']:.3f} Hz ({way}, rho = {d['density_kg_m3']:.4g} kg/m^3)")
+    return lines
+
+
+def least_damping_rows(result, altitudes_m=None) -> tuple:
+    """(header, rows) of the least-damping table (``flutter.sweep.margins.least_damping``), as strings."""
+    from flutter.sweep import margins
+
+    rows = []
+    for d in margins.least_damping(result):
+        z = _altitude(result, altitudes_m, d["density_kg_m3"])
+        note = "" if d["unstable_from_m_s"] is None else f"unstable from {d['unstable_from_m_s']:.2f} m/s"
+        rows.append([d["branch"], f"{d['density_kg_m3']:.4g}"] + ([] if altitudes_m is None else [f"{z:g}"]) +
+                    [f"{d['damping_g_max']:+.4f}", f"{d['speed_m_s']:.2f}", f"{d['frequency_hz']:.3f}", note])
+    head = ["branch", "rho [kg/m^3]"] + ([] if altitudes_m is None else ["altitude [m]"]) + \
+        ["least damping g", "at TAS [m/s]", "f [Hz]", "note"]
+    return head, rows
+
+
+def hump_lines(result) -> list:
+    """One line per hump with the threshold it was found with (``flutter.sweep.margins.hump_facts``)."""
+    from flutter.sweep import margins
+
+    return [f"hump: {h['branch']} (rho = {h['density_kg_m3']:.4g} kg/m^3) rises to g = {h['damping_g']:+.4f} "
+            f"at {h['speed_m_s']:.2f} m/s, {h['frequency_hz']:.3f} Hz, and recedes without crossing 0 "
+            f"(a hump: a maximum of g within {abs(h['threshold_g']):g} of 0, `flutter.hump_g`)"
+            for h in margins.hump_facts(result)]
+
+
+def margin_lines(result, altitudes_m=None) -> list:
+    """Per density with a dive speed: a heading line, then the flutter and the damping margin
+    (``flutter.sweep.margins.design_margins``); the margin lines start with two spaces."""
+    from flutter.sweep import margins
+
+    lines = []
+    for m in margins.design_margins(result):
+        z = _altitude(result, altitudes_m, m["density_kg_m3"])
+        where = f"rho = {m['density_kg_m3']:.4g} kg/m^3" + ("" if z is None else f", altitude {z:g} m")
+        lines.append(f"Design envelope at {where}: V_D = {m['dive_speed_eas_m_s']:.2f} m/s EAS, "
+                     f"1.15 V_D = {m['envelope_eas_m_s']:.2f} m/s EAS ({m['envelope_tas_m_s']:.2f} m/s TAS)")
+        if m["flutter_eas_m_s"] is not None:
+            verdict = "clear of" if m["flutter_margin"] > 0 else "INSIDE"
+            lines.append(f"  flutter margin (CS 25.629(b)): V_F = {m['flutter_eas_m_s']:.2f} m/s EAS, "
+                         f"{100 * m['flutter_margin']:+.1f} % against 1.15 V_D: {verdict} the envelope")
+        elif m["covered"]:
+            lines.append(f"  flutter margin (CS 25.629(b)): no flutter up to {m['analysed_to_eas_m_s']:.2f} m/s EAS, "
+                         f"> {100 * (m['analysed_to_eas_m_s'] / m['envelope_eas_m_s'] - 1):+.1f} % against 1.15 V_D")
+        else:
+            lines.append(f"  flutter margin (CS 25.629(b)): NOT SHOWN: the speed range ends at "
+                         f"{m['analysed_to_eas_m_s']:.2f} m/s EAS, below 1.15 V_D")
+        if m["damping_g_max"] is not None:
+            ref = "g_required" if result.g_required is not None else "0 (no g_required given)"
+            ok = "met" if m["damping_margin"] >= 0 else "NOT MET"
+            lines.append(f"  damping margin (AC 25.629-1B): largest g up to 1.15 V_D = {m['damping_g_max']:+.4f} "
+                         f"({m['branch']}), {m['damping_margin']:+.4f} against {ref} = {m['g_reference']:g}: {ok}")
+    return lines
+
+
+def stability_lines(result, altitudes_m=None) -> list:
+    """The stability facts and margins on stdout (``flutter.sweep.margins``, docs/results.md §6): the
+    least damping of each branch in the speed range, the humps and, with dive speeds, the flutter
+    margin against 1.15 V_D (EAS, CS 25.629(b)) and the damping margin against g_required."""
+    head, rows = least_damping_rows(result, altitudes_m)
+    lines = []
+    if rows:
+        U = result.speeds_m_s
+        lines += ["", f"Least damping of each branch between {U[0]:.4g} and {U[-1]:.4g} m/s (largest g):",
+                  *_table(head, rows)]
+    humps = hump_lines(result)
+    if humps:
+        lines += ["", *humps]
+    for line in margin_lines(result, altitudes_m):
+        lines += ([] if line.startswith("  ") else [""]) + [line]
     return lines
 
 
@@ -153,6 +233,10 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
             lines += _point_details(result, c)
     lines += no_flutter_lines(result)
     lines += _required_damping(result)
+    if result.model_range:
+        lines += ["", "Outside the model's range (docs/limits.md):"]
+        lines += [f"  {d['message']}" for d in result.model_range]
+    lines += stability_lines(result, altitudes_m)
     return "\n".join(lines).rstrip() + "\n"
 
 
