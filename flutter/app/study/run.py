@@ -1,0 +1,199 @@
+"""Running a study: every variant once, on a local process pool or a Dask cluster, resumable.
+
+``run_study(cases_or_study, workers=None, scheduler=None, out=None)``:
+
+* each variant is keyed by its content (``worker.variant_hash``); with ``out`` its record is
+  written atomically to ``out/variants/<hash>.json`` as soon as it is done, and a variant whose
+  file is already there is read back, not computed (a killed study resumes where it stopped);
+* the variants still to compute run in this process (``workers=1``), on a
+  ``concurrent.futures.ProcessPoolExecutor`` of ``workers`` spawned processes (default: the
+  cores this process may use; each worker pinned to one BLAS thread), or, with ``scheduler`` (an
+  address or a ``distributed.Client``), on a Dask cluster (the optional extra ``[dask]``). The
+  same function computes each variant wherever it runs, so the results are the same;
+* A(p) is shared through ``out/cache`` (``worker.aero_for``).
+"""
+from __future__ import annotations
+
+import json
+import os
+from contextlib import contextmanager
+from pathlib import Path
+
+from .result import StudyResult
+from .spec import Study, study_from_cases
+from .worker import failed, pin_blas, solve_variant, variant_hash
+
+__all__ = ["connect", "default_workers", "run_study"]
+
+
+class SchedulerError(ValueError):
+    """A Dask scheduler that cannot be used (the extra is not installed, no connection)."""
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:   # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def connect(scheduler):
+    """A ``distributed.Client`` for an address (a Client or LocalCluster is used as given).
+
+    Raises
+    ------
+    SchedulerError
+        When ``dask[distributed]`` is not installed or the scheduler does not answer.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError("--scheduler needs the optional extra dask[distributed] "
+                             "(pip install 'flutter-analysis[dask]')") from None
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SchedulerError(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())})") from None
+
+
+def run_study(cases, workers: int | None = None, scheduler=None, out=None, progress=None,
+              name: str = "study") -> StudyResult:
+    """Flutter of every variant of a study (module docstring) -> StudyResult.
+
+    Parameters
+    ----------
+    cases : Study (``load_study``) or a sequence of Case
+    workers : int, optional
+        Processes of the local pool (default ``default_workers()``; 1: in this process).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (``tcp://host:8786``) or client: run there instead.
+    out : path, optional
+        The study folder: ``variants/`` (one record per variant, resume) and ``cache/`` (A(p)).
+    progress : callable(k, n), optional
+        Called as variants finish (flutter.app.cli.Progress).
+    """
+    study = cases if isinstance(cases, Study) else study_from_cases(cases, name)
+    out = None if out is None else Path(out)
+    variants_dir = None if out is None else out / "variants"
+    cache_dir = None if out is None else str(out / "cache")
+    hashes = [None if c is None else variant_hash(c) for c in study.cases]
+    records, todo = {}, {}
+    for i, (case, h) in enumerate(zip(study.cases, hashes)):
+        if case is None:
+            continue
+        stored = _read_record(variants_dir, h)
+        if stored is not None:
+            records[h] = stored
+        elif h not in todo:
+            todo[h] = case
+    reused = sorted(records)
+    n = len(todo)
+    if progress is not None and n:
+        progress(0, n)
+    for done, (h, rec) in enumerate(_execute(todo, workers, scheduler, cache_dir), start=1):
+        records[h] = rec
+        if variants_dir is not None:
+            _write_record(variants_dir, h, todo[h], rec)
+        if progress is not None:
+            progress(done, n)
+    per_variant = []
+    for i, h in enumerate(hashes):
+        per_variant.append(failed(study.invalid.get(i, "not computed")) if h is None else records[h])
+    return StudyResult(study=study, hashes=tuple(hashes), records=tuple(per_variant),
+                       computed=tuple(sorted(todo)), reused=tuple(reused), folder=out)
+
+
+# ------------------------------------------------------------------------------ where it runs
+
+
+def _execute(todo: dict, workers, scheduler, cache_dir):
+    """Yield (hash, record) as the variants finish."""
+    if not todo:
+        return
+    if scheduler is not None:
+        yield from _on_dask(todo, scheduler, cache_dir)
+        return
+    workers = default_workers() if workers is None else int(workers)
+    if workers <= 1 or len(todo) == 1:
+        for h, case in todo.items():
+            yield h, solve_variant(case.data, case.path, cache_dir)
+        return
+    yield from _on_pool(todo, min(workers, len(todo)), cache_dir)
+
+
+@contextmanager
+def _single_thread_environment():
+    """OPENBLAS/OMP/MKL_NUM_THREADS = 1 while the pool spawns its workers (they read it when
+    numpy loads), then the previous values."""
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    previous = {k: os.environ.get(k) for k in names}
+    os.environ.update({k: "1" for k in names})
+    try:
+        yield
+    finally:
+        for k, v in previous.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _on_pool(todo, workers, cache_dir):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = multiprocessing.get_context("spawn")   # safe with threads and on every platform
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=pin_blas)
+    try:
+        with _single_thread_environment():
+            futures = {pool.submit(solve_variant, case.data, case.path, cache_dir): h for h, case in todo.items()}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _on_dask(todo, scheduler, cache_dir):
+    from distributed import as_completed
+
+    client = connect(scheduler)
+    own = client is not scheduler
+    try:
+        if own:
+            client.run(pin_blas)
+        futures = {client.submit(solve_variant, case.data, case.path, cache_dir, pure=False): h
+                   for h, case in todo.items()}
+        try:
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+        finally:
+            client.cancel(list(futures))
+    finally:
+        if own:
+            client.close()
+
+
+# ------------------------------------------------------------------------------ variant files
+
+
+def _read_record(folder, h):
+    """The stored record of variant ``h`` (None when missing, unreadable or not this variant's)."""
+    if folder is None:
+        return None
+    try:
+        payload = json.loads((Path(folder) / f"{h}.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(payload, dict) or payload.get("hash") != h or not isinstance(payload.get("record"), dict):
+        return None
+    return payload["record"]
+
+
+def _write_record(folder, h, case, rec) -> None:
+    from ..output import write_json
+
+    write_json(Path(folder) / f"{h}.json", {"hash": h, "case_file": case.path, "case": case.data, "record": rec})
