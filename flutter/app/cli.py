@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, command in commands.COMMANDS.items():
         p = sub.add_parser(name, help=command.help, description=command.help, epilog=command.epilog or None,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
-        p.add_argument("case", help="case file (TOML)")
+        p.add_argument("case", help=command.input)
         command.arguments(p)
         _limit_arguments(p)
     return parser
@@ -95,8 +95,13 @@ def _positive(text):
 
 
 def prepare(args) -> None:
-    """Before any computation: the output paths, the case file and its resource estimate."""
+    """Before any computation: the output paths, the case file and its resource estimate (or the
+    command's own checks)."""
     check_output_arguments(args)
+    own = commands.COMMANDS[args.command].prepare
+    if own is not None:
+        own(args)
+        return
     case = load_case(args.case)
     if getattr(args, "out", "") is None:
         check_output_dir(commands.default_out(case))

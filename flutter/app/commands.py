@@ -24,6 +24,8 @@ class Command:
     arguments: Callable
     run: Callable
     epilog: str = ""   # the --help text after the options: outputs, exit status, an example
+    prepare: Callable | None = None   # the checks before any work, instead of reading a case file
+    input: str = "case file (TOML)"   # the help of the positional argument
 
 
 EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule;\n"
@@ -246,3 +248,13 @@ COMMANDS = {
                            "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
                            "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
 }
+
+
+def _study_command() -> Command:
+    from .study import command
+
+    return Command(command.HELP, command.arguments, command.run, command.EPILOG, prepare=command.prepare,
+                   input="study file (TOML, docs/studies.md)")
+
+
+COMMANDS["study"] = _study_command()
