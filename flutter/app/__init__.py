@@ -5,7 +5,8 @@
 * ``pipeline``: the analysis steps of a case (indicial run, A(p), structure, flutter problem);
 * ``report``, ``report_flutter``: the figures, results.json and report.md/report.html of ``run``;
 * ``output``: output-path checks, JSON conversion, atomic writing, staging folders and their marker;
-* ``budget``: the resource estimate of a case and its caps (docs/limits.md).
+* ``budget``: the resource estimate of a case and its caps (docs/limits.md);
+* ``study``: many flutter analyses of one base case, on a process pool or Dask (docs/studies.md).
 
 This is the only layer that reads case files or writes files; it imports everything below it
 (``flutter.casefile``, the analyses, ``aero``, ``structures``).
@@ -25,5 +26,7 @@ if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 from .pipeline import aero_model, flutter, flutter_problem, indicial, modal_model  # noqa: E402
+from .study import StudyResult, load_study, run_study  # noqa: E402
 
-__all__ = ["aero_model", "flutter", "flutter_problem", "indicial", "modal_model"]
+__all__ = ["StudyResult", "aero_model", "flutter", "flutter_problem", "indicial", "load_study", "modal_model",
+           "run_study"]

@@ -1,0 +1,292 @@
+"""Studies (flutter.app.study, docs/studies.md): the study file, the variants against separate
+runs, resume after a kill, the A(p) cache, failed variants, Dask, the CLI and the outputs.
+
+The cases are Goland's wing (cases/goland.toml) on a coarse grid (6 x 10 elements, 13 speeds)
+so that one variant takes about a second."""
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from flutter.app import flutter as flutter_of
+from flutter.app.cli import main
+from flutter.app.study import load_study, run_study
+from flutter.app.study import worker
+from flutter.casefile import CaseError
+from tests.conftest import ROOT
+
+COARSE = """
+[set]
+"grid.i_s" = 6
+"grid.j_s" = 10
+"flight.n_speeds" = 13
+"""
+STIFFNESS = [0.8e6, 0.987e6, 1.2e6]
+
+
+def write_study(folder: Path, body: str, head: str = "", name: str = "s.toml") -> Path:
+    base = (ROOT / "cases" / "goland.toml").as_posix()
+    path = folder / name
+    path.write_text(f'[study]\nbase = "{base}"\n{head}\n{COARSE}\n{body}\n')
+    return path
+
+
+VARY = f"""
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+values = {STIFFNESS}
+"""
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory):
+    """The CLI on a 3-variant study with 2 worker processes: (study file, folder, exit code, out, err)."""
+    tmp = tmp_path_factory.mktemp("study")
+    path = write_study(tmp, VARY, 'name = "gj"')
+    folder = tmp / "out"
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["study", str(path), "-o", str(folder), "--workers", "2"])
+    return path, folder, code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def result(cli_run):
+    """The StudyResult of the CLI's folder, read back (nothing is computed again)."""
+    path, folder, *_ = cli_run
+    done = run_study(load_study(path), workers=1, out=folder)
+    assert done.computed == () and len(done.reused) == 3
+    return done
+
+
+def test_cli_writes_the_table_figure_and_report(cli_run):
+    path, folder, code, out, err = cli_run
+    assert code == 0, err
+    assert "3 variants (3 computed, 0 read back), 0 failed" in out
+    for name in ("study.csv", "study.json", "report.html", "study_flutter_speed.png"):
+        assert (folder / name).is_file(), name
+    assert len(list((folder / "variants").glob("*.json"))) == 3
+    page = (folder / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 1        # self-contained
+    assert "study variants: 3/3" in err                     # the progress line closes
+    rows = (folder / "study.csv").read_text().splitlines()
+    assert rows[0].split(",")[:5] == ["variant", "hash", "status", "reason", "structure.torsion_stiffness_n_m2"]
+    assert len(rows) == 1 + 3 * 2                            # 3 variants x 2 densities
+
+
+def test_variants_equal_separate_runs(result):
+    """Each variant's flutter point equals ``flutter(case)`` run alone (1e-9 relative), whatever
+    process pool and A(p) cache computed it."""
+    study = result.study
+    for i, case in enumerate(study.cases):
+        alone = flutter_of(case)
+        for row in (r for r in result.table if r["variant"] == i):
+            point = alone.first_flutter(row["density_kg_m3"])
+            assert row["flutter_speed_m_s"] == pytest.approx(point.speed_m_s, rel=1e-9)
+            assert row["flutter_frequency_hz"] == pytest.approx(point.frequency_hz, rel=1e-9)
+            assert row["flutter_reduced_frequency"] == pytest.approx(point.reduced_frequency, rel=1e-9)
+            assert row["flutter_branch"] == point.branch
+    speeds = [r["flutter_speed_m_s"] for r in result.table if r["density_kg_m3"] == 1.225]
+    assert speeds == sorted(speeds)          # a stiffer torsion spring flutters later (Goland's trend)
+
+
+def test_rerun_reads_back_and_recomputes_only_deleted_variants(cli_run, result, tmp_path):
+    path, folder, *_ = cli_run
+    copy = tmp_path / "out"
+    shutil.copytree(folder, copy)
+    deleted = result.hashes[1]
+    (copy / "variants" / f"{deleted}.json").unlink()
+    again = run_study(load_study(path), workers=1, out=copy)
+    assert again.computed == (deleted,)
+    assert sorted(again.reused) == sorted(set(result.hashes) - {deleted})
+    assert again.table == result.table
+
+
+def test_killed_study_resumes_with_the_unfinished_variants(cli_run, result, tmp_path):
+    """A study interrupted after its first variant keeps that record; the rerun computes the rest."""
+    path, folder, *_ = cli_run
+    copy = tmp_path / "out"
+    copy.mkdir()
+    shutil.copytree(folder / "cache", copy / "cache")
+
+    def kill(k, n):
+        if k == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(load_study(path), workers=1, out=copy, progress=kill)
+    kept = {p.stem for p in (copy / "variants").glob("*.json")}
+    assert len(kept) == 1
+    again = run_study(load_study(path), workers=1, out=copy)
+    assert set(again.reused) == kept and len(again.computed) == 2 and not kept & set(again.computed)
+    assert again.table == result.table
+
+
+def test_cli_rerun_says_what_it_read_back(cli_run, tmp_path):
+    path, folder, *_ = cli_run
+    copy = tmp_path / "out"
+    shutil.copytree(folder, copy)
+    code = main(["study", str(path), "-o", str(copy), "--workers", "1"])
+    assert code == 0
+    assert json.loads((copy / "study.json").read_text())["reused"] == 3
+
+
+def test_variant_hash_is_the_content_not_the_index(result):
+    study = result.study
+    assert len(set(result.hashes)) == 3
+    same = study.cases[1].replace("structure.torsion_stiffness_n_m2", 0.987e6)   # same value again
+    assert worker.variant_hash(same) == result.hashes[1]
+    other = study.cases[1].replace("flight.n_speeds", 14)
+    assert worker.variant_hash(other) != result.hashes[1]
+
+
+def test_aero_is_computed_once_for_variants_that_share_it(result, tmp_path):
+    """Variants that change only flight or damping keys share A(p): one computation, then memory,
+    then the disk cache in a process that has not seen it (its memory cleared)."""
+    base = result.study.cases[1]
+    cases = [base.replace("flight.densities_kg_m3", [rho]) for rho in (0.9, 1.1)]
+    assert worker.aero_key(cases[0]) == worker.aero_key(cases[1]) == worker.aero_key(base)
+    assert worker.aero_key(result.study.cases[0]) != worker.aero_key(base)   # GJ changes the beam's modes
+    worker._MEMORY.clear()
+    before = worker.COMPUTED["aero"]
+    assert worker.aero_for(cases[0], tmp_path)[0] == "computed"
+    assert worker.aero_for(cases[1], tmp_path)[0] == "memory"
+    worker._MEMORY.clear()
+    source, model = worker.aero_for(cases[1], tmp_path)
+    assert source == "disk" and worker.COMPUTED["aero"] == before + 1
+    import numpy as np
+
+    fresh = worker._compute(cases[1])
+    for s in (0.3j, 0.1 + 1.0j):
+        assert np.array_equal(model.A(s), fresh.A(s))    # the cached A(p) is the same model
+
+
+def test_dask_cluster_gives_the_same_table(result):
+    distributed = pytest.importorskip("distributed")
+    study = result.study
+    two = [study.cases[0], study.cases[2]]
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+        on_dask = run_study(two, scheduler=client)
+    local = {r["hash"]: r for r in result.table}
+    for row in on_dask.table:
+        ref = [r for r in result.table if r["hash"] == row["hash"] and r["density_kg_m3"] == row["density_kg_m3"]]
+        assert local and len(ref) == 1
+        for column in ("flutter_speed_m_s", "flutter_frequency_hz", "flutter_reduced_frequency"):
+            assert row[column] == pytest.approx(ref[0][column], rel=1e-12, abs=0)
+
+
+def test_failed_variants_are_recorded_and_the_others_go_on(tmp_path):
+    """Random samples outside a field's range are failed variants with their reason; a variant
+    whose analysis raises is recorded as failed by the worker."""
+    path = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+distribution = "normal"
+mean = 0.987e6
+std = 0.9e6
+""", "samples = 4\nseed = 3")
+    study = load_study(path)
+    assert study.invalid, "seed 3 draws a negative GJ"
+    assert study.assignments == load_study(path).assignments          # reproducible with the seed
+    reason = next(iter(study.invalid.values()))
+    assert "torsion_stiffness_n_m2" in reason and "\n" not in reason
+    bad = dict(study.base.data, structure=dict(study.base.data["structure"], elements=0))
+    record = worker.solve_variant(bad, "bad.toml")
+    assert record["status"] == "failed" and "elements" in record["reason"] and "\n" not in record["reason"]
+
+
+def test_monte_carlo_run_and_histogram(result, tmp_path):
+    path = write_study(tmp_path, """
+[[vary]]
+key = "flight.densities_kg_m3"
+distribution = "uniform"
+low = -1.0
+high = 1.2
+""", "samples = 3\nseed = 0")
+    study = load_study(path)
+    # densities_kg_m3 takes an array: every sample is a number, so every variant fails validation
+    assert len(study.invalid) == 3
+    done = run_study(study, workers=1)
+    assert [r["status"] for r in done.table] == ["failed"] * 3
+    fig, ax = result.plot("histogram")
+    assert len(ax.patches) > 0
+
+
+def test_plots_of_one_and_two_keys(result):
+    fig, ax = result.plot()
+    assert result.plot_kind() == "line" and len(ax.lines) == 2      # one line per density
+    with pytest.raises(ValueError, match="two varied keys"):
+        result.plot("map")
+
+
+def test_grid_zip_and_range(tmp_path):
+    path = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+range = [0.8e6, 1.2e6, 3]
+[[vary]]
+key = "grid.i_s"
+range = [6, 8, 2]
+""")
+    study = load_study(path)
+    assert len(study.cases) == 6 and study.assignments[1] == (("structure.torsion_stiffness_n_m2", 0.8e6),
+                                                              ("grid.i_s", 8))
+    zipped = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+values = [0.8e6, 1.2e6]
+[[vary]]
+key = "structure.bending_stiffness_n_m2"
+values = [9e6, 1e7]
+""", 'combine = "zip"', name="z.toml")
+    assert len(load_study(zipped).cases) == 2
+
+
+@pytest.mark.parametrize("body, head, words", [
+    ('[[vary]]\nkey = "structure.torsion_stifness_n_m2"\nvalues = [1e6]', "",
+     ["torsion_stifness_n_m2", "did you mean `torsion_stiffness_n_m2`"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6, -5.0]', "",
+     ["variant 1", "torsion_stiffness_n_m2", "-5"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nrange = [1e6, 2e6]', "", ["`vary[0].range`", "[start, stop, n]"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\ndistribution = "normal"\nmean = 1e6\nstd = 1e5', "",
+     ["`study.samples` is required"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6]\nrange = [1, 2, 3]', "",
+     ["`vary[0].values`", "exactly one"]),
+    ("", "", ["`vary` is required"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6]', "combin = \"zip\"",
+     ["`study.combin`", "did you mean `combine`"]),
+])
+def test_bad_study_files_name_the_file_field_and_rule(tmp_path, capsys, body, head, words):
+    path = write_study(tmp_path, body, head)
+    with pytest.raises(CaseError) as info:
+        load_study(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and "\n" not in message
+    for word in words:
+        assert word in message
+    out = tmp_path / "out"
+    assert main(["study", str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(path) in err[0]
+    assert not out.exists()                                  # nothing written
+
+
+def test_bad_base_case_and_scheduler_are_boundary_errors(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text('[study]\nbase = "missing.toml"\n[[vary]]\nkey = "flight.n_speeds"\nvalues = [5]\n')
+    assert main(["study", str(path)]) == 2
+    assert "`study.base` = 'missing.toml'" in capsys.readouterr().err
+    good = write_study(tmp_path, VARY, name="g.toml")
+    assert main(["study", str(good), "-o", str(tmp_path / "o"), "--workers", "2", "--scheduler", "x:1"]) == 2
+    assert "exclude each other" in capsys.readouterr().err
+
+
+def test_bundled_study_has_twenty_valid_variants():
+    study = load_study(ROOT / "studies" / "goland_stiffness.toml")
+    assert len(study.cases) == 20 and not study.invalid
+    values = [dict(a)["structure.torsion_stiffness_n_m2"] for a in study.assignments]
+    assert values[0] == pytest.approx(0.7 * 0.987e6) and values[-1] == pytest.approx(1.3 * 0.987e6)
