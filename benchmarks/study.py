@@ -1,0 +1,119 @@
+"""A 20-variant structural study of Goland's wing (studies/goland_stiffness.toml) three ways.
+
+    python benchmarks/study.py [--workers N] [--runs N]
+
+Rows (all measured in this run, printed as ratios; docs/studies.md):
+
+1. the study on ``--workers`` processes (default 2) against the same variants one after
+   another in this process (``run_study(workers=1)``);
+2. the study against separate ``python -m flutter run`` commands, one per variant (``--runs``
+   of them, default all 20; fewer are timed and scaled to 20, which the row says);
+3. the flutter points of the study against those of the separate runs' results.json (largest
+   relative difference; the acceptance is 1e-9);
+4. reuse: one variant with A(p) from the cache against the same variant computing it, and a
+   variant of the study against one `run` (the per-variant gain).
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from flutter.app.study import load_study, run_study  # noqa: E402
+from flutter.app.study import worker  # noqa: E402
+
+
+def timed(fn):
+    start = time.perf_counter()
+    value = fn()
+    return time.perf_counter() - start, value
+
+
+def separate_runs(study, n, folder):
+    """``python -m flutter run`` on each of the first n variants' case files -> (seconds, points)."""
+    import tomllib  # noqa: F401  (the case files are written as TOML below)
+
+    points, seconds = [], 0.0
+    for i, case in enumerate(study.cases[:n]):
+        path = folder / f"variant{i}.toml"
+        path.write_text(_toml(case.data))
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        t, done = timed(lambda path=path, i=i: subprocess.run(
+            [sys.executable, "-m", "flutter", "run", str(path), "--out", str(folder / f"run{i}")],
+            capture_output=True, text=True, env=env, cwd=ROOT))
+        if done.returncode != 0:
+            raise SystemExit(f"run of variant {i} failed: {done.stderr[-500:]}")
+        seconds += t
+        flutter = json.loads((folder / f"run{i}" / "results.json").read_text())["flutter"]["flutter"]
+        points.append({p["density_kg_m3"]: p["speed_m_s"] for p in sorted(flutter, key=lambda p: -p["speed_m_s"])
+                       if p["onset"]})
+    return seconds, points
+
+
+def _toml(data, prefix=""):
+    """The case data as TOML (tables, arrays of tables, numbers, strings, arrays)."""
+    lines, tables = [], []
+    for key, value in data.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            tables.append((key, value))
+        else:
+            lines.append(f"{key} = {json.dumps(value)}")
+    out = "\n".join(lines) + "\n"
+    for key, value in tables:
+        name = f"{prefix}{key}"
+        if isinstance(value, list):
+            for item in value:
+                out += f"\n[[{name}]]\n" + _toml(item, f"{name}.")
+        else:
+            out += f"\n[{name}]\n" + _toml(value, f"{name}.")
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--runs", type=int, default=20)
+    args = parser.parse_args()
+    study = load_study(ROOT / "studies" / "goland_stiffness.toml")
+    n = len(study.cases)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t_serial, serial = timed(lambda: run_study(study, workers=1, out=tmp / "serial"))
+        t_pool, pool = timed(lambda: run_study(study, workers=args.workers, out=tmp / "pool"))
+        assert pool.table == serial.table, "the pool and the serial study differ"
+        print(f"1. study of {n} variants: {args.workers} workers {t_pool:.1f} s, one after another "
+              f"{t_serial:.1f} s: {t_serial / t_pool:.2f}x (acceptance >= 1.7x on 2 idle cores)")
+        runs = min(args.runs, n)
+        t_runs, points = separate_runs(study, runs, tmp)
+        scaled = t_runs * n / runs
+        note = "" if runs == n else f" ({runs} timed, scaled to {n})"
+        print(f"2. {n} separate `python -m flutter run`: {scaled:.1f} s{note}; the study on {args.workers} "
+              f"workers {t_pool:.1f} s: {scaled / t_pool:.2f}x (acceptance >= 5x)")
+        worst = 0.0
+        for i, ref in enumerate(points):
+            for row in (r for r in pool.table if r["variant"] == i):
+                v = ref[row["density_kg_m3"]]
+                worst = max(worst, abs(row["flutter_speed_m_s"] - v) / v)
+        print(f"3. flutter speeds of the study against the {runs} separate runs: max relative difference "
+              f"{worst:.2e} (acceptance 1e-9)")
+        case = study.cases[0]
+        worker._MEMORY.clear()
+        t_compute, _ = timed(lambda: worker.solve_variant(case.data, case.path, None))
+        t_cached, rec = timed(lambda: worker.solve_variant(case.data, case.path, None))
+        assert rec["aero"] == "memory"
+        per_run = t_runs / runs
+        print(f"4. one variant: {t_compute:.2f} s computing A(p), {t_cached:.2f} s with A(p) from the cache "
+              f"({t_compute / t_cached:.2f}x); one `run` {per_run:.2f} s, a study variant on "
+              f"{args.workers} workers {t_pool / n:.2f} s wall ({per_run / (t_pool / n):.1f}x per variant)")
+
+
+if __name__ == "__main__":
+    main()
