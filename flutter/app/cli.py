@@ -18,6 +18,7 @@ from aero import __version__
 from aero.registry import UnusedOptionWarning
 
 from . import budget, commands, signals
+from .study import command as _study_command  # noqa: F401  (registers the `study` command in COMMANDS)
 from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
 from .output import OutputError, check_output_arguments, check_output_dir
 from .signals import Terminated

@@ -248,13 +248,3 @@ COMMANDS = {
                            "  --export DIR: the state-space matrices at --speed/--density as .npz and MATLAB .mat",
                            "flutter-analysis rfa cases/typical_section.toml --json rfa.json")),
 }
-
-
-def _study_command() -> Command:
-    from .study import command
-
-    return Command(command.HELP, command.arguments, command.run, command.EPILOG, prepare=command.prepare,
-                   input="study file (TOML, docs/studies.md)")
-
-
-COMMANDS["study"] = _study_command()

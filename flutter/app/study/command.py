@@ -4,12 +4,17 @@
 output folder, the scheduler, the resource estimate of each variant); ``run`` computes the
 variants not yet stored in DIR/variants and writes DIR/study.csv, study.json, the figure and
 report.html (docs/studies.md).
+
+Importing this module registers the command in ``flutter.app.commands.COMMANDS`` (the CLI
+imports it).
 """
 from __future__ import annotations
 
 import os
 import sys
 from pathlib import Path
+
+from ..commands import COMMANDS, Command, InputError
 
 __all__ = ["EPILOG", "HELP", "STUDY_FILES", "arguments", "prepare", "run"]
 
@@ -87,14 +92,10 @@ def prepare(args) -> None:
     client = None
     if args.scheduler is not None:
         if args.workers is not None:
-            from ..commands import InputError
-
             raise InputError("--workers and --scheduler exclude each other (the cluster has its own workers)")
         try:
             client = connect(args.scheduler)
         except SchedulerError as exc:
-            from ..commands import InputError
-
             raise InputError(str(exc)) from None
     args.study, args.study_folder, args.client = study, out, client
 
@@ -120,3 +121,6 @@ def run(args, Progress) -> int:
     print(result.summary(), end="")
     print(f"wrote {len(names)} files to {out}/: {', '.join(names)}")
     return 0
+
+
+COMMANDS["study"] = Command(HELP, arguments, run, EPILOG, prepare=prepare, input="study file (TOML, docs/studies.md)")

@@ -147,14 +147,27 @@ def _on_pool(todo, workers, cache_dir):
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("spawn")   # safe with threads and on every platform
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=pin_blas)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker)
+    finished = False
     try:
         with _single_thread_environment():
             futures = {pool.submit(solve_variant, case.data, case.path, cache_dir): h for h, case in todo.items()}
         for future in as_completed(futures):
             yield futures[future], future.result()
+        finished = True
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        pool.shutdown(wait=finished, cancel_futures=True)
+        if not finished:   # interrupted, killed or failed: stop the variants still running
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
+                process.terminate()
+
+
+def _init_worker() -> None:
+    """A pool worker: one BLAS thread, and SIGINT left to the parent (which stops the pool)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    pin_blas()
 
 
 def _on_dask(todo, scheduler, cache_dir):
