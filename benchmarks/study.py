@@ -25,8 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from flutter.app.study import load_study, run_study  # noqa: E402
-from flutter.app.study import worker  # noqa: E402
+from flutter.app.study import load_study, run_study, worker
 
 
 def timed(fn):
@@ -37,16 +36,14 @@ def timed(fn):
 
 def separate_runs(study, n, folder):
     """``python -m flutter run`` on each of the first n variants' case files -> (seconds, points)."""
-    import tomllib  # noqa: F401  (the case files are written as TOML below)
-
     points, seconds = [], 0.0
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     for i, case in enumerate(study.cases[:n]):
         path = folder / f"variant{i}.toml"
         path.write_text(_toml(case.data))
-        env = dict(os.environ, PYTHONPATH=str(ROOT))
-        t, done = timed(lambda path=path, i=i: subprocess.run(
-            [sys.executable, "-m", "flutter", "run", str(path), "--out", str(folder / f"run{i}")],
-            capture_output=True, text=True, env=env, cwd=ROOT))
+        command = [sys.executable, "-m", "flutter", "run", str(path), "--out", str(folder / f"run{i}")]
+        t, done = timed(lambda command=command: subprocess.run(command, check=False, capture_output=True,
+                                                               text=True, env=env, cwd=ROOT))
         if done.returncode != 0:
             raise SystemExit(f"run of variant {i} failed: {done.stderr[-500:]}")
         seconds += t
@@ -60,9 +57,7 @@ def _toml(data, prefix=""):
     """The case data as TOML (tables, arrays of tables, numbers, strings, arrays)."""
     lines, tables = [], []
     for key, value in data.items():
-        if isinstance(value, dict):
-            tables.append((key, value))
-        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        if isinstance(value, dict) or (isinstance(value, list) and value and all(isinstance(v, dict) for v in value)):
             tables.append((key, value))
         else:
             lines.append(f"{key} = {json.dumps(value)}")
@@ -113,6 +108,16 @@ def main():
         print(f"4. one variant: {t_compute:.2f} s computing A(p), {t_cached:.2f} s with A(p) from the cache "
               f"({t_compute / t_cached:.2f}x); one `run` {per_run:.2f} s, a study variant on "
               f"{args.workers} workers {t_pool / n:.2f} s wall ({per_run / (t_pool / n):.1f}x per variant)")
+        phi = case.replace("aero.transfer", "phi")       # A(p) from the indicial run: costly to compute
+        t_aero, _ = timed(lambda: worker._compute(phi))
+        worker.aero_for(phi)
+        t_shared, rec = timed(lambda: worker.solve_variant(phi.replace("flight.densities_kg_m3", [0.9]).data,
+                                                           phi.path, None))
+        assert rec["aero"] == "memory"
+        print(f"5. aero.transfer = \"phi\": A(p) (indicial run) {t_aero:.2f} s; a variant sharing it (another "
+              f"density) {t_shared:.2f} s: {(t_aero + t_shared) / t_shared:.1f}x per variant")
+        load = os.getloadavg()
+        print(f"load average during the run: {load[0]:.2f} (1 min), {load[1]:.2f} (5 min) on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":
