@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LABELS", "colour_map", "histogram", "line"]
+__all__ = ["LABELS", "QUANTILES", "colour_map", "histogram", "line"]
+
+#: Quantiles marked on the histogram of a Monte Carlo study.
+QUANTILES = (0.05, 0.5, 0.95)
 
 LABELS = {"flutter_speed_m_s": "flutter speed [m/s]", "flutter_frequency_hz": "flutter frequency [Hz]",
           "flutter_reduced_frequency": "flutter reduced frequency k", "divergence_speed_m_s": "divergence speed [m/s]"}
@@ -81,8 +84,6 @@ def colour_map(result, column, ax=None):
 
 def histogram(result, column, ax=None):
     """The distribution of ``column`` over the samples per density, with the ``QUANTILES``."""
-    from .result import QUANTILES
-
     fig, ax = _axes(ax)
     for i, rho in enumerate(_densities(result)):
         values = np.array([r[column] for r in result.table if r["density_kg_m3"] == rho and r[column] is not None],

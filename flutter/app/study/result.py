@@ -20,8 +20,6 @@ __all__ = ["COLUMNS", "StudyResult"]
 #: The result columns after the variant's own (module docstring).
 COLUMNS = ("density_kg_m3", "flutter_speed_m_s", "flutter_frequency_hz", "flutter_reduced_frequency",
            "flutter_branch", "flutter_mode", "divergence_speed_m_s", "divergence_branch")
-#: Quantiles marked on the histogram of a Monte Carlo study.
-QUANTILES = (0.05, 0.5, 0.95)
 
 
 @dataclass(frozen=True)
