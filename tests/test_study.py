@@ -290,3 +290,95 @@ def test_bundled_study_has_twenty_valid_variants():
     assert len(study.cases) == 20 and not study.invalid
     values = [dict(a)["structure.torsion_stiffness_n_m2"] for a in study.assignments]
     assert values[0] == pytest.approx(0.7 * 0.987e6) and values[-1] == pytest.approx(1.3 * 0.987e6)
+
+
+def test_solver_failure_is_recorded_and_stored(tmp_path):
+    """`flutter.k_min` = 100 passes the case's validation but the k method refuses it when it
+    runs (above the default k_max): that variant fails with its reason, the other computes."""
+    path = write_study(tmp_path, """
+"flutter.method" = "k"
+[[vary]]
+key = "flutter.k_min"
+values = [0.05, 100.0]
+""")
+    done = run_study(load_study(path), workers=1, out=tmp_path / "out")
+    status = [r["status"] for r in done.records]
+    assert status == ["ok", "failed"]
+    assert "k_min" in done.records[1]["reason"] and "\n" not in done.records[1]["reason"]
+    assert done.failed == [(1, done.records[1]["reason"])]
+    again = run_study(load_study(path), workers=1, out=tmp_path / "out")
+    assert again.computed == () and again.records == done.records     # the failure is stored too
+
+
+def _fabricated(study, speed):
+    """A StudyResult with made-up records (no analysis): speed(i, assignment) at each density."""
+    from flutter.app.study import StudyResult
+
+    records = tuple({"status": "ok", "reason": "", "rows": [
+        {"density_kg_m3": rho, "flutter_speed_m_s": speed(i, dict(a)), "flutter_frequency_hz": 10.0,
+         "flutter_reduced_frequency": 0.3, "flutter_branch": "torsion_1", "flutter_mode": "mode 2",
+         "divergence_speed_m_s": None, "divergence_branch": None} for rho in (1.02, 1.225)]}
+        for i, a in enumerate(study.assignments))
+    return StudyResult(study=study, hashes=tuple(f"h{i}" for i in range(len(records))), records=records)
+
+
+def test_colour_map_of_two_keys_and_report(tmp_path):
+    import numpy as np
+
+    from flutter.app.study.report import write_outputs
+
+    path = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+values = [0.8e6, 1.0e6, 1.2e6]
+[[vary]]
+key = "structure.bending_stiffness_n_m2"
+values = [9e6, 1e7]
+""")
+    result = _fabricated(load_study(path), lambda i, a: a["structure.torsion_stiffness_n_m2"] / 1e4
+                         + a["structure.bending_stiffness_n_m2"] / 1e6)
+    assert result.plot_kind() == "map"
+    fig, axes = result.plot()
+    mesh = axes[0].collections[0]
+    z = np.asarray(mesh.get_array()).reshape(2, 3)          # rows: EI, columns: GJ
+    assert np.allclose(z, [[89.0, 109.0, 129.0], [90.0, 110.0, 130.0]])
+    names = write_outputs(result, tmp_path / "out")
+    assert "study_flutter_map.png" in names
+    assert (tmp_path / "out" / "report.html").read_text().count("data:image/png;base64,") == 1
+
+
+def test_histogram_marks_the_quantiles(tmp_path):
+    import numpy as np
+
+    path = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+distribution = "uniform"
+low = 0.8e6
+high = 1.2e6
+""", "samples = 40\nseed = 1")
+    study = load_study(path)
+    assert not study.invalid and len(study.cases) == 40
+    gj = np.array([dict(a)["structure.torsion_stiffness_n_m2"] for a in study.assignments])
+    assert gj.min() >= 0.8e6 and gj.max() <= 1.2e6
+    result = _fabricated(study, lambda i, a: a["structure.torsion_stiffness_n_m2"] / 1e4)
+    assert result.plot_kind() == "histogram"
+    fig, ax = result.plot()
+    marks = sorted(line.get_xdata()[0] for line in ax.lines)
+    expected = sorted(np.r_[np.quantile(gj / 1e4, (0.05, 0.5, 0.95))] .tolist() * 2)   # two densities
+    assert np.allclose(marks, expected)
+
+
+def test_cli_on_a_dask_scheduler_address(cli_run, result, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    path, folder, *_ = cli_run
+    copy = tmp_path / "out"
+    shutil.copytree(folder, copy)
+    (copy / "variants" / f"{result.hashes[2]}.json").unlink()
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        code = main(["study", str(path), "-o", str(copy), "--scheduler", cluster.scheduler_address])
+    assert code == 0
+    payload = json.loads((copy / "study.json").read_text())
+    assert payload["computed"] == 1 and payload["reused"] == 2
+    assert payload["table"] == json.loads((folder / "study.json").read_text())["table"]

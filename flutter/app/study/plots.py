@@ -29,7 +29,7 @@ def _axes(ax, n=1):
 
     if ax is not None:
         return ax.figure, ax
-    fig, axes = plt.subplots(1, n, figsize=(6.4 * min(n, 2), 4.4), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(6.4 * min(n, 2), 4.4), squeeze=False, layout="constrained")
     return fig, axes[0, 0] if n == 1 else axes[0]
 
 
