@@ -11,8 +11,7 @@ import pytest
 
 from flutter.app import flutter as flutter_of
 from flutter.app.cli import main
-from flutter.app.study import load_study, run_study
-from flutter.app.study import worker
+from flutter.app.study import load_study, run_study, worker
 from flutter.casefile import CaseError
 from tests.conftest import ROOT
 
@@ -64,7 +63,7 @@ def result(cli_run):
 
 
 def test_cli_writes_the_table_figure_and_report(cli_run):
-    path, folder, code, out, err = cli_run
+    _path, folder, code, out, err = cli_run
     assert code == 0, err
     assert "3 variants (3 computed, 0 read back), 0 failed" in out
     for name in ("study.csv", "study.json", "report.html", "study_flutter_speed.png"):
@@ -199,7 +198,7 @@ std = 0.9e6
     assert record["status"] == "failed" and "elements" in record["reason"] and "\n" not in record["reason"]
 
 
-def test_monte_carlo_run_and_histogram(result, tmp_path):
+def test_samples_that_are_all_invalid_run_as_failed_variants(tmp_path):
     path = write_study(tmp_path, """
 [[vary]]
 key = "flight.densities_kg_m3"
@@ -212,12 +211,11 @@ high = 1.2
     assert len(study.invalid) == 3
     done = run_study(study, workers=1)
     assert [r["status"] for r in done.table] == ["failed"] * 3
-    fig, ax = result.plot("histogram")
-    assert len(ax.patches) > 0
+    assert done.computed == () and "densities_kg_m3" in done.failed[0][1]
 
 
 def test_plots_of_one_and_two_keys(result):
-    fig, ax = result.plot()
+    _fig, ax = result.plot()
     assert result.plot_kind() == "line" and len(ax.lines) == 2      # one line per density
     with pytest.raises(ValueError, match="two varied keys"):
         result.plot("map")
@@ -338,7 +336,7 @@ values = [9e6, 1e7]
     result = _fabricated(load_study(path), lambda i, a: a["structure.torsion_stiffness_n_m2"] / 1e4
                          + a["structure.bending_stiffness_n_m2"] / 1e6)
     assert result.plot_kind() == "map"
-    fig, axes = result.plot()
+    _fig, axes = result.plot()
     mesh = axes[0].collections[0]
     z = np.asarray(mesh.get_array()).reshape(2, 3)          # rows: EI, columns: GJ
     assert np.allclose(z, [[89.0, 109.0, 129.0], [90.0, 110.0, 130.0]])
@@ -363,7 +361,7 @@ high = 1.2e6
     assert gj.min() >= 0.8e6 and gj.max() <= 1.2e6
     result = _fabricated(study, lambda i, a: a["structure.torsion_stiffness_n_m2"] / 1e4)
     assert result.plot_kind() == "histogram"
-    fig, ax = result.plot()
+    _fig, ax = result.plot()
     marks = sorted(line.get_xdata()[0] for line in ax.lines)
     expected = sorted(np.r_[np.quantile(gj / 1e4, (0.05, 0.5, 0.95))] .tolist() * 2)   # two densities
     assert np.allclose(marks, expected)

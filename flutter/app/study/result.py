@@ -109,6 +109,10 @@ class StudyResult:
                              f"({len(finite)} of {len(speeds)} variants flutter in the range)")
             else:
                 lines.append(f"  rho = {rho:g} kg/m^3: no flutter in the range")
+        warned = sum(1 for r in self.records if r.get("warnings"))
+        if warned:
+            lines.append(f"  {warned} variants with warnings (lost roots, count checks): their `warnings` "
+                         f"in variants/<hash>.json")
         for i, reason in self.failed[:5]:
             lines.append(f"  variant {i} failed: {reason}")
         if len(self.failed) > 5:
