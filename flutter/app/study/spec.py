@@ -16,6 +16,7 @@ its one-line reason (``Study.invalid``) and recorded as failed, the others go on
 from __future__ import annotations
 
 import itertools
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -134,7 +135,7 @@ def parse_study(data: dict, file: str = "<study>") -> Study:
     if not all(random) and samples is not None:
         raise CaseError(file, "`study.samples` is only for parameters with a `distribution`")
 
-    base_path = (Path(file).parent / base_name)
+    base_path = Path(os.path.normpath(Path(file).parent / base_name))
     try:
         base = load_case(base_path)
     except CaseError as exc:
