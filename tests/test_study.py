@@ -380,3 +380,33 @@ def test_cli_on_a_dask_scheduler_address(cli_run, result, tmp_path):
     payload = json.loads((copy / "study.json").read_text())
     assert payload["computed"] == 1 and payload["reused"] == 2
     assert payload["table"] == json.loads((folder / "study.json").read_text())["table"]
+
+
+def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(cli_run, result, tmp_path):
+    """The CLI on 2 worker processes, sent SIGTERM once its first record is written: exit 143,
+    the finished records stay, no worker is left, and the rerun computes only the others."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path, folder, *_ = cli_run
+    copy = tmp_path / "out"
+    copy.mkdir()
+    shutil.copytree(folder / "cache", copy / "cache")   # A(p) from the cache: the variants start at once
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "flutter", "study", str(path), "-o", str(copy), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while not list((copy / "variants").glob("*.json")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    kept = {p.stem for p in (copy / "variants").glob("*.json")}
+    assert proc.returncode == 143, err
+    assert "a rerun computes only the others" in err
+    assert 1 <= len(kept) <= 2
+    again = run_study(load_study(path), workers=1, out=copy)
+    assert set(again.reused) == kept and set(again.computed) == set(result.hashes) - kept
+    assert again.table == result.table

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from ..commands import COMMANDS, Command, InputError
+from ..signals import Terminated
 
 __all__ = ["EPILOG", "HELP", "STUDY_FILES", "arguments", "prepare", "run"]
 
@@ -110,8 +111,14 @@ def run(args, Progress) -> int:
                  f"{args.workers or default_workers()} worker process(es)")
         print(f"study {study.name}: {len(study.cases)} variants on {where}; records in {out}/variants",
               file=sys.stderr)
-        result = run_study(study, workers=args.workers, scheduler=client, out=out,
-                           progress=Progress("study variants"))
+        try:
+            result = run_study(study, workers=args.workers, scheduler=client, out=out,
+                               progress=Progress("study variants"))
+        except (KeyboardInterrupt, Terminated):
+            done = len(list((out / "variants").glob("*.json"))) if (out / "variants").is_dir() else 0
+            print(f"study {study.name}: stopped; {done} variant records stay in {out}/variants and a rerun "
+                  f"computes only the others", file=sys.stderr)
+            raise
         print(f"study {study.name}: {len(result.computed)} variants computed, {len(result.reused)} read back "
               f"from {out}/variants", file=sys.stderr)
         names = write_outputs(result, out)

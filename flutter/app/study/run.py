@@ -156,10 +156,10 @@ def _on_pool(todo, workers, cache_dir):
             yield futures[future], future.result()
         finished = True
     finally:
-        pool.shutdown(wait=finished, cancel_futures=True)
         if not finished:   # interrupted, killed or failed: stop the variants still running
             for process in list((getattr(pool, "_processes", None) or {}).values()):
                 process.terminate()
+        pool.shutdown(wait=finished, cancel_futures=True)
 
 
 def _init_worker() -> None:
