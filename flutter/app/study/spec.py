@@ -166,6 +166,9 @@ def study_from_cases(cases, name: str = "study") -> Study:
     cases = tuple(cases)
     if not cases:
         raise ValueError("run_study needs at least one case")
+    if any(getattr(c, "data", None) is None for c in cases):
+        raise ValueError("run_study needs cases read by load_case or parse_case (or made by Case.replace): "
+                         "a variant is its TOML data, which the workers read again")
     flat = [dict(_leaves(c.data or {}, "")) for c in cases]
     keys = sorted({k for f in flat for k in f})
     missing = object()
