@@ -410,3 +410,16 @@ def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(c
     again = run_study(load_study(path), workers=1, out=copy)
     assert set(again.reused) == kept and set(again.computed) == set(result.hashes) - kept
     assert again.table == result.table
+
+
+def test_study_folder_refuses_a_run_folder_and_a_file(tmp_path, capsys):
+    path = write_study(tmp_path, VARY)
+    run_folder = tmp_path / "run"
+    run_folder.mkdir()
+    (run_folder / "results.json").write_text("{}")
+    assert main(["study", str(path), "-o", str(run_folder)]) == 2
+    assert "holds the results of a `run`" in capsys.readouterr().err
+    (tmp_path / "file").write_text("")
+    assert main(["study", str(path), "-o", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a folder" in err[0]
