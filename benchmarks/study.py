@@ -5,7 +5,8 @@
 Rows (all measured in this run, printed as ratios; docs/studies.md):
 
 1. the study on ``--workers`` processes (default 2) against the same variants one after
-   another in this process (``run_study(workers=1)``);
+   another in this process (``run_study(workers=1)``), with the CPU seconds each used: their
+   ratio to the wall time is the number of cores the (shared) machine gave each;
 2. the study against separate ``python -m flutter run`` commands, one per variant (``--runs``
    of them, default all 20; fewer are timed and scaled to 20, which the row says);
 3. the flutter points of the study against those of the separate runs' results.json (largest
@@ -16,6 +17,7 @@ Rows (all measured in this run, printed as ratios; docs/studies.md):
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -26,6 +28,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from flutter.app.study import load_study, run_study, worker
+
+
+def cpu(who) -> float:
+    """User + system CPU seconds of this process or of its waited-for children."""
+    usage = resource.getrusage(who)
+    return usage.ru_utime + usage.ru_stime
 
 
 def timed(fn):
@@ -81,11 +89,17 @@ def main():
     n = len(study.cases)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        cpu_self = cpu(resource.RUSAGE_SELF)
         t_serial, serial = timed(lambda: run_study(study, workers=1, out=tmp / "serial"))
+        cpu_serial = cpu(resource.RUSAGE_SELF) - cpu_self
+        cpu_children = cpu(resource.RUSAGE_CHILDREN)
         t_pool, pool = timed(lambda: run_study(study, workers=args.workers, out=tmp / "pool"))
+        cpu_pool = cpu(resource.RUSAGE_CHILDREN) - cpu_children
         assert pool.table == serial.table, "the pool and the serial study differ"
         print(f"1. study of {n} variants: {args.workers} workers {t_pool:.1f} s, one after another "
-              f"{t_serial:.1f} s: {t_serial / t_pool:.2f}x (acceptance >= 1.7x on 2 idle cores)")
+              f"{t_serial:.1f} s: {t_serial / t_pool:.2f}x (acceptance >= 1.7x on 2 idle cores); CPU seconds "
+              f"{cpu_serial:.1f} serial, {cpu_pool:.1f} in the workers: the machine gave the serial run "
+              f"{cpu_serial / t_serial:.2f} and the pool {cpu_pool / t_pool:.2f} cores")
         runs = min(args.runs, n)
         t_runs, points = separate_runs(study, runs, tmp)
         scaled = t_runs * n / runs
