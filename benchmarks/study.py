@@ -12,7 +12,9 @@ Rows (all measured in this run, printed as ratios; docs/studies.md):
 3. the flutter points of the study against those of the separate runs' results.json (largest
    relative difference; the acceptance is 1e-9);
 4. reuse: one variant with A(p) from the cache against the same variant computing it, and a
-   variant of the study against one `run` (the per-variant gain).
+   variant of the study against one `run` (the per-variant gain);
+5. the same on Stark's cropped delta (cases/cropped_delta.toml), whose explicit [[modes]] make
+   every structural variant share A(p).
 """
 import argparse
 import json
@@ -80,11 +82,32 @@ def _toml(data, prefix=""):
     return out
 
 
+def reuse_row():
+    """Row 5 (module docstring)."""
+    # Stark's cropped delta: explicit [[modes]], so every structural variant shares A(p)
+    from flutter.casefile import load_case
+
+    delta = load_case(ROOT / "cases" / "cropped_delta.toml")
+    worker._MEMORY.clear()
+    t_first, rec = timed(lambda: worker.solve_variant(delta.data, delta.path, None))
+    assert rec["aero"] == "computed"
+    stiffer = delta.replace("structure.flexural_rigidity_n_m", 2.4e4)
+    assert worker.aero_key(stiffer) == worker.aero_key(delta)
+    t_shared, rec = timed(lambda: worker.solve_variant(stiffer.data, stiffer.path, None))
+    assert rec["aero"] == "memory"
+    print(f"5. cropped delta (24 x 20 grid, explicit modes): a variant computing A(p) {t_first:.2f} s, a "
+          f"structural variant sharing it (plate D + 20 %) {t_shared:.2f} s: {t_first / t_shared:.2f}x per variant")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--reuse-only", action="store_true", help="only row 5 (the A(p) sharing)")
     args = parser.parse_args()
+    if args.reuse_only:
+        reuse_row()
+        return
     study = load_study(ROOT / "studies" / "goland_stiffness.toml")
     n = len(study.cases)
     with tempfile.TemporaryDirectory() as tmp:
@@ -122,16 +145,9 @@ def main():
         print(f"4. one variant: {t_compute:.2f} s computing A(p), {t_cached:.2f} s with A(p) from the cache "
               f"({t_compute / t_cached:.2f}x); one `run` {per_run:.2f} s, a study variant on "
               f"{args.workers} workers {t_pool / n:.2f} s wall ({per_run / (t_pool / n):.1f}x per variant)")
-        phi = case.replace("aero.transfer", "phi")       # A(p) from the indicial run: costly to compute
-        t_aero, _ = timed(lambda: worker._compute(phi))
-        worker.aero_for(phi)
-        t_shared, rec = timed(lambda: worker.solve_variant(phi.replace("flight.densities_kg_m3", [0.9]).data,
-                                                           phi.path, None))
-        assert rec["aero"] == "memory"
-        print(f"5. aero.transfer = \"phi\": A(p) (indicial run) {t_aero:.2f} s; a variant sharing it (another "
-              f"density) {t_shared:.2f} s: {(t_aero + t_shared) / t_shared:.1f}x per variant")
-        load = os.getloadavg()
-        print(f"load average during the run: {load[0]:.2f} (1 min), {load[1]:.2f} (5 min) on {os.cpu_count()} cores")
+        reuse_row()
+    load = os.getloadavg()
+    print(f"load average during the run: {load[0]:.2f} (1 min), {load[1]:.2f} (5 min) on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":
