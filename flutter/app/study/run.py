@@ -82,7 +82,7 @@ def run_study(cases, workers: int | None = None, scheduler=None, out=None, progr
     cache_dir = None if out is None else str(out / "cache")
     hashes = [None if c is None else variant_hash(c) for c in study.cases]
     records, todo = {}, {}
-    for i, (case, h) in enumerate(zip(study.cases, hashes)):
+    for case, h in zip(study.cases, hashes):
         if case is None:
             continue
         stored = _read_record(variants_dir, h)
@@ -94,12 +94,16 @@ def run_study(cases, workers: int | None = None, scheduler=None, out=None, progr
     n = len(todo)
     if progress is not None and n:
         progress(0, n)
-    for done, (h, rec) in enumerate(_execute(todo, workers, scheduler, cache_dir), start=1):
-        records[h] = rec
-        if variants_dir is not None:
-            _write_record(variants_dir, h, todo[h], rec)
-        if progress is not None:
-            progress(done, n)
+    finished = _execute(todo, workers, scheduler, cache_dir)
+    try:
+        for done, (h, rec) in enumerate(finished, start=1):
+            records[h] = rec
+            if variants_dir is not None:
+                _write_record(variants_dir, h, todo[h], rec)
+            if progress is not None:
+                progress(done, n)
+    finally:
+        finished.close()   # stops the pool at once when a write or a signal ends the loop
     per_variant = []
     for i, h in enumerate(hashes):
         per_variant.append(failed(study.invalid.get(i, "not computed")) if h is None else records[h])
