@@ -122,7 +122,9 @@ def main():
         print(f"1. study of {n} variants: {args.workers} workers {t_pool:.1f} s, one after another "
               f"{t_serial:.1f} s: {t_serial / t_pool:.2f}x (acceptance >= 1.7x on 2 idle cores); CPU seconds "
               f"{cpu_serial:.1f} serial, {cpu_pool:.1f} in the workers: the machine gave the serial run "
-              f"{cpu_serial / t_serial:.2f} and the pool {cpu_pool / t_pool:.2f} cores")
+              f"{cpu_serial / t_serial:.2f} and the pool {cpu_pool / t_pool:.2f} cores; with {args.workers} "
+              f"free cores, CPU seconds serial / (pool / workers) = "
+              f"{cpu_serial / (cpu_pool / args.workers):.2f}x (an estimate from the CPU seconds)")
         runs = min(args.runs, n)
         t_runs, points = separate_runs(study, runs, tmp)
         scaled = t_runs * n / runs
