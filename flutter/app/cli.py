@@ -18,6 +18,7 @@ from aero import __version__
 from aero.registry import UnusedOptionWarning
 
 from . import budget, commands, signals
+from .study import command as _study_command  # noqa: F401  (registers the `study` command in COMMANDS)
 from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
 from .output import OutputError, check_output_arguments, check_output_dir
 from .signals import Terminated
@@ -69,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=command.help, description=command.help, epilog=command.epilog or None,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         if command.takes_case:
-            p.add_argument("case", help="case file (TOML)")
+            p.add_argument("case", help=command.input)
         command.arguments(p)
         if command.takes_case:
             _limit_arguments(p)
@@ -97,8 +98,13 @@ def _positive(text):
 
 
 def prepare(args) -> None:
-    """Before any computation: the output paths, the case file and its resource estimate."""
+    """Before any computation: the output paths, the case file and its resource estimate (or the
+    command's own checks)."""
     check_output_arguments(args)
+    own = commands.COMMANDS[args.command].prepare
+    if own is not None:
+        own(args)
+        return
     case = load_case(args.case)
     if getattr(args, "out", "") is None:
         check_output_dir(commands.default_out(case))

@@ -22,6 +22,8 @@ class Command:
     run: Callable
     epilog: str = ""   # the --help text after the options: outputs, exit status, an example
     takes_case: bool = True   # the positional CASE.toml, its checks and resource estimate (cli.prepare)
+    prepare: Callable | None = None   # the checks before any work, instead of reading a case file
+    input: str = "case file (TOML)"   # the help of the positional argument
 
 
 EXIT = ("exit status: 0 success; 2 bad input (one line on stderr naming the file, the field and the rule;\n"
