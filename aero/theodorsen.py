@@ -22,9 +22,11 @@ The algorithms and their measured accuracy are described in ``docs/theodorsen.md
 """
 from __future__ import annotations
 
+import bisect
+import cmath
 import math
 import numbers
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 from scipy import special
@@ -34,6 +36,7 @@ __all__ = [
     "dF",
     "phi_transform",
     "phi_transform_dp",
+    "phi_transform_and_dp",
     "generalized_theodorsen",
     "theodorsen",
     "theodorsen_p",
@@ -58,6 +61,8 @@ _SERIES_S_MAX = 3.0  # series also where s = |z| + Re z <= this (near the cut) a
 _CF_S_COEF = 180.0  # continued-fraction depth m ≈ 180/s + 15 (error ~ exp(-2 sqrt(2 m s)))
 _CF_S_CONST = 15.0
 _HUGE = 1e150  # beyond: F_n = 1/z - n/z² to double precision
+_SMALL_BATCH = 16  # batches up to this size go through the scalar loop `_evaluate_small`
+_SMALL_DEPTH = 128  # deepest continued fraction the scalar loop takes (the general path: 30000)
 
 
 # ==========================================================================================
@@ -264,6 +269,20 @@ def _cut_half_jump(n, x, sign):
 
 def _evaluate(n, z, sign, derivative):
     """``F_n`` (and ``F_n'`` if ``derivative``) on a flat complex array (see `F`)."""
+    if z.size <= _SMALL_BATCH:
+        small = _evaluate_small(n, z, derivative)
+        if small is not None:
+            return small[0], small[1]
+    f, d, _ = _evaluate_general(n, z, sign, derivative)
+    return f, d
+
+
+def _evaluate_general(n, z, sign, derivative):
+    """The vectorized evaluation: ``(F_n, F_n' or None, F_{n-1} or None)`` (see `_evaluate`).
+
+    ``F_{n-1}`` is the second series in the series region and ``F_n - F_n'`` elsewhere
+    (``F_0 = 1/z``); it is what `phi_transform_and_dp` reads for the value of ``φ``.
+    """
     f = np.empty_like(z)
     d = np.empty_like(z) if derivative else None
     finite = np.isfinite(z)
@@ -277,6 +296,7 @@ def _evaluate(n, z, sign, derivative):
     series = finite & ~zero & ((r < _SERIES_RADIUS) | ((s <= _SERIES_S_MAX) & (r < _stokes_radius(n))))
     frac = finite & ~zero & ~series & ~huge
 
+    below = np.empty_like(z) if derivative else None
     idx = np.nonzero(series)[0]
     if idx.size:
         zs, rs = z[idx], r[idx]
@@ -286,6 +306,7 @@ def _evaluate(n, z, sign, derivative):
         if derivative:
             prev = _series(n - 1, zs, logz, K) if n > 1 else 1.0 / zs
             d[idx] = f[idx] - prev
+            below[idx] = prev
 
     idx = np.nonzero(frac)[0]
     if idx.size:
@@ -307,7 +328,10 @@ def _evaluate(n, z, sign, derivative):
             d[huge] = -w * w * (1.0 - 2.0 * n * w)
 
     _fill_special(n, z, f, d, zero, finite)
-    return f, d
+    if derivative:
+        rest = ~series
+        below[rest] = f[rest] - d[rest]
+    return f, d, below
 
 
 def _fill_special(n, z, f, d, zero, finite):
@@ -319,6 +343,111 @@ def _fill_special(n, z, f, d, zero, finite):
     if d is not None:
         d[zero] = inf if n <= 2 else 1.0 / (n - 1) - 1.0 / (n - 2)
         d[bad] = f[bad]
+
+
+# --- scalar loop for small batches ---------------------------------------------------------
+# A flutter solve asks for F at a handful of points at a time (one per root: 1-12), where the
+# vectorized path costs ~15 NumPy calls per level of the series or fraction whatever the batch
+# size.  The loop below does the same arithmetic in the same order on Python complex numbers.
+# It takes points off the cut with 0 < |z| <= _HUGE; a batch with any other point goes the
+# general way.
+
+
+@cache
+def _series_radii_list():
+    return _series_radii().tolist()
+
+
+@cache
+def _series_coefficients(n):
+    """``d_j = -1/(j - n + 1)`` (0 for j = n - 1) and the constants of `_series` for order n."""
+    top = len(_series_radii_list())
+    d = [0.0 if j == n - 1 else -1.0 / (j - n + 1) for j in range(top + 1)]
+    inv = [1.0 / (j + 1) for j in range(top + 1)]
+    psi = -np.euler_gamma + sum(1.0 / j for j in range(1, n))
+    return d, inv, float(psi), float(math.factorial(n - 1))
+
+
+@cache
+def _fraction_coefficients(n):
+    """``(-j (n + j - 1), 2 (j - 1))`` for levels j = 1 .. _SMALL_DEPTH of `_continued_fraction`."""
+    return [(float(-j * (n + j - 1)), float(2 * (j - 1))) for j in range(1, _SMALL_DEPTH + 1)]
+
+
+def _series_scalar(n, z, logz, K):
+    """`_series` at one point (Python complex)."""
+    d, inv, psi, fact = _series_coefficients(n)
+    w = -z
+    S = d[K]
+    for j in range(K - 1, -1, -1):
+        S = S * w * inv[j] + d[j]
+    wn = 1.0
+    for _ in range(n - 1):
+        wn *= w
+    return cmath.exp(z) * (wn * ((psi - logz) / fact) + S)
+
+
+def _evaluate_small(n, z, derivative):
+    """``(F_n, F_n', F_{n-1})`` on a short flat array by scalar loops, or None.
+
+    None when a point is on the cut, zero, beyond `_HUGE` or not finite, or needs a deeper
+    fraction than `_SMALL_DEPTH` (the general path handles those).  The derivative and
+    ``F_{n-1}`` are None unless ``derivative``.
+    """
+    radii = _series_radii_list()
+    stokes = _stokes_radius(n)
+    cf = _fraction_coefficients(n)
+    fs, ds, bs = [], [], []
+    for q in z.tolist():
+        x = q.real
+        if not (q.imag != 0.0 or x > 0.0):
+            return None
+        r = abs(q)
+        if not r <= _HUGE:  # also nan
+            return None
+        s = r + x
+        if r < _SERIES_RADIUS or (s <= _SERIES_S_MAX and r < stokes):
+            logz = cmath.log(q)
+            K = bisect.bisect_left(radii, r)
+            f = _series_scalar(n, q, logz, K)
+            fs.append(f)
+            if derivative:
+                prev = _series_scalar(n - 1, q, logz, K) if n > 1 else 1.0 / q
+                ds.append(f - prev)
+                bs.append(prev)
+            continue
+        m = _CF_S_COEF / s + _CF_S_CONST
+        if r >= stokes:
+            L = math.log(r / 1.5)
+            m = min(m, (30.0 - L) / (2.0 * L - 5.0 - 0.15 * n))
+        m = min(max(math.ceil(m), 1), 30000)
+        if m > _SMALL_DEPTH:
+            return None
+        zn = q + n
+        t = zn + 2 * m
+        for a, b in cf[m - 1:0:-1]:
+            t = a / t + zn + b
+        t1 = t
+        t = cf[0][0] / t + zn
+        f = 1.0 / t
+        fs.append(f)
+        if derivative:
+            dd = f * (n / t1 - 1.0) / q
+            ds.append(dd)
+            bs.append(f - dd)
+    f = np.array(fs, dtype=complex)
+    if not derivative:
+        return f, None, None
+    return f, np.array(ds, dtype=complex), np.array(bs, dtype=complex)
+
+
+def _evaluate_with_below(n, z, sign):
+    """``(F_n, F_n', F_{n-1})`` on a flat complex array, by the scalar loop when it applies."""
+    if z.size <= _SMALL_BATCH:
+        small = _evaluate_small(n, z, True)
+        if small is not None:
+            return small
+    return _evaluate_general(n, z, sign, True)
 
 
 def F(n, z, side="above"):
@@ -444,6 +573,54 @@ def phi_transform_dp(p, T, k, side="above"):
     nz = z != 0
     out[nz] = -k * T * dF(k + 1, z[nz], side=side)
     return out
+
+
+def phi_transform_and_dp(p, T, k, side="above"):
+    """``pT F_k(pT)`` and its p-derivative from one evaluation (`phi_transform`, `phi_transform_dp`).
+
+    Both come from ``F_{k+1}`` at ``z = pT``: ``d/dp = -kT F_{k+1}'(z)`` as in
+    `phi_transform_dp`, and ``F_k = F_{k+1} - F_{k+1}'`` (``F_k`` is the second series where
+    the power series is used).  Agrees with the two separate functions to ~1e-15 relative
+    (tests/test_theodorsen_fast.py); a flutter iteration needs both at the same points.
+
+    Parameters
+    ----------
+    p : complex array_like, any shape
+        Dimensionless Laplace variable [U/L].
+    T : float
+        Characteristic time [L/U], ``T > 0``.
+    k : int
+        Exponent of φ, ``1 <= k < MAX_ORDER``.
+    side : {"above", "below"}
+        Side of the cut for ``p`` on the negative real axis (see `F`).
+
+    Returns
+    -------
+    phi : complex ndarray, shape of ``p``
+        ``pT F_k(pT)`` [-]; 0 at ``p = 0``.
+    dphi : complex ndarray, shape of ``p``
+        Its derivative [L/U]; ``T/(k-1)`` at ``p = 0`` for k >= 2, ``∞`` for k = 1.
+    """
+    T = _check_positive(T, "T")
+    k = _check_order(k, "k")
+    if k >= MAX_ORDER:
+        raise ValueError(f"`k` must be an integer in [1, {MAX_ORDER - 1}], got {k}")
+    sign = _check_side(side)
+    z = _as_complex(p, "p") * T
+    flat = z.ravel()
+    phi = np.zeros_like(flat)
+    dphi = np.full_like(flat, complex(np.inf, 0.0) if k == 1 else T / (k - 1))
+    nz = flat != 0
+    if np.all(nz):
+        _, d, below = _evaluate_with_below(k + 1, flat, sign)
+        phi = flat * below
+        dphi = (-k * T) * d
+    elif np.any(nz):
+        zs = flat[nz]
+        _, d, below = _evaluate_with_below(k + 1, zs, sign)
+        phi[nz] = zs * below
+        dphi[nz] = (-k * T) * d
+    return phi.reshape(z.shape), dphi.reshape(z.shape)
 
 
 def generalized_theodorsen(p, T, k, side="above"):

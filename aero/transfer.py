@@ -209,6 +209,40 @@ class _DeficiencyModel:
         flat = p.ravel()
         side = _check_side(side)
         phi, dphi = self._deficiency(flat, side), self._deficiency_dp(flat, side)
+        return self._dA_from(flat, phi, dphi).reshape(p.shape + (self.n, self.n))
+
+    def A_and_dA(self, p, side: str = "above"):
+        """``(A(p), dA/dp)`` from one evaluation of the deficiency function and its derivative.
+
+        Equal to ``(A(p, side), dA(p, side))`` (to ~1e-15 relative, tests/test_theodorsen_fast.py);
+        the flutter equation's Newton steps need both at the same points
+        (``flutter.problem.FlutterProblem``), and for Stark's phi both come from one F_{k+1}
+        (``aero.theodorsen.phi_transform_and_dp``).
+
+        Parameters
+        ----------
+        p : complex array_like, shape (...)
+            Dimensionless Laplace variable [U/L].
+        side : {"above", "below"}
+            Limit taken for p on the branch cut.
+
+        Returns
+        -------
+        A : ndarray, shape (..., n, n), complex
+        dA : ndarray, shape (..., n, n), complex [L/U]
+        """
+        p = _as_p(p)
+        flat = p.ravel()
+        phi, dphi = self._deficiency_both(flat, _check_side(side))
+        basis = np.stack([np.ones_like(flat), flat, flat * flat, phi, flat * phi], axis=-1)
+        shape = p.shape + (self.n, self.n)
+        return (basis @ self._coef).reshape(shape), self._dA_from(flat, phi, dphi).reshape(shape)
+
+    def _deficiency_both(self, p, side):
+        return self._deficiency(p, side), self._deficiency_dp(p, side)
+
+    def _dA_from(self, flat, phi, dphi):
+        """dA/dp (N, n^2) from Phi and Phi' at the flat points (see ``dA``)."""
         zero = flat == 0
         finite = np.where(zero, 0.0, dphi)           # p Phi'(p) -> 0 at the branch point
         basis = np.stack([np.ones_like(flat), 2.0 * flat, finite, phi + flat * finite], axis=-1)
@@ -217,7 +251,7 @@ class _DeficiencyModel:
             with np.errstate(invalid="ignore"):
                 singular = np.where(self._coef[3] != 0, dphi[zero].real[:, None] * self._coef[3].real, 0.0)
             out[zero] += singular
-        return out.reshape(p.shape + (self.n, self.n))
+        return out
 
     # -- selection -----------------------------------------------------------------------------
 
@@ -330,6 +364,9 @@ class AeroModel(_DeficiencyModel):
     def _deficiency_dp(self, p, side):
         return _th.phi_transform_dp(p, self.T, self.k, side=side)
 
+    def _deficiency_both(self, p, side):
+        return _th.phi_transform_and_dp(p, self.T, self.k, side=side)
+
     def to_dict(self) -> dict:
         """JSON-ready dictionary (matrices as lists of rows m, columns n)."""
         return {"model": "phi", "T": self.T, "k": self.k, **self._matrices_dict()}
@@ -367,11 +404,14 @@ class TheodorsenModel(_DeficiencyModel):
         return 2.0 * (1.0 - _th.theodorsen_p(p, side=side))
 
     def _deficiency_dp(self, p, side):
+        return self._deficiency_both(p, side)[1]
+
+    def _deficiency_both(self, p, side):
         C = _th.theodorsen_p(p, side=side)
         out = np.full(p.shape, complex(np.inf, 0.0))
         nz = p != 0
         out[nz] = -2.0 * (2.0 * C[nz] - 1.0 - C[nz] * (1.0 - C[nz]) / p[nz])
-        return out
+        return 2.0 * (1.0 - C), out
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary (matrices as lists of rows m, columns n)."""

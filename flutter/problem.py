@@ -28,7 +28,8 @@ from flutter.nep import NEPProblem
 
 __all__ = ["FlutterProblem", "problem_from_models", "reference_area_m2"]
 
-_MEMO_SIZE = 6  # evaluations of A and dA remembered per problem instance (FlutterProblem._eval)
+_COMBINED_MAX = 16  # batches up to this size get A and dA together (Newton; a contour asks for A alone)
+_MEMO_SIZE = 6  # point sets p whose A and dA are remembered per problem instance (FlutterProblem._eval)
 
 
 def _matrix(a, n, name):
@@ -143,19 +144,32 @@ class FlutterProblem(NEPProblem):
 
         Newton's method and the continuation ask for A and dA at the same points several
         times in a row (residual, final left vectors, tangents); a result is a pure function
-        of p, so the memo changes no number, only the count of aerodynamic evaluations. The
+        of p, so the memo changes no number, only the count of aerodynamic evaluations. A
+        model with ``A_and_dA(p)`` (``aero.transfer.AeroModel``, ``TheodorsenModel``) gives
+        both from one evaluation of its deficiency function at batches of up to
+        ``_COMBINED_MAX`` points (one per root), and both are remembered. The
         returned arrays are read-only.
         """
         p = np.asarray(p, dtype=complex)
-        key = (which, p.shape, p.tobytes())
-        hit = self._memo.get(key)
+        key = (p.shape, p.tobytes())
+        entry = self._memo.get(key)
+        if entry is None:
+            if len(self._memo) >= _MEMO_SIZE:
+                self._memo.pop(next(iter(self._memo)))
+            entry = self._memo[key] = {}
+        hit = entry.get(which)
         if hit is not None:
             return hit
-        out = self._sub(np.asarray(getattr(self.aero, which)(p)))
+        both = getattr(self.aero, "A_and_dA", None) if p.size <= _COMBINED_MAX else None
+        if both is not None:
+            entry.update(zip(("A", "dA"), (self._frozen(a) for a in both(p))))
+        else:
+            entry[which] = self._frozen(getattr(self.aero, which)(p))
+        return entry[which]
+
+    def _frozen(self, a):
+        out = self._sub(np.asarray(a))
         out.setflags(write=False)
-        if len(self._memo) >= _MEMO_SIZE:
-            self._memo.pop(next(iter(self._memo)))
-        self._memo[key] = out
         return out
 
     def A(self, p):
