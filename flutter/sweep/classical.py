@@ -227,18 +227,26 @@ def _refine_k(problem, rho, k_a, k_b, mu_a, v_a, name, rising_with_k_decreasing)
 
 # ----------------------------------------------------------------------------- p-k method
 
+_NEWTON_MAXIT = 12  # bordered Newton steps on the p-k quadratic before the eigenproblem takes over
+_NEWTON_TOL = 1e-10  # |Δs| <= this |s|: converged (the error left is ~ its square)
+_ACCEPT_SCORE = 0.25  # a Newton root scoring more (distance + 1 - MAC) goes to the eigenproblem
 
-def _pk_solve(problem, U, rho, k):
-    """Eigenvalues (m, 2n) and vectors (m, n, 2n) of the p-k quadratic for the m values k."""
-    n = problem.n
+
+def _pk_matrices(problem, U, rho, k):
+    """D (m, n, n) and E (m, n, n) of the p-k quadratic M s^2 + D s + E at the m values k."""
     k = np.asarray(k, dtype=float)
     A = problem.A(1j * k)  # (m, n, n)
     qSL = 0.5 * rho * U * U * problem.S * problem.L
     wk = k * U / problem.L
-    D = problem.C + qSL * A.imag / wk[:, None, None]
-    E = problem.K + qSL * A.real
+    return problem.C + qSL * A.imag / wk[:, None, None], problem.K + qSL * A.real
+
+
+def _pk_solve(problem, U, rho, k, matrices=None):
+    """Eigenvalues (m, 2n) and vectors (m, n, 2n) of the p-k quadratic for the m values k."""
+    n = problem.n
+    D, E = _pk_matrices(problem, U, rho, k) if matrices is None else matrices
     Minv = np.linalg.inv(problem.M)
-    m = k.size
+    m = D.shape[0]
     Ac = np.zeros((m, 2 * n, 2 * n))
     Ac[:, :n, n:] = np.eye(n)
     Ac[:, n:, :n] = -Minv @ E
@@ -247,8 +255,89 @@ def _pk_solve(problem, U, rho, k):
     return lam, X[:, :n, :]
 
 
+def _score(lam, V, s0, v_ref):
+    """The p-k root choice's score |s - s0|/|s0| + (1 - MAC(v_ref, v)), per root (m,)."""
+    mac = np.abs(np.sum(v_ref.conj() * V, axis=1)) ** 2 / (np.sum(np.abs(v_ref) ** 2, axis=1)
+                                                           * np.sum(np.abs(V) ** 2, axis=1))
+    return np.abs(lam - s0) / np.maximum(np.abs(s0), 1e-300) + (1.0 - mac)
+
+
+def _quadratic_newton(M, D, E, s, V, maxit=_NEWTON_MAXIT):
+    """Bordered Newton on (M s^2 + D_j s + E_j) v = 0 for each j, from (s_j, V[:, j]).
+
+    One stacked (m, n+1, n+1) solve per step (docs/flutter.md §5); the normalization u = v0 is
+    kept. Returns s (m,), V (n, m) unit columns, converged (m,) (a last step |Δs| <= 1e-10 |s| within
+    ``maxit`` steps, Im s > 0, finite).
+    """
+    m, n = s.size, M.shape[0]
+    s = s.astype(complex).copy()
+    v = (V / np.linalg.norm(V, axis=0)).T.astype(complex)  # (m, n)
+    u = v.conj()
+    conv = np.zeros(m, bool)
+    B = np.zeros((m, n + 1, n + 1), complex)
+    rhs = np.zeros((m, n + 1), complex)
+    Q = B[:, :n, :n]
+    B[:, n, :n] = u
+    for _ in range(maxit):
+        s2 = s * s
+        Q.real = E + D * s.real[:, None, None] + M * s2.real[:, None, None]  # real D, E, M: half the work
+        Q.imag = D * s.imag[:, None, None] + M * s2.imag[:, None, None]
+        Dv = np.matmul(D, v[..., None])[..., 0]
+        B[:, :n, n] = 2.0 * s[:, None] * (v @ M.T) + Dv
+        rhs[:, :n] = -np.matmul(Q, v[..., None])[..., 0]
+        rhs[:, n] = 1.0 - np.sum(u * v, axis=1)
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(B, rhs[..., None])[..., 0]
+        v = v + step[:, :n]
+        s = s + step[:, n]
+        conv = np.abs(step[:, n]) <= _NEWTON_TOL * np.abs(s)
+        if np.all(conv | ~np.isfinite(s)):
+            break
+    ok = conv & np.isfinite(s) & np.all(np.isfinite(v), axis=1) & (s.imag > 0)
+    v = v / np.linalg.norm(np.where(ok[:, None], v, 1.0), axis=1, keepdims=True)
+    return s, v.T, ok
+
+
+def _pk_choose(problem, U, rho, kk, s_cur, V_cur, s0, v_ref, matrices):
+    """Roots of the p-k quadratic at kk nearest (by `_score`) the start s0 / v_ref.
+
+    Bordered Newton from the current roots (s_cur, V_cur); a mode whose Newton fails, whose
+    root scores above ``_ACCEPT_SCORE`` or lands on another mode's root is solved by the full
+    companion eigenproblem with the same rule over all its roots with Im s > 0.
+    """
+    D, E = matrices
+    s, V, ok = _quadratic_newton(problem.M, D, E, s_cur, V_cur)
+    ok &= _score(s, V.T, s0, v_ref.T) <= _ACCEPT_SCORE
+    ok &= ~_collapsed_any(s)
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        lam, X = _pk_solve(problem, U, rho, kk[bad], (D[bad], E[bad]))
+        Vn = X / np.linalg.norm(X, axis=1, keepdims=True)
+        for b, j in enumerate(bad):
+            cand = np.flatnonzero(lam[b].imag > 0)
+            if cand.size == 0:
+                s[j], V[:, j] = s_cur[j], V_cur[:, j]
+                continue
+            c = np.abs(lam[b, cand] - s0[j]) / max(abs(s0[j]), 1e-300) \
+                + (1 - mac_matrix(v_ref[:, [j]], Vn[b][:, cand])[0])
+            i = cand[int(np.argmin(c))]
+            s[j], V[:, j] = lam[b, i], Vn[b][:, i]
+    return s, V, bad.size
+
+
+def _collapsed_any(s):
+    """Roots of the set within 1e-8 relative of another one (both marked)."""
+    d = np.abs(s[:, None] - s[None, :]) <= 1e-8 * np.abs(s)[:, None]
+    np.fill_diagonal(d, False)
+    return d.any(axis=1) | d.any(axis=0)
+
+
 def pk_roots(problem, U, rho, s0, v0, tol=1e-11, maxit=60):
     """Converged p-k roots at one speed from starting roots s0 (m,) and vectors v0 (n, m).
+
+    At each k the root chosen for a mode is the one nearest the start (distance + (1 - MAC),
+    module docstring), found by bordered Newton from the current root with the full companion
+    eigenproblem as the fallback (`_pk_choose`).
 
     Returns
     -------
@@ -264,16 +353,7 @@ def pk_roots(problem, U, rho, s0, v0, tol=1e-11, maxit=60):
     k_prev, f_prev = None, None
     for it in range(maxit):
         kk = np.maximum(k, 1e-12)
-        lam, X = _pk_solve(problem, U, rho, kk)
-        Vn = X / np.linalg.norm(X, axis=1, keepdims=True)
-        for j in range(m):
-            cand = np.flatnonzero(lam[j].imag > 0)
-            if cand.size == 0:
-                continue
-            c = np.abs(lam[j, cand] - s0[j]) / max(abs(s0[j]), 1e-300) \
-                + (1 - mac_matrix(v_ref[:, [j]], Vn[j][:, cand])[0])
-            i = cand[int(np.argmin(c))]
-            s_cur[j], V_cur[:, j] = lam[j, i], Vn[j][:, i]
+        s_cur, V_cur, _ = _pk_choose(problem, U, rho, kk, s_cur, V_cur, s0, v_ref, _pk_matrices(problem, U, rho, kk))
         f = s_cur.imag * L / U - kk  # fixed point k = Im(s) L/U
         conv = np.abs(f) <= tol * np.maximum(kk, 1e-300)
         if np.all(conv):
