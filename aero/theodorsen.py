@@ -61,7 +61,7 @@ _SERIES_S_MAX = 3.0  # series also where s = |z| + Re z <= this (near the cut) a
 _CF_S_COEF = 180.0  # continued-fraction depth m ≈ 180/s + 15 (error ~ exp(-2 sqrt(2 m s)))
 _CF_S_CONST = 15.0
 _HUGE = 1e150  # beyond: F_n = 1/z - n/z² to double precision
-_SMALL_BATCH = 16  # batches up to this size go through the scalar loop `_evaluate_small`
+_SMALL_BATCH = 128  # batches up to this size go through the scalar loop `_evaluate_small` (measured crossover 64-256)
 _SMALL_DEPTH = 128  # deepest continued fraction the scalar loop takes (the general path: 30000)
 
 
@@ -416,13 +416,13 @@ def _evaluate_small(n, z, derivative):
                 ds.append(f - prev)
                 bs.append(prev)
             continue
-        m = _CF_S_COEF / s + _CF_S_CONST
+        m = _CF_S_COEF / s + _CF_S_CONST if s > 0.0 else math.inf  # s = 0 on the cut's edge
         if r >= stokes:
             L = math.log(r / 1.5)
             m = min(m, (30.0 - L) / (2.0 * L - 5.0 - 0.15 * n))
-        m = min(max(math.ceil(m), 1), 30000)
-        if m > _SMALL_DEPTH:
+        if not m <= _SMALL_DEPTH:
             return None
+        m = max(math.ceil(m), 1)
         zn = q + n
         t = zn + 2 * m
         for a, b in cf[m - 1:0:-1]:

@@ -176,7 +176,7 @@ class RationalModel:
         out = self.A0 + self.A1 * flat + self.A2 * flat**2
         if lam.size:
             g = flat[:, :, 0] / (flat[:, :, 0] - lam)                     # (N, m)
-            out = out + np.einsum("im,Nm,mj->Nij", Dv, g, Ev)
+            out = out + (Dv * g[:, None, :]) @ Ev                          # batched matmul, not einsum
         return out.reshape(p.shape + (self.n, self.n))
 
     def dA(self, p, side=None) -> np.ndarray:
@@ -187,7 +187,7 @@ class RationalModel:
         out = (self.A1 + 2.0 * self.A2 * flat).astype(complex)
         if lam.size:
             g = -lam / (flat[:, :, 0] - lam) ** 2
-            out = out + np.einsum("im,Nm,mj->Nij", Dv, g, Ev)
+            out = out + (Dv * g[:, None, :]) @ Ev
         return out.reshape(p.shape + (self.n, self.n))
 
     # -- poles ---------------------------------------------------------------------------------
