@@ -1,0 +1,200 @@
+"""Benchmark of the small-batch paths of a single analysis (prints what it measures).
+
+Every ratio below is measured in this one run against the former paths kept frozen in
+``benchmarks/baseline_paths.py`` (``legacy()``: F_k always vectorized, A and dA/dp apart, p-k by
+the full companion eigenproblem of every mode at every k), so that the machine's load cancels.
+Times are the best of ``--repeat`` runs, "before" and "after" interleaved.
+
+1. F_k (``aero.theodorsen``): microseconds per call of ``phi_transform`` + ``phi_transform_dp``
+   before, and ``phi_transform_and_dp`` after, at batch sizes 1 ... 128 (p on the imaginary axis
+   and in the right half plane, T = 2.07, k = 3: the cropped delta's).
+2. The nonlinear sweep and p-k on the same speeds, before and after: Stark's cropped delta with
+   its six coordinates (the model of benchmarks/flutter_sweep.py, 200 speeds 5-200 m/s) and the
+   typical section (cases/typical_section.toml, its 80 speeds). Printed: nonlinear / p-k before,
+   after, and the nonlinear sweep after against p-k before (the target: <= 1).
+3. p-k per speed at 6, 12, 24, 48 modes: ``stacked_problem`` (copies of the six-coordinate
+   cropped delta, copy j stiffened by (1 + 0.37 j)^2, weak random stiffness coupling), 20
+   speeds; before and after, with the exponent of a least-squares fit t ~ n^a; the nonlinear
+   sweep after on the same models for its exponent.
+4. The state-space sweep (Roger fit, 4 lags, k in [0.01, 2], made once) against the nonlinear
+   sweep after, on the cropped delta (the target: nonlinear / state space >= 20).
+
+Run: python benchmarks/fast_paths.py [--repeat 3] [--skip-modes]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from baseline_paths import legacy
+from flutter_sweep import six_coordinate_problem
+
+from aero import theodorsen as th
+from aero.transfer import AeroModel
+from flutter.app import pipeline
+from flutter.casefile import load_case
+from flutter.options import FlutterOptions
+from flutter.sweep.methods import METHODS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best_pair(before, after, repeat):
+    """Best-of-``repeat`` times of ``before`` (under ``legacy()``) and ``after``, interleaved."""
+    tb, ta, out = [], [], None
+    for _ in range(repeat):
+        with legacy():
+            t = time.perf_counter()
+            before()
+            tb.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        out = after()
+        ta.append(time.perf_counter() - t)
+    return min(tb), min(ta), out
+
+
+def best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def part_theodorsen(repeat):
+    rng = np.random.default_rng(0)
+    T, k = 2.07, 3
+    print("1. F_k per call [us]: before phi_transform + phi_transform_dp, after phi_transform_and_dp")
+    for m in (1, 2, 6, 12, 16, 64, 128):
+        p = np.concatenate([1j * rng.uniform(0.01, 5.0, m - m // 2),
+                            rng.uniform(0.0, 2.0, m // 2) + 1j * rng.uniform(-5.0, 5.0, m // 2)])
+        calls = max(20, 4000 // m)
+        def sep(p=p, calls=calls):
+            return [(th.phi_transform(p, T, k), th.phi_transform_dp(p, T, k)) for _ in range(calls)]
+
+        def both(p=p, calls=calls):
+            return [th.phi_transform_and_dp(p, T, k) for _ in range(calls)]
+
+        tb, ta, _ = best_pair(sep, both, repeat)
+        print(f"   batch {m:4d}: before {1e6 * tb / calls:7.1f}, after {1e6 * ta / calls:7.1f}, "
+              f"speed-up {tb / ta:5.2f}")
+
+
+def sweep_pair(problem, speeds, repeat):
+    """Times (nonlinear before, after; p-k before, after) and the two flutter lists."""
+    rho, opts = [1.225], FlutterOptions()
+    run = lambda m: (lambda: METHODS[m](problem, speeds, rho, opts))
+    nl_b, nl_a, r_nl = best_pair(run("nonlinear"), run("nonlinear"), repeat)
+    pk_b, pk_a, r_pk = best_pair(run("pk"), run("pk"), repeat)
+    return (nl_b, nl_a, pk_b, pk_a), r_nl, r_pk
+
+
+def part_sweeps(repeat):
+    print(f"\n2. nonlinear sweep and p-k, before and after (best of {repeat} each)")
+    _, delta = six_coordinate_problem()
+    section_case = load_case(ROOT / "cases" / "typical_section.toml")
+    section = pipeline.flutter_problem(section_case)
+    fl = section_case.sections["flight"]
+    models = [("cropped delta, 6 coordinates", delta, np.linspace(5.0, 200.0, 200)),
+              ("typical section", section, np.linspace(*fl.speed_range_m_s, fl.n_speeds))]
+    out = {}
+    for label, problem, speeds in models:
+        (nl_b, nl_a, pk_b, pk_a), r_nl, r_pk = sweep_pair(problem, speeds, repeat)
+        n = speeds.size
+        print(f"   {label} ({type(problem.aero).__name__}, {n} speeds):")
+        print(f"     nonlinear: before {nl_b:.3f} s ({1e3 * nl_b / n:.2f} ms/speed), after {nl_a:.3f} s "
+              f"({1e3 * nl_a / n:.2f} ms/speed), speed-up {nl_b / nl_a:.2f}")
+        print(f"     p-k:       before {pk_b:.3f} s ({1e3 * pk_b / n:.2f} ms/speed), after {pk_a:.3f} s "
+              f"({1e3 * pk_a / n:.2f} ms/speed), speed-up {pk_b / pk_a:.2f}")
+        verdict = "meets" if nl_a <= pk_b else "MISSES"
+        print(f"     nonlinear / p-k: before {nl_b / pk_b:.2f}, after {nl_a / pk_a:.2f}; "
+              f"nonlinear after / p-k before = {nl_a / pk_b:.2f} ({verdict} the target <= 1)")
+        for c in r_nl.flutter + r_pk.flutter:
+            print(f"     flutter ({'nonlinear' if c in r_nl.flutter else 'p-k'}): {c.branch} at "
+                  f"U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
+        out[label] = nl_a
+    return delta, out["cropped delta, 6 coordinates"]
+
+
+def stacked_problem(problem, copies, coupling=0.02, seed=0):
+    """``copies`` copies of a FlutterProblem's structure and A(p) (an AeroModel) on the diagonal.
+
+    Copy j's stiffness is multiplied by (1 + 0.37 j)^2 (distinct frequencies); the copies are
+    coupled by a symmetric random stiffness ``coupling`` sqrt(K_ii K_jj) N(0, 1) off their blocks.
+    """
+    a, n0 = problem.aero, problem.n
+    rng = np.random.default_rng(seed)
+    fac = (1.0 + 0.37 * np.arange(copies)) ** 2
+    K = scipy.linalg.block_diag(*[problem.K * f for f in fac])
+    n = n0 * copies
+    E = coupling * rng.standard_normal((n, n))
+    d = np.sqrt(np.diag(K))
+    K = K + 0.5 * (E + E.T) * np.outer(d, d) * (1.0 - scipy.linalg.block_diag(*[np.ones((n0, n0))] * copies))
+    blk = lambda X: scipy.linalg.block_diag(*[X] * copies)
+    mats = {m: blk(getattr(a, m)) for m in ("K1_inf", "K2_inf", "D1", "D2", "C1_0", "C2_0")}
+    names = tuple(f"{nm}_{j}" for j in range(copies) for nm in a.names)
+    aero = AeroModel(**mats, T=a.T, k=a.k, names=names)
+    return replace(problem, M=blk(problem.M), K=K, C=blk(problem.C), aero=aero, index=None, names=names)
+
+
+def exponent(n, t):
+    return float(np.polyfit(np.log(n), np.log(t), 1)[0])
+
+
+def part_modes(delta, repeat):
+    print("\n3. p-k per speed against the number of modes (stacked cropped delta, 20 speeds 5-200 m/s)")
+    speeds, rho, opts = np.linspace(5.0, 200.0, 20), [1.225], FlutterOptions()
+    ns, before, after, nonlinear = [], [], [], []
+    for copies in (1, 2, 4, 8):
+        P = stacked_problem(delta, copies)
+        run = lambda m, P=P: (lambda: METHODS[m](P, speeds, rho, opts))
+        tb, ta, r = best_pair(run("pk"), run("pk"), 1 if copies == 8 else repeat)
+        tn = best(run("nonlinear"), 1 if copies == 8 else repeat)
+        ns.append(P.n)
+        before.append(1e3 * tb / speeds.size)
+        after.append(1e3 * ta / speeds.size)
+        nonlinear.append(1e3 * tn / speeds.size)
+        print(f"   {P.n:3d} modes: p-k before {before[-1]:8.1f} ms/speed, after {after[-1]:7.1f} ms/speed "
+              f"(speed-up {tb / ta:5.1f}); nonlinear {nonlinear[-1]:7.1f} ms/speed; p-k flutter points "
+              f"{len(r.flutter)}, first {r.flutter[0].speed_m_s:.6f} m/s" if r.flutter else "")
+    print(f"   fitted exponent t ~ n^a over {ns[0]}..{ns[-1]} modes: p-k before {exponent(ns, before):.2f}, "
+          f"after {exponent(ns, after):.2f}; nonlinear {exponent(ns, nonlinear):.2f}")
+
+
+def part_state_space(delta, t_nl, repeat):
+    from aero.rational import roger
+    from flutter.sweep import state_space_sweep
+
+    print("\n4. state-space sweep against the nonlinear sweep (cropped delta, 200 speeds)")
+    fit = roger(delta.aero, n_lags=4, k_min=0.01, k_max=2.0)
+    rational = replace(delta, aero=fit)
+    speeds = np.linspace(5.0, 200.0, 200)
+    t_ss = best(lambda: state_space_sweep(rational, speeds, [1.225], FlutterOptions()), repeat)
+    ratio = t_nl / t_ss
+    print(f"   state space (Roger, 4 lags) {t_ss:.4f} s, nonlinear (after) {t_nl:.3f} s: nonlinear / state space = "
+          f"{ratio:.1f} ({'meets' if ratio >= 20 else 'MISSES'} the target >= 20)")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--skip-modes", action="store_true", help="leave out part 3 (about a minute)")
+    args = ap.parse_args(argv)
+    part_theodorsen(args.repeat)
+    delta, t_nl = part_sweeps(args.repeat)
+    if not args.skip_modes:
+        part_modes(delta, args.repeat)
+    part_state_space(delta, t_nl, args.repeat)
+
+
+if __name__ == "__main__":
+    main()
