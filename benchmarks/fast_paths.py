@@ -16,8 +16,9 @@ Times are the best of ``--repeat`` runs, "before" and "after" interleaved.
    cropped delta, copy j stiffened by (1 + 0.37 j)^2, weak random stiffness coupling), 20
    speeds; before and after, with the exponent of a least-squares fit t ~ n^a; the nonlinear
    sweep after on the same models for its exponent.
-4. The state-space sweep (Roger fit, 4 lags, k in [0.01, 2], made once) against the nonlinear
-   sweep after, on the cropped delta (the target: nonlinear / state space >= 20).
+4. The state-space sweeps (Roger, 4 lags, and minimum-state, 4 states, fitted on k in [0.01, 2],
+   made once) against the nonlinear sweep after, on the cropped delta, interleaved (the target:
+   nonlinear / state space >= 20; benchmarks/statespace_sweep.py is the fuller version).
 
 Run: python benchmarks/fast_paths.py [--repeat 3] [--skip-modes]
 """
@@ -106,7 +107,6 @@ def part_sweeps(repeat):
     fl = section_case.sections["flight"]
     models = [("cropped delta, 6 coordinates", delta, np.linspace(5.0, 200.0, 200)),
               ("typical section", section, np.linspace(*fl.speed_range_m_s, fl.n_speeds))]
-    out = {}
     for label, problem, speeds in models:
         (nl_b, nl_a, pk_b, pk_a), r_nl, r_pk = sweep_pair(problem, speeds, repeat)
         n = speeds.size
@@ -121,8 +121,7 @@ def part_sweeps(repeat):
         for c in r_nl.flutter + r_pk.flutter:
             print(f"     flutter ({'nonlinear' if c in r_nl.flutter else 'p-k'}): {c.branch} at "
                   f"U = {c.speed_m_s:.10g} m/s, f = {c.frequency_hz:.10g} Hz")
-        out[label] = nl_a
-    return delta, out["cropped delta, 6 coordinates"]
+    return delta
 
 
 def stacked_problem(problem, copies, coupling=0.02, seed=0):
@@ -170,18 +169,31 @@ def part_modes(delta, repeat):
           f"after {exponent(ns, after):.2f}; nonlinear {exponent(ns, nonlinear):.2f}")
 
 
-def part_state_space(delta, t_nl, repeat):
-    from aero.rational import roger
+def part_state_space(delta, repeat):
+    from aero.rational import minimum_state, roger
     from flutter.sweep import state_space_sweep
 
-    print("\n4. state-space sweep against the nonlinear sweep (cropped delta, 200 speeds)")
-    fit = roger(delta.aero, n_lags=4, k_min=0.01, k_max=2.0)
-    rational = replace(delta, aero=fit)
-    speeds = np.linspace(5.0, 200.0, 200)
-    t_ss = best(lambda: state_space_sweep(rational, speeds, [1.225], FlutterOptions()), repeat)
-    ratio = t_nl / t_ss
-    print(f"   state space (Roger, 4 lags) {t_ss:.4f} s, nonlinear (after) {t_nl:.3f} s: nonlinear / state space = "
-          f"{ratio:.1f} ({'meets' if ratio >= 20 else 'MISSES'} the target >= 20)")
+    print("\n4. state-space sweeps against the nonlinear sweep after (cropped delta, 200 speeds, interleaved)")
+    speeds, rho, opts = np.linspace(5.0, 200.0, 200), [1.225], FlutterOptions()
+    fits = {"Roger, 4 lags": roger(delta.aero, n_lags=4, k_min=0.01, k_max=2.0),
+            "minimum-state, 4 states": minimum_state(delta.aero, n_lags=4, k_min=0.01, k_max=2.0)}
+    times = {label: [] for label in ["nonlinear", *fits]}
+    for _ in range(repeat):
+        t = time.perf_counter()
+        METHODS["nonlinear"](delta, speeds, rho, opts)
+        times["nonlinear"].append(time.perf_counter() - t)
+        for label, fit in fits.items():
+            rational = replace(delta, aero=fit)
+            t = time.perf_counter()
+            state_space_sweep(rational, speeds, rho, opts)
+            times[label].append(time.perf_counter() - t)
+    t_nl = min(times["nonlinear"])
+    print(f"   nonlinear {t_nl:.3f} s")
+    for label in fits:
+        t_ss = min(times[label])
+        ratio = t_nl / t_ss
+        print(f"   state space ({label}) {t_ss:.4f} s: nonlinear / state space = {ratio:.1f} "
+              f"({'meets' if ratio >= 20 else 'MISSES'} the target >= 20)")
 
 
 def main(argv=None):
@@ -190,10 +202,10 @@ def main(argv=None):
     ap.add_argument("--skip-modes", action="store_true", help="leave out part 3 (about a minute)")
     args = ap.parse_args(argv)
     part_theodorsen(args.repeat)
-    delta, t_nl = part_sweeps(args.repeat)
+    delta = part_sweeps(args.repeat)
     if not args.skip_modes:
         part_modes(delta, args.repeat)
-    part_state_space(delta, t_nl, args.repeat)
+    part_state_space(delta, args.repeat)
 
 
 if __name__ == "__main__":

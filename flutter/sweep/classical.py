@@ -16,9 +16,11 @@ A(ik) = A_R + i A_I,
 
     [ M s^2 + (C + q S L A_I / w_k) s + K + q S L A_R ] v = 0,      w_k = k U/L,
 
-a real quadratic eigenproblem (companion form, all modes in one stacked ``np.linalg.eig``);
-the root nearest the current estimate gives the next k (secant iteration on
-k - Im(s(k)) L/U = 0). On Re s = 0 it is the true equation, so the flutter speed agrees with
+a real quadratic eigenproblem; the root nearest the current estimate (distance + (1 - MAC)) gives
+the next k (secant iteration on k - Im(s(k)) L/U = 0). The root is refined from the current one by
+bordered Newton on the quadratic, all modes in one stacked (n+1) solve per step; a mode whose
+Newton fails, scores badly or lands on another mode's root takes the full companion eigenproblem
+(``np.linalg.eig``) and the same rule over all its roots (docs/flutter.md §5). On Re s = 0 it is the true equation, so the flutter speed agrees with
 the nonlinear method's; off the axis its damping is an approximation.
 
 Both return a ``FlutterResult`` (the contract of ``flutter.sweep.methods.METHODS``).
@@ -43,7 +45,8 @@ K_METHOD_DESCRIPTIONS = {"eigensolver": "k-method (V-g): generalized eigenproble
              "divergence": "generalized eigenproblem det(K + q S L A(0)) = 0 in q"}
 #: Description table (step -> one line), written as the result's "methods".
 PK_METHOD_DESCRIPTIONS = {"eigensolver": "p-k method (Hassig): real quadratic eigenproblem with A(ik) = A_R + i A_I, "
-                             "A_I multiplied by p/k; secant iteration on k = Im(p) per mode",
+                             "A_I multiplied by p/k; secant iteration on k = Im(p) per mode; roots by bordered "
+                             "Newton from the current one, companion eigenproblem as fallback",
               "tracking": "previous speed's root as the start of each mode",
               "flutter_points": "brentq on Re s(U) = 0 with the p-k iteration converged at each U",
               "divergence": "generalized eigenproblem det(K + q S L A(0)) = 0 in q"}
