@@ -356,7 +356,9 @@ def pk_roots(problem, U, rho, s0, v0, tol=1e-11, maxit=60):
     k_prev, f_prev = None, None
     for it in range(maxit):
         kk = np.maximum(k, 1e-12)
-        s_cur, V_cur, _ = _pk_choose(problem, U, rho, kk, s_cur, V_cur, s0, v_ref, _pk_matrices(problem, U, rho, kk))
+        a = np.flatnonzero(~conv)  # a converged mode keeps its k, hence its root
+        s_cur[a], V_cur[:, a], _ = _pk_choose(problem, U, rho, kk[a], s_cur[a], V_cur[:, a], s0[a], v_ref[:, a],
+                                              _pk_matrices(problem, U, rho, kk[a]))
         f = s_cur.imag * L / U - kk  # fixed point k = Im(s) L/U
         conv = np.abs(f) <= tol * np.maximum(kk, 1e-300)
         if np.all(conv):
