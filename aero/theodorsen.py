@@ -387,6 +387,23 @@ def _series_scalar(n, z, logz, K):
     return cmath.exp(z) * (wn * ((psi - logz) / fact) + S)
 
 
+def _series_pair_scalar(n, z, logz, K):
+    """``(F_n, F_{n-1})`` by `_series` at one point, the two sums in one loop (n >= 2)."""
+    d, inv, psi, fact = _series_coefficients(n)
+    e, _, psi0, fact0 = _series_coefficients(n - 1)
+    w = -z
+    S, S0 = d[K], e[K]
+    for j in range(K - 1, -1, -1):
+        c = inv[j]
+        S = S * w * c + d[j]
+        S0 = S0 * w * c + e[j]
+    wn0 = 1.0
+    for _ in range(n - 2):
+        wn0 *= w
+    ez = cmath.exp(z)
+    return ez * (wn0 * w * ((psi - logz) / fact) + S), ez * (wn0 * ((psi0 - logz) / fact0) + S0)
+
+
 def _evaluate_small(n, z, derivative):
     """``(F_n, F_n', F_{n-1})`` on a short flat array by scalar loops, or None.
 
@@ -409,10 +426,13 @@ def _evaluate_small(n, z, derivative):
         if r < _SERIES_RADIUS or (s <= _SERIES_S_MAX and r < stokes):
             logz = cmath.log(q)
             K = bisect.bisect_left(radii, r)
-            f = _series_scalar(n, q, logz, K)
+            if derivative and n > 1:
+                f, prev = _series_pair_scalar(n, q, logz, K)
+            else:
+                f = _series_scalar(n, q, logz, K)
+                prev = 1.0 / q
             fs.append(f)
             if derivative:
-                prev = _series_scalar(n - 1, q, logz, K) if n > 1 else 1.0 / q
                 ds.append(f - prev)
                 bs.append(prev)
             continue
@@ -608,14 +628,13 @@ def phi_transform_and_dp(p, T, k, side="above"):
     sign = _check_side(side)
     z = _as_complex(p, "p") * T
     flat = z.ravel()
+    nz = flat != 0
+    if nz.all():
+        _, d, below = _evaluate_with_below(k + 1, flat, sign)
+        return (flat * below).reshape(z.shape), ((-k * T) * d).reshape(z.shape)
     phi = np.zeros_like(flat)
     dphi = np.full_like(flat, complex(np.inf, 0.0) if k == 1 else T / (k - 1))
-    nz = flat != 0
-    if np.all(nz):
-        _, d, below = _evaluate_with_below(k + 1, flat, sign)
-        phi = flat * below
-        dphi = (-k * T) * d
-    elif np.any(nz):
+    if np.any(nz):
         zs = flat[nz]
         _, d, below = _evaluate_with_below(k + 1, zs, sign)
         phi[nz] = zs * below

@@ -234,8 +234,16 @@ class _DeficiencyModel:
         p = _as_p(p)
         flat = p.ravel()
         phi, dphi = self._deficiency_both(flat, _check_side(side))
-        basis = np.stack([np.ones_like(flat), flat, flat * flat, phi, flat * phi], axis=-1)
         shape = p.shape + (self.n, self.n)
+        N = flat.size
+        if N and np.all(flat != 0):    # one product for both: rows (1, p, p^2, Phi, p Phi), (0, 1, 2p, Phi', Phi + p Phi')
+            basis = np.empty((2 * N, 5), complex)
+            basis[:N, 0], basis[:N, 1], basis[:N, 2], basis[:N, 3], basis[:N, 4] = 1.0, flat, flat * flat, phi, flat * phi
+            basis[N:, 0], basis[N:, 1], basis[N:, 2], basis[N:, 3], basis[N:, 4] = 0.0, 1.0, 2.0 * flat, dphi, \
+                phi + flat * dphi
+            out = basis @ self._coef
+            return out[:N].reshape(shape), out[N:].reshape(shape)
+        basis = np.stack([np.ones_like(flat), flat, flat * flat, phi, flat * phi], axis=-1)
         return (basis @ self._coef).reshape(shape), self._dA_from(flat, phi, dphi).reshape(shape)
 
     def _deficiency_both(self, p, side):
