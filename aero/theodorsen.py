@@ -63,6 +63,7 @@ _CF_S_CONST = 15.0
 _HUGE = 1e150  # beyond: F_n = 1/z - n/z² to double precision
 _SMALL_BATCH = 128  # batches up to this size go through the scalar loop `_evaluate_small` (measured crossover 64-256)
 _SMALL_DEPTH = 128  # deepest continued fraction the scalar loop takes (the general path: 30000)
+_SERIES_VECTOR_MIN = 16  # F alone on more points: their series terms summed by NumPy (`_series_terms_summed`)
 
 
 # ==========================================================================================
@@ -415,7 +416,8 @@ def _evaluate_small(n, z, derivative):
     stokes = _stokes_radius(n)
     cf = _fraction_coefficients(n)
     fs, ds, bs = [], [], []
-    for q in z.tolist():
+    later = [] if not derivative and z.size > _SERIES_VECTOR_MIN else None
+    for i, q in enumerate(z.tolist()):
         x = q.real
         if not (q.imag != 0.0 or x > 0.0):
             return None
@@ -424,8 +426,12 @@ def _evaluate_small(n, z, derivative):
             return None
         s = r + x
         if r < _SERIES_RADIUS or (s <= _SERIES_S_MAX and r < stokes):
-            logz = cmath.log(q)
             K = bisect.bisect_left(radii, r)
+            if later is not None:
+                later.append((i, K))
+                fs.append(0j)
+                continue
+            logz = cmath.log(q)
             if derivative and n > 1:
                 f, prev = _series_pair_scalar(n, q, logz, K)
             else:
@@ -456,9 +462,28 @@ def _evaluate_small(n, z, derivative):
             ds.append(dd)
             bs.append(f - dd)
     f = np.array(fs, dtype=complex)
+    if later:
+        idx, K = np.array(later).T
+        f[idx] = _series_terms_summed(n, z[idx], K.max())
     if not derivative:
         return f, None, None
     return f, np.array(ds, dtype=complex), np.array(bs, dtype=complex)
+
+
+def _series_terms_summed(n, z, K):
+    """The power series of `_series` at points z off the cut, summed term by term to order K.
+
+    ``S = Σ_j d_j w^j/j!`` with ``w^j/j!`` by a cumulative product (so no factorial is formed),
+    every point to the largest order K of the batch (the terms past a point's own order are
+    below 1e-17 of its sum), for many series points at once in a few NumPy calls instead of a
+    Python loop over their terms; same error as the nested form (eps times the largest term).
+    """
+    d, _, psi, fact = _series_coefficients(n)
+    w = -z
+    with np.errstate(under="ignore"):
+        terms = np.cumprod(w[:, None] / np.arange(1.0, K + 1.0), axis=1)
+    S = terms @ np.asarray(d[1:K + 1]) + d[0]
+    return np.exp(z) * (w ** (n - 1) * ((psi - np.log(z)) / fact) + S)
 
 
 def _evaluate_with_below(n, z, sign):

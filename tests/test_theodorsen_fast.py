@@ -45,7 +45,7 @@ def batches():
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
 def test_scalar_loop_equals_vectorized_path(batches, n):
-    f_err = d_err = b_err = 0.0
+    f_err = d_err = b_err = a_err = 0.0
     for z in batches:
         small = th._evaluate_small(n, z, True)
         assert small is not None                      # these batches do take the scalar loop
@@ -54,8 +54,11 @@ def test_scalar_loop_equals_vectorized_path(batches, n):
         f_err = max(f_err, _rel(f, g).max())
         d_err = max(d_err, _rel(d, e).max())
         b_err = max(b_err, _rel(below, gb).max())
-        assert np.array_equal(th.F(n, z), f) and np.array_equal(th.dF(n, z), d)   # the public path
-    assert f_err <= 5e-14
+        assert np.array_equal(th.dF(n, z), d)                                        # the public path
+        alone = th._evaluate_small(n, z, False)[0]    # F alone: above 16 points the series summed by NumPy
+        assert np.array_equal(th.F(n, z), alone) and (z.size > 16 or np.array_equal(alone, f))
+        a_err = max(a_err, _rel(alone, g).max())
+    assert f_err <= 5e-14 and a_err <= 5e-14
     assert d_err <= 2e-13
     assert b_err <= 5e-14
 
