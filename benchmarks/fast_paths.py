@@ -15,7 +15,8 @@ Times are the best of ``--repeat`` runs, "before" and "after" interleaved.
 3. p-k per speed at 6, 12, 24, 48 modes: ``stacked_problem`` (copies of the six-coordinate
    cropped delta, copy j stiffened by (1 + 0.37 j)^2, weak random stiffness coupling), 20
    speeds; before and after, with the exponent of a least-squares fit t ~ n^a; the nonlinear
-   sweep after on the same models for its exponent.
+   sweep after on the same models for its exponent. The sizes are timed in turn, round after
+   round (best of the rounds), so that a change of load does not fall on one size.
 4. The state-space sweeps (Roger, 4 lags, and minimum-state, 4 states, fitted on k in [0.01, 2],
    made once) against the nonlinear sweep after, on the cropped delta, interleaved (the target:
    nonlinear / state space >= 20; benchmarks/statespace_sweep.py is the fuller version).
@@ -150,23 +151,38 @@ def exponent(n, t):
 
 
 def part_modes(delta, repeat):
-    print("\n3. p-k per speed against the number of modes (stacked cropped delta, 20 speeds 5-200 m/s)")
+    print("\n3. p-k per speed against the number of modes (stacked cropped delta, 20 speeds 5-200 m/s; "
+          "sizes round-robin, best of the rounds)")
     speeds, rho, opts = np.linspace(5.0, 200.0, 20), [1.225], FlutterOptions()
-    ns, before, after, nonlinear = [], [], [], []
-    for copies in (1, 2, 4, 8):
-        P = stacked_problem(delta, copies)
-        run = lambda m, P=P: (lambda: METHODS[m](P, speeds, rho, opts))
-        tb, ta, r = best_pair(run("pk"), run("pk"), 1 if copies == 8 else repeat)
-        tn = best(run("nonlinear"), 1 if copies == 8 else repeat)
-        ns.append(P.n)
-        before.append(1e3 * tb / speeds.size)
-        after.append(1e3 * ta / speeds.size)
-        nonlinear.append(1e3 * tn / speeds.size)
-        print(f"   {P.n:3d} modes: p-k before {before[-1]:8.1f} ms/speed, after {after[-1]:7.1f} ms/speed "
-              f"(speed-up {tb / ta:5.1f}); nonlinear {nonlinear[-1]:7.1f} ms/speed; p-k flutter points "
-              f"{len(r.flutter)}, first {r.flutter[0].speed_m_s:.6f} m/s" if r.flutter else "")
-    print(f"   fitted exponent t ~ n^a over {ns[0]}..{ns[-1]} modes: p-k before {exponent(ns, before):.2f}, "
-          f"after {exponent(ns, after):.2f}; nonlinear {exponent(ns, nonlinear):.2f}")
+    problems = [stacked_problem(delta, copies) for copies in (1, 2, 4, 8)]
+    ns = [P.n for P in problems]
+    before, after, nonlinear = ({n: np.inf for n in ns} for _ in range(3))
+    flutter = {}
+    for rnd in range(repeat):
+        for P in problems:
+            run = lambda m, P=P: METHODS[m](P, speeds, rho, opts)
+            if rnd == 0 or P.n < 48:    # the former p-k at 48 modes takes a minute: once
+                with legacy():
+                    t = time.perf_counter()
+                    run("pk")
+                    before[P.n] = min(before[P.n], time.perf_counter() - t)
+            t = time.perf_counter()
+            r = run("pk")
+            after[P.n] = min(after[P.n], time.perf_counter() - t)
+            flutter[P.n] = r.flutter
+            if rnd < 2:
+                t = time.perf_counter()
+                run("nonlinear")
+                nonlinear[P.n] = min(nonlinear[P.n], time.perf_counter() - t)
+    ms = {key: [1e3 * d[n] / speeds.size for n in ns] for key, d in
+          (("before", before), ("after", after), ("nonlinear", nonlinear))}
+    for i, n in enumerate(ns):
+        first = f", first {flutter[n][0].speed_m_s:.6f} m/s" if flutter[n] else ""
+        print(f"   {n:3d} modes: p-k before {ms['before'][i]:8.1f} ms/speed, after {ms['after'][i]:7.1f} ms/speed "
+              f"(speed-up {before[n] / after[n]:5.1f}); nonlinear {ms['nonlinear'][i]:7.1f} ms/speed; "
+              f"p-k flutter points {len(flutter[n])}{first}")
+    print(f"   fitted exponent t ~ n^a over {ns[0]}..{ns[-1]} modes: p-k before {exponent(ns, ms['before']):.2f}, "
+          f"after {exponent(ns, ms['after']):.2f}; nonlinear {exponent(ns, ms['nonlinear']):.2f}")
 
 
 def part_state_space(delta, repeat):
