@@ -58,7 +58,7 @@ def _oscillating_data(case, opts):
 
     from aero.rational.phi_frequency import case_k
 
-    src = OscillatingSource(case.make_grid(), pipeline.aero_modes(case), case.aero.symmetry)
+    src = pipeline.oscillating_source(case)
     k = np.unique(np.concatenate([[0.0], _table_k(opts), case_k(opts.k_min, opts.k_max)]))
     return FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
 

@@ -95,7 +95,7 @@ def oscillating_source(case):
     """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rational)."""
     from aero.rational import OscillatingSource
 
-    return OscillatingSource(case.make_grid(), aero_modes(case), case.aero.symmetry)
+    return OscillatingSource(case.make_aero_grid(), aero_modes(case), case.aero.symmetry)
 
 
 def frequency_fit(case, method: str):

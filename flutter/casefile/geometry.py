@@ -10,20 +10,47 @@ from aero.modes import ModeError, PolynomialMode, TabulatedMode
 from .validate import CaseError, Table
 
 
+#: Grids of the oscillating solver's A(p) (``[grid] kind``): conforming quadrilaterals
+#: (``aero.conforming``) or Stark's uniform elements (``aero.grid``).
+GRID_KINDS = ("conforming", "stark")
+
+
 @dataclass(frozen=True)
 class GridSpec:
-    """Element grid and time steps (Stark Eqs. 12-13, t_k = k 2dx)."""
+    """Element grids and time steps.
+
+    ``i_s``, ``j_s``, ``steps``, ``rule``: Stark's grid of the indicial march (Eqs. 12-13,
+    t_k = k 2dx). ``kind``: the grid of the oscillating solver's A(ik) (the default A(p) of 3-D
+    flutter runs): "conforming" (``aero.conforming``, ``aero_i_s`` x ``aero_j_s``, default the
+    same counts) or "stark" (the march's grid). ``error_estimate``: state the discretization
+    error of the flutter point from a companion grid; ``target_error``: refine until the
+    estimated relative error of the flutter speed is below it (``flutter.app.grid_error``).
+    """
 
     i_s: int = 24
     j_s: int = 20
     steps: int = 100
     rule: str = "trailing_edge"
+    kind: str = "conforming"
+    aero_i_s: int | None = None
+    aero_j_s: int | None = None
+    error_estimate: bool = True
+    target_error: float | None = None
+
+    @property
+    def aero_counts(self) -> tuple:
+        """(i_s, j_s) of the oscillating solver's conforming grid."""
+        return (self.aero_i_s or self.i_s, self.aero_j_s or self.j_s)
 
 
 def parse_grid(t: Table) -> GridSpec:
     spec = GridSpec(i_s=t.integer("i_s", 24, low=2), j_s=t.integer("j_s", 20, low=1),
                     steps=t.integer("steps", 100, low=2),
-                    rule=t.string("rule", "trailing_edge", choices=GRID_RULES))
+                    rule=t.string("rule", "trailing_edge", choices=GRID_RULES),
+                    kind=t.string("kind", "conforming", choices=GRID_KINDS),
+                    aero_i_s=t.integer("aero_i_s", None, low=2), aero_j_s=t.integer("aero_j_s", None, low=1),
+                    error_estimate=t.boolean("error_estimate", True),
+                    target_error=t.number("target_error", None, low=0, low_open=True))
     t.finish()
     return spec
 

@@ -92,6 +92,20 @@ class Case:
                                        f"(`aero.model` = {self.aero.model!r} has none)")
         return make_grid(self.planform, self.grid.i_s, self.grid.j_s, self.control_surfaces, self.grid.rule)
 
+    def make_aero_grid(self, counts=None):
+        """The grid of the oscillating solver's A(p) (``grid.kind``): conforming quadrilaterals of
+        ``grid.aero_i_s`` x ``grid.aero_j_s`` (or ``counts`` = (i_s, j_s)), or Stark's grid."""
+        if self.grid.kind == "stark":
+            return self.make_grid()
+        from aero.conforming import make_conforming_grid
+
+        if self.planform is None:
+            self.make_grid()                       # the same error
+        i_s, j_s = counts or self.grid.aero_counts
+        # A(p) referred to the Stark grid's element area, the reference_area_m2 of every 3-D model
+        return make_conforming_grid(self.planform, i_s, j_s, self.control_surfaces,
+                                    reference_area=self.make_grid().area)
+
 
 def load_case(path) -> Case:
     """Read and validate a case file.
@@ -209,6 +223,8 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
         _check_grid_size(grid, file)
         try:
             case.make_grid()
+            if grid.kind == "conforming":
+                case.make_aero_grid()
         except GridError as exc:
             raise CaseError(file, str(exc)) from None
     return case
@@ -225,6 +241,10 @@ def _check_grid_size(grid: GridSpec, file: str) -> None:
     if grid.i_s * grid.j_s > MAX_GRID_ELEMENTS:
         raise CaseError(file, f"`grid.i_s` x `grid.j_s` = {grid.i_s * grid.j_s} must be <= {MAX_GRID_ELEMENTS} "
                               f"(the wing matrix alone would need {8e-12 * (grid.i_s * grid.j_s) ** 2:.3g} TB)")
+    i_s, j_s = grid.aero_counts
+    if i_s * j_s > MAX_GRID_ELEMENTS:
+        raise CaseError(file, f"`grid.aero_i_s` x `grid.aero_j_s` = {i_s * j_s} must be <= {MAX_GRID_ELEMENTS} "
+                              f"(the wing matrix alone would need {8e-12 * (i_s * j_s) ** 2:.3g} TB)")
 
 
 def _plain_name(meta: Table, default: str) -> str:

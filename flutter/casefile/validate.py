@@ -33,6 +33,11 @@ PHYSICAL_RANGES = {
     "grid.i_s": (2, 100_000),
     "grid.j_s": (1, 100_000),
     "grid.steps": (2, 100_000_000),
+    "grid.aero_i_s": (2, 100_000),
+    "grid.aero_j_s": (1, 100_000),
+    # a relative error of the flutter speed: below 1e-4 no grid within the caps gets there, above
+    # 0.5 it is no bound at all
+    "grid.target_error": (1e-4, 0.5),
     "flight.densities_kg_m3": (1e-6, 2000.0),
     "flight.speed_range_m_s": (0.01, 1e4),
     "flight.n_speeds": (2, 100_000_000),
@@ -108,7 +113,7 @@ KNOWN_KEYS = {
     "case": ("name", "source", "description"),
     "planform": ("kind", "aspect_ratio", "taper", "reference_length_m", "semispan_m", "root_chord_m", "tip_chord_m"),
     "control_surfaces": ("name", "eta_inner", "eta_outer", "x_hinge"),
-    "grid": ("i_s", "j_s", "steps", "rule"),
+    "grid": ("i_s", "j_s", "steps", "rule", "kind", "aero_i_s", "aero_j_s", "error_estimate", "target_error"),
     "aero": ("symmetry", "phi_exponent", "model", "T", "pressure", "transfer"),
     "modes": ("name", "type", "region", "terms", "x_shift", "x", "eta", "values"),
     "structure": ("kind", "damping", "flap", "supports", "hinges",
