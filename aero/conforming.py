@@ -57,15 +57,23 @@ from scipy.linalg import lu_factor, lu_solve
 
 from .grid import GridError, Planform
 
-__all__ = ["ConformingGrid", "make_conforming_grid", "quad_influence", "conforming_operator",
-           "ConformingOperator", "WAKE_RINGS", "SHEET_NODES"]
+__all__ = [
+    "SHEET_NODES",
+    "WAKE_RINGS",
+    "ConformingGrid",
+    "ConformingOperator",
+    "conforming_operator",
+    "make_conforming_grid",
+    "quad_influence",
+]
 
 #: Explicit wake rings of each strip behind x_w; the continuous sheet follows (module docstring).
 #: The sheet's error is the lattice's ripple, about (p h)^2/M^2 of the wake's wash: with 32 rings
 #: A(ik) agrees with the full ring sum to about 2e-6 at k = 2 (tests/test_conforming.py).
 WAKE_RINGS = 32
-#: Gauss-Legendre nodes of the sheet tail's ray integral.
-SHEET_NODES = 48
+#: Gauss-Legendre nodes of the sheet tail's ray integral (16: 7e-7 of A(ik) against 48 on the cropped
+#: delta, 20 x 16; 24: 2e-7).
+SHEET_NODES = 20
 #: Rows of the influence assembly per block (memory: block x N x ~12 float64).
 _BLOCK = 256
 
@@ -95,6 +103,10 @@ class ConformingGrid:
     reference_area : float, optional
         The area S that normalizes A = (1/S) int h Delta p dS [L^2]; default the half wing's
         (a case passes its Stark grid's element area, so that models from either grid share one S).
+    chord_q, span_q : int
+        Denominators of the mappings' knots (``_rational_knots``; 1 without knots, 0 when none
+        fits): grids whose i_s and j_s are multiples of them belong to one family (the same
+        mapping), which a convergence study or a companion grid must keep.
     """
 
     planform: Planform
@@ -108,6 +120,8 @@ class ConformingGrid:
     surfaces: dict = field(default_factory=dict)
     kind: str = "conforming"
     reference_area: float | None = None
+    chord_q: int = 1
+    span_q: int = 1
 
     @property
     def S_ref(self) -> float:
@@ -369,8 +383,11 @@ def make_conforming_grid(planform: Planform, i_s: int, j_s: int, control_surface
         raise GridError(f"`grid.j_s` = {j_s} is fewer than the {seg.size} spanwise segments between the root, "
                         f"the control surfaces' side edges and the tip; raise `grid.j_s`")
     y_edges = b * _span_nodes(breaks / b, int(j_s))
+    span_q = _rational_knots(breaks[1:-1] / b)[1]
     n = int(i_s)
     knots = _hinge_knots(planform, surfaces, n)
+    mids = [_hinge_fraction(planform, cs.x_hinge, 0.5 * (cs.eta_inner + cs.eta_outer) * b) for cs in surfaces]
+    chord_q = _rational_knots(np.unique(np.round(mids, 12)))[1]
     strip, xl, xt = [], [], []
     member = {cs.name: [] for cs in surfaces}
     for j in range(int(j_s)):
@@ -387,7 +404,7 @@ def make_conforming_grid(planform: Planform, i_s: int, j_s: int, control_surface
             member[cs.name].append((xc > cs.x_hinge) & (cs in on))
     grid = ConformingGrid(planform=planform, i_s=int(i_s), j_s=int(j_s), y_edges=y_edges,
                           strip=np.array(strip), xl=np.vstack(xl), xt=np.vstack(xt), control_surfaces=surfaces,
-                          reference_area=reference_area)
+                          reference_area=reference_area, chord_q=int(chord_q), span_q=int(span_q))
     for cs in surfaces:
         grid.surfaces[cs.name] = np.concatenate(member[cs.name])
     return grid

@@ -74,9 +74,16 @@ def _flutter(args, Progress):
     case = load_case(args.case)
     if args.method is not None:
         _check_method(args.method, case)
-    result = pipeline.flutter(case, Progress("flutter speeds"), method=args.method)
+    from . import grid_error
+
+    case, result, estimate, note = grid_error.flutter_with_error(case, Progress, method=args.method)
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
+    if estimate is not None:
+        payload["grid_error"] = estimate.to_dict()
+    if note:
+        payload["grid_error_note"] = note
+        print(note, file=sys.stderr)
     if args.csv:
         write_text(args.csv, result.csv_text(case.sections["flight"].altitudes_m))
     to_stdout = args.json == "-"
@@ -86,6 +93,8 @@ def _flutter(args, Progress):
         print(line, file=sys.stderr)
     flight = case.sections["flight"]
     text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
+    if estimate is not None:
+        text += estimate.text() + "\n"
     # with `--json -` stdout carries the JSON only; the summary then goes to stderr
     print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
     if to_stdout:

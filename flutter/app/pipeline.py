@@ -61,7 +61,7 @@ def header(case, command: str, options: dict | None = None) -> dict:
     }
 
 
-def aero_model(case, indicial_result=None):
+def aero_model(case, indicial_result=None, source=None):
     """The A(p) a flutter analysis of the case uses (docs/rfa.md, docs/validation.md).
 
     2-D (``aero.model`` = typical_section_phi / typical_section_theodorsen): Theodorsen's section
@@ -88,7 +88,7 @@ def aero_model(case, indicial_result=None):
     if case.aero.transfer == "phi":
         result = indicial_result if indicial_result is not None else indicial(case)
         return AeroModel.from_indicial(result, T=case.aero.T)
-    return frequency_fit(case, case.aero.transfer)
+    return frequency_fit(case, case.aero.transfer, source=source)
 
 
 def oscillating_source(case):
@@ -98,14 +98,14 @@ def oscillating_source(case):
     return OscillatingSource(case.make_aero_grid(), aero_modes(case), case.aero.symmetry)
 
 
-def frequency_fit(case, method: str):
-    """``aero.rational.fit(method, ...)`` of the oscillating solver's A(ik) with, of the case's phi
-    exponent k and T and 4 lags, the options the method takes (phi_frequency: k, T; the rational
-    forms: n_lags)."""
+def frequency_fit(case, method: str, source=None):
+    """``aero.rational.fit(method, ...)`` of the oscillating solver's A(ik) (``source``, default
+    ``oscillating_source(case)``) with, of the case's phi exponent k and T and 4 lags, the options
+    the method takes (phi_frequency: k, T; the rational forms: n_lags)."""
     from aero import rational as rfa
 
     options = rfa.FITS.only_own(method, dict(k=case.aero.phi_exponent, T=case.aero.T, n_lags=4))
-    return rfa.fit(method, oscillating_source(case), **options)
+    return rfa.fit(method, source if source is not None else oscillating_source(case), **options)
 
 
 def flutter_problem(case, aero=None, indicial_result=None):

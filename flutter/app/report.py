@@ -147,7 +147,10 @@ def flutter_step(run: Run) -> None:
     case = run.case
     if not ("flight" in case.sections and "structure" in case.sections):
         return
-    aero = pipeline.aero_model(case, run.data.get("indicial"))
+    from . import grid_error
+
+    source = pipeline.oscillating_source(case) if grid_error.applies(case) else None
+    aero = pipeline.aero_model(case, run.data.get("indicial"), source=source)
     run.data["aero"] = aero
     run.results["flutter_aero_model"] = _aero_model_record(case, aero)
     from .report_flutter import FIGURES
@@ -159,6 +162,11 @@ def flutter_step(run: Run) -> None:
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
+    if source is not None and result.method == "nonlinear":
+        estimate = grid_error.estimate(case, result, aero, source)
+        if estimate is not None:
+            run.data["grid_error"] = estimate
+            run.results["grid_error"] = estimate.to_dict()
 
 
 def approximations_step(run: Run) -> None:
@@ -320,7 +328,12 @@ def flutter_section(run: Run):
     result = run.data.get("flutter")
     if result is None:
         return None
-    return markdown_section(result), list(FIGURES.values())
+    text = markdown_section(result)
+    estimate = run.data.get("grid_error")
+    if estimate is not None:
+        text += ("\nDiscretization error (companion grids, docs/validation.md §10): "
+                 + estimate.text() + "\n")
+    return text, list(FIGURES.values())
 
 
 def _contributed(key):
@@ -389,7 +402,11 @@ def _summary_and_warnings(run: Run):
                 f"(aerodynamics only: the indicial coefficients, T and Stark's figures are in the report)"
                 if missing else ""), []
     flight = run.case.sections["flight"]
-    return console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent), console.warnings(result)
+    text = console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent)
+    estimate = run.data.get("grid_error")
+    if estimate is not None:
+        text += estimate.text() + "\n"
+    return text, console.warnings(result)
 
 
 # ----------------------------------------------------------------------------- figures and tables of Stark's paper

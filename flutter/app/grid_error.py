@@ -1,0 +1,290 @@
+"""The discretization error of a flutter point, from companion grids (docs/validation.md §10).
+
+The flutter speed and frequency of a 3-D case whose A(p) is fitted to the oscillating solver on a
+conforming grid (``[grid] kind = "conforming"``, the default) come with an error estimate:
+
+* the companion grids are the case's grid scaled by ``FACTORS`` (0.75 and 0.5 in each direction),
+  rounded to the grid family (multiples of the mappings' knot denominators,
+  ``aero.conforming.ConformingGrid.chord_q``/``span_q``), so that all three grids share one
+  mapping and the error is one expansion C h^q in the grid size h = 1/sqrt(i_s j_s);
+* on each, A(p) is fitted as for the case itself and the flutter point is found again by Newton
+  from the case's point (``locate``: a secant on Re lambda(U) = 0, a bordered Newton on
+  T(lambda; U) v = 0 at each speed): no second sweep;
+* three grids that converge monotonically give the observed order q (``observed_order``) and the
+  error of the case's grid as Roache's grid convergence index, 1.25 |V - V_1|/(r^q - 1), r = h_1/h;
+  otherwise (oscillating or equal values) the plain difference |V - V_1| is stated, flagged so.
+
+The A(p) model's own error is stated beside it: the relative deviation of the fitted model from the
+oscillating solver's A(ik) at the flutter point's reduced frequency (``fit_error``), max over the
+entries, relative to the largest entry. ``[grid] target_error`` refines the grid by 1.5 in each
+direction (``flutter_with_error``) until the estimated relative error of the speed is below it, or
+says in one line (stderr and JSON) that the next grid is over ``MAX_REFINED_PANELS``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import pipeline
+
+__all__ = ["GridEstimate", "estimate", "locate", "observed_order", "companion_counts", "flutter_with_error",
+           "FACTORS", "SAFETY", "MAX_REFINED_PANELS"]
+
+#: Companion grids as fractions of the case's grid counts (each direction).
+FACTORS = (0.75, 0.5)
+#: Safety factor of the grid convergence index with an observed order (Roache: 1.25 for three grids).
+SAFETY = 1.25
+
+
+@dataclass(frozen=True)
+class GridEstimate:
+    """A flutter point with its discretization error and the A(p) fit error there.
+
+    Attributes
+    ----------
+    speed_m_s, frequency_hz : float
+        The case's flutter point.
+    speed_error_m_s, frequency_error_hz : float
+        Stated error (``method``).
+    method : str
+        "richardson" (grid convergence index with the observed ``order``) or "difference".
+    order : float or None
+    grids : tuple of (i_s, j_s)
+        The case's grid first, then the companions.
+    speeds_m_s, frequencies_hz : tuple of float
+        The flutter point on each grid (NaN where it was not found).
+    fit_error : float
+        Relative deviation of the A(p) model from the oscillating A(ik) at the flutter point.
+    reduced_frequency : float
+    note : str
+    """
+
+    speed_m_s: float
+    frequency_hz: float
+    speed_error_m_s: float
+    frequency_error_hz: float
+    method: str
+    order: float | None
+    grids: tuple
+    speeds_m_s: tuple
+    frequencies_hz: tuple
+    fit_error: float
+    reduced_frequency: float
+    note: str = ""
+
+    @property
+    def relative_speed_error(self) -> float:
+        return self.speed_error_m_s / self.speed_m_s
+
+    def text(self) -> str:
+        """One line: the point with its errors, e.g. "95.23 m/s ± 0.44 (grid), 13.316 Hz ± 0.004 (grid)"."""
+        order = f"observed order {self.order:.2f}" if self.order is not None else "plain difference"
+        return (f"flutter {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), {self.frequency_hz:.3f} Hz "
+                f"± {self.frequency_error_hz:.2g} (grid) [{order}; grids "
+                + ", ".join(f"{i}x{j}" for i, j in self.grids)
+                + f"]; A(p) fit error at k = {self.reduced_frequency:.3g}: {100 * self.fit_error:.2g} %"
+                + (f"; {self.note}" if self.note else ""))
+
+    def to_dict(self) -> dict:
+        return {"speed_m_s": self.speed_m_s, "speed_error_m_s": self.speed_error_m_s,
+                "relative_speed_error": self.relative_speed_error, "frequency_hz": self.frequency_hz,
+                "frequency_error_hz": self.frequency_error_hz, "method": self.method, "order": self.order,
+                "grids": [list(g) for g in self.grids], "speeds_m_s": list(self.speeds_m_s),
+                "frequencies_hz": list(self.frequencies_hz), "fit_error": self.fit_error,
+                "reduced_frequency": self.reduced_frequency, "note": self.note}
+
+
+def applies(case) -> bool:
+    """Whether the case's flutter model comes from the oscillating solver on a conforming grid."""
+    from flutter.casefile import TWO_D_MODELS
+
+    return (case.planform is not None and case.aero.model not in TWO_D_MODELS and case.grid.kind == "conforming"
+            and case.aero.transfer != "phi" and case.grid.error_estimate)
+
+
+def companion_counts(case, factor: float) -> tuple:
+    """(i_s, j_s) of a companion grid: the case's counts times ``factor``, in its grid family."""
+    grid = case.make_aero_grid()
+    i_s, j_s = case.grid.aero_counts
+
+    def scaled(n, q, low):
+        q = max(int(q), 1)
+        return max(low, q * int(np.floor(n * factor / q + 0.5)), q)
+    return scaled(i_s, grid.chord_q, 2), scaled(j_s, grid.span_q, 1 + 2 * len(case.control_surfaces))
+
+
+def with_counts(case, counts):
+    """The case with the oscillating solver's grid counts replaced (nothing else changes)."""
+    return replace(case, grid=replace(case.grid, aero_i_s=int(counts[0]), aero_j_s=int(counts[1])))
+
+
+def locate(problem, crossing, maxit: int = 30, tol: float = 1e-9):
+    """The flutter point of ``problem`` nearest to ``crossing`` (another model's): (U, omega) or None.
+
+    Secant on f(U) = Re lambda(U), lambda the root continued from i omega_0 by bordered Newton
+    (``flutter.nep.newton_many``) at each speed."""
+    from flutter.nep import newton_many
+
+    U0, w0 = float(crossing.speed_m_s), float(abs(crossing.s.imag))
+    v = np.asarray(crossing.vector, complex)[:, None] if crossing.vector is not None else None
+    lam = complex(0.0, w0)
+
+    def root(U, lam, v):
+        nb = newton_many(problem.at(U=U), [lam], v, tol=1e-12, maxit=40)
+        return complex(nb.eigenvalues[0]), nb.right[:, :1], float(nb.residuals[0])
+
+    Ua, la, va, _ = U0, *root(U0, lam, v)
+    Ub = U0 * (1.02 if la.real < 0 else 0.98)
+    lb, vb, _ = root(Ub, la, va)
+    for _ in range(maxit):
+        if lb.real == la.real:
+            return None
+        Un = Ub - lb.real * (Ub - Ua) / (lb.real - la.real)
+        if not np.isfinite(Un) or Un <= 0 or abs(Un - U0) > 0.5 * U0:
+            return None
+        Ua, la, va = Ub, lb, vb
+        Ub = Un
+        lb, vb, res = root(Ub, la, va)
+        if abs(Ub - Ua) <= tol * Ub:
+            return (Ub, abs(lb.imag)) if res < 1e-6 else None
+    return None
+
+
+def observed_order(h, values, low: float = 0.3, high: float = 4.0):
+    """Order q of values = V + C h^q through three grids h[0] < h[1] < h[2] (bisection), or None when
+    the differences change sign, vanish, or q leaves [low, high]."""
+    V0, V1, V2 = values
+    d1, d2 = V1 - V0, V2 - V1
+    if d1 == 0 or d2 == 0 or np.sign(d1) != np.sign(d2):
+        return None
+    r1, r2 = h[1] / h[0], h[2] / h[0]
+    ratio = d2 / d1
+
+    def g(q):
+        return (r2**q - r1**q) / (r1**q - 1.0) - ratio
+    if g(low) * g(high) > 0:
+        return None
+    a, b = low, high
+    for _ in range(80):
+        m = 0.5 * (a + b)
+        if g(a) * g(m) <= 0:
+            b = m
+        else:
+            a = m
+    return 0.5 * (a + b)
+
+
+def _stated(h, values):
+    """(error, method, order) of values[0] from the three grids (module docstring)."""
+    q = observed_order(h, values)
+    if q is None or not np.all(np.isfinite(values)):
+        d = abs(values[1] - values[0]) if np.isfinite(values[1]) else float("nan")
+        return d, "difference", None
+    r = h[1] / h[0]
+    return SAFETY * abs(values[1] - values[0]) / (r**q - 1.0), "richardson", q
+
+
+def fit_error(model, source, k: float) -> float:
+    """max |A_model(ik) - A_source(ik)| / max |A_source(ik)| over the model's entries."""
+    names = list(model.names)
+    idx = [list(source.names).index(n) for n in names]
+    ref = np.asarray(source.A(np.array([1j * k])))[0][np.ix_(idx, idx)]
+    got = np.asarray(model.A(np.array([1j * k])))[0]
+    return float(np.max(np.abs(got - ref)) / np.max(np.abs(ref)))
+
+
+def _flutter_point(case, crossing, problem):
+    """(U, f_hz, model, source) of the flutter point on the case's own grid, continued from ``crossing``
+    (``problem``: the case's flutter problem, whose aerodynamics are replaced)."""
+    source = pipeline.oscillating_source(case)
+    model = pipeline.frequency_fit(case, case.aero.transfer, source=source)
+    problem = replace(problem, aero=model).at(rho=crossing.density_kg_m3)
+    point = locate(problem, crossing)
+    if point is None:
+        return float("nan"), float("nan"), model, source
+    return point[0], point[1] / (2 * np.pi), model, source
+
+
+def estimate(case, result, aero=None, source=None, progress=None) -> GridEstimate | None:
+    """The error of ``result``'s first flutter point from the companion grids (module docstring);
+    None when the case has no such point or its model is not a conforming-grid fit."""
+    crossing = result.first_flutter() if result is not None else None
+    if crossing is None or not applies(case):
+        return None
+    counts = [tuple(case.grid.aero_counts)] + [companion_counts(case, f) for f in FACTORS]
+    speeds, freqs = [crossing.speed_m_s], [crossing.frequency_hz]
+    problem = pipeline.flutter_problem(case, aero=aero)
+    for c in counts[1:]:
+        U, f, _, _ = _flutter_point(with_counts(case, c), crossing, problem)
+        speeds.append(U)
+        freqs.append(f)
+    h = [1.0 / np.sqrt(i * j) for i, j in counts]
+    note = ""
+    if len(set(counts)) < len(counts):
+        note = "the grid is too coarse for distinct companion grids"
+    dU, method, q = _stated(h, speeds)
+    df, _, _ = _stated(h, freqs)
+    k = float(crossing.reduced_frequency)
+    err = float("nan")
+    if aero is not None and hasattr(aero, "names"):
+        src = source if source is not None else pipeline.oscillating_source(case)
+        err = fit_error(aero, src, k)
+    return GridEstimate(speed_m_s=float(crossing.speed_m_s), frequency_hz=float(crossing.frequency_hz),
+                        speed_error_m_s=float(dU), frequency_error_hz=float(df), method=method, order=q,
+                        grids=tuple(counts), speeds_m_s=tuple(map(float, speeds)),
+                        frequencies_hz=tuple(map(float, freqs)), fit_error=err, reduced_frequency=k, note=note)
+
+
+def flutter_with_error(case, Progress=None, method=None):
+    """The ``flutter`` command's analysis: the sweep, then (``applies``) the error estimate, refined to
+    ``grid.target_error`` when given. Returns (case, result, estimate or None, note): ``note`` is one
+    line when the target could not be reached (else "")."""
+    progress = Progress("flutter speeds") if Progress is not None else None
+    nonlinear = method in (None, "nonlinear") and getattr(case.sections.get("flutter"), "method", "nonlinear") in (
+        None, "nonlinear")
+
+    def run(c):
+        if not applies(c):
+            return pipeline.flutter(c, progress, method=method), None, None
+        src = pipeline.oscillating_source(c)
+        aero = pipeline.aero_model(c, source=src)
+        return pipeline.flutter(c, progress, aero=aero, method=method), aero, src
+
+    result, aero, src = run(case)
+    if aero is None or not nonlinear:
+        return case, result, None, ""
+    est = estimate(case, result, aero, src)
+    target = case.grid.target_error
+    note = ""
+    while target is not None and est is not None and est.relative_speed_error > target:
+        nxt = _next_counts(case)
+        n_next = make_grid_size(case, nxt)
+        if n_next > MAX_REFINED_PANELS:
+            i_s, j_s = case.grid.aero_counts
+            note = (f"{case.path}: `grid.target_error` = {target:g} not reached: estimated relative error "
+                    f"{est.relative_speed_error:.3g} on the {i_s}x{j_s} grid; the next grid ({nxt[0]}x{nxt[1]}, "
+                    f"{n_next} panels) is over the cap of {MAX_REFINED_PANELS} panels")
+            break
+        case = with_counts(case, nxt)
+        result, aero, src = run(case)
+        est = estimate(case, result, aero, src)
+    return case, result, est, note
+
+
+#: Most panels ``grid.target_error`` refines to: the dense wing matrix (8 N^2 bytes) and its LU stay
+#: well inside the default memory cap of flutter.app.budget, and a refinement step within minutes.
+MAX_REFINED_PANELS = 6000
+
+
+def _next_counts(case):
+    """The next grid of a refinement: 1.5 times the counts, in the grid family."""
+    grid = case.make_aero_grid()
+    i_s, j_s = case.grid.aero_counts
+    qi, qj = max(grid.chord_q, 1), max(grid.span_q, 1)
+    return qi * int(np.ceil(1.5 * i_s / qi)), qj * int(np.ceil(1.5 * j_s / qj))
+
+
+def make_grid_size(case, counts) -> int:
+    """Panels of the conforming grid with ``counts``."""
+    return with_counts(case, counts).make_aero_grid().n_elements
