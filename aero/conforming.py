@@ -1,4 +1,4 @@
-"""Grids conforming to the wing and the oscillating-surface solver on them (docs/oscillating.md §8).
+"""Grids conforming to the wing and the oscillating-surface solver on them (docs/oscillating.md, "Conforming grids").
 
 Stark's grid (``aero.grid.make_grid``) is uniform rectangles: its leading edge is a staircase, a
 control surface is the set of elements whose centres lie behind the hinge, and the modelled wing

@@ -83,9 +83,9 @@ def test_flutter_without_json_prints_both_goland_densities():
     p = run("flutter", "cases/goland.toml")
     assert p.returncode == 0, p.stderr
     rows = [line.split() for line in p.stdout.splitlines() if line.startswith("flutter ")]
-    # the default A(p) (phi_frequency), pinned in tests/test_flutter_cases.py: 171.18 m/s at
-    # 1.02 kg/m^3, 159.20 m/s at 1.225 kg/m^3
-    assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.2), ("1.225", 159.2)]
+    # the default A(p) (phi_frequency on the conforming grid), pinned in tests/test_flutter_cases.py:
+    # 171.29 m/s at 1.02 kg/m^3, 159.29 m/s at 1.225 kg/m^3
+    assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.3), ("1.225", 159.3)]
     assert "root semichord L = 0.9144 m" in p.stdout
 
 

@@ -78,12 +78,15 @@ def test_classical_methods_find_the_same_flutter_points(name):
 # the oscillating solver at 6 k), measured with this code when it became the default; with the
 # former default (Stark's phi model, `transfer = "phi"`) they were goland 171.6013495163 m/s,
 # 11.09384268278 Hz and 159.5706024013 m/s, 11.09862318405 Hz; cropped delta 97.38629088621 m/s,
-# 13.41169709412 Hz.
+# 13.41169709412 Hz. Since the oscillating solver runs on the conforming grid (aero.conforming,
+# `[grid] kind = "conforming"`, the cropped delta on 40 x 32) the pins are this code's values there;
+# on Stark's grids they were goland 171.1818233674 m/s, 10.93825707144 Hz and 159.2012666813 m/s,
+# 10.9479797064 Hz; cropped delta (24 x 20) 97.8127353191 m/s, 13.38639324848 Hz.
 PINS = {
     "typical_section": [(1.225, 218.5911238570, 10.44144855731, "pitch")],
-    "goland": [(1.02, 171.1818233674, 10.93825707144, "torsion_1"),
-               (1.225, 159.2012666813, 10.9479797064, "torsion_1")],
-    "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "pitch_bending")],  # 5 modes, leading-edge grid
+    "goland": [(1.02, 171.2874434728, 10.93638572191, "torsion_1"),
+               (1.225, 159.2887795772, 10.94633498183, "torsion_1")],
+    "cropped_delta": [(1.225, 95.22976110069, 13.31579124757, "pitch_bending")],  # 5 modes, 40 x 32 conforming
 }
 
 

@@ -1,4 +1,4 @@
-"""The discretization error of a flutter point, from companion grids (docs/validation.md §10).
+"""The discretization error of a flutter point, from companion grids (docs/validation.md §11).
 
 The flutter speed and frequency of a 3-D case whose A(p) is fitted to the oscillating solver on a
 conforming grid (``[grid] kind = "conforming"``, the default) come with an error estimate:
@@ -28,8 +28,17 @@ import numpy as np
 
 from . import pipeline
 
-__all__ = ["GridEstimate", "estimate", "locate", "observed_order", "companion_counts", "flutter_with_error",
-           "FACTORS", "SAFETY", "MAX_REFINED_PANELS"]
+__all__ = [
+    "FACTORS",
+    "MAX_REFINED_PANELS",
+    "SAFETY",
+    "GridEstimate",
+    "companion_counts",
+    "estimate",
+    "flutter_with_error",
+    "locate",
+    "observed_order",
+]
 
 #: Companion grids as fractions of the case's grid counts (each direction).
 FACTORS = (0.75, 0.5)

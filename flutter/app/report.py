@@ -331,7 +331,7 @@ def flutter_section(run: Run):
     text = markdown_section(result)
     estimate = run.data.get("grid_error")
     if estimate is not None:
-        text += ("\nDiscretization error (companion grids, docs/validation.md §10): "
+        text += ("\nDiscretization error (companion grids, docs/validation.md §11): "
                  + estimate.text() + "\n")
     return text, list(FIGURES.values())
 

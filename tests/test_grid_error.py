@@ -1,0 +1,104 @@
+"""The stated discretization error of a flutter point (flutter.app.grid_error)."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flutter.app import grid_error, pipeline
+from flutter.casefile import load_case
+from tests.conftest import run_cli, write_case
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_observed_order_recovers_a_known_expansion():
+    h = np.array([1.0, 4.0 / 3.0, 2.0]) / 40.0
+    V = 10.0 + 3.0 * h**1.5
+    q = grid_error.observed_order(h, V)
+    assert q == pytest.approx(1.5, abs=1e-9)
+    err, method, order = grid_error._stated(h, V)
+    assert method == "richardson" and order == pytest.approx(1.5, abs=1e-9)
+    assert err == pytest.approx(grid_error.SAFETY * 3.0 * h[0] ** 1.5, rel=1e-8)   # 1.25 x the true error
+
+
+def test_no_order_from_an_oscillating_sequence_gives_the_plain_difference():
+    h = [1.0, 1.5, 2.0]
+    assert grid_error.observed_order(h, [1.0, 1.2, 1.1]) is None
+    err, method, order = grid_error._stated(h, [1.0, 1.2, 1.1])
+    assert method == "difference" and order is None and err == pytest.approx(0.2)
+
+
+def test_companions_stay_in_the_grid_family():
+    case = load_case(ROOT / "cases" / "cropped_delta.toml")            # 40 x 32, family 5 m x 8 m
+    assert [grid_error.companion_counts(case, f) for f in grid_error.FACTORS] == [(30, 24), (20, 16)]
+    goland = load_case(ROOT / "cases" / "goland.toml")                 # no knots: any counts
+    assert grid_error.companion_counts(goland, 0.75) == (8, 18)
+
+
+@pytest.fixture(scope="module")
+def goland_small():
+    """Goland on a 6 x 12 conforming grid, one density and 13 speeds (fast); its sweep, model, source."""
+    case = load_case(ROOT / "cases" / "goland.toml").replace("flight.densities_kg_m3", [1.225])
+    case = grid_error.with_counts(case.replace("flight.n_speeds", 13), (6, 12))
+    source = pipeline.oscillating_source(case)
+    aero = pipeline.aero_model(case, source=source)
+    return case, pipeline.flutter(case, aero=aero), aero, source
+
+
+def test_locate_finds_the_sweep_point_again(goland_small):
+    case, result, aero, _ = goland_small
+    c = result.first_flutter()
+    problem = pipeline.flutter_problem(case, aero=aero).at(rho=c.density_kg_m3)
+    U, w = grid_error.locate(problem, c)
+    assert U == pytest.approx(c.speed_m_s, rel=1e-7)
+    assert w / (2 * np.pi) == pytest.approx(c.frequency_hz, rel=1e-7)
+
+
+def test_estimate_uses_the_companions_flutter_points(goland_small):
+    case, result, aero, source = goland_small
+    est = grid_error.estimate(case, result, aero, source)
+    assert est.grids == ((6, 12), (5, 9), (3, 6))          # 0.75 and 0.5 x (6, 12), rounded half up
+    # each companion's point is the one its own sweep finds
+    for counts, U in zip(est.grids[1:], est.speeds_m_s[1:]):
+        other = grid_error.with_counts(case, counts)
+        assert pipeline.flutter(other).first_flutter().speed_m_s == pytest.approx(U, rel=1e-6)
+    assert est.speed_error_m_s > 0 and np.isfinite(est.frequency_error_hz)
+    assert 0 <= est.fit_error < 0.05
+    assert "± " in est.text() and "(grid)" in est.text()
+
+
+def test_flutter_command_prints_and_writes_the_error(tmp_path, capsys):
+    text = (ROOT / "cases" / "goland.toml").read_text().replace("[grid]\n", "[grid]\naero_i_s = 6\naero_j_s = 12\n")
+    text = text.replace("n_speeds = 49", "n_speeds = 13").replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.225]")
+    path = write_case(tmp_path, text)
+    out = tmp_path / "f.json"
+    code, stdout, _ = run_cli(["flutter", path, "--json", out], capsys)
+    assert code == 0
+    data = json.loads(out.read_text())
+    ge = data["grid_error"]
+    assert ge["grids"][0] == [6, 12] and ge["speed_error_m_s"] > 0
+    assert ge["speed_m_s"] == pytest.approx(data["flutter"][0]["speed_m_s"], rel=1e-12) or any(
+        p["speed_m_s"] == pytest.approx(ge["speed_m_s"], rel=1e-12) for p in data["flutter"])
+    assert f"{ge['speed_m_s']:.2f} m/s ± " in stdout
+
+
+def test_target_error_says_when_the_caps_stop_it(goland_small, monkeypatch):
+    case, *_ = goland_small
+    from dataclasses import replace
+
+    monkeypatch.setattr(grid_error, "MAX_REFINED_PANELS", 100)
+    strict = replace(case, grid=replace(case.grid, target_error=1e-4))
+    final, _result, est, note = grid_error.flutter_with_error(strict)
+    assert final.grid.aero_counts == (6, 12)                # 9 x 18 = 162 panels is over the cap
+    assert note.startswith(f"{case.path}: `grid.target_error` = 0.0001 not reached") and "\n" not in note
+    assert est.relative_speed_error > 1e-4
+
+
+def test_target_error_refines_until_it_holds(goland_small):
+    case, *_ = goland_small
+    from dataclasses import replace
+
+    loose = replace(case, grid=replace(case.grid, target_error=0.5))
+    final, _result, est, note = grid_error.flutter_with_error(loose)
+    assert note == "" and est.relative_speed_error <= 0.5 and final.grid.aero_counts == (6, 12)
