@@ -759,17 +759,7 @@ class OscillatingOperator:
 
 def oscillating_operator(grid, modes, symmetry: int = 1, method: str = "woodbury", wake_tol: float = WAKE_TOL,
                          formulation: str = "continuous", wake_nodes: int = WAKE_NODES) -> OscillatingOperator:
-    """Set up ``oscillating_transfer`` once for many calls (same parameters, no p).
-
-    A conforming grid (``aero.conforming``) takes its own solver (the "continuous" formulation on
-    quadrilateral panels; ``formulation`` must be "continuous", ``wake_tol`` and ``wake_nodes``
-    do not apply)."""
-    if getattr(grid, "kind", "stark") == "conforming":
-        from .conforming import conforming_operator
-
-        if formulation != "continuous":
-            raise ValueError(f"a conforming grid has the 'continuous' formulation only, got {formulation!r}")
-        return conforming_operator(grid, modes, symmetry, method)
+    """Set up ``oscillating_transfer`` once for many calls (same parameters, no p)."""
     modes = _check_modes(modes)
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")

@@ -28,5 +28,5 @@ def test_the_documented_minimal_case_runs_and_matches_its_numbers():
     assert f"flutter  1.225         0             {sea.speed_m_s:.2f}" in text
     assert f"flutter  0.9093        3000          {high.speed_m_s:.2f}" in text
     # regression pin: measured with the default A(p) (`aero.transfer` = "phi_frequency"); the phi model gave 158.13, 180.11
-    assert sea.speed_m_s == pytest.approx(163.56, abs=0.01) and high.speed_m_s == pytest.approx(186.01, abs=0.01)
+    assert sea.speed_m_s == pytest.approx(163.74, abs=0.01) and high.speed_m_s == pytest.approx(186.23, abs=0.01)
     assert set(sea.coalescing) == {"torsion_1", "bending_1"}

@@ -156,7 +156,7 @@ def test_a_flutter_key_the_method_does_not_read_is_warned_in_one_line(tmp_path, 
 def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
     """`flutter --method state_space` on the cropped delta with `[aero] transfer = "roger"`: every root
     from the state matrix, the flutter point of the nonlinear method on the same A(p) (measured
-    97.858078579574 m/s both, 3e-15 apart), the lag roots among the branches."""
+    95.199 m/s both on the 40 x 32 conforming grid), the lag roots among the branches."""
     import re as _re
 
     text = (ROOT / "cases" / "cropped_delta.toml").read_text().replace("[aero]\n", '[aero]\ntransfer = "roger"\n', 1)
@@ -173,7 +173,8 @@ def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
             assert any(b["name"].startswith("lag:") for b in payload["branches"])
     assert points["state_space"]["speed_m_s"] == pytest.approx(points["nonlinear"]["speed_m_s"], rel=1e-9)
     assert points["state_space"]["frequency_hz"] == pytest.approx(points["nonlinear"]["frequency_hz"], rel=1e-9)
-    assert points["state_space"]["speed_m_s"] == pytest.approx(97.858, abs=5e-3)   # Roger's value in docs/validation.md
+    # Roger's value on the bundled 40 x 32 conforming grid (this code; 97.858 on Stark's 24 x 20)
+    assert points["state_space"]["speed_m_s"] == pytest.approx(95.199, abs=5e-3)
 
 
 def test_csv_has_the_equivalent_airspeed_and_the_altitude(tmp_path, capsys):

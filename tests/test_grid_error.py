@@ -31,9 +31,10 @@ def test_no_order_from_an_oscillating_sequence_gives_the_plain_difference():
 
 def test_companions_stay_in_the_grid_family():
     case = load_case(ROOT / "cases" / "cropped_delta.toml")            # 40 x 32, family 5 m x 8 m
-    assert [grid_error.companion_counts(case, f) for f in grid_error.FACTORS] == [(30, 24), (20, 16)]
+    assert grid_error.companions(case) == [(30, 24), (20, 16)]
     goland = load_case(ROOT / "cases" / "goland.toml")                 # no knots: any counts
-    assert grid_error.companion_counts(goland, 0.75) == (8, 18)
+    # 0.75 x (10, 24) rounds to (8, 18), ratios 0.8 and 0.75; 0.8 and 0.6 keep them within 3 %
+    assert grid_error.companions(goland) == [(8, 19), (6, 14)]
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +59,7 @@ def test_locate_finds_the_sweep_point_again(goland_small):
 def test_estimate_uses_the_companions_flutter_points(goland_small):
     case, result, aero, source = goland_small
     est = grid_error.estimate(case, result, aero, source)
-    assert est.grids == ((6, 12), (5, 9), (3, 6))          # 0.75 and 0.5 x (6, 12), rounded half up
+    assert est.grids == ((6, 12), *map(tuple, grid_error.companions(case)))
     # each companion's point is the one its own sweep finds
     for counts, U in zip(est.grids[1:], est.speeds_m_s[1:]):
         other = grid_error.with_counts(case, counts)

@@ -427,8 +427,10 @@ def test_default_transfer_is_grid_converged_on_goland():
 
 
 @pytest.mark.parametrize("name, rho, k_range, U_ref", [
-    ("goland", 1.02, (0.25, 0.6), 171.147),
-    ("cropped_delta", 1.225, (0.6, 1.2), 97.852),
+    # k-method points on the conforming grids of the bundled cases (this code, when the oscillating
+    # solver moved to them; on Stark's grids they were 171.147 and 97.852 m/s)
+    ("goland", 1.02, (0.25, 0.6), 171.253),
+    ("cropped_delta", 1.225, (0.6, 1.2), 95.196),
 ])
 def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
     """Acceptance: roger (4 lags), minimum_state (4 states) and phi_frequency (6 k), each through the

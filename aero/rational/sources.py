@@ -75,11 +75,13 @@ class OscillatingSource:
 
     Parameters
     ----------
-    grid : aero.grid.Grid
+    grid : aero.grid.Grid or aero.conforming.ConformingGrid
+        Stark's grid (``aero.oscillating``) or a conforming grid (``aero.conforming``).
     modes : sequence of modes (``aero.modes``)
     symmetry : {+1, -1}
     formulation : str
-        A key of ``aero.oscillating.FORMULATIONS`` (default "continuous").
+        A key of ``aero.oscillating.FORMULATIONS`` (default "continuous"; the only one on a
+        conforming grid).
 
     Notes
     -----
@@ -112,10 +114,17 @@ class OscillatingSource:
     def A(self, p, side=None):
         """A(p) [q S] for Re p >= 0, shape p.shape + (n, n) (the operator is set up once)."""
         if self._operator is None:
-            from ..oscillating import oscillating_operator
+            if getattr(self.grid, "kind", "stark") == "conforming":      # aero.conforming: "continuous" only
+                from ..conforming import conforming_operator
 
-            object.__setattr__(self, "_operator", oscillating_operator(self.grid, self.modes, self.symmetry,
-                                                                       formulation=self.formulation))
+                if self.formulation != "continuous":
+                    raise RFAError(f"a conforming grid has the 'continuous' formulation only, got {self.formulation!r}")
+                op = conforming_operator(self.grid, self.modes, self.symmetry)
+            else:
+                from ..oscillating import oscillating_operator
+
+                op = oscillating_operator(self.grid, self.modes, self.symmetry, formulation=self.formulation)
+            object.__setattr__(self, "_operator", op)
         p = _as_p(p)
         flat = p.ravel()
         cache = self._cache

@@ -3,10 +3,11 @@
 The flutter speed and frequency of a 3-D case whose A(p) is fitted to the oscillating solver on a
 conforming grid (``[grid] kind = "conforming"``, the default) come with an error estimate:
 
-* the companion grids are the case's grid scaled by ``FACTORS`` (0.75 and 0.5 in each direction),
-  rounded to the grid family (multiples of the mappings' knot denominators,
-  ``aero.conforming.ConformingGrid.chord_q``/``span_q``), so that all three grids share one
-  mapping and the error is one expansion C h^q in the grid size h = 1/sqrt(i_s j_s);
+* the companion grids are the case's grid scaled by 0.75 and 0.5 (or 0.8 and 0.6 when those keep
+  the two directions' ratios closer, ``companions``), rounded to the grid family (multiples of the
+  mappings' knot denominators, ``aero.conforming.ConformingGrid.chord_q``/``span_q``), so that all
+  three grids share one mapping and the error is one expansion C h^q in the grid size
+  h = 1/sqrt(i_s j_s);
 * on each, A(p) is fitted as for the case itself and the flutter point is found again by Newton
   from the case's point (``locate``: a secant on Re lambda(U) = 0, a bordered Newton on
   T(lambda; U) v = 0 at each speed): no second sweep;
@@ -40,8 +41,10 @@ __all__ = [
     "observed_order",
 ]
 
-#: Companion grids as fractions of the case's grid counts (each direction).
-FACTORS = (0.75, 0.5)
+#: Candidate companion pairs as fractions of the case's grid counts (each direction); the pair whose
+#: rounded counts keep the two directions' ratios closest is used (``companions``).
+FACTOR_PAIRS = ((0.75, 0.5), (0.8, 0.6))
+FACTORS = FACTOR_PAIRS[0]
 #: Safety factor of the grid convergence index with an observed order (Roache: 1.25 for three grids).
 SAFETY = 1.25
 
@@ -87,9 +90,11 @@ class GridEstimate:
         return self.speed_error_m_s / self.speed_m_s
 
     def text(self) -> str:
-        """One line: the point with its errors, e.g. "95.23 m/s ± 0.44 (grid), 13.316 Hz ± 0.004 (grid)"."""
+        """One line: the point with its errors, e.g. "discretization: U_F = 95.23 m/s ± 0.42 (grid), f_F = 13.316 Hz
+        ± 0.011 (grid) [...]"."""
         order = f"observed order {self.order:.2f}" if self.order is not None else "plain difference"
-        return (f"flutter {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), {self.frequency_hz:.3f} Hz "
+        return (f"discretization: U_F = {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), "
+                f"f_F = {self.frequency_hz:.3f} Hz "
                 f"± {self.frequency_error_hz:.2g} (grid) [{order}; grids "
                 + ", ".join(f"{i}x{j}" for i, j in self.grids)
                 + f"]; A(p) fit error at k = {self.reduced_frequency:.3g}: {100 * self.fit_error:.2g} %"
@@ -112,15 +117,37 @@ def applies(case) -> bool:
             and case.aero.transfer != "phi" and case.grid.error_estimate)
 
 
+def _candidates(n, factor, q, low):
+    """Counts in the family (multiples of q, >= low) next to n * factor."""
+    q = max(int(q), 1)
+    x = n * factor / q
+    return sorted({max(low, q * int(np.floor(x)), q), max(low, q * int(np.ceil(x)), q)})
+
+
 def companion_counts(case, factor: float) -> tuple:
-    """(i_s, j_s) of a companion grid: the case's counts times ``factor``, in its grid family."""
+    """(i_s, j_s) of a companion grid: the case's counts times ``factor`` in its grid family, the
+    rounding that keeps the ratios of the two directions closest (ties: the nearer to ``factor``)."""
     grid = case.make_aero_grid()
     i_s, j_s = case.grid.aero_counts
+    best = None
+    for i in _candidates(i_s, factor, grid.chord_q, 2):
+        for j in _candidates(j_s, factor, grid.span_q, 1 + 2 * len(case.control_surfaces)):
+            key = (abs(np.log(i / i_s) - np.log(j / j_s)), abs(0.5 * np.log(i * j / (i_s * j_s)) - np.log(factor)))
+            if best is None or key < best[0]:
+                best = (key, (i, j))
+    return best[1]
 
-    def scaled(n, q, low):
-        q = max(int(q), 1)
-        return max(low, q * int(np.floor(n * factor / q + 0.5)), q)
-    return scaled(i_s, grid.chord_q, 2), scaled(j_s, grid.span_q, 1 + 2 * len(case.control_surfaces))
+
+def companions(case) -> list:
+    """The companion grids of the first of ``FACTOR_PAIRS`` whose two grids' direction ratios differ
+    least (the error expansion in h = 1/sqrt(i_s j_s) assumes both directions refined alike)."""
+    i_s, j_s = case.grid.aero_counts
+    scored = []
+    for pair in FACTOR_PAIRS:
+        counts = [companion_counts(case, f) for f in pair]
+        score = sum(abs(np.log(i / i_s) - np.log(j / j_s)) for i, j in counts)
+        scored.append((round(score, 9), len(scored), counts))
+    return min(scored)[2]
 
 
 def with_counts(case, counts):
@@ -221,7 +248,7 @@ def estimate(case, result, aero=None, source=None, progress=None) -> GridEstimat
     crossing = result.first_flutter() if result is not None else None
     if crossing is None or not applies(case):
         return None
-    counts = [tuple(case.grid.aero_counts)] + [companion_counts(case, f) for f in FACTORS]
+    counts = [tuple(case.grid.aero_counts)] + companions(case)
     speeds, freqs = [crossing.speed_m_s], [crossing.frequency_hz]
     problem = pipeline.flutter_problem(case, aero=aero)
     for c in counts[1:]:
