@@ -91,11 +91,25 @@ def aero_model(case, indicial_result=None, source=None):
     return frequency_fit(case, case.aero.transfer, source=source)
 
 
+#: The last few oscillating sources, by what defines them (``oscillating_source``).
+_SOURCES: dict = {}
+
+
 def oscillating_source(case):
-    """The oscillating solver on the case's grid and modes as a source of A(ik) (aero.rational)."""
+    """The oscillating solver on the case's A(p) grid (``grid.kind``) and modes as a source of A(ik)
+    (aero.rational). The sources of the last two case objects are kept: the flutter step, the
+    approximations and the responses of one run then factor the wing matrix once (the source
+    remembers its A(p) by p)."""
     from aero.rational import OscillatingSource
 
-    return OscillatingSource(case.make_aero_grid(), aero_modes(case), case.aero.symmetry)
+    key = id(case)
+    if key in _SOURCES and _SOURCES[key][0] is case:
+        return _SOURCES[key][1]
+    src = OscillatingSource(case.make_aero_grid(), aero_modes(case), case.aero.symmetry)
+    if len(_SOURCES) >= 2:
+        _SOURCES.pop(next(iter(_SOURCES)))
+    _SOURCES[key] = (case, src)                     # the case is kept, so its id is not reused
+    return src
 
 
 def frequency_fit(case, method: str, source=None):

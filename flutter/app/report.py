@@ -149,6 +149,13 @@ def flutter_step(run: Run) -> None:
         return
     from . import grid_error
 
+    if case.grid.target_error is not None and grid_error.applies(case):
+        import sys
+
+        case, _, _, note = grid_error.flutter_with_error(case)       # the grid that meets the target
+        if note:
+            print(note, file=sys.stderr)
+            run.results["grid_error_note"] = note
     source = pipeline.oscillating_source(case) if grid_error.applies(case) else None
     aero = pipeline.aero_model(case, run.data.get("indicial"), source=source)
     run.data["aero"] = aero
