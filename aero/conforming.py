@@ -73,7 +73,7 @@ __all__ = [
 WAKE_RINGS = 32
 #: Gauss-Legendre nodes of the sheet tail's ray integral (16: 7e-7 of A(ik) against 48 on the cropped
 #: delta, 20 x 16; 24: 2e-7).
-SHEET_NODES = 20
+SHEET_NODES = 16
 #: Rows of the influence assembly per block (memory: block x N x ~12 float64).
 _BLOCK = 256
 
@@ -390,11 +390,12 @@ def make_conforming_grid(planform: Planform, i_s: int, j_s: int, control_surface
     chord_q = _rational_knots(np.unique(np.round(mids, 12)))[1]
     strip, xl, xt = [], [], []
     member = {cs.name: [] for cs in surfaces}
+    edge_lines = [_chord_lines(planform, knots, y, n) for y in y_edges]      # each strip edge once
     for j in range(int(j_s)):
         ya, yb = y_edges[j], y_edges[j + 1]
         yc = 0.5 * (ya + yb)
         on = [cs for cs in surfaces if cs.eta_inner * b <= yc <= cs.eta_outer * b]
-        lines = np.column_stack([_chord_lines(planform, knots, y, n) for y in (ya, yb)])   # (n + 1, 2)
+        lines = np.column_stack([edge_lines[j], edge_lines[j + 1]])                  # (n + 1, 2)
         xl.append(lines[:-1])
         xt.append(lines[1:])
         strip += [j] * n

@@ -84,9 +84,9 @@ def test_classical_methods_find_the_same_flutter_points(name):
 # 10.9479797064 Hz; cropped delta (24 x 20) 97.8127353191 m/s, 13.38639324848 Hz.
 PINS = {
     "typical_section": [(1.225, 218.5911238570, 10.44144855731, "pitch")],
-    "goland": [(1.02, 171.2874434728, 10.93638572191, "torsion_1"),
-               (1.225, 159.2887795772, 10.94633498183, "torsion_1")],
-    "cropped_delta": [(1.225, 95.22976110069, 13.31579124757, "pitch_bending")],  # 5 modes, 40 x 32 conforming
+    "goland": [(1.02, 171.2874279861, 10.93638614786, "torsion_1"),
+               (1.225, 159.2887645569, 10.94633535615, "torsion_1")],
+    "cropped_delta": [(1.225, 95.22904887388, 13.31580714022, "pitch_bending")],  # 5 modes, 40 x 32 conforming
 }
 
 

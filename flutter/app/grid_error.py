@@ -124,10 +124,11 @@ def _candidates(n, factor, q, low):
     return sorted({max(low, q * int(np.floor(x)), q), max(low, q * int(np.ceil(x)), q)})
 
 
-def companion_counts(case, factor: float) -> tuple:
+def companion_counts(case, factor: float, grid=None) -> tuple:
     """(i_s, j_s) of a companion grid: the case's counts times ``factor`` in its grid family, the
-    rounding that keeps the ratios of the two directions closest (ties: the nearer to ``factor``)."""
-    grid = case.make_aero_grid()
+    rounding that keeps the ratios of the two directions closest (ties: the nearer to ``factor``).
+    ``grid``: the case's conforming grid, if already built."""
+    grid = case.make_aero_grid() if grid is None else grid
     i_s, j_s = case.grid.aero_counts
     best = None
     for i in _candidates(i_s, factor, grid.chord_q, 2):
@@ -142,9 +143,10 @@ def companions(case) -> list:
     """The companion grids of the first of ``FACTOR_PAIRS`` whose two grids' direction ratios differ
     least (the error expansion in h = 1/sqrt(i_s j_s) assumes both directions refined alike)."""
     i_s, j_s = case.grid.aero_counts
+    grid = case.make_aero_grid()
     scored = []
     for pair in FACTOR_PAIRS:
-        counts = [companion_counts(case, f) for f in pair]
+        counts = [companion_counts(case, f, grid) for f in pair]
         score = sum(abs(np.log(i / i_s) - np.log(j / j_s)) for i, j in counts)
         scored.append((round(score, 9), len(scored), counts))
     return min(scored)[2]
