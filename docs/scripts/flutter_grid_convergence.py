@@ -2,7 +2,8 @@
 bundled grid and on grids that halve dx and dy and double the steps, with the case's default A(p).
 
 Prints one line per case and grid: the first flutter point (density, speed, frequency) per density.
-The table "How far the bundled grids are from converged" of docs/cases.md comes from this script.
+(Stark's grids for the indicial run; the conforming grids of the default A(p) have their study in
+docs/scripts/conforming_convergence.py, which the table of docs/cases.md comes from.)
 Run from the repository's folder: ``python docs/scripts/flutter_grid_convergence.py [--quick]``.
 """
 import re
