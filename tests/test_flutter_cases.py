@@ -80,14 +80,18 @@ def test_classical_methods_find_the_same_flutter_points(name):
 # the oscillating solver at 6 k), measured with this code when it became the default; with the
 # former default (Stark's phi model, `transfer = "phi"`) they were goland 171.6013495163 m/s,
 # 11.09384268278 Hz and 159.5706024013 m/s, 11.09862318405 Hz; cropped delta 97.38629088621 m/s,
-# 13.41169709412 Hz.
+# 13.41169709412 Hz. Since the oscillating solver runs on the conforming grid (aero.conforming,
+# `[grid] kind = "conforming"`, the cropped delta on 40 x 32) the pins are this code's values there;
+# on Stark's grids they were goland 171.1818233674 m/s, 10.93825707144 Hz and 159.2012666813 m/s,
+# 10.9479797064 Hz; cropped delta (24 x 20) 97.8127353191 m/s, 13.38639324848 Hz.
 PINS = {
     "typical_section": [(1.225, 218.5911238570, 10.44144855731, "mode 2")],
-    "goland": [(1.02, 171.1818233674, 10.93825707144, "mode 2"),
-               (1.225, 159.2012666813, 10.9479797064, "mode 2")],
-    "cropped_delta": [(1.225, 97.8127353191, 13.38639324848, "mode 3")],  # 5 modes, leading-edge grid
-    # FE modes of cases/fe_wing/fe_wing_modes.csv (docs/scripts/make_fe_wing.py), 12 x 10 grid, 60 steps
-    "fe_wing/fe_wing": [(1.225, 86.14714049560243, 13.202811096387373, "mode 3")],
+    "goland": [(1.02, 171.2874279861, 10.93638614786, "mode 2"),
+               (1.225, 159.2887645569, 10.94633535615, "mode 2")],
+    "cropped_delta": [(1.225, 95.22904887388, 13.31580714022, "mode 3")],  # 5 modes, 40 x 32 conforming
+    # FE modes of cases/fe_wing/fe_wing_modes.csv (docs/scripts/make_fe_wing.py), 12 x 10 grid, 60 steps;
+    # A(p) on the 12 x 10 conforming grid (measured with this code when conforming grids became the default)
+    "fe_wing/fe_wing": [(1.225, 94.82251093830263, 13.405251084818211, "mode 3")],
 }
 
 

@@ -1,5 +1,5 @@
 """The characteristic time of one planform and the shipped correlation T(A, tau) (aero.correlation;
-docs/validation.md section 11), and the case key ``[aero] T = "correlation"``."""
+docs/validation.md section 12), and the case key ``[aero] T = "correlation"``."""
 import copy
 import tomllib
 from dataclasses import replace
@@ -63,7 +63,7 @@ def test_shipped_correlation_reproduces_a_planform_computed_here(pressure, A, ta
 def test_shipped_file_is_the_fit_of_its_samples(pressure):
     """Refitting the shipped samples with the shipped form gives the shipped coefficients and
     residual (the file is what docs/scripts/t_correlation.py fitted), and the residual is the one
-    documented in docs/validation.md section 11 (RMS below 1 %, largest below 3 %)."""
+    documented in docs/validation.md section 12 (RMS below 1 %, largest below 3 %)."""
     data = correlation_data()
     corr = load_correlation(pressure)
     samples = [PlanformT(A, tau, A * (1 + tau) / 2, pressure, T, rms, mx, 16, 0)
@@ -198,7 +198,7 @@ def test_correlation_is_refused_for_modes_from_the_structure_and_for_2d_models()
 def test_flutter_with_the_correlations_T_costs_a_fifth_of_a_percent(cropped_delta_indicial):
     """The cropped delta's flutter point with the phi model of Stark's scheme (transfer = "phi"),
     T fitted (2.5995 L/U) against T = "correlation" (2.5288 L/U), on the same indicial run.
-    Regression pins from docs/scripts/t_correlation.py --flutter (docs/validation.md §11):
+    Regression pins from docs/scripts/t_correlation.py --flutter (docs/validation.md §12):
     97.386 and 97.595 m/s."""
     from flutter.app import pipeline
 

@@ -105,10 +105,18 @@ def _flutter(args, Progress):
     case = load_case(args.case)
     if args.method is not None:
         _check_method(args.method, case)
+    from . import grid_error
+
     method = args.method or getattr(case.sections.get("flutter"), "method", None) or "nonlinear"
-    result = pipeline.flutter(case, Progress(f"flutter {PROGRESS_UNITS.get(method, 'speeds')}"), method=args.method)
+    case, result, estimate, note = grid_error.flutter_with_error(
+        case, Progress, method=args.method, label=f"flutter {PROGRESS_UNITS.get(method, 'speeds')}")
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
+    if estimate is not None:
+        payload["grid_error"] = estimate.to_dict()
+    if note:
+        payload["grid_error_note"] = note
+        print(note, file=sys.stderr)
     if args.csv:
         write_text(args.csv, result.csv_text(case.sections["flight"].altitudes_m))
     to_stdout = args.json == "-"
@@ -118,6 +126,8 @@ def _flutter(args, Progress):
         print(line, file=sys.stderr)
     flight = case.sections["flight"]
     text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
+    if estimate is not None:
+        text += estimate.text() + "\n"
     # with `--json -` stdout carries the JSON only; the summary then goes to stderr
     print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
     if to_stdout:

@@ -20,7 +20,7 @@ TWO_D_MODELS = ("typical_section_phi", "typical_section_theodorsen")
 #: oscillating solver with 4 lags ("roger", "minimum_state": it adds aerodynamic-lag roots).
 DEFAULT_TRANSFER = "phi_frequency"
 #: ``[aero] T = "correlation"``: T of ``aero.correlation.load_correlation`` at the planform's
-#: aspect ratio and taper (``resolve_correlation_T``; docs/cases.md, docs/validation.md §11).
+#: aspect ratio and taper (``resolve_correlation_T``; docs/cases.md, docs/validation.md §12).
 CORRELATION = "correlation"
 
 
