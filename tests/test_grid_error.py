@@ -69,6 +69,24 @@ def test_estimate_uses_the_companions_flutter_points(goland_small):
     assert "± " in est.text() and "(grid)" in est.text()
 
 
+def test_every_density_gets_its_own_estimate_from_the_same_companions():
+    """Two densities: one estimate each, lowest speed first, each the continuation of that density's
+    own flutter point (and the single-density estimate of the same point equals it)."""
+    case = load_case(ROOT / "cases" / "goland.toml").replace("flight.n_speeds", 13)
+    case = grid_error.with_counts(case, (6, 12))
+    source = pipeline.oscillating_source(case)
+    aero = pipeline.aero_model(case, source=source)
+    result = pipeline.flutter(case, aero=aero)
+    found = grid_error.estimates(case, result, aero, source)
+    assert [e.density_kg_m3 for e in found] == [1.225, 1.02]         # 159 m/s before 171 m/s
+    for e in found:
+        assert e.speed_m_s == result.first_flutter(e.density_kg_m3).speed_m_s
+        assert e.speed_error_m_s > 0 and f"(rho = {e.density_kg_m3:.4g} kg/m^3)" in e.text()
+    one = grid_error.with_counts(case.replace("flight.densities_kg_m3", [1.02]), (6, 12))  # replace re-reads the data
+    alone = grid_error.estimate(one, pipeline.flutter(one, aero=aero), aero, source)
+    assert alone.speeds_m_s == pytest.approx(found[1].speeds_m_s, rel=1e-7)
+
+
 def test_flutter_command_prints_and_writes_the_error(tmp_path, capsys):
     text = (ROOT / "cases" / "goland.toml").read_text().replace("[grid]\n", "[grid]\naero_i_s = 6\naero_j_s = 12\n")
     text = text.replace("n_speeds = 49", "n_speeds = 13").replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.225]")
@@ -90,7 +108,7 @@ def test_target_error_says_when_the_caps_stop_it(goland_small, monkeypatch):
 
     monkeypatch.setattr(grid_error, "MAX_REFINED_PANELS", 100)
     strict = replace(case, grid=replace(case.grid, target_error=1e-4))
-    final, _result, est, note = grid_error.flutter_with_error(strict)
+    final, _result, (est,), note = grid_error.flutter_with_error(strict)
     assert final.grid.aero_counts == (6, 12)                # 9 x 18 = 162 panels is over the cap
     assert note.startswith(f"{case.path}: `grid.target_error` = 0.0001 not reached") and "\n" not in note
     assert est.relative_speed_error > 1e-4
@@ -101,5 +119,5 @@ def test_target_error_refines_until_it_holds(goland_small):
     from dataclasses import replace
 
     loose = replace(case, grid=replace(case.grid, target_error=0.5))
-    final, _result, est, note = grid_error.flutter_with_error(loose)
+    final, _result, (est,), note = grid_error.flutter_with_error(loose)
     assert note == "" and est.relative_speed_error <= 0.5 and final.grid.aero_counts == (6, 12)

@@ -108,12 +108,13 @@ def _flutter(args, Progress):
     from . import grid_error
 
     method = args.method or getattr(case.sections.get("flutter"), "method", None) or "nonlinear"
-    case, result, estimate, note = grid_error.flutter_with_error(
+    case, result, found, note = grid_error.flutter_with_error(
         case, Progress, method=args.method, label=f"flutter {PROGRESS_UNITS.get(method, 'speeds')}")
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
-    if estimate is not None:
-        payload["grid_error"] = estimate.to_dict()
+    if found:
+        payload["grid_error"] = found[0].to_dict()           # the lowest-speed flutter point
+        payload["grid_errors"] = [e.to_dict() for e in found]  # one per density with a flutter onset
     if note:
         payload["grid_error_note"] = note
         print(note, file=sys.stderr)
@@ -126,8 +127,7 @@ def _flutter(args, Progress):
         print(line, file=sys.stderr)
     flight = case.sections["flight"]
     text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
-    if estimate is not None:
-        text += estimate.text() + "\n"
+    text += "".join(e.text() + "\n" for e in found)
     # with `--json -` stdout carries the JSON only; the summary then goes to stderr
     print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
     if to_stdout:

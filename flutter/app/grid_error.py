@@ -36,6 +36,7 @@ __all__ = [
     "GridEstimate",
     "companion_counts",
     "estimate",
+    "estimates",
     "flutter_with_error",
     "locate",
     "observed_order",
@@ -70,6 +71,8 @@ class GridEstimate:
         Relative deviation of the A(p) model from the oscillating A(ik) at the flutter point.
     reduced_frequency : float
     note : str
+    density_kg_m3 : float or None
+        The density of the flutter point (``estimates`` gives one estimate per density).
     """
 
     speed_m_s: float
@@ -84,6 +87,7 @@ class GridEstimate:
     fit_error: float
     reduced_frequency: float
     note: str = ""
+    density_kg_m3: float | None = None
 
     @property
     def relative_speed_error(self) -> float:
@@ -93,7 +97,8 @@ class GridEstimate:
         """One line: the point with its errors, e.g. "discretization: U_F = 95.23 m/s ± 0.42 (grid), f_F = 13.316 Hz
         ± 0.011 (grid) [...]"."""
         order = f"observed order {self.order:.2f}" if self.order is not None else "plain difference"
-        return (f"discretization: U_F = {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), "
+        at = f" (rho = {self.density_kg_m3:.4g} kg/m^3)" if self.density_kg_m3 is not None else ""
+        return (f"discretization{at}: U_F = {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), "
                 f"f_F = {self.frequency_hz:.3f} Hz "
                 f"± {self.frequency_error_hz:.2g} (grid) [{order}; grids "
                 + ", ".join(f"{i}x{j}" for i, j in self.grids)
@@ -106,7 +111,8 @@ class GridEstimate:
                 "frequency_error_hz": self.frequency_error_hz, "method": self.method, "order": self.order,
                 "grids": [list(g) for g in self.grids], "speeds_m_s": list(self.speeds_m_s),
                 "frequencies_hz": list(self.frequencies_hz), "fit_error": self.fit_error,
-                "reduced_frequency": self.reduced_frequency, "note": self.note}
+                "reduced_frequency": self.reduced_frequency, "note": self.note,
+                "density_kg_m3": self.density_kg_m3}
 
 
 def applies(case) -> bool:
@@ -232,53 +238,69 @@ def fit_error(model, source, k: float) -> float:
     return float(np.max(np.abs(got - ref)) / np.max(np.abs(ref)))
 
 
-def _flutter_point(case, crossing, problem):
-    """(U, f_hz, model, source) of the flutter point on the case's own grid, continued from ``crossing``
-    (``problem``: the case's flutter problem, whose aerodynamics are replaced)."""
+def _companion_model(case):
+    """(model, source) of a companion grid: A(p) fitted to its oscillating solver as for the case."""
     source = pipeline.oscillating_source(case)
-    model = pipeline.frequency_fit(case, case.aero.transfer, source=source)
-    problem = replace(problem, aero=model).at(rho=crossing.density_kg_m3)
-    point = locate(problem, crossing)
+    return pipeline.frequency_fit(case, case.aero.transfer, source=source), source
+
+
+def _point(problem, model, crossing):
+    """(U, f_hz) of ``crossing`` continued onto ``model`` by ``locate`` (NaN when it is lost)."""
+    point = locate(replace(problem, aero=model).at(rho=crossing.density_kg_m3), crossing)
     if point is None:
-        return float("nan"), float("nan"), model, source
-    return point[0], point[1] / (2 * np.pi), model, source
+        return float("nan"), float("nan")
+    return point[0], point[1] / (2 * np.pi)
+
+
+def estimates(case, result, aero=None, source=None) -> tuple:
+    """The error of ``result``'s first flutter point at each density from the companion grids (module
+    docstring): one ``GridEstimate`` per density with a flutter onset, lowest speed first; () when there
+    is none or the case's model is not a conforming-grid fit. Each companion's A(p) is fitted once and
+    serves every density."""
+    if result is None or not applies(case):
+        return ()
+    crossings = [c for c in (result.first_flutter(rho) for rho in result.densities_kg_m3) if c is not None]
+    if not crossings:
+        return ()
+    crossings.sort(key=lambda c: c.speed_m_s)
+    counts = [tuple(case.grid.aero_counts)] + companions(case)
+    points = [[(c.speed_m_s, c.frequency_hz)] for c in crossings]
+    problem = pipeline.flutter_problem(case, aero=aero)
+    for c in counts[1:]:
+        model, _ = _companion_model(with_counts(case, c))
+        for pts, crossing in zip(points, crossings):
+            pts.append(_point(problem, model, crossing))
+    h = [1.0 / np.sqrt(i * j) for i, j in counts]
+    note = "the grid is too coarse for distinct companion grids" if len(set(counts)) < len(counts) else ""
+    src = None
+    if aero is not None and hasattr(aero, "names"):
+        src = source if source is not None else pipeline.oscillating_source(case)
+    out = []
+    for crossing, pts in zip(crossings, points):
+        speeds, freqs = [p[0] for p in pts], [p[1] for p in pts]
+        dU, method, q = _stated(h, speeds)
+        df, _, _ = _stated(h, freqs)
+        k = float(crossing.reduced_frequency)
+        err = fit_error(aero, src, k) if src is not None else float("nan")
+        out.append(GridEstimate(speed_m_s=float(crossing.speed_m_s), frequency_hz=float(crossing.frequency_hz),
+                                speed_error_m_s=float(dU), frequency_error_hz=float(df), method=method, order=q,
+                                grids=tuple(counts), speeds_m_s=tuple(map(float, speeds)),
+                                frequencies_hz=tuple(map(float, freqs)), fit_error=err, reduced_frequency=k,
+                                note=note, density_kg_m3=float(crossing.density_kg_m3)))
+    return tuple(out)
 
 
 def estimate(case, result, aero=None, source=None, progress=None) -> GridEstimate | None:
-    """The error of ``result``'s first flutter point from the companion grids (module docstring);
-    None when the case has no such point or its model is not a conforming-grid fit."""
-    crossing = result.first_flutter() if result is not None else None
-    if crossing is None or not applies(case):
-        return None
-    counts = [tuple(case.grid.aero_counts)] + companions(case)
-    speeds, freqs = [crossing.speed_m_s], [crossing.frequency_hz]
-    problem = pipeline.flutter_problem(case, aero=aero)
-    for c in counts[1:]:
-        U, f, _, _ = _flutter_point(with_counts(case, c), crossing, problem)
-        speeds.append(U)
-        freqs.append(f)
-    h = [1.0 / np.sqrt(i * j) for i, j in counts]
-    note = ""
-    if len(set(counts)) < len(counts):
-        note = "the grid is too coarse for distinct companion grids"
-    dU, method, q = _stated(h, speeds)
-    df, _, _ = _stated(h, freqs)
-    k = float(crossing.reduced_frequency)
-    err = float("nan")
-    if aero is not None and hasattr(aero, "names"):
-        src = source if source is not None else pipeline.oscillating_source(case)
-        err = fit_error(aero, src, k)
-    return GridEstimate(speed_m_s=float(crossing.speed_m_s), frequency_hz=float(crossing.frequency_hz),
-                        speed_error_m_s=float(dU), frequency_error_hz=float(df), method=method, order=q,
-                        grids=tuple(counts), speeds_m_s=tuple(map(float, speeds)),
-                        frequencies_hz=tuple(map(float, freqs)), fit_error=err, reduced_frequency=k, note=note)
+    """The estimate of ``result``'s lowest-speed flutter point (``estimates``); None when there is none."""
+    found = estimates(case, result, aero, source)
+    return found[0] if found else None
 
 
 def flutter_with_error(case, Progress=None, method=None, label="flutter speeds"):
     """The ``flutter`` command's analysis: the sweep, then (``applies``) the error estimate, refined to
     ``grid.target_error`` when given; ``label`` names what the progress ticks count. Returns
-    (case, result, estimate or None, note): ``note`` is one
-    line when the target could not be reached (else "")."""
+    (case, result, estimates, note): ``estimates`` is the tuple of ``estimates`` (one per density with
+    a flutter onset, () without), ``note`` one line when the target could not be reached (else "")."""
     progress = Progress(label) if Progress is not None else None
     nonlinear = method in (None, "nonlinear") and getattr(case.sections.get("flutter"), "method", "nonlinear") in (
         None, "nonlinear")
@@ -292,23 +314,23 @@ def flutter_with_error(case, Progress=None, method=None, label="flutter speeds")
 
     result, aero, src = run(case)
     if aero is None or not nonlinear:
-        return case, result, None, ""
-    est = estimate(case, result, aero, src)
+        return case, result, (), ""
+    found = estimates(case, result, aero, src)
     target = case.grid.target_error
     note = ""
-    while target is not None and est is not None and est.relative_speed_error > target:
+    while target is not None and found and max(e.relative_speed_error for e in found) > target:
         nxt = _next_counts(case)
         n_next = make_grid_size(case, nxt)
         if n_next > MAX_REFINED_PANELS:
             i_s, j_s = case.grid.aero_counts
             note = (f"{case.path}: `grid.target_error` = {target:g} not reached: estimated relative error "
-                    f"{est.relative_speed_error:.3g} on the {i_s}x{j_s} grid; the next grid ({nxt[0]}x{nxt[1]}, "
+                    f"{max(e.relative_speed_error for e in found):.3g} on the {i_s}x{j_s} grid; the next grid ({nxt[0]}x{nxt[1]}, "
                     f"{n_next} panels) is over the cap of {MAX_REFINED_PANELS} panels")
             break
         case = with_counts(case, nxt)
         result, aero, src = run(case)
-        est = estimate(case, result, aero, src)
-    return case, result, est, note
+        found = estimates(case, result, aero, src)
+    return case, result, found, note
 
 
 #: Most panels ``grid.target_error`` refines to: the dense wing matrix (8 N^2 bytes) and its LU stay

@@ -178,10 +178,11 @@ def flutter_step(run: Run) -> None:
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
     if source is not None and result.method == "nonlinear":
-        estimate = grid_error.estimate(case, result, aero, source)
-        if estimate is not None:
-            run.data["grid_error"] = estimate
-            run.results["grid_error"] = estimate.to_dict()
+        found = grid_error.estimates(case, result, aero, source)
+        if found:
+            run.data["grid_error"] = found
+            run.results["grid_error"] = found[0].to_dict()           # the lowest-speed flutter point
+            run.results["grid_errors"] = [e.to_dict() for e in found]  # one per density with an onset
 
 
 def approximations_step(run: Run) -> None:
@@ -363,10 +364,10 @@ def flutter_section(run: Run):
     if result is None:
         return None
     text = markdown_section(result)
-    estimate = run.data.get("grid_error")
-    if estimate is not None:
-        text += ("\nDiscretization error (companion grids, docs/validation.md §11): "
-                 + estimate.text() + "\n")
+    found = run.data.get("grid_error", ())
+    if found:
+        text += ("\nDiscretization error (companion grids, docs/validation.md §11):\n\n"
+                 + "".join(f"- {e.text()}\n" for e in found))
     return text, list(FIGURES.values())
 
 
@@ -437,9 +438,7 @@ def _summary_and_warnings(run: Run):
                 if missing else ""), []
     flight = run.case.sections["flight"]
     text = console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent)
-    estimate = run.data.get("grid_error")
-    if estimate is not None:
-        text += estimate.text() + "\n"
+    text += "".join(e.text() + "\n" for e in run.data.get("grid_error", ()))
     return text, console.warnings(result)
 
 
