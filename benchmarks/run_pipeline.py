@@ -1,31 +1,96 @@
-"""Time of `run` on a case, step by step (flutter.app.report.STEPS), the report and the page size.
+"""Time of `run` on a case against the `flutter` command on the same case, and `run` step by step.
 
-    python benchmarks/run_pipeline.py [cases/cropped_delta.toml] [--compare-figures]
+    python benchmarks/run_pipeline.py [cases/cropped_delta.toml] [--repeat N] [--steps-only] [--compare-figures]
 
-Prints the wall time of each step (indicial coefficients and Figs. 2-4, structure and the
-mode-shape figure, flutter sweep and its three figures, approximations, responses) with the part
-spent saving figures (``flutter.app.output.save_figure``), of results.json and the two reports, and the size of
-report.html with its embedded figures. ``--compare-figures`` runs the pipeline a second time with
-the former ``save_figure`` (``bbox_inches="tight"``, no layout engine) and prints both
-figure-saving times and their ratio.
+1. The commands as a user runs them (``python -m flutter``, a fresh interpreter each, imports
+   included), interleaved ``--repeat`` times (default 3): ``flutter CASE``, ``run CASE`` and ``run
+   CASE`` serial (``FLUTTER_ANALYSIS_JOBS=1``: no child processes, flutter.app.parallel). Prints
+   the wall and CPU time (user + system of the process and its children) of each, best and median
+   of the repeats, and the ratios run/flutter and serial/run of the best wall times: measured in
+   the same run, so the load of a shared machine falls on both sides of a ratio alike.
+2. ``run`` step by step in this process (flutter.app.report.STEPS), the figures and the
+   approximations' speed loops in child processes as ``run`` does them, then serial: the wall
+   time of each step (in the concurrent run a step that merges a part started earlier waits only
+   for what is left of it), the time spent in ``flutter.app.output.save_figure`` (serial: drawing
+   and writing; concurrent: handing the figure to a child), results.json and the report, the size
+   of report.html.
+
+``--compare-figures`` adds a serial run with the former ``save_figure`` (``bbox_inches="tight"``,
+no layout engine) and prints both figure-saving times and their ratio.
 """
+import os
+import resource
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from contextlib import nullcontext
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from flutter.app import approximations, output, report, report_flutter, report_response  # noqa: E402
-from flutter.app.pipeline import header  # noqa: E402
-from flutter.casefile import load_case  # noqa: E402
+from flutter.app import (
+    approximations,
+    output,
+    parallel,
+    report,
+    report_flutter,
+    report_response,
+)
+from flutter.app.pipeline import header
+from flutter.casefile import load_case
 
 SAVING = {"s": 0.0, "n": 0}
 MODULES = (output, report, approximations, report_flutter, report_response)   # those calling save_figure
+
+
+# ----------------------------------------------------------------------------- 1. the commands
+
+
+def _command(args, env=None):
+    """(wall s, CPU s) of ``python -m flutter ARGS`` (CPU: user + system of the child and its children)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "flutter", *map(str, args)], check=True, cwd=ROOT,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})})
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def commands(case_path, repeat):
+    kinds = {"flutter": (["flutter", case_path], None),
+             "run": (["run", case_path, "--out", None], None),
+             "run serial": (["run", case_path, "--out", None], {"FLUTTER_ANALYSIS_JOBS": "1"})}
+    times = {k: [] for k in kinds}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeat):
+            for name, (args, env) in kinds.items():
+                args = [Path(tmp) / f"out{i}" if a is None else a for a in args]
+                times[name].append(_command(args, env))
+    print(f"commands on {case_path}, {repeat} interleaved repeats (os.cpu_count() = {os.cpu_count()}, "
+          f"load average {os.getloadavg()[0]:.1f} at the end):")
+    best = {}
+    for name, rows in times.items():
+        walls, cpus = [w for w, _ in rows], [c for _, c in rows]
+        best[name] = min(walls)
+        print(f"  {name:<11} wall best {min(walls):6.2f} s, median {statistics.median(walls):6.2f} s;"
+              f"  CPU best {min(cpus):6.2f} s, median {statistics.median(cpus):6.2f} s")
+    print(f"  ratio run / flutter (best walls) {best['run'] / best['flutter']:.2f}x; "
+          f"run serial / run {best['run serial'] / best['run']:.2f}x")
+    return best
+
+
+# ----------------------------------------------------------------------------- 2. step by step
 
 
 def _timed(save_figure):
@@ -60,45 +125,67 @@ class Quiet:
         pass
 
 
-def run_once(case, label):
+def run_once(case, label, concurrent):
+    """The steps, results.json and the report as ``report.run_all`` does them; prints each step."""
     SAVING.update(s=0.0, n=0)
     with tempfile.TemporaryDirectory() as tmp:
         run = report.Run(case=case, folder=Path(tmp), Progress=Quiet, results=header(case, "run"))
         total = time.perf_counter()
-        for step in report.STEPS:
-            t, s0 = time.perf_counter(), SAVING["s"]
-            step(run)
-            print(f"{step.__name__:<20} {time.perf_counter() - t:7.2f} s  (saving figures {SAVING['s'] - s0:5.2f} s)")
-        t = time.perf_counter()
-        sections = [out for _, section in report.REPORT_SECTIONS if (out := section(run)) is not None]
-        text = report._markdown(case, [md for md, _ in sections])
-        page = report._html(case, text, run.folder)
-        print(f"{'report':<20} {time.perf_counter() - t:7.2f} s  (report.html {len(page) / 1e6:.2f} MB, "
-              f"{page.count('data:image/png')} embedded figures)")
+        marks = {"t": time.perf_counter(), "s": 0.0}
+
+        def after(step):
+            now = time.perf_counter()
+            print(f"  {step.__name__:<20} {now - marks['t']:7.2f} s  (save_figure {SAVING['s'] - marks['s']:5.2f} s)")
+            marks.update(t=now, s=SAVING["s"])
+
+        with parallel.Workers() if concurrent else nullcontext() as workers:
+            report.run_steps(run, after_step=after)
+            t = time.perf_counter()
+            output.write_json(run.folder / "results.json", run.results)
+            sections = [out for _, section in report.REPORT_SECTIONS if (out := section(run)) is not None]
+            text = report._markdown(case, [md for md, _ in sections])
+            if workers is not None:
+                workers.join_figures()
+            page = report._html(case, text, run.folder)
+            print(f"  {'results and report':<20} {time.perf_counter() - t:7.2f} s  (report.html {len(page) / 1e6:.2f} MB, "
+                  f"{page.count('data:image/png')} embedded figures, figures joined)")
         elapsed = time.perf_counter() - total
-        print(f"{'total':<20} {elapsed:7.2f} s  ({case.name}, {label}): saving {SAVING['n']} figures "
+        print(f"  {'total':<20} {elapsed:7.2f} s  ({case.name}, {label}): save_figure of {SAVING['n']} figures "
               f"{SAVING['s']:.2f} s = {100 * SAVING['s'] / elapsed:.0f} % of the run")
     return SAVING["s"], elapsed
 
 
-def main(*argv):
-    paths = [a for a in argv if not a.startswith("--")] or ["cases/cropped_delta.toml"]
-    case = load_case(paths[0])
+def steps(case, compare_figures):
     with tempfile.TemporaryDirectory() as tmp:   # warm up: fonts and the first draw are not counted
         fig, ax = plt.subplots()
         ax.set_title("warm-up")
         output.save_figure(fig, Path(tmp) / "w.png")
     current = output.save_figure
     _use(current)
-    if "--compare-figures" not in argv:
-        run_once(case, "constrained layout, one canvas draw")
-        return
-    _use(_tight_save_figure)
-    before, t_before = run_once(case, 'former bbox_inches="tight"')
-    _use(current)
-    after, t_after = run_once(case, "constrained layout, one canvas draw")
-    print(f"saving figures: before {before:.2f} s, after {after:.2f} s, ratio before/after {before / after:.2f}x; "
-          f"run {t_before:.2f} s -> {t_after:.2f} s ({t_before / t_after:.2f}x)")
+    print("run step by step (in-process), concurrent (flutter.app.parallel):")
+    _, t_conc = run_once(case, "figures and approximations in child processes", True)
+    print("run step by step (in-process), serial:")
+    after, t_serial = run_once(case, "serial, constrained layout, one canvas draw", False)
+    print(f"  in-process serial / concurrent {t_serial / t_conc:.2f}x")
+    if compare_figures:
+        _use(_tight_save_figure)
+        print("run step by step, serial, the former save_figure:")
+        before, t_before = run_once(case, 'former bbox_inches="tight"', False)
+        _use(current)
+        print(f"  saving figures: before {before:.2f} s, after {after:.2f} s, ratio before/after {before / after:.2f}x; "
+              f"run {t_before:.2f} s -> {t_serial:.2f} s ({t_before / t_serial:.2f}x)")
+
+
+def main(*argv):
+    paths = [a for a in argv if not a.startswith("--")]
+    repeat = 3
+    if "--repeat" in argv:
+        repeat = int(argv[argv.index("--repeat") + 1])
+        paths = [p for p in paths if p != str(repeat)]
+    path = paths[0] if paths else "cases/cropped_delta.toml"
+    if "--steps-only" not in argv:
+        commands(path, repeat)
+    steps(load_case(ROOT / path), "--compare-figures" in argv)
 
 
 if __name__ == "__main__":

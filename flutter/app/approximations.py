@@ -255,12 +255,20 @@ def export_state_spaces(approx: Approximations, folder: Path, speed_m_s: float, 
 def report_outputs(case, folder: Path, indicial_result=None, tick=None):
     """What ``run`` adds for a case with [approximations]: (JSON entry, figure names, markdown section).
     ``tick()``, if given, is called ``progress_parts(case)`` times (progress)."""
+    return report_outputs_and_fits(case, folder, indicial_result, tick)[:3]
+
+
+def report_outputs_and_fits(case, folder: Path, indicial_result=None, tick=None):
+    """``report_outputs`` and the fitted models by method (``{method: model}``, what
+    ``flutter.app.responses.fitted_models`` fits for the same case), so that ``run``'s responses
+    use these fits instead of fitting again."""
     approx = approximations(case, indicial_result, tick=tick)
     fig, _ = approx.comparison.plot()
     files = [save_figure(fig, Path(folder) / FIGURE).name]
     if tick is not None:
         tick()
-    return rfa_payload(case, approx), files, markdown_section(approx)
+    fits = {approx.methods[label]: model for label, model in approx.fits.items()}
+    return rfa_payload(case, approx), files, markdown_section(approx), fits
 
 
 def markdown_section(approx: Approximations) -> str:

@@ -381,12 +381,23 @@ def save_figure(fig, path) -> Path:
     if path.suffix.lower() != ".png":
         fig.savefig(path, dpi=_DPI)
     else:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.image import imsave
+        from . import parallel
 
-        fig.set_dpi(_DPI)
-        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-        canvas.draw()
-        imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI)
+        workers = parallel.current()
+        if workers is None:
+            _write_png(fig, path)
+        else:   # drawn and written by a child process while the run goes on (flutter.app.parallel)
+            workers.render(lambda: _write_png(fig, path))
     plt.close(fig)
     return path
+
+
+def _write_png(fig, path: Path) -> None:
+    """Draw ``fig`` on an Agg canvas at ``_DPI`` and write its pixels as PNG (``save_figure``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.image import imsave
+
+    fig.set_dpi(_DPI)
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI)

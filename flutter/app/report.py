@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import base64
 import html
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,6 +46,8 @@ class Run:
     files: list = field(default_factory=list)
     contributed: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)   # command-line choices, e.g. {"axis": "k"}
+    jobs: dict = field(default_factory=dict)      # parts of later steps started early (BACKGROUND)
+    completed: list = field(default_factory=list)   # the steps done so far
 
     def figure(self, fig, name: str) -> str:
         """Save a matplotlib figure into the folder; returns the file name."""
@@ -163,20 +166,41 @@ def flutter_step(run: Run) -> None:
 
 def approximations_step(run: Run) -> None:
     """Cases with [approximations]: the rational fits, their state-space roots against speed with the
-    lag roots, and the root-locus comparison with the case's model (flutter.app.approximations)."""
+    lag roots, and the root-locus comparison with the case's model (flutter.app.approximations).
+    Started early in a child process when the run has workers (``BACKGROUND``), merged here."""
     if "approximations" not in run.case.sections:
         return
-    from .approximations import report_outputs
-
-    from .approximations import progress_parts
-
-    ticks = Ticks(run.Progress("approximations: fits, speed loops and figure"), progress_parts(run.case))
-    payload, figures, section = report_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    started = run.jobs.pop("approximations", None)
+    if started is None:
+        ticks = _approximations_ticks(run)
+        payload, figures, section, fits = _approximations_part(run, ticks.tick)
+    else:
+        ticks, job = started
+        payload, figures, section, fits = job.result()
     ticks.done()
     run.files += figures
     run.results["approximations"] = {k: payload[k] for k in ("source", "fits", "models", "reference",
                                                               "flutter_table")}
     run.contributed["approximations"] = (section, list(figures))
+    run.data["approximation_fits"] = fits   # method -> fitted model, for the responses
+
+
+def _approximations_ticks(run: Run) -> Ticks:
+    from .approximations import progress_parts
+
+    return Ticks(run.Progress("approximations: fits, speed loops and figure"), progress_parts(run.case))
+
+
+def _approximations_part(run: Run, tick=None):
+    """The fits, their speed loops and the figure: (payload, figure names, section, method -> fit)."""
+    from .approximations import report_outputs_and_fits
+
+    return report_outputs_and_fits(run.case, run.folder, run.data.get("indicial"), tick=tick)
+
+
+def _approximations_ready(run: Run) -> bool:
+    """The approximations need the indicial result (Stark's phi of a 3-D case) and nothing later."""
+    return "approximations" in run.case.sections and indicial_step in run.completed
 
 
 def response_step(run: Run) -> None:
@@ -189,7 +213,9 @@ def response_step(run: Run) -> None:
     from .report_response import progress_parts
 
     ticks = Ticks(run.Progress("responses and figures"), progress_parts(run.case))
-    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick)
+    extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick,
+                                               fits=run.data.get("approximation_fits"),
+                                               case_aero=run.data.get("aero"))
     ticks.done()
     run.results.update(extra)
     run.files += figures
@@ -198,6 +224,57 @@ def response_step(run: Run) -> None:
 
 #: The analyses of ``run``, in order (module docstring).
 STEPS = [indicial_step, structure_step, flutter_step, approximations_step, response_step]
+
+#: Parts of later steps that need only what earlier steps computed: ``(key, step, ready(run),
+#: ticks(run), part(run))``. With workers (flutter.app.parallel) ``part`` starts in a child process
+#: as soon as ``ready(run)`` holds, while the main process goes on with the steps in between (the
+#: approximations' speed loops beside the structure and the flutter sweep); ``step`` merges
+#: ``run.jobs[key]`` at its own place, so results.json and the report are those of the serial run.
+BACKGROUND = [("approximations", approximations_step, _approximations_ready, _approximations_ticks,
+               _approximations_part)]
+
+
+def _start_ready(run: Run, workers) -> None:
+    """Start the ``BACKGROUND`` parts whose inputs are known and whose step is still to come."""
+    if workers is None:
+        return
+    for key, step, ready, make_ticks, part in BACKGROUND:
+        if key in run.jobs or step not in STEPS or step in run.completed or not ready(run):
+            continue
+        run.jobs[key] = (make_ticks(run), workers.start(part, run))
+
+
+def run_steps(run: Run, after_step=None) -> None:
+    """``STEPS`` in order on ``run``, with the ``BACKGROUND`` parts in child processes where
+    ``flutter.app.parallel.enabled()``; ``after_step(step)`` is called after each step. The
+    workers must be active (``with parallel.Workers()``) for the figures to render in children."""
+    from . import parallel
+
+    workers = parallel.current()
+    if workers is not None:
+        _warm_up_text()
+    for step in STEPS:
+        step(run)
+        run.completed.append(step)
+        _start_ready(run, workers)
+        if after_step is not None:
+            after_step(step)
+
+
+def _warm_up_text() -> None:
+    """Draw a tiny figure with plain and math text once in this process, so that every figure job
+    starts with the fonts loaded and the mathtext parser built (each paid them again otherwise)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(1.0, 1.0), dpi=20)
+    ax = fig.add_subplot()
+    ax.set_title(r"warm-up $h_r$")
+    ax.set_xlabel("x")
+    FigureCanvasAgg(fig).draw()
 
 
 # ----------------------------------------------------------------------------- sections
@@ -363,17 +440,24 @@ def run_all(case, folder: Path, Progress, with_summary: bool = False, on_summary
     before the approximations, responses, figures of later steps and the report: the flutter table
     is known then, and the user should not wait for the rest of the run to see it.
     """
+    from . import parallel
+
     run = Run(case=case, folder=Path(folder), Progress=Progress, results=pipeline.header(case, "run"),
               options=options)
-    for step in STEPS:
-        step(run)
+
+    def summary(step):
         if step is flutter_step and on_summary is not None:
             on_summary(*_summary_and_warnings(run))
-    run.files.append(write_json(run.folder / "results.json", run.results).name)
-    sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
-    text = _markdown(case, [md for md, _ in sections])
-    run.files.append(write_text(run.folder / "report.md", text).name)
-    run.files.append(write_text(run.folder / "report.html", _html(case, text, run.folder)).name)
+
+    with parallel.Workers() if parallel.enabled() else nullcontext() as workers:
+        run_steps(run, after_step=summary)
+        run.files.append(write_json(run.folder / "results.json", run.results).name)
+        sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
+        text = _markdown(case, [md for md, _ in sections])
+        run.files.append(write_text(run.folder / "report.md", text).name)
+        if workers is not None:
+            workers.join_figures()   # the report embeds them
+        run.files.append(write_text(run.folder / "report.html", _html(case, text, run.folder)).name)
     if not with_summary:
         return run.files
     return (run.files, *_summary_and_warnings(run))

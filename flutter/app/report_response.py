@@ -39,19 +39,32 @@ def _exact(case):
     return replace(case, aero=replace(case.aero, model="typical_section_theodorsen"))
 
 
+def _reuse_fits(case, methods, indicial, fits) -> dict:
+    """``fitted_models(case, methods, indicial)``, taking the models of ``fits`` it would fit the same
+    way: those of the case's [approximations] methods (fitted with that table's options)."""
+    approx = case.sections.get("approximations")
+    known = {m: fits[m] for m in methods if fits and approx is not None and m in approx.methods and m in fits}
+    rest = fitted_models(case, [m for m in methods if m not in known], indicial)
+    return {m: known[m] if m in known else rest[m] for m in dict.fromkeys(methods) if m in known or m in rest}
+
+
 def progress_parts(case) -> int:
     """How many times ``response_outputs`` calls its ``tick``: the fits, each response, two figures."""
     return 1 + len(_models(case)) + 2
 
 
-def response_outputs(case, folder: Path, indicial=None, tick=None):
+def response_outputs(case, folder: Path, indicial=None, tick=None, fits=None, case_aero=None):
     """Responses of the case's model, exact 2-D and the rational fits; (results dict, files, md section).
-    ``tick()``, if given, is called ``progress_parts(case)`` times (progress)."""
+    ``tick()``, if given, is called ``progress_parts(case)`` times (progress). ``fits`` (method ->
+    model, ``flutter.app.approximations.report_outputs_and_fits``) and ``case_aero`` (the case's
+    A(p), ``pipeline.aero_model``) are what ``run`` computed already: used instead of fitting again."""
     tick = tick or (lambda: None)
     opts = case.sections["response"]
     runs, labels = [], []
     models = _models(case)
-    fits = fitted_models(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial)
+    fits = _reuse_fits(case, [m for _l, m in models if m != "typical_section_theodorsen"], indicial, fits)
+    if case_aero is not None:
+        fits.setdefault("case", case_aero)
     tick()
     for label, model in models:
         rational = model not in ("case", "typical_section_theodorsen")

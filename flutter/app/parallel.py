@@ -1,0 +1,238 @@
+"""Independent parts of ``run`` in forked child processes, so that they use the machine's other core.
+
+``run`` (``flutter.app.report.run_all``) spends most of its time in parts that need nothing of
+each other: drawing and writing each figure (matplotlib's Agg canvas and the PNG encoder) and the
+speed loops of the rational approximations, while the main process goes on with the flutter
+sweep. ``Workers`` is the context of one run:
+
+* ``Workers.start(func, *args)`` forks a ``Job``: the child runs ``func(*args)`` and sends its
+  pickled result (or exception) and its warnings back through a pipe; ``Job.result()`` waits,
+  re-issues the warnings and returns the value or raises the exception (the child's traceback
+  added as a note);
+* ``Workers.render(func)`` is a job for one figure (``flutter.app.output.save_figure`` uses it
+  while a ``Workers`` is active): at most ``FIGURE_JOBS`` render at a time; ``join_figures()``
+  waits for all of them (before the report embeds the files);
+* leaving the context by an exception (Ctrl-C, SIGTERM, a failed step) kills and reaps every
+  child still running, so no child outlives the run or writes into a removed staging folder;
+  leaving it normally waits for every job.
+
+The results are those of running everything in order in one process, byte for byte: a job is the
+same code on a copy of the same memory (fork), and its result is merged at the place where the
+serial run computes it.
+
+A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
+default action, dies with its parent (``PR_SET_PDEATHSIG``), and leaves by ``os._exit`` (none of
+the parent's ``atexit`` handlers, ``finally`` clauses or buffered output run twice). Jobs are used
+on Linux with at least two usable CPUs and ``FLUTTER_ANALYSIS_JOBS`` unset or not "1"
+(``enabled()``); otherwise every part runs in the process itself, in the same order.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+import traceback
+import warnings
+
+__all__ = ["FIGURE_JOBS", "Job", "Workers", "current", "enabled"]
+
+#: Figures rendered at the same time (each a child process).
+FIGURE_JOBS = 4
+
+_CURRENT: list = []   # the active Workers of this process (at most one)
+
+
+def enabled() -> bool:
+    """True where jobs run in child processes: Linux (fork), two or more usable CPUs, and the
+    environment variable ``FLUTTER_ANALYSIS_JOBS`` not "1" (the serial run, same results)."""
+    if os.environ.get("FLUTTER_ANALYSIS_JOBS", "").strip() == "1":
+        return False
+    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+        return False
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return cpus >= 2
+
+
+def current():
+    """The active ``Workers`` of this process, or None (serial)."""
+    return _CURRENT[-1] if _CURRENT else None
+
+
+def _die_with_parent(parent: int) -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:   # the parent ended before prctl took effect
+        os._exit(1)
+
+
+def _carry_exception(exc: BaseException):
+    """The exception in a form that unpickles: itself, else its class, args and attributes (a
+    class whose ``__init__`` takes other arguments than ``args``), else a RuntimeError."""
+    for how, data in (("pickle", exc), ("rebuild", (type(exc), exc.args, dict(getattr(exc, "__dict__", {}))))):
+        try:
+            blob = pickle.dumps(data)
+            _restore_exception((how, blob))
+        except Exception:  # noqa: BLE001, S112 - what fails to travel goes as a RuntimeError below
+            continue
+        return (how, blob)
+    return ("pickle", pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}")))
+
+
+def _restore_exception(carried) -> BaseException:
+    how, blob = carried
+    if how == "pickle":
+        return pickle.loads(blob)
+    cls, args, state = pickle.loads(blob)
+    exc = cls.__new__(cls, *args)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
+
+
+def _child(write_fd: int, parent: int, func, args) -> None:
+    """Run ``func(*args)`` in the child and send the outcome; never returns."""
+    code = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        _die_with_parent(parent)
+        _CURRENT.clear()   # a job's own figures render in the job
+        with warnings.catch_warnings(record=True) as caught:
+            try:
+                outcome = ("value", func(*args))
+            except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+                outcome = ("error", _carry_exception(exc), traceback.format_exc())
+        found = [(w.category, str(w.message), w.filename, w.lineno) for w in caught]
+        try:
+            blob = pickle.dumps((outcome, found), protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:  # noqa: BLE001 - a result that does not pickle: an internal error, said so
+            blob = pickle.dumps((("error", _carry_exception(RuntimeError(
+                f"the result of a background part of the run cannot be sent back: {exc}")), ""), found))
+        with os.fdopen(write_fd, "wb") as fh:
+            fh.write(blob)
+        code = 0
+    finally:
+        os._exit(code)
+
+
+class Job:
+    """``func(*args)`` in a forked child (module docstring); ``result()`` gives its value."""
+
+    def __init__(self, func, *args):
+        sys.stdout.flush()   # what the parent has buffered is not written twice
+        sys.stderr.flush()
+        read_fd, write_fd = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:
+            os.close(read_fd)
+            _child(write_fd, parent, func, args)
+        os.close(write_fd)
+        self.pid, self._fd = pid, read_fd
+        self._done, self._outcome, self._warned = False, None, False
+
+    def _collect(self) -> None:
+        if self._done:
+            return
+        chunks = []
+        while True:
+            chunk = os.read(self._fd, 1 << 20)
+            if not chunk:
+                break
+            chunks.append(chunk)
+        os.close(self._fd)
+        self._fd = None
+        _, status = os.waitpid(self.pid, 0)
+        self._done = True
+        data = b"".join(chunks)
+        if not data:
+            why = (f"signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+                   else f"exit status {os.waitstatus_to_exitcode(status)}")
+            self._outcome = (("error", _carry_exception(RuntimeError(
+                f"a background part of the run ended without a result ({why})")), ""), [])
+        else:
+            self._outcome = pickle.loads(data)
+
+    def result(self):
+        """Wait for the child; re-issue its warnings; return its value or raise its exception."""
+        self._collect()
+        outcome, found = self._outcome
+        if not self._warned:
+            self._warned = True
+            for category, message, filename, lineno in found:
+                warnings.warn_explicit(message, category, filename, lineno)
+        if outcome[0] == "value":
+            return outcome[1]
+        exc = _restore_exception(outcome[1])
+        if outcome[2] and hasattr(exc, "add_note"):
+            exc.add_note("in a background part of the run (flutter.app.parallel):\n" + outcome[2].rstrip())
+        raise exc
+
+    def kill(self) -> None:
+        """End the child if it still runs and reap it (no result)."""
+        if self._done:
+            return
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        os.close(self._fd)
+        self._fd = None
+        os.waitpid(self.pid, 0)
+        self._done = True
+        self._outcome = ((("error", _carry_exception(RuntimeError("cancelled")), "")), [])
+
+
+class Workers:
+    """The child processes of one run (module docstring); a context manager."""
+
+    def __init__(self):
+        self.jobs, self.figures = [], []
+
+    def __enter__(self):
+        _CURRENT.append(self)
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        _CURRENT.remove(self)
+        if kind is not None:
+            self.kill_all()
+            return False
+        try:
+            self.join_figures()
+            for job in self.jobs:
+                job._collect()   # a job whose result no step asked for: reaped
+        except BaseException:
+            self.kill_all()
+            raise
+        return False
+
+    def start(self, func, *args) -> Job:
+        """Fork a job running ``func(*args)``."""
+        job = Job(func, *args)
+        self.jobs.append(job)
+        return job
+
+    def render(self, func) -> None:
+        """Fork a figure job ``func()`` (after the oldest one ends when ``FIGURE_JOBS`` run)."""
+        while len(self.figures) >= FIGURE_JOBS:
+            self.figures.pop(0).result()
+        self.figures.append(self.start(func))
+
+    def join_figures(self) -> None:
+        """Wait for every figure job; raise the first failure (an OSError of a full disk, say)."""
+        while self.figures:
+            self.figures.pop(0).result()
+
+    def kill_all(self) -> None:
+        for job in self.jobs:
+            job.kill()
+        self.figures.clear()
