@@ -1,0 +1,119 @@
+"""flutter.app.parallel: a job in a child process returns, raises and warns as the call itself would;
+leaving a run by an exception ends its children; a run with jobs writes the files of the serial run."""
+import os
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+from flutter.app import parallel
+from flutter.casefile import CaseError
+from tests.conftest import ROOT, run_cli, write_case
+
+# the bundled typical section (flutter, [approximations] and [response]) on a coarse speed grid, two fits
+SMALL = (ROOT / "cases" / "typical_section.toml").read_text().replace("n_speeds = 80", "n_speeds = 12") \
+    .replace("n_times = 501", "n_times = 101") \
+    .replace('methods = ["jones", "roger", "minimum_state", "phi_frequency"]', 'methods = ["jones", "roger"]')
+
+
+def _work(n):
+    warnings.warn("a warning of the child", UserWarning)
+    return {"pid": os.getpid(), "values": np.arange(n) ** 2}
+
+
+def _fail(path):
+    raise CaseError(path, "`approximations.n_k` is refused by a test")
+
+
+def test_a_job_returns_the_value_and_reissues_the_warnings_of_the_call():
+    with parallel.Workers() as workers:
+        job = workers.start(_work, 4)
+        with pytest.warns(UserWarning, match="a warning of the child"):
+            out = job.result()
+    assert out["pid"] != os.getpid()   # computed in another process
+    np.testing.assert_array_equal(out["values"], [0, 1, 4, 9])
+
+
+def test_a_job_raises_the_exception_of_the_call_with_its_fields_and_the_child_traceback():
+    """CaseError's __init__ takes (file, message), not its args: it travels all the same."""
+    with parallel.Workers() as workers:
+        job = workers.start(_fail, "case.toml")
+        with pytest.raises(CaseError) as info:
+            job.result()
+    assert str(info.value) == "case.toml: `approximations.n_k` is refused by a test"
+    assert info.value.file == "case.toml"
+    assert any("in a background part of the run" in note and "_fail" in note for note in info.value.__notes__)
+
+
+def test_leaving_the_run_by_an_exception_ends_and_reaps_the_children():
+    with pytest.raises(KeyboardInterrupt), parallel.Workers() as workers:
+        job = workers.start(time.sleep, 60)
+        raise KeyboardInterrupt
+    with pytest.raises(ChildProcessError):   # reaped: no such child any more
+        os.waitpid(job.pid, os.WNOHANG)
+
+
+def test_a_figure_drawn_by_a_job_has_the_bytes_of_the_serial_save_and_a_failed_write_raises(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flutter.app.output import save_figure
+
+    def figure():
+        fig, ax = plt.subplots()
+        ax.plot([0.0, 1.0, 2.0], [0.0, 1.0, 0.5], label=r"$h_r$")
+        ax.set_title("a figure")
+        ax.legend()
+        return fig
+
+    save_figure(figure(), tmp_path / "serial.png")
+    with parallel.Workers():
+        save_figure(figure(), tmp_path / "job.png")
+    assert (tmp_path / "job.png").read_bytes() == (tmp_path / "serial.png").read_bytes()
+    with pytest.raises(FileNotFoundError) as info, parallel.Workers():   # "cannot write" (flutter.app.cli)
+        save_figure(figure(), tmp_path / "missing" / "job.png")
+    assert info.value.filename == str(tmp_path / "missing" / "job.png")
+
+
+def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, monkeypatch):
+    """Figures and the approximations' speed loops in children: every output byte for byte the
+    serial run's (results.json, report.md, report.html with its embedded figures, the PNGs)."""
+    assert 'methods = ["jones", "roger"]' in SMALL
+    case = write_case(tmp_path, SMALL)
+    monkeypatch.setenv("FLUTTER_ANALYSIS_JOBS", "1")
+    code, serial_out, err = run_cli(["run", case, "--out", tmp_path / "serial"], capsys)
+    assert code == 0, err
+    forks = []
+
+    class Counted(parallel.Job):
+        def __init__(self, func, *args):
+            forks.append(func)
+            super().__init__(func, *args)
+
+    monkeypatch.delenv("FLUTTER_ANALYSIS_JOBS")
+    monkeypatch.setattr(parallel, "enabled", lambda: True)
+    monkeypatch.setattr(parallel, "Job", Counted)
+    code, jobs_out, err = run_cli(["run", case, "--out", tmp_path / "jobs"], capsys)
+    assert code == 0, err
+    serial = {p.name: p.read_bytes() for p in (tmp_path / "serial").iterdir()}
+    jobs = {p.name: p.read_bytes() for p in (tmp_path / "jobs").iterdir()}
+    assert set(jobs) == set(serial) and len([n for n in jobs if n.endswith(".png")]) == 7
+    assert [n for n in serial if jobs[n] != serial[n]] == []
+    assert jobs_out.replace("/jobs/", "/serial/") == serial_out
+    assert len(forks) == 1 + 6   # the approximations, the figures of the main process (7 minus its own)
+
+
+def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(tmp_path, capsys, monkeypatch):
+    from flutter.app import approximations
+
+    case = write_case(tmp_path, SMALL)
+    monkeypatch.setattr(approximations, "report_outputs_and_fits", lambda case, *a, **k: _fail(case.path))
+    monkeypatch.setattr(parallel, "enabled", lambda: True)
+    out = tmp_path / "out"
+    code, _, err = run_cli(["run", case, "--out", out], capsys)
+    assert code == 2
+    assert err.strip().splitlines()[-1] == f"flutter-analysis: {case}: `approximations.n_k` is refused by a test"
+    assert not out.exists() and not list(tmp_path.glob(".flutter-stage-*"))
