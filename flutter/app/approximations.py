@@ -137,10 +137,62 @@ def approximations(case, indicial_result=None, tick=None) -> Approximations:
     problem = pipeline.flutter_problem(case, aero=phi)
     flight = case.sections["flight"]
     options = case.sections.get("flutter") or FlutterOptions()
-    comp = compare_models(problem, models, flight.speeds_m_s, flight.densities_kg_m3, options,
-                          reference="theodorsen" if two_d else "phi", two_dimensional=two_d,
-                          progress=None if tick is None else (lambda k, n: tick()))
+    reference = "theodorsen" if two_d else "phi"
+    away = _speed_loops_away(models)
+    if away:
+        comp = _compare_in_jobs(problem, models, away, flight, options, reference, two_d, tick)
+    else:
+        comp = compare_models(problem, models, flight.speeds_m_s, flight.densities_kg_m3, options,
+                              reference=reference, two_dimensional=two_d,
+                              progress=None if tick is None else (lambda k, n: tick()))
     return Approximations(opts, label, fits, methods, comp, problem)
+
+
+def _speed_loops_away(models) -> list:
+    """Labels of the models whose speed loop runs in a child process (flutter.app.parallel): the
+    nonlinear ones (phi, exact Theodorsen, phi_frequency: most of the time) but the last, which
+    runs here beside them with the cheap state-space loops; none when jobs are not enabled."""
+    from flutter.sweep.methods import solver_for
+
+    from . import parallel
+
+    if not parallel.enabled():
+        return []
+    return [label for label, aero in models.items() if solver_for(aero) == "nonlinear"][:-1]
+
+
+def _speed_loop(problem, label, aero, flight, options):
+    """One model's roots against speed (``compare_models`` of that model alone) -> FlutterResult."""
+    from flutter.statespace.comparison import compare_models
+
+    return compare_models(problem, {label: aero}, flight.speeds_m_s, flight.densities_kg_m3, options).models[0].result
+
+
+def _compare_in_jobs(problem, models, away, flight, options, reference, two_d, tick):
+    """``compare_models`` with the speed loops of ``away`` in child processes, the others here: the
+    same Comparison (each loop is independent of the others), in the order of ``models``."""
+    from contextlib import nullcontext
+
+    from flutter.statespace.comparison import Comparison, ModelRoots
+    from flutter.sweep.methods import solver_for
+
+    from . import parallel
+
+    active = parallel.current()
+    with nullcontext(active) if active is not None else parallel.Workers() as workers:
+        jobs = {label: workers.start(_speed_loop, problem, label, models[label], flight, options) for label in away}
+        results = {}
+        for label, aero in models.items():
+            if label not in jobs:
+                results[label] = _speed_loop(problem, label, aero, flight, options)
+                if tick is not None:
+                    tick()
+        for label, job in jobs.items():
+            results[label] = job.result()
+            if tick is not None:
+                tick()
+    roots = tuple(ModelRoots(label, aero, solver_for(aero), results[label]) for label, aero in models.items())
+    return Comparison(roots, reference, np.asarray(flight.speeds_m_s, float), tuple(flight.densities_kg_m3), two_d)
 
 
 # ----------------------------------------------------------------------------- JSON
