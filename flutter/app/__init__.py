@@ -5,7 +5,9 @@
 * ``pipeline``: the analysis steps of a case (indicial run, A(p), structure, flutter problem);
 * ``report``, ``report_flutter``: the figures, results.json and report.md/report.html of ``run``;
 * ``output``: output-path checks, JSON conversion, atomic writing, staging folders and their marker;
-* ``budget``: the resource estimate of a case and its caps (docs/limits.md).
+* ``budget``: the resource estimate of a case and its caps (docs/limits.md);
+* ``parallel``: the parts of ``run`` that go to child processes (figures, the approximations'
+  speed loops), with the results of the serial run.
 
 This is the only layer that reads case files or writes files; it imports everything below it
 (``flutter.casefile``, the analyses, ``aero``, ``structures``).

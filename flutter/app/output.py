@@ -372,6 +372,8 @@ def save_figure(fig, path) -> Path:
     draw (about a third of the figure-saving time), and ``Figure.savefig`` with a layout
     engine also draws once more before printing; drawing the Agg canvas once (the layout is done in
     that draw) and writing its pixels is 1.2-1.3x faster (benchmarks/run_pipeline.py --compare-figures).
+    While a run's ``flutter.app.parallel.Workers`` are active, a PNG is drawn and written by a
+    child process (the same pixels) and the run goes on; ``Workers.join_figures`` waits for it.
     """
     import matplotlib.pyplot as plt
 

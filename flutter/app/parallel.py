@@ -25,8 +25,8 @@ collection in the child does not write to, and copy, every page of the parent's 
 child measured). A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
 default action, dies with its parent (``PR_SET_PDEATHSIG``), and leaves by ``os._exit`` (none of
 the parent's ``atexit`` handlers, ``finally`` clauses or buffered output run twice). Jobs are used
-on Linux with at least two usable CPUs and ``FLUTTER_ANALYSIS_JOBS`` unset or not "1"
-(``enabled()``); otherwise every part runs in the process itself, in the same order.
+on Linux in a single-threaded process with at least two usable CPUs and ``FLUTTER_ANALYSIS_JOBS``
+unset or not "1" (``enabled()``); otherwise every part runs in the process itself, in the same order.
 """
 from __future__ import annotations
 
@@ -35,6 +35,7 @@ import os
 import pickle
 import signal
 import sys
+import threading
 import traceback
 import warnings
 
@@ -47,11 +48,14 @@ _CURRENT: list = []   # the active Workers of this process (at most one)
 
 
 def enabled() -> bool:
-    """True where jobs run in child processes: Linux (fork), two or more usable CPUs, and the
-    environment variable ``FLUTTER_ANALYSIS_JOBS`` not "1" (the serial run, same results)."""
+    """True where jobs run in child processes: Linux (fork), one thread in this process, two or more
+    usable CPUs, and the environment variable ``FLUTTER_ANALYSIS_JOBS`` not "1" (the serial run,
+    same results)."""
     if os.environ.get("FLUTTER_ANALYSIS_JOBS", "").strip() == "1":
         return False
     if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+        return False
+    if threading.active_count() > 1:   # a fork copies one thread: another's held locks stay held
         return False
     try:
         cpus = len(os.sched_getaffinity(0))
