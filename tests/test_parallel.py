@@ -117,3 +117,19 @@ def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(
     assert code == 2
     assert err.strip().splitlines()[-1] == f"flutter-analysis: {case}: `approximations.n_k` is refused by a test"
     assert not out.exists() and not list(tmp_path.glob(".flutter-stage-*"))
+
+
+def test_the_approximations_start_beside_the_flutter_step_only_within_the_memory_estimate():
+    """The paper grid's oscillating solves are a few MB: beside the flutter step's; on the 96 x 80
+    grid the two together would exceed the serial estimate the caps were checked against
+    (budget.concurrent_memory_ok), so the run keeps them one after the other."""
+    from dataclasses import replace
+
+    from flutter.app import budget
+    from flutter.casefile import load_case
+
+    paper = load_case(ROOT / "cases" / "cropped_delta.toml")
+    fine = replace(paper, grid=replace(paper.grid, i_s=96, j_s=80, rule="trailing_edge"))
+    beside = ("transfer", "structure", "flutter")
+    assert budget.concurrent_memory_ok(paper, "approximations", beside)
+    assert not budget.concurrent_memory_ok(fine, "approximations", beside)

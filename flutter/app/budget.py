@@ -266,6 +266,24 @@ def totals(parts) -> tuple:
     return memory, sum(p.seconds for p in parts)
 
 
+#: What a part of ``run`` in a child process may add to the serial peak estimate [bytes] (well
+#: inside the factor of 2 the estimate leaves, docs/limits.md).
+CONCURRENT_SLACK_BYTES = 64e6
+
+
+def concurrent_memory_ok(case, part: str, beside) -> bool:
+    """True when the step ``part`` of ``run`` (an ``ESTIMATORS`` name) may run in a child process
+    beside the steps ``beside``: their largest memory plus its own stays within the serial peak of
+    ``totals(estimate(case, "run"))`` plus ``CONCURRENT_SLACK_BYTES``, so the caps checked before
+    the run hold for the concurrent run too (flutter.app.parallel)."""
+    def memory(step):
+        return sum(p.memory_bytes for p in ESTIMATORS[step](case))
+
+    serial = totals(estimate(case, "run"))[0] - BASE_BYTES
+    together = memory(part) + max((memory(step) for step in beside), default=0.0)
+    return together <= serial + CONCURRENT_SLACK_BYTES
+
+
 def describe(parts) -> str:
     """One line: the estimate and its largest parts."""
     memory, seconds = totals(parts)

@@ -199,8 +199,13 @@ def _approximations_part(run: Run, tick=None):
 
 
 def _approximations_ready(run: Run) -> bool:
-    """The approximations need the indicial result (Stark's phi of a 3-D case) and nothing later."""
-    return "approximations" in run.case.sections and indicial_step in run.completed
+    """The approximations need the indicial result (Stark's phi of a 3-D case) and nothing later;
+    they start beside the structure and the flutter step when the memory of both together stays
+    within the run's estimate (``budget.concurrent_memory_ok``: a fine grid's oscillating solves)."""
+    from . import budget
+
+    return ("approximations" in run.case.sections and indicial_step in run.completed
+            and budget.concurrent_memory_ok(run.case, "approximations", ("transfer", "structure", "flutter")))
 
 
 def response_step(run: Run) -> None:
