@@ -18,6 +18,7 @@
 ``--compare-figures`` adds a serial run with the former ``save_figure`` (``bbox_inches="tight"``,
 no layout engine) and prints both figure-saving times and their ratio.
 """
+import functools
 import os
 import resource
 import statistics
@@ -48,6 +49,7 @@ from flutter.app import (
 from flutter.app.pipeline import header
 from flutter.casefile import load_case
 
+print = functools.partial(print, flush=True)   # rows appear as they are measured
 SAVING = {"s": 0.0, "n": 0}
 MODULES = (output, report, approximations, report_flutter, report_response)   # those calling save_figure
 
@@ -162,10 +164,10 @@ def steps(case, compare_figures):
         output.save_figure(fig, Path(tmp) / "w.png")
     current = output.save_figure
     _use(current)
+    print("run step by step (in-process), serial (the first run here: it pays the first calls' imports):")
+    after, t_serial = run_once(case, "serial, constrained layout, one canvas draw", False)
     print("run step by step (in-process), concurrent (flutter.app.parallel):")
     _, t_conc = run_once(case, "figures and approximations in child processes", True)
-    print("run step by step (in-process), serial:")
-    after, t_serial = run_once(case, "serial, constrained layout, one canvas draw", False)
     print(f"  in-process serial / concurrent {t_serial / t_conc:.2f}x")
     if compare_figures:
         _use(_tight_save_figure)

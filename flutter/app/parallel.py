@@ -147,7 +147,7 @@ class Job:
         finally:
             gc.unfreeze()
         os.close(write_fd)
-        self.pid, self._fd = pid, read_fd
+        self.pid, self._fd, self.cpu_s = pid, read_fd, None
         self._done, self._outcome, self._warned = False, None, False
 
     def _collect(self) -> None:
@@ -161,7 +161,8 @@ class Job:
             chunks.append(chunk)
         os.close(self._fd)
         self._fd = None
-        _, status = os.waitpid(self.pid, 0)
+        _, status, usage = os.wait4(self.pid, 0)
+        self.cpu_s = usage.ru_utime + usage.ru_stime   # the child's own CPU time (benchmarks)
         self._done = True
         data = b"".join(chunks)
         if not data:
