@@ -89,9 +89,9 @@ def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, mo
     forks = []
 
     class Counted(parallel.Job):
-        def __init__(self, func, *args):
-            forks.append(func)
-            super().__init__(func, *args)
+        def __init__(self, func, *args, nice=0):
+            forks.append(nice)
+            super().__init__(func, *args, nice=nice)
 
     monkeypatch.delenv("FLUTTER_ANALYSIS_JOBS")
     monkeypatch.setattr(parallel, "enabled", lambda: True)
@@ -103,7 +103,8 @@ def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, mo
     assert set(jobs) == set(serial) and len([n for n in jobs if n.endswith(".png")]) == 7
     assert [n for n in serial if jobs[n] != serial[n]] == []
     assert jobs_out.replace("/jobs/", "/serial/") == serial_out
-    assert len(forks) == 1 + 6   # the approximations, the figures of the main process (7 minus its own)
+    # the approximations, then the figures of the main process (7 minus the job's own) at a lower priority
+    assert sorted(forks) == [0] + [parallel.FIGURE_NICE] * 6
 
 
 def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(tmp_path, capsys, monkeypatch):

@@ -39,10 +39,12 @@ import threading
 import traceback
 import warnings
 
-__all__ = ["FIGURE_JOBS", "Job", "Workers", "current", "enabled"]
+__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "Job", "Workers", "current", "enabled"]
 
-#: Figures rendered at the same time (each a child process).
+#: Figures rendered at the same time (each a child process), and the niceness increment of their
+#: processes (``Workers.render``).
 FIGURE_JOBS = 4
+FIGURE_NICE = 5
 
 _CURRENT: list = []   # the active Workers of this process (at most one)
 
@@ -104,13 +106,15 @@ def _restore_exception(carried) -> BaseException:
     return exc
 
 
-def _child(write_fd: int, parent: int, func, args) -> None:
+def _child(write_fd: int, parent: int, func, args, nice: int = 0) -> None:
     """Run ``func(*args)`` in the child and send the outcome; never returns."""
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         _die_with_parent(parent)
+        if nice:
+            os.nice(nice)
         _CURRENT.clear()   # a job's own figures render in the job
         with warnings.catch_warnings(record=True) as caught:
             try:
@@ -131,9 +135,10 @@ def _child(write_fd: int, parent: int, func, args) -> None:
 
 
 class Job:
-    """``func(*args)`` in a forked child (module docstring); ``result()`` gives its value."""
+    """``func(*args)`` in a forked child (module docstring); ``result()`` gives its value. ``nice``:
+    the child's niceness increment (``os.nice``), for work that may wait for idle time."""
 
-    def __init__(self, func, *args):
+    def __init__(self, func, *args, nice: int = 0):
         sys.stdout.flush()   # what the parent has buffered is not written twice
         sys.stderr.flush()
         read_fd, write_fd = os.pipe()
@@ -143,7 +148,7 @@ class Job:
             pid = os.fork()
             if pid == 0:
                 os.close(read_fd)
-                _child(write_fd, parent, func, args)
+                _child(write_fd, parent, func, args, nice)
         finally:
             gc.unfreeze()
         os.close(write_fd)
@@ -227,17 +232,19 @@ class Workers:
             raise
         return False
 
-    def start(self, func, *args) -> Job:
+    def start(self, func, *args, nice: int = 0) -> Job:
         """Fork a job running ``func(*args)``."""
-        job = Job(func, *args)
+        job = Job(func, *args, nice=nice)
         self.jobs.append(job)
         return job
 
     def render(self, func) -> None:
-        """Fork a figure job ``func()`` (after the oldest one ends when ``FIGURE_JOBS`` run)."""
+        """Fork a figure job ``func()`` (after the oldest one ends when ``FIGURE_JOBS`` run). Figures
+        are needed only by the report at the end: their jobs run at ``FIGURE_NICE``, so the main
+        process and the computing jobs, which the rest of the run waits for, go first."""
         while len(self.figures) >= FIGURE_JOBS:
             self.figures.pop(0).result()
-        self.figures.append(self.start(func))
+        self.figures.append(self.start(func, nice=FIGURE_NICE))
 
     def join_figures(self) -> None:
         """Wait for every figure job; raise the first failure (an OSError of a full disk, say)."""
