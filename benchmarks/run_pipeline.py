@@ -130,6 +130,18 @@ class Quiet:
 def run_once(case, label, concurrent):
     """The steps, results.json and the report as ``report.run_all`` does them; prints each step."""
     SAVING.update(s=0.0, n=0)
+    previous = os.environ.get("FLUTTER_ANALYSIS_JOBS")
+    os.environ["FLUTTER_ANALYSIS_JOBS"] = "0" if concurrent else "1"   # also the approximations' own jobs
+    try:
+        return _run_once(case, label, concurrent)
+    finally:
+        if previous is None:
+            del os.environ["FLUTTER_ANALYSIS_JOBS"]
+        else:
+            os.environ["FLUTTER_ANALYSIS_JOBS"] = previous
+
+
+def _run_once(case, label, concurrent):
     with tempfile.TemporaryDirectory() as tmp:
         run = report.Run(case=case, folder=Path(tmp), Progress=Quiet, results=header(case, "run"))
         total = time.perf_counter()
