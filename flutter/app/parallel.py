@@ -201,9 +201,13 @@ class Job:
             os.kill(self.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-        os.close(self._fd)
-        self._fd = None
-        os.waitpid(self.pid, 0)
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        try:
+            os.waitpid(self.pid, 0)
+        except ChildProcessError:   # reaped already (a wait interrupted after it returned)
+            pass
         self._done = True
         self._outcome = ((("error", _carry_exception(RuntimeError("cancelled")), "")), [])
 

@@ -269,9 +269,6 @@ def run_steps(run: Run, after_step=None) -> None:
 def _warm_up_text() -> None:
     """Draw a tiny figure with plain and math text once in this process, so that every figure job
     starts with the fonts loaded and the mathtext parser built (each paid them again otherwise)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
