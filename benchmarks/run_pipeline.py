@@ -3,10 +3,11 @@
     python benchmarks/run_pipeline.py [cases/cropped_delta.toml] [--repeat N] [--steps-only] [--compare-figures]
 
 1. The commands as a user runs them (``python -m flutter``, a fresh interpreter each, imports
-   included), interleaved ``--repeat`` times (default 3): ``flutter CASE``, ``run CASE`` and ``run
-   CASE`` serial (``FLUTTER_ANALYSIS_JOBS=1``: no child processes, flutter.app.parallel). Prints
+   included), interleaved ``--repeat`` times (default 3): ``flutter CASE``, ``run CASE`` (child
+   processes when the machine is not busy, flutter.app.parallel.LOAD_PER_CPU), ``run CASE`` with
+   them (``FLUTTER_ANALYSIS_JOBS=2``) and serial (``FLUTTER_ANALYSIS_JOBS=1``). Prints
    the wall and CPU time (user + system of the process and its children) of each, best and median
-   of the repeats, and the ratios run/flutter and serial/run of the best wall times: measured in
+   of the repeats, and the ratios run/flutter and serial/jobs of the best wall times: measured in
    the same run, so the load of a shared machine falls on both sides of a ratio alike.
 2. ``run`` step by step in this process (flutter.app.report.STEPS), the figures and the
    approximations' speed loops in child processes as ``run`` does them, then serial: the wall
@@ -72,6 +73,7 @@ def _command(args, env=None):
 def commands(case_path, repeat):
     kinds = {"flutter": (["flutter", case_path], None),
              "run": (["run", case_path, "--out", None], None),
+             "run jobs": (["run", case_path, "--out", None], {"FLUTTER_ANALYSIS_JOBS": "2"}),
              "run serial": (["run", case_path, "--out", None], {"FLUTTER_ANALYSIS_JOBS": "1"})}
     times = {k: [] for k in kinds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -87,8 +89,9 @@ def commands(case_path, repeat):
         best[name] = min(walls)
         print(f"  {name:<11} wall best {min(walls):6.2f} s, median {statistics.median(walls):6.2f} s;"
               f"  CPU best {min(cpus):6.2f} s, median {statistics.median(cpus):6.2f} s")
-    print(f"  ratio run / flutter (best walls) {best['run'] / best['flutter']:.2f}x; "
-          f"run serial / run {best['run serial'] / best['run']:.2f}x")
+    print(f"  ratio run / flutter (best walls) {best['run'] / best['flutter']:.2f}x "
+          f"(run with jobs {best['run jobs'] / best['flutter']:.2f}x); "
+          f"run serial / run with jobs {best['run serial'] / best['run jobs']:.2f}x")
     return best
 
 
@@ -131,7 +134,7 @@ def run_once(case, label, concurrent):
     """The steps, results.json and the report as ``report.run_all`` does them; prints each step."""
     SAVING.update(s=0.0, n=0)
     previous = os.environ.get("FLUTTER_ANALYSIS_JOBS")
-    os.environ["FLUTTER_ANALYSIS_JOBS"] = "0" if concurrent else "1"   # also the approximations' own jobs
+    os.environ["FLUTTER_ANALYSIS_JOBS"] = "2" if concurrent else "1"   # also the approximations' own jobs
     try:
         return _run_once(case, label, concurrent)
     finally:

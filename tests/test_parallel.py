@@ -134,3 +134,23 @@ def test_the_approximations_start_beside_the_flutter_step_only_within_the_memory
     beside = ("transfer", "structure", "flutter")
     assert budget.concurrent_memory_ok(paper, "approximations", beside)
     assert not budget.concurrent_memory_ok(fine, "approximations", beside)
+
+
+def test_jobs_by_the_environment_and_the_load_of_the_machine(monkeypatch):
+    """FLUTTER_ANALYSIS_JOBS=1: serial; unset or "auto": jobs while the load average is below
+    LOAD_PER_CPU per CPU (as make -l); any other value: jobs whatever the load."""
+    import sys
+
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    busy = (2 * parallel.LOAD_PER_CPU + 0.1, 0.0, 0.0)
+    for setting, load, expected in [("1", (0.0, 0.0, 0.0), False), ("auto", (0.0, 0.0, 0.0), True),
+                                    (None, busy, False), ("auto", busy, False), ("2", busy, True)]:
+        if setting is None:
+            monkeypatch.delenv("FLUTTER_ANALYSIS_JOBS", raising=False)
+        else:
+            monkeypatch.setenv("FLUTTER_ANALYSIS_JOBS", setting)
+        monkeypatch.setattr(os, "getloadavg", lambda load=load: load)
+        assert parallel.enabled() is expected, (setting, load)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert parallel.enabled() is False   # one usable CPU: nothing to gain

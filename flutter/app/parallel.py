@@ -25,8 +25,10 @@ collection in the child does not write to, and copy, every page of the parent's 
 child measured). A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
 default action, dies with its parent (``PR_SET_PDEATHSIG``), and leaves by ``os._exit`` (none of
 the parent's ``atexit`` handlers, ``finally`` clauses or buffered output run twice). Jobs are used
-on Linux in a single-threaded process with at least two usable CPUs and ``FLUTTER_ANALYSIS_JOBS``
-unset or not "1" (``enabled()``); otherwise every part runs in the process itself, in the same order.
+on Linux in a single-threaded process with at least two usable CPUs that are not busy with other
+work (``LOAD_PER_CPU``), or always with ``FLUTTER_ANALYSIS_JOBS`` set to a value other than "1"
+and "auto"; "1" runs serially (``enabled()``). Without jobs every part runs in the process itself,
+in the same order.
 """
 from __future__ import annotations
 
@@ -39,7 +41,7 @@ import threading
 import traceback
 import warnings
 
-__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "Job", "Workers", "current", "enabled"]
+__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled"]
 
 #: Figures rendered at the same time (each a child process), and the niceness increment of their
 #: processes (``Workers.render``).
@@ -49,11 +51,19 @@ FIGURE_NICE = 5
 _CURRENT: list = []   # the active Workers of this process (at most one)
 
 
+#: Jobs are started while the 1-minute load average is below this many times the usable CPUs
+#: (as ``make -l``): on a machine whose cores are busy with other work, child processes only add
+#: switching and cache misses (benchmarks/run_pipeline.py: the cropped delta's run 1.46x faster
+#: with jobs at a load average of 2 on 2 cores, 0.77x at 5).
+LOAD_PER_CPU = 1.5
+
+
 def enabled() -> bool:
     """True where jobs run in child processes: Linux (fork), one thread in this process, two or more
-    usable CPUs, and the environment variable ``FLUTTER_ANALYSIS_JOBS`` not "1" (the serial run,
-    same results)."""
-    if os.environ.get("FLUTTER_ANALYSIS_JOBS", "").strip() == "1":
+    usable CPUs, and ``FLUTTER_ANALYSIS_JOBS``: "1" never (the serial run, same results), unset
+    or "auto" while the load average is below ``LOAD_PER_CPU`` per CPU, any other value always."""
+    setting = os.environ.get("FLUTTER_ANALYSIS_JOBS", "auto").strip().lower() or "auto"
+    if setting == "1":
         return False
     if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
         return False
@@ -63,7 +73,9 @@ def enabled() -> bool:
         cpus = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         cpus = os.cpu_count() or 1
-    return cpus >= 2
+    if cpus < 2:
+        return False
+    return setting != "auto" or os.getloadavg()[0] < LOAD_PER_CPU * cpus
 
 
 def current():
