@@ -7,6 +7,8 @@
 * ``output``: output-path checks, JSON conversion, atomic writing, staging folders and their marker;
 * ``budget``: the resource estimate of a case and its caps (docs/limits.md);
 * ``study``: many flutter analyses of one base case, on a process pool or Dask (docs/studies.md).
+* ``parallel``: the parts of ``run`` that go to child processes (figures, the approximations'
+  speed loops), with the results of the serial run.
 
 This is the only layer that reads case files or writes files; it imports everything below it
 (``flutter.casefile``, the analyses, ``aero``, ``structures``).

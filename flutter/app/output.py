@@ -384,6 +384,8 @@ def save_figure(fig, path) -> Path:
     draw (about a third of the figure-saving time), and ``Figure.savefig`` with a layout
     engine also draws once more before printing; drawing the Agg canvas once (the layout is done in
     that draw) and writing its pixels is 1.2-1.3x faster (benchmarks/run_pipeline.py --compare-figures).
+    While a run's ``flutter.app.parallel.Workers`` are active, a PNG is drawn and written by a
+    child process (the same pixels) and the run goes on; ``Workers.join_figures`` waits for it.
     """
     import matplotlib.pyplot as plt
 
@@ -395,12 +397,23 @@ def save_figure(fig, path) -> Path:
     if path.suffix.lower() != ".png":
         fig.savefig(path, dpi=_DPI)
     else:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.image import imsave
+        from . import parallel
 
-        fig.set_dpi(_DPI)
-        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-        canvas.draw()
-        imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI, metadata=metadata)
+        workers = parallel.current()
+        if workers is None:
+            _write_png(fig, path, metadata)
+        else:   # drawn and written by a child process while the run goes on (flutter.app.parallel)
+            workers.render(lambda: _write_png(fig, path, metadata))
     plt.close(fig)
     return path
+
+
+def _write_png(fig, path: Path, metadata=None) -> None:
+    """Draw ``fig`` on an Agg canvas at ``_DPI`` and write its pixels as PNG (``save_figure``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.image import imsave
+
+    fig.set_dpi(_DPI)
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    imsave(path, np.asarray(canvas.buffer_rgba()), format="png", dpi=_DPI, metadata=metadata or {})
