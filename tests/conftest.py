@@ -45,6 +45,23 @@ def cropped_delta_indicial(cropped_delta_case):
     return pipeline.indicial(cropped_delta_case)
 
 
+@pytest.fixture(scope="session")
+def bundled_run(tmp_path_factory):
+    """The README's first command, `flutter-analysis run cases/cropped_delta.toml`, run once per
+    session in-process: (exit code, stdout, stderr, output folder). Tests that read what a user
+    sees of the bundled case share it instead of each paying the whole run."""
+    import contextlib
+    import io
+
+    from flutter.app.cli import main
+
+    out = tmp_path_factory.mktemp("bundled_run") / "out"
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(["run", str(ROOT / "cases" / "cropped_delta.toml"), "--out", str(out)])
+    return code, stdout.getvalue(), stderr.getvalue(), out
+
+
 def write_case(tmp_path, text, name="case.toml"):
     """Write a case file into tmp_path and return its path."""
     path = tmp_path / name

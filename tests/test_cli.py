@@ -82,7 +82,8 @@ def test_run_writes_report_figures_and_results(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(cli, "Progress", Immediate)
     case = write_case(tmp_path, BASE.replace("steps = 100", "steps = 30").replace("i_s = 24", "i_s = 12")
-                      .replace("j_s = 20", "j_s = 10"))
+                      .replace("j_s = 20", "j_s = 10").replace("aero_i_s = 40", "aero_i_s = 10")
+                      .replace("aero_j_s = 32", "aero_j_s = 8"))
     out = tmp_path / "out"
     code, stdout, err = run_cli(["run", case, "--out", out], capsys)
     assert code == 0, err

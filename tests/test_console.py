@@ -99,13 +99,13 @@ def test_json_dash_puts_only_json_on_stdout(tmp_path):
     assert not list(tmp_path.glob("-"))
 
 
-def test_readme_first_command_prints_the_flutter_table(tmp_path, capsys):
+def test_readme_first_command_prints_the_flutter_table(bundled_run):
     """`flutter-analysis run cases/cropped_delta.toml` (README): the table on stdout, the same point as
-    results.json (README: 97.81 m/s, 13.39 Hz at sea level)."""
-    code, out, err = run_cli(["run", ROOT / "cases" / "cropped_delta.toml", "--out", tmp_path / "o"], capsys)
+    results.json (README: 95.23 m/s, 13.32 Hz at sea level)."""
+    code, out, err, folder = bundled_run
     assert code == 0, err
     row = _row(out, "flutter")
-    (point,) = json.loads((tmp_path / "o" / "results.json").read_text())["flutter"]["flutter"]
+    (point,) = json.loads((folder / "results.json").read_text())["flutter"]["flutter"]
     assert row["TAS [m/s]"] == f"{point['speed_m_s']:.2f}" and row["f [Hz]"] == f"{point['frequency_hz']:.3f}"
     line = next(line for line in out.splitlines() if line.startswith("flutter "))
     assert line.endswith(f"mode {point['branch_index']}")

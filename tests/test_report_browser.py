@@ -18,8 +18,6 @@ import tempfile
 
 import pytest
 
-from tests.conftest import ROOT
-
 PROBE = """<script>
 window.__probe = {errors: []};
 window.addEventListener('error', function (e) {
@@ -69,13 +67,12 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory, browser):
-    """`run` on the bundled cropped delta (about 4 s), then the probed page in headless chromium."""
+def report(tmp_path_factory, browser, bundled_run):
+    """`run` on the bundled cropped delta (the session's ``bundled_run``), then the probed page in
+    headless chromium."""
     tmp = tmp_path_factory.mktemp("browser")
-    out = tmp / "out"
-    from flutter.app.cli import main
-
-    assert main(["run", str(ROOT / "cases" / "cropped_delta.toml"), "--out", str(out)]) == 0
+    code, _, err, out = bundled_run
+    assert code == 0, err
     page = (out / "report.html").read_text()
     probed = tmp / "probed.html"   # a copy outside the output folder: the page must not need its files
     probed.write_text(page.replace("<head>", "<head>" + PROBE, 1))
