@@ -156,10 +156,11 @@ def test_a_flutter_key_the_method_does_not_read_is_warned_in_one_line(tmp_path, 
 def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
     """`flutter --method state_space` on the cropped delta with `[aero] transfer = "roger"`: every root
     from the state matrix, the flutter point of the nonlinear method on the same A(p) (measured
-    95.199 m/s both on the 40 x 32 conforming grid), the lag roots among the branches."""
+    95.858 m/s both on a 20 x 16 conforming grid), the lag roots among the branches."""
     import re as _re
 
     text = (ROOT / "cases" / "cropped_delta.toml").read_text().replace("[aero]\n", '[aero]\ntransfer = "roger"\n', 1)
+    text = text.replace("aero_i_s = 40", "aero_i_s = 20").replace("aero_j_s = 32", "aero_j_s = 16")   # short
     text = _re.sub(r"\n\[response\].*", "\n", text.split("[approximations]")[0], flags=_re.S)
     path = write_case(tmp_path, text)
     points = {}
@@ -173,8 +174,9 @@ def test_flutter_method_state_space_on_a_rational_transfer(tmp_path, capsys):
             assert any(b["name"].startswith("lag:") for b in payload["branches"])
     assert points["state_space"]["speed_m_s"] == pytest.approx(points["nonlinear"]["speed_m_s"], rel=1e-9)
     assert points["state_space"]["frequency_hz"] == pytest.approx(points["nonlinear"]["frequency_hz"], rel=1e-9)
-    # Roger's value on the bundled 40 x 32 conforming grid (this code; 97.858 on Stark's 24 x 20)
-    assert points["state_space"]["speed_m_s"] == pytest.approx(95.199, abs=5e-3)
+    # Roger's value on the 20 x 16 conforming grid (this code; 95.199 on the bundled 40 x 32, 97.858
+    # on Stark's 24 x 20)
+    assert points["state_space"]["speed_m_s"] == pytest.approx(95.858, abs=5e-3)
 
 
 def test_csv_has_the_equivalent_airspeed_and_the_altitude(tmp_path, capsys):

@@ -427,16 +427,17 @@ def test_default_transfer_is_grid_converged_on_goland():
 
 
 @pytest.mark.parametrize("name, rho, k_range, U_ref", [
-    # k-method points on the conforming grids of the bundled cases (this code, when the oscillating
-    # solver moved to them; on Stark's grids they were 171.147 and 97.852 m/s)
+    # k-method points on conforming grids (this code, when the oscillating solver moved to them; on
+    # Stark's grids they were 171.147 and 97.852 m/s): Goland's bundled 10 x 24, the cropped delta on
+    # 20 x 16, the coarsest companion of its bundled 40 x 32 (95.196 m/s there), to keep the test short
     ("goland", 1.02, (0.25, 0.6), 171.253),
-    ("cropped_delta", 1.225, (0.6, 1.2), 95.196),
+    ("cropped_delta", 1.225, (0.6, 1.2), 95.852),
 ])
 def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
     """Acceptance: roger (4 lags), minimum_state (4 states) and phi_frequency (6 k), each through the
     nonlinear solver, give the flutter speed and frequency of the k-method on the oscillating
     solver's A(ik) within 0.3 % (measured in speed: Goland +0.02, -0.11, +0.02 %; cropped delta
-    +0.01, -0.03, -0.04 %; docs/validation.md section 8). The k-method runs on a k range around
+    on 20 x 16 +0.006, -0.013, +0.029 %; docs/validation.md section 8). The k-method runs on a k range around
     the flutter point and finds the point of its full grid (U_ref, benchmarks/rfa.py --flutter)."""
     import dataclasses
     from pathlib import Path
@@ -447,6 +448,10 @@ def test_fits_give_the_k_method_flutter_point(name, rho, k_range, U_ref):
     from flutter.options import FlutterOptions
 
     case = load_case(Path(__file__).resolve().parents[1] / "cases" / f"{name}.toml")
+    if name == "cropped_delta":
+        from flutter.app.grid_error import with_counts
+
+        case = with_counts(case, (20, 16))
     src = pipeline.oscillating_source(case)
     options = dataclasses.replace(case.sections.get("flutter") or FlutterOptions(), k_min=k_range[0],
                                   k_max=k_range[1], n_k=30)
