@@ -247,7 +247,7 @@ def _limited(args, limit_bytes, timeout=60):
     return done, time.perf_counter() - start
 
 
-OVERSIZED = ["grid__elements_over_memory_cap", "grid__steps_over_time_cap", "grid__steps_over_memory_cap",
+OVERSIZED = ["grid__elements_over_memory_cap", "grid__aero_counts_over_memory_cap", "grid__steps_over_time_cap", "grid__steps_over_memory_cap",
              "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap",
              "structure__beam_elements_over_memory_cap", "structure__quadrature_over_memory_cap",
              "structure__stations_over_memory_cap", "approximations__n_k_over_cap", "response__n_times_over_cap"]
@@ -310,10 +310,14 @@ def test_the_legal_large_case_passes_the_estimate():
 
     case = load_case(ROOT / "cases" / "cropped_delta.toml")
     case = replace(case, grid=replace(case.grid, i_s=96, j_s=80, steps=400, rule="trailing_edge"))
-    for command in ("indicial", "flutter", "run"):
+    for command in ("indicial", "run"):
         parts = budget.check(case, command)
         memory, seconds = budget.totals(parts)
         assert 0.5e9 < memory < 2.5e9 and 5 < seconds < 600, (command, memory, seconds)
+    # `flutter` fits A(p) on the conforming grid (the case's 40 x 32 and its companions), not on the
+    # march's 96 x 80: it passes with less than `run`, which marches on 96 x 80 too
+    flutter_memory, _ = budget.totals(budget.check(case, "flutter"))
+    assert 0.05e9 < flutter_memory < budget.totals(budget.check(case, "run"))[0]
 
 
 # ----------------------------------------------------------------- signals and killed runs

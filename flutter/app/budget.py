@@ -135,16 +135,67 @@ def indicial_parts(case, schemes: int = 1) -> list:
                  INDICIAL_FIXED_S + INDICIAL_STEP_S * S + MARCH_S * S * (C + S / 2) * J * J * R)]
 
 
+def _oscillating_sizes(case):
+    """(N, n_cols, j_s, grid field, its value) of the grid the oscillating solver runs on: the
+    conforming grid of ``grid.aero_i_s`` x ``grid.aero_j_s`` panels (``[grid] kind``, the default),
+    else Stark's grid of the march."""
+    if getattr(case.grid, "kind", "stark") == "conforming":
+        i_s, j_s = case.grid.aero_counts
+        N = i_s * j_s
+        return N, i_s, j_s, "grid.aero_i_s x grid.aero_j_s", f"{i_s} x {j_s} ({N} panels)"
+    N, C, J = _grid_sizes(case)
+    return N, C, J, "grid.i_s x grid.j_s", f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)"
+
+
+#: Conforming panels: dense influence assembly (4 segments, direct and image) [s / N^2] and the
+#: wake tables of the rings behind each strip (N x j_s x rings, 8 bytes each).
+CONFORMING_ASSEMBLY_S = 2e-7
+CONFORMING_WAKE_RINGS = 33
+
+
 def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: str = "oscillating solver",
-                      field: str = "grid.i_s x grid.j_s") -> list:
-    """The oscillating solver on the case's grid at ``n_frequencies`` values of p at once."""
+                      field: str | None = None) -> list:
+    """The oscillating solver on its grid (``_oscillating_sizes``) at ``n_frequencies`` values of p
+    at once; ``field`` names another key that drives the part (its value: n_frequencies - 1)."""
     if _two_d(case):
         return []
-    N, C, J = _grid_sizes(case)
+    N, C, J, grid_field, grid_value = _oscillating_sizes(case)
     F = n_frequencies
-    value = f"{case.grid.i_s} x {case.grid.j_s} ({N} elements)" if field.startswith("grid") else str(F - 1)
-    return [Part(step, field, value, 8.0 * N * N * INDICIAL_DENSE_COPIES + 3 * 16.0 * F * C * J * J,
-                 INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2 + OSCILLATING_S * F * C * J * J)]
+    field, value = (grid_field, grid_value) if field is None else (field, str(F - 1))
+    memory = 8.0 * N * N * INDICIAL_DENSE_COPIES + 3 * 16.0 * F * C * J * J
+    seconds = INDICIAL_CUBIC_S * N**3 + INDICIAL_SQUARE_S * N**2 + OSCILLATING_S * F * C * J * J
+    if getattr(case.grid, "kind", "stark") == "conforming":
+        memory += 8.0 * N * J * CONFORMING_WAKE_RINGS
+        seconds += CONFORMING_ASSEMBLY_S * N * N
+    return [Part(step, field, value, memory, seconds)]
+
+
+#: Time of the grid-error estimate's companion grids (0.75^2 + 0.5^2 of the panels, cubic solves:
+#: at most 0.75^6 + 0.5^6 of the case's) relative to the case's own A(p) fit, with a margin.
+COMPANION_TIME_FACTOR = 0.5
+
+
+def grid_error_parts(case) -> list:
+    """The companion grids of the flutter point's error estimate (``flutter.app.grid_error``), when
+    it applies; with ``grid.target_error`` the largest grid refinement may reach
+    (``grid_error.MAX_REFINED_PANELS``), whose memory the caps must hold too."""
+    from . import grid_error
+
+    if _two_d(case) or case.sections.get("flight") is None or case.sections.get("structure") is None:
+        return []
+    if not grid_error.applies(case):
+        return []
+    base = transfer_parts(case)
+    parts = [Part("grid error estimate", "grid.error_estimate", "true", p.memory_bytes,
+                  COMPANION_TIME_FACTOR * p.seconds) for p in base]
+    if case.grid.target_error is not None:
+        N = grid_error.MAX_REFINED_PANELS
+        J = max(1, int(round((N * case.grid.aero_counts[1] / case.grid.aero_counts[0]) ** 0.5)))
+        C = max(1, N // J)
+        parts.append(Part("grid error estimate", "grid.target_error", f"{case.grid.target_error:g}",
+                          8.0 * N * N * INDICIAL_DENSE_COPIES + 8.0 * N * J * CONFORMING_WAKE_RINGS,
+                          INDICIAL_CUBIC_S * N**3 + CONFORMING_ASSEMBLY_S * N * N + OSCILLATING_S * 7 * C * J * J))
+    return parts
 
 
 def transfer_parts(case) -> list:
@@ -231,6 +282,7 @@ ESTIMATORS = {
     "indicial (both pressure schemes)": lambda case: indicial_parts(case, schemes=2),
     "oscillating": oscillating_parts,
     "transfer": transfer_parts,
+    "grid error": grid_error_parts,
     "structure": structure_parts,
     "flutter": flutter_parts,
     "approximations": approximation_parts,
@@ -242,11 +294,11 @@ ESTIMATORS = {
 COMMAND_STEPS = {
     "indicial": ("indicial",),
     "modes": ("structure",),
-    "flutter": ("transfer", "structure", "flutter"),
+    "flutter": ("transfer", "grid error", "structure", "flutter"),
     "rfa": ("approximations (indicial)", "structure", "approximations"),
     "response": ("transfer", "structure", "response"),
-    "run": ("indicial (both pressure schemes)", "oscillating", "transfer", "structure", "flutter", "approximations",
-            "response"),
+    "run": ("indicial (both pressure schemes)", "oscillating", "transfer", "grid error", "structure", "flutter",
+            "approximations", "response"),
 }
 
 
