@@ -126,8 +126,8 @@ def _flutter(args, Progress):
     for line in console.warnings(result):
         print(line, file=sys.stderr)
     flight = case.sections["flight"]
-    text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent)
-    text += "".join(e.text() + "\n" for e in found)
+    text = console.summary(result, case.name, flight.altitudes_m, flight.equivalent,
+                           notes=[e.text() for e in found])   # the grid error beside the points
     # with `--json -` stdout carries the JSON only; the summary then goes to stderr
     print(text, end="", file=sys.stderr if to_stdout else sys.stdout)
     if to_stdout:

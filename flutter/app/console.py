@@ -19,10 +19,10 @@ __all__ = ["summary", "stability_lines", "ordered_points", "point_rows", "point_
            "rfa_summary", "bound_warnings", "response_summary", "modes_summary", "indicial_summary"]
 
 
-def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False) -> str:
+def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False, notes=()) -> str:
     """The flutter/divergence summary of ``result`` (``flutter.sweep.summary.summary``) with the
-    method named by its registry title."""
-    return _summary(result, case_name, altitudes_m, equivalent_grid, title=method_title(result.method))
+    method named by its registry title; ``notes``: lines right below the points table."""
+    return _summary(result, case_name, altitudes_m, equivalent_grid, title=method_title(result.method), notes=notes)
 
 
 

@@ -525,8 +525,8 @@ def _summary_and_warnings(run: Run):
                 f"(aerodynamics only: the indicial coefficients, T and Stark's figures are in the report)"
                 if missing else ""), []
     flight = run.case.sections["flight"]
-    text = console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent)
-    text += "".join(e.text() + "\n" for e in run.data.get("grid_error", ()))
+    text = console.summary(result, run.case.name, flight.altitudes_m, flight.equivalent,
+                           notes=[e.text() for e in run.data.get("grid_error", ())])
     return text, console.warnings(result)
 
 

@@ -199,7 +199,8 @@ def stability_lines(result, altitudes_m=None) -> list:
     return lines
 
 
-def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False, title: str | None = None) -> str:
+def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool = False, title: str | None = None,
+            notes=()) -> str:
     """The console summary of a FlutterResult (module docstring); ends with a newline.
 
     Parameters
@@ -212,6 +213,9 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
         The speeds were given as equivalent airspeed (then each density has its own TAS grid).
     title : str, optional
         How the method is named (default: the result's ``method_title``, else its ``method``).
+    notes : sequence of str
+        Lines printed right below the points table (the grid error of each flutter point,
+        ``flutter.app.grid_error``).
     """
     L = result.reference_length_m
     title_line = f"Flutter and divergence{': ' + case_name if case_name else ''}"
@@ -228,6 +232,7 @@ def summary(result, case_name: str = "", altitudes_m=None, equivalent_grid: bool
         if altitudes_m is None:
             rows = [r[:2] + r[3:] for r in rows]
         lines += _table(header, rows)
+        lines += list(notes)
         lines.append("")
         for c in ordered_points(result):
             lines += _point_details(result, c)
