@@ -117,15 +117,28 @@ def load_case(path) -> Case:
         parser can follow, unknown keys, wrong types or values.
     """
     file = str(path)
-    text = read_case_text(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(file, f"is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise CaseError(file, "nests arrays or tables too deeply to be read") from None
+    data = read_toml(path)
     try:
         return parse_case(data, file)
+    except RecursionError:
+        raise CaseError(file, "nests arrays or tables too deeply to be read") from None
+
+
+def read_toml(path) -> dict:
+    """The TOML table of a case or study file (``read_case_text``'s size and encoding checks).
+
+    Raises
+    ------
+    CaseError
+        For a missing, unreadable or non-UTF-8 file, bad TOML or nesting deeper than Python's
+        parser can follow.
+    """
+    file = str(path)
+    text = read_case_text(path)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(file, f"is not valid TOML: {exc}") from None
     except RecursionError:
         raise CaseError(file, "nests arrays or tables too deeply to be read") from None
 

@@ -91,17 +91,9 @@ def load_study(path) -> Study:
         One line naming the study file, the field and the rule (also for a bad base case or a
         bad value of a list or range, with the variant's key and value).
     """
-    import tomllib
+    from flutter.casefile.loader import read_toml
 
-    from flutter.casefile.loader import read_case_text
-
-    file = str(path)
-    text = read_case_text(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(file, f"is not valid TOML: {exc}") from None
-    return parse_study(data, file)
+    return parse_study(read_toml(path), str(path))
 
 
 def parse_study(data: dict, file: str = "<study>") -> Study:
