@@ -123,13 +123,7 @@ def plot_natural_modes(model, grid=None, fig=None):
         ax.set_title("natural modes of the structure (in vacuo)")
         return fig, np.array([ax])
     b = grid.planform.semispan
-    slender = b > 2.0 * float(np.ptp(grid.X))
-    cols = min(n, 2 if slender else 3)
-    rows = -(-n // cols)
-    height = (1.6 if slender else 3.0) * rows + 0.6
-    fig = plt.figure(figsize=(4.2 * cols if slender else 3.6 * cols, height), layout="constrained") \
-        if fig is None else fig
-    axes = fig.subplots(rows, cols, squeeze=False)
+    fig, axes = _planform_panels(grid, n, fig)
     H = natural_mode_shapes(model, grid.X, grid.Y / b, grid)
     L = model.reference_length_m
     for r, ax in enumerate(axes.flat):
@@ -164,21 +158,13 @@ def plot_fe_modes(fe, model, grid, fig=None):
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
     from aero.modes import evaluate
 
     n = len(model.shapes)
     L = model.reference_length_m
     xn, yn, hn = fe.node_shapes()
-    b = grid.planform.semispan
-    slender = b > 2.0 * float(np.ptp(grid.X))
-    cols = min(n, 2 if slender else 3)
-    rows = -(-n // cols)
-    height = (1.6 if slender else 3.0) * rows + 0.6
-    fig = plt.figure(figsize=(4.2 * cols if slender else 3.6 * cols, height), layout="constrained") \
-        if fig is None else fig
-    axes = fig.subplots(rows, cols, squeeze=False)
+    fig, axes = _planform_panels(grid, n, fig)
     f = fe.modal.frequencies_hz
     for r, ax in enumerate(axes.flat):
         if r >= n:
@@ -197,3 +183,17 @@ def plot_fe_modes(fe, model, grid, fig=None):
     fig.suptitle(f"FE modes splined onto the grid (surface) and at the {xn.size} FE nodes (markers), "
                  f"seen from above", fontsize=10)
     return fig, axes
+
+
+def _planform_panels(grid, n: int, fig=None):
+    """(figure, axes array) with one panel per mode on the planform: two columns of wide panels for
+    a slender wing (semispan over twice the chord extent), else three of squarer ones."""
+    import matplotlib.pyplot as plt
+
+    slender = grid.planform.semispan > 2.0 * float(np.ptp(grid.X))
+    cols = min(n, 2 if slender else 3)
+    rows = -(-n // cols)
+    height = (1.6 if slender else 3.0) * rows + 0.6
+    if fig is None:
+        fig = plt.figure(figsize=(4.2 * cols if slender else 3.6 * cols, height), layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False)
