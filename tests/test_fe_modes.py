@@ -348,7 +348,7 @@ def test_bundled_fe_wing_runs_end_to_end_with_the_fe_nodes_figure(tmp_path, caps
     out = tmp_path / "out"
     code, stdout, err = run_cli(["run", FE_WING, "--out", out], capsys)
     assert code == 0, err
-    assert "94.82" in stdout and "fe_modes.png" in stdout
+    assert "95.26" in stdout and "fe_modes.png" in stdout
     assert (out / "fe_modes.png").stat().st_size > 10_000
     assert "fe_modes.png" in (out / "report.md").read_text()
 

@@ -90,8 +90,8 @@ PINS = {
                (1.225, 159.2887645569, 10.94633535615, "mode 2")],
     "cropped_delta": [(1.225, 95.22904887388, 13.31580714022, "mode 3")],  # 5 modes, 40 x 32 conforming
     # FE modes of cases/fe_wing/fe_wing_modes.csv (docs/scripts/make_fe_wing.py), 12 x 10 grid, 60 steps;
-    # A(p) on the 12 x 10 conforming grid (measured with this code when conforming grids became the default)
-    "fe_wing/fe_wing": [(1.225, 94.82251093830263, 13.405251084818211, "mode 3")],
+    # A(p) on the 40 x 32 conforming grid (measured with this code when conforming grids became the default)
+    "fe_wing/fe_wing": [(1.225, 95.25562485131651, 13.314958083577976, "mode 3")],
 }
 
 

@@ -69,6 +69,24 @@ def test_estimate_uses_the_companions_flutter_points(goland_small):
     assert "± " in est.text() and "(grid)" in est.text()
 
 
+def test_companions_are_distinct_and_coarser_in_both_directions():
+    """A companion equal to the case's grid (or coarsened in one direction only) would state an
+    error of 0: on the cropped delta's family (i_s = 5 m, j_s = 8 m) 10 x 8 has no coarser grid and
+    20 x 16 only 10 x 8; then the estimate is the plain difference, or none ("± ?")."""
+    case = load_case(ROOT / "cases" / "cropped_delta.toml")
+    assert grid_error.estimate_grids(grid_error.with_counts(case, (40, 32))) == [(40, 32), (30, 24), (20, 16)]
+    assert grid_error.estimate_grids(grid_error.with_counts(case, (20, 16))) == [(20, 16), (10, 8)]
+    assert grid_error.estimate_grids(grid_error.with_counts(case, (10, 8))) == [(10, 8)]
+    assert grid_error._stated([0.1], [95.0]) == (pytest.approx(np.nan, nan_ok=True), "none", None)
+    err, method, order = grid_error._stated([0.1, 0.2], [95.0, 95.5])
+    assert (err, method, order) == (pytest.approx(0.5), "difference", None)
+    none = grid_error.GridEstimate(speed_m_s=95.0, frequency_hz=13.0, speed_error_m_s=float("nan"),
+                                   frequency_error_hz=float("nan"), method="none", order=None, grids=((10, 8),),
+                                   speeds_m_s=(95.0,), frequencies_hz=(13.0,), fit_error=0.0,
+                                   reduced_frequency=0.9)
+    assert "U_F = 95.00 m/s ± ? (grid)" in none.text() and "no estimate" in none.text()
+
+
 def test_every_density_gets_its_own_estimate_from_the_same_companions():
     """Two densities: one estimate each, lowest speed first, each the continuation of that density's
     own flutter point (and the single-density estimate of the same point equals it)."""

@@ -36,6 +36,7 @@ __all__ = [
     "GridEstimate",
     "companion_counts",
     "estimate",
+    "estimate_grids",
     "estimates",
     "flutter_with_error",
     "locate",
@@ -96,11 +97,15 @@ class GridEstimate:
     def text(self) -> str:
         """One line: the point with its errors, e.g. "discretization: U_F = 95.23 m/s ± 0.42 (grid), f_F = 13.316 Hz
         ± 0.011 (grid) [...]"."""
-        order = f"observed order {self.order:.2f}" if self.order is not None else "plain difference"
+        order = {"richardson": f"observed order {self.order:.2f}" if self.order is not None else "",
+                 "difference": "plain difference"}.get(self.method, "no estimate")
         at = f" (rho = {self.density_kg_m3:.4g} kg/m^3)" if self.density_kg_m3 is not None else ""
-        return (f"discretization{at}: U_F = {self.speed_m_s:.2f} m/s ± {self.speed_error_m_s:.2g} (grid), "
+
+        def pm(x):
+            return f"± {x:.2g}" if np.isfinite(x) else "± ?"
+        return (f"discretization{at}: U_F = {self.speed_m_s:.2f} m/s {pm(self.speed_error_m_s)} (grid), "
                 f"f_F = {self.frequency_hz:.3f} Hz "
-                f"± {self.frequency_error_hz:.2g} (grid) [{order}; grids "
+                f"{pm(self.frequency_error_hz)} (grid) [{order}; grids "
                 + ", ".join(f"{i}x{j}" for i, j in self.grids)
                 + f"]; A(p) fit error at k = {self.reduced_frequency:.3g}: {100 * self.fit_error:.2g} %"
                 + (f"; {self.note}" if self.note else ""))
@@ -154,8 +159,24 @@ def companions(case) -> list:
     for pair in FACTOR_PAIRS:
         counts = [companion_counts(case, f, grid) for f in pair]
         score = sum(abs(np.log(i / i_s) - np.log(j / j_s)) for i, j in counts)
-        scored.append((round(score, 9), len(scored), counts))
-    return min(scored)[2]
+        # a pair whose grids are not two distinct coarser grids only if no pair is
+        degenerate = len({*counts, (i_s, j_s)}) < 3 or not all(_coarser(c, (i_s, j_s)) for c in counts)
+        scored.append((degenerate, round(score, 9), len(scored), counts))
+    return min(scored)[3]
+
+
+def estimate_grids(case) -> list:
+    """[the case's (i_s, j_s), then its distinct companions coarser in both directions]: a companion
+    equal to the case's grid would state an error of 0, one coarsened in a single direction misses
+    the other direction's error; what is left may be fewer than two (``_stated``)."""
+    own = tuple(case.grid.aero_counts)
+    coarser = [tuple(c) for c in companions(case) if _coarser(c, own)]
+    return [own] + [c for k, c in enumerate(coarser) if c not in coarser[:k]]
+
+
+def _coarser(counts, own) -> bool:
+    """Whether grid ``counts`` is coarser than ``own`` in both directions."""
+    return counts[0] < own[0] and counts[1] < own[1]
 
 
 def with_counts(case, counts):
@@ -220,8 +241,11 @@ def observed_order(h, values, low: float = 0.3, high: float = 4.0):
 
 
 def _stated(h, values):
-    """(error, method, order) of values[0] from the three grids (module docstring)."""
-    q = observed_order(h, values)
+    """(error, method, order) of values[0] from the three grids (module docstring); from two, the
+    plain difference; from one (no companion), NaN with method "none"."""
+    if len(values) < 2:
+        return float("nan"), "none", None
+    q = observed_order(h, values) if len(values) >= 3 else None
     if q is None or not np.all(np.isfinite(values)):
         d = abs(values[1] - values[0]) if np.isfinite(values[1]) else float("nan")
         return d, "difference", None
@@ -263,7 +287,7 @@ def estimates(case, result, aero=None, source=None) -> tuple:
     if not crossings:
         return ()
     crossings.sort(key=lambda c: c.speed_m_s)
-    counts = [tuple(case.grid.aero_counts)] + companions(case)
+    counts = estimate_grids(case)
     points = [[(c.speed_m_s, c.frequency_hz)] for c in crossings]
     problem = pipeline.flutter_problem(case, aero=aero)
     for c in counts[1:]:
@@ -271,7 +295,8 @@ def estimates(case, result, aero=None, source=None) -> tuple:
         for pts, crossing in zip(points, crossings):
             pts.append(_point(problem, model, crossing))
     h = [1.0 / np.sqrt(i * j) for i, j in counts]
-    note = "the grid is too coarse for distinct companion grids" if len(set(counts)) < len(counts) else ""
+    note = {1: "no coarser grid of the family: the error is not estimated",
+            2: "one coarser grid of the family: the plain difference"}.get(len(counts), "")
     src = None
     if aero is not None and hasattr(aero, "names"):
         src = source if source is not None else pipeline.oscillating_source(case)
