@@ -88,7 +88,7 @@ def test_companions_are_distinct_and_coarser_in_both_directions():
 
 
 def test_every_density_gets_its_own_estimate_from_the_same_companions():
-    """Two densities: one estimate each, lowest speed first, each the continuation of that density's
+    """Two densities: one estimate each, in the case's order, each the continuation of that density's
     own flutter point (and the single-density estimate of the same point equals it)."""
     case = load_case(ROOT / "cases" / "goland.toml").replace("flight.n_speeds", 13)
     case = grid_error.with_counts(case, (6, 12))
@@ -96,13 +96,14 @@ def test_every_density_gets_its_own_estimate_from_the_same_companions():
     aero = pipeline.aero_model(case, source=source)
     result = pipeline.flutter(case, aero=aero)
     found = grid_error.estimates(case, result, aero, source)
-    assert [e.density_kg_m3 for e in found] == [1.225, 1.02]         # 159 m/s before 171 m/s
+    assert [e.density_kg_m3 for e in found] == [1.02, 1.225]         # the case's order
+    assert grid_error.estimate(case, result, aero, source) == found[1]   # 159 m/s, the lowest
     for e in found:
         assert e.speed_m_s == result.first_flutter(e.density_kg_m3).speed_m_s
         assert e.speed_error_m_s > 0 and f"(rho = {e.density_kg_m3:.4g} kg/m^3)" in e.text()
     one = grid_error.with_counts(case.replace("flight.densities_kg_m3", [1.02]), (6, 12))  # replace re-reads the data
     alone = grid_error.estimate(one, pipeline.flutter(one, aero=aero), aero, source)
-    assert alone.speeds_m_s == pytest.approx(found[1].speeds_m_s, rel=1e-7)
+    assert alone.speeds_m_s == pytest.approx(found[0].speeds_m_s, rel=1e-7)
 
 
 def test_flutter_command_prints_and_writes_the_error(tmp_path, capsys):

@@ -113,7 +113,7 @@ def _flutter(args, Progress):
     payload = {**pipeline.header(case, "flutter", {"flutter": result.options}),
                **pipeline.flutter_json(case, result)}
     if found:
-        payload["grid_error"] = found[0].to_dict()           # the lowest-speed flutter point
+        payload["grid_error"] = min(found, key=lambda e: e.speed_m_s).to_dict()   # the lowest-speed point
         payload["grid_errors"] = [e.to_dict() for e in found]  # one per density with a flutter onset
     if note:
         payload["grid_error_note"] = note

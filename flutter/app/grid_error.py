@@ -278,7 +278,8 @@ def _point(problem, model, crossing):
 
 def estimates(case, result, aero=None, source=None) -> tuple:
     """The error of ``result``'s first flutter point at each density from the companion grids (module
-    docstring): one ``GridEstimate`` per density with a flutter onset, lowest speed first; () when there
+    docstring): one ``GridEstimate`` per density with a flutter onset, in the case's order of densities
+    (that of the console table); () when there
     is none or the case's model is not a conforming-grid fit. Each companion's A(p) is fitted once and
     serves every density."""
     if result is None or not applies(case):
@@ -286,7 +287,6 @@ def estimates(case, result, aero=None, source=None) -> tuple:
     crossings = [c for c in (result.first_flutter(rho) for rho in result.densities_kg_m3) if c is not None]
     if not crossings:
         return ()
-    crossings.sort(key=lambda c: c.speed_m_s)
     counts = estimate_grids(case)
     points = [[(c.speed_m_s, c.frequency_hz)] for c in crossings]
     problem = pipeline.flutter_problem(case, aero=aero)
@@ -318,7 +318,7 @@ def estimates(case, result, aero=None, source=None) -> tuple:
 def estimate(case, result, aero=None, source=None, progress=None) -> GridEstimate | None:
     """The estimate of ``result``'s lowest-speed flutter point (``estimates``); None when there is none."""
     found = estimates(case, result, aero, source)
-    return found[0] if found else None
+    return min(found, key=lambda e: e.speed_m_s) if found else None
 
 
 def flutter_with_error(case, Progress=None, method=None, label="flutter speeds"):

@@ -184,7 +184,7 @@ def flutter_step(run: Run) -> None:
         found = grid_error.estimates(case, result, aero, source)
         if found:
             run.data["grid_error"] = found
-            run.results["grid_error"] = found[0].to_dict()           # the lowest-speed flutter point
+            run.results["grid_error"] = min(found, key=lambda e: e.speed_m_s).to_dict()   # the lowest-speed point
             run.results["grid_errors"] = [e.to_dict() for e in found]  # one per density with an onset
 
 
