@@ -72,7 +72,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
-from scipy.special import exp1
 
 from . import kernel
 from .modes import element_average_weights, mode_arrays  # noqa: F401  (public here too)
@@ -509,6 +508,7 @@ def _F_vec(k, z, max_iter: int = 2000):
     small = np.abs(z) < 1
     zero = z == 0
     zs = np.where(small & ~zero, z, 0.5)
+    from scipy.special import exp1
     f = np.exp(zs) * exp1(zs)
     small_val = np.where(k == 1, f, 0)
     for kk in range(2, int(k.max()) + 1):

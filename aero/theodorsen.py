@@ -29,7 +29,6 @@ import numbers
 from functools import cache, lru_cache
 
 import numpy as np
-from scipy import special
 
 __all__ = [
     "F",
@@ -716,6 +715,7 @@ def theodorsen(k):
     real = k.imag == 0
     pos = real & (k.real >= _THEO_SMALL) & (k.real <= _THEO_LARGE)
     kp = k.real[pos]
+    from scipy import special
     h1 = special.hankel2(1, kp)
     out[pos] = h1 / (h1 + 1j * special.hankel2(0, kp))
     out[real & (k.real == 0)] = 1.0
@@ -762,6 +762,7 @@ def theodorsen_p(p, side="above"):
     large = r > _THEO_LARGE
     mid = ~(small | large)
     plain = mid & ~cut
+    from scipy import special
     k1 = special.kve(1, flat[plain])
     out[plain] = k1 / (special.kve(0, flat[plain]) + k1)
     on_cut = mid & cut
@@ -784,6 +785,7 @@ def _theodorsen_on_cut(x, sign):
     ``kve = K e^x`` and ``ive = I e^{-x}`` appear (no overflow).
     """
     e = np.exp(-2.0 * x)
+    from scipy import special
     k0 = e * special.kve(0, x) - sign * 1j * np.pi * special.ive(0, x)
     k1 = -e * special.kve(1, x) - sign * 1j * np.pi * special.ive(1, x)
     return k1 / (k0 + k1)
@@ -819,6 +821,7 @@ def _wagner_cut_nodes():
     """Nodes ``x_j`` and weights ``w_j g(x_j) e^{-2 x_j}`` of the cut integral (see `_wagner_cut`)."""
     u = np.arange(_WAGNER_U[0], _WAGNER_U[1] + _WAGNER_DU / 2, _WAGNER_DU)
     x = np.exp(u)
+    from scipy import special
     k0, k1 = special.kve(0, x), special.kve(1, x)
     i0, i1 = special.ive(0, x), special.ive(1, x)
     denom = x**2 * ((k1 - k0) ** 2 * np.exp(-4.0 * x) + np.pi**2 * (i0 + i1) ** 2)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["lazy_package"]
+__all__ = ["lazy_names", "lazy_package"]
 
 
 def lazy_package(package: str, modules: tuple):
@@ -32,5 +32,30 @@ def lazy_package(package: str, modules: tuple):
 
     def __dir__():
         return sorted({*names(), "__all__"})
+
+    return __getattr__, __dir__
+
+
+def lazy_names(package: str, api: dict):
+    """(``__getattr__``, ``__dir__``) for ``package`` exporting ``api``: public name -> module.
+
+    A name of ``api`` is imported from its module on first access (PEP 562), so importing the
+    package costs only its own ``__init__``; an attribute that names a sub-module (``aero.indicial``
+    after ``import aero``) imports that sub-module, as an eager ``__init__`` used to.
+    """
+
+    def __getattr__(name):
+        if name in api:
+            return getattr(importlib.import_module(api[name]), name)
+        if not name.startswith("__"):
+            try:
+                return importlib.import_module(f"{package}.{name}")
+            except ModuleNotFoundError as exc:
+                if exc.name != f"{package}.{name}":
+                    raise
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+
+    def __dir__():
+        return sorted({*vars(importlib.import_module(package)), *api})
 
     return __getattr__, __dir__

@@ -155,7 +155,9 @@ def test_one_openblas_thread_unless_the_user_sets_one(given, expected):
 
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
                                                             "OMP_NUM_THREADS")}
-    code = ("import sys, os, flutter.app; assert 'numpy' in sys.modules; "
+    # ``import flutter.app`` loads no numpy (its names are lazy, benchmarks/imports.py): the variable
+    # is set before anything can load OpenBLAS, and numpy imported after it sees it
+    code = ("import sys, os, flutter.app; assert 'numpy' not in sys.modules; import numpy; "
             "print(os.environ.get('OPENBLAS_NUM_THREADS'))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                           env={**env, **given, "PYTHONPATH": str(ROOT)})

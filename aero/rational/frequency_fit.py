@@ -4,7 +4,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .model import RFAError
 from .sources import FrequencyData, _apparent_mass, _entry_scale, _frequency_source, _sample, _static, k_grid
@@ -119,6 +118,7 @@ def _optimize_lags(residual, b0, k_max):
     """
     lo, hi = np.log(LAG_BOUNDS[0] * k_max), np.log(LAG_BOUNDS[1] * k_max)
     u0 = np.clip(np.log(b0), lo + 1e-6, hi - 1e-6)
+    from scipy.optimize import least_squares
     sol = least_squares(lambda u: residual(np.exp(u)), u0, bounds=(lo, hi), xtol=1e-10, ftol=1e-12,
                         max_nfev=400, diff_step=1e-6)
     u = np.sort(sol.x)

@@ -5,7 +5,6 @@ from dataclasses import replace
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .. import theodorsen as _th
 from ..transfer import AeroModel, TheodorsenModel, _DeficiencyModel
@@ -97,6 +96,7 @@ def fit_exponentials(t, y, n_terms: int, initial=None, sum_one: bool = True):
     best, nfev = None, 0
     for u0 in starts:
         u0 = np.clip(u0 + 1e-3 * np.arange(n_terms), lo + 1e-9, hi - 1e-9)
+        from scipy.optimize import least_squares
         sol = least_squares(lambda u: amplitudes(u)[1], u0, bounds=(lo, hi), x_scale=1.0,
                             xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
         nfev += sol.nfev

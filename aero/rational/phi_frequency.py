@@ -4,7 +4,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .. import theodorsen as _th
 from ..transfer import AeroModel
@@ -138,6 +137,7 @@ def phi_frequency(source, *, T=None, k: int = 3, k_min: float = K_MIN, k_max: fl
         costs = np.array([cost(u) for u in scan])
         i = int(np.argmin(costs))
         a, b = scan[max(i - 1, 0)], scan[min(i + 1, scan.size - 1)]
+        from scipy.optimize import minimize_scalar
         sol = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-10})
         T = float(np.exp(sol.x))
         info.update(T_search=[float(np.exp(lo)), float(np.exp(hi))], T_at_bound=bool(i in (0, scan.size - 1)),

@@ -27,8 +27,15 @@ import os
 if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")):
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
-from .pipeline import aero_model, flutter, flutter_problem, indicial, modal_model  # noqa: E402
-from .study import StudyResult, load_study, run_study  # noqa: E402
+from flutter._exports import lazy_names  # noqa: E402
+
+#: Public names -> the module that defines them, imported on first access (PEP 562): the CLI's
+#: ``--help`` and the commands that do not need them skip the analyses and scipy
+#: (benchmarks/imports.py).
+_API = {**dict.fromkeys(("aero_model", "flutter", "flutter_problem", "indicial", "modal_model"), "flutter.app.pipeline"),
+        **dict.fromkeys(("StudyResult", "load_study", "run_study"), "flutter.app.study")}
 
 __all__ = ["StudyResult", "aero_model", "flutter", "flutter_problem", "indicial", "load_study", "modal_model",
            "run_study"]
+
+__getattr__, __dir__ = lazy_names(__name__, _API)

@@ -40,8 +40,17 @@ RESPONSE_BYTES = {"bromwich": 48.0 * 4096, "residues_contour": 48.0 * 128, "time
 RESPONSE_S = {"bromwich": 1.8e-3, "residues_contour": 1e-5, "time_marching": 1e-4}
 RESPONSE_FIXED_S = 0.15           # per model: the root search and the winding counts [s]
 # the structure's constants live beside each kind's cost estimate (flutter.casefile.structure)
-from flutter.casefile.structure import (BEAM_CUBIC_S, BEAM_DENSE_COPIES, QUADRATURE_BYTES,  # noqa: E402,F401
-                                        QUADRATURE_S, SHAPE_BYTES)
+# (read from there on first use, PEP 562: importing budget, as the CLI does, loads no structures)
+_STRUCTURE_CONSTANTS = ("BEAM_CUBIC_S", "BEAM_DENSE_COPIES", "QUADRATURE_BYTES", "QUADRATURE_S", "SHAPE_BYTES")
+
+
+def __getattr__(name):
+    if name in _STRUCTURE_CONSTANTS:
+        from flutter.casefile import structure
+        return getattr(structure, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 # the flutter methods' constants live beside each method's cost estimate (flutter.sweep.methods)
 
 

@@ -22,8 +22,8 @@ from .study import command as _study_command  # noqa: F401  (registers the `stud
 from .budget import DEFAULT_HOURS, DEFAULT_MEMORY_GB, BudgetError
 from .output import OutputError, check_output_arguments, check_output_dir
 from .signals import Terminated
-from flutter.casefile import CaseError, load_case
-from flutter.nep import ContourError
+from flutter.casefile.validate import CaseError
+from flutter.nep.contours import ContourError
 
 
 #: The case fields that place the contours of each command's eigenvalue searches: named when a
@@ -105,6 +105,8 @@ def prepare(args) -> None:
     if own is not None:
         own(args)
         return
+    from flutter.casefile import load_case   # here, not at import: ``--help`` loads no analysis
+
     case = load_case(args.case)
     if getattr(args, "out", "") is None:
         check_output_dir(commands.default_out(case))

@@ -9,10 +9,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from . import pipeline
-from flutter.casefile import load_case
 from .errors import InputError  # noqa: F401  (commands.InputError: the CLI catches it)
 from .output import staged_directory, write_json, write_text
+
+# ``pipeline`` and ``load_case`` are imported by the commands that use them, not here: building the
+# parser (``--help``) then loads neither the analyses nor scipy (benchmarks/imports.py).
+
+
+def __getattr__(name):
+    if name == "pipeline":   # ``commands.pipeline``, as before the imports moved into the commands
+        from . import pipeline
+        return pipeline
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -40,6 +48,8 @@ def _json_argument(p):
 
 
 def _indicial(args, Progress):
+    from flutter.casefile import load_case
+    from . import pipeline
     case = load_case(args.case)
     result = pipeline.indicial(case, Progress("indicial steps"))
     payload = {**pipeline.header(case, "indicial"), **result.to_dict()}
@@ -51,6 +61,8 @@ def _indicial(args, Progress):
 
 
 def _modes(args, Progress):
+    from flutter.casefile import load_case
+    from . import pipeline
     case = load_case(args.case)
     model = pipeline.modal_model(case)
     section = case.sections["structure"]
@@ -96,6 +108,8 @@ def _modes_figure(case, model, path):
 
 
 def _flutter(args, Progress):
+    from flutter.casefile import load_case
+    from . import pipeline
     import json
     import sys
 
@@ -161,6 +175,8 @@ def _check_method(method, case):
 
 
 def _response(args, Progress):
+    from flutter.casefile import load_case
+    from . import pipeline
     from .responses import response
 
     case = load_case(args.case)
@@ -184,6 +200,7 @@ def _response_arguments(p):
     _json_argument(p)
     p.add_argument("--csv", metavar="FILE", help="also write t and q of every coordinate as CSV to FILE")
 def _rfa(args, Progress):
+    from flutter.casefile import load_case
     from .approximations import approximations, export_state_spaces, rfa_payload
 
     if args.export is None and (args.speed is not None or args.density is not None):
@@ -221,6 +238,7 @@ def _rfa_arguments(p):
 
 
 def _run(args, Progress):
+    from flutter.casefile import load_case
     from . import report
 
     case = load_case(args.case)

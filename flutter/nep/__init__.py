@@ -38,14 +38,34 @@ What it gives
 
 The equations are in docs/nep.md.
 """
-from .bordered import (NewtonBatch, NewtonResult, eigenvalue_derivative, left_vectors, newton, newton_many,
-                       relative_residual)
-from .contours import Circle, ContourError, Ellipse, WindingCount, winding_number
-from .problem import NEPProblem, no_poles, poles_inside
-from .core import (DEFAULT_TOL, SOLVERS, MatrixFunctionProblem, NEPResult, PolynomialProblem, beyn,
-                   default_starts, linearize, newton_solver, solve)
+import importlib
+
+#: Public names -> the module that defines them, imported on first access (PEP 562): the
+#: contours and problems do without scipy, which only the solvers of ``core`` load.
+_API = {**dict.fromkeys(("NewtonBatch", "NewtonResult", "eigenvalue_derivative", "left_vectors", "newton",
+                         "newton_many", "relative_residual"), "flutter.nep.bordered"),
+        **dict.fromkeys(("Circle", "ContourError", "Ellipse", "WindingCount", "winding_number"), "flutter.nep.contours"),
+        **dict.fromkeys(("NEPProblem", "no_poles", "poles_inside"), "flutter.nep.problem"),
+        **dict.fromkeys(("DEFAULT_TOL", "SOLVERS", "MatrixFunctionProblem", "NEPResult", "PolynomialProblem", "beyn",
+                         "default_starts", "linearize", "newton_solver", "solve"), "flutter.nep.core")}
 
 __all__ = ["NEPProblem", "no_poles", "poles_inside", "MatrixFunctionProblem", "PolynomialProblem", "NEPResult", "SOLVERS", "solve",
            "beyn", "newton_solver", "linearize", "default_starts", "DEFAULT_TOL", "Circle", "Ellipse",
            "ContourError", "WindingCount", "winding_number", "newton", "newton_many", "NewtonResult",
            "NewtonBatch", "eigenvalue_derivative", "relative_residual", "left_vectors"]
+
+
+def __getattr__(name):
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    if not name.startswith("__"):  # a sub-module (``flutter.nep.core`` after ``import flutter.nep``)
+        try:
+            return importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_API])

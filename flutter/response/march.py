@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import special
 
 from aero.rational import is_rational
 
@@ -50,6 +49,7 @@ _WU = (math.log(1e-15), math.log(40.0), 1.0 / 16.0)
 def _wagner_rate_nodes(step=_WU[2], lo=1e-15):
     u = np.arange(math.log(lo), _WU[1] + step / 2, step)
     x = np.exp(u)
+    from scipy import special
     k0, k1 = special.kve(0, x), special.kve(1, x)
     i0, i1 = special.ive(0, x), special.ive(1, x)
     g = np.exp(-2.0 * x) / (x * x * ((k1 - k0) ** 2 * np.exp(-4.0 * x) + np.pi ** 2 * (i0 + i1) ** 2))

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
 
 from flutter.options import FlutterOptions
 from flutter.sweep.result import Branch, Crossing, FlutterResult, unstable_at_start
@@ -149,6 +148,7 @@ def _k_sweep(problem, rho, ks, options):
             mp, Vp = prev
             D = np.abs(mu[None, :] - mp[:, None]) / np.maximum(np.abs(mp), 1e-300)[:, None]
             MAC = mac_matrix(Vp, V)
+            from scipy.optimize import linear_sum_assignment
             _, col = linear_sum_assignment(np.where(fin[None, :], D, 1e6) + (1 - MAC))
             mu, V, fin = mu[col], V[:, col], fin[col]
             macs[i] = MAC[np.arange(n), col]
@@ -216,6 +216,7 @@ def _refine_k(problem, rho, k_a, k_b, mu_a, v_a, name, rising_with_k_decreasing)
         ref["mu"], ref["v"] = mu, v
         return mu.imag / mu.real
 
+    from scipy.optimize import brentq
     k0 = brentq(g_of, k_b, k_a, xtol=1e-300, rtol=1e-14, maxiter=200)
     mu, v = _k_root(problem, rho, k0, ref["mu"], ref["v"])
     w = 1.0 / np.sqrt(mu.real)
@@ -444,6 +445,7 @@ def _refine_pk(problem, rho, Ua, Ub, sa, va, name, onset, options):
         ref["s"], ref["v"] = s[0], v[:, 0]
         return s[0].real
 
+    from scipy.optimize import brentq
     U0 = brentq(re_s, Ua, Ub, xtol=1e-300, rtol=1e-13, maxiter=200)
     s, v, _, _ = pk_roots(problem, U0, rho, [ref["s"]], ref["v"][:, None], options.pk_tol, options.pk_maxit)
     w = abs(s[0].imag)

@@ -5,7 +5,6 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
 
 from flutter.sweep.result import Crossing, Hump
 
@@ -258,6 +257,7 @@ def name_roots(V, M, names, taken=(), real=None) -> list:
         return []
     P = participation(V, M)
     base = [names[int(np.argmax(P[:, j]))] for j in range(m)]
+    from scipy.optimize import linear_sum_assignment
     rows, cols = linear_sum_assignment(-P.T)
     for r, c in zip(rows, cols):
         base[r] = names[c]
@@ -309,6 +309,7 @@ def real_root_near_zero(problem, x_max, n_grid: int = 400):
     """Smallest positive real root of det T(x) in (0, x_max], or None.
 
     T is real on the positive real axis (analytic there), so det T(x) is a real function;
+    from scipy.optimize import brentq, linear_sum_assignment
     a log-spaced scan from 1e-12 x_max finds the first sign change, refined by brentq. The scan
     is one stacked evaluation of T and of det (the same values as point by point; 24x faster than
     the former Python loop on the typical section: benchmarks/divergence.py).
@@ -323,6 +324,7 @@ def real_root_near_zero(problem, x_max, n_grid: int = 400):
     def g(t):
         return np.linalg.det(problem.T(np.array([t + 0j]))[0].real)
 
+    from scipy.optimize import brentq
     return float(brentq(g, x[j], x[j + 1], xtol=1e-300, rtol=1e-15, maxiter=200))
 
 

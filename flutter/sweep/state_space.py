@@ -9,7 +9,6 @@ part of the eigenvectors, optimal assignment, the interval halved when the assig
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from flutter.options import FlutterOptions
 from flutter.statespace.model import (CLUSTER_TOL, LAG_PREFIX, LAG_SHARE, NULL_SHIFT, REAL_TOL, STATE_SPACE_DESCRIPTIONS,
@@ -101,6 +100,7 @@ def _assign(lam0, slope, lam1, MAC, h, mac_min):
     pred = lam0 + h * slope
     Dst = np.abs(lam1[None, :] - pred[:, None])
     scale = np.maximum(np.abs(lam0), 1e-12 * max(np.max(np.abs(lam0)), 1e-300))
+    from scipy.optimize import linear_sum_assignment
     _, col = linear_sum_assignment(Dst / scale[:, None] + (1.0 - MAC))
     rows = np.arange(lam0.size)
     own = Dst[rows, col]

@@ -31,7 +31,6 @@ they share one contract:
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from flutter.nep import ContourError, beyn, eigenvalue_derivative, newton_many, winding_number
 from flutter.nep import poles_inside as nep_poles_inside
@@ -245,6 +244,7 @@ def _step_quality(lam, pred, nb, V, h, dlam, real, mac_min):
     MAC = mac_matrix(V, nb.right)
     scale = np.maximum(np.abs(lam), 1e-300)
     cost = np.where(np.isfinite(D), D / scale[:, None], 1e6) + (1.0 - MAC)
+    from scipy.optimize import linear_sum_assignment
     _, col = linear_sum_assignment(cost)
     ident = col == np.arange(m)
     d_own = np.diag(D)

@@ -6,8 +6,13 @@
 * ``run``: ``run_study`` on this process, a local process pool or a Dask cluster, resumable;
 * ``result``, ``plots``, ``report``: the StudyResult table, CSV/JSON, figures and report.html.
 """
-from .result import StudyResult
-from .run import run_study
-from .spec import Study, load_study
+from flutter._exports import lazy_names
+
+#: Public names -> their module, imported on first access (PEP 562): ``study.command``, which the
+#: CLI imports to register ``study``, loads no case file machinery (benchmarks/imports.py).
+_API = {"StudyResult": "flutter.app.study.result", "run_study": "flutter.app.study.run",
+        "Study": "flutter.app.study.spec", "load_study": "flutter.app.study.spec"}
 
 __all__ = ["Study", "StudyResult", "load_study", "run_study"]
+
+__getattr__, __dir__ = lazy_names(__name__, _API)
