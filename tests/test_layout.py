@@ -78,6 +78,19 @@ def test_import_flutter_nep_stands_alone():
     assert done.stdout.strip() == "[]"
 
 
+def test_cli_help_and_package_imports_load_no_scipy():
+    """The lazy imports (benchmarks/imports.py measures their time): ``--help`` and importing the
+    package inits load none of scipy, control, mpmath, matplotlib, aero's solvers or structures."""
+    code = ("import runpy, sys\nsys.argv = ['flutter', '--help']\ntry:\n"
+            "    runpy.run_module('flutter', run_name='__main__')\nexcept SystemExit:\n    pass\n"
+            "import aero, flutter, flutter.app, flutter.casefile, flutter.nep\n"
+            "heavy = ('scipy', 'control', 'mpmath', 'matplotlib', 'aero.indicial', 'aero.rational', 'structures')\n"
+            "print(sorted(m for m in sys.modules if m.startswith(heavy)), file=sys.stderr)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert "usage: flutter-analysis" in done.stdout, done.stderr
+    assert done.stderr.strip() == "[]"
+
+
 def test_old_flat_module_paths_are_gone():
     """The 0.1 shims (flutter.pipeline, flutter.tracking, aero.rfa, ...) were removed with the rooms."""
     code = ("import importlib\n"
