@@ -423,12 +423,22 @@ def _segment(px, py, ax, ay, bx, by):
     """
     r1x, r1y = px - ax, py - ay
     r2x, r2y = px - bx, py - by
-    cross = r1x * r2y - r1y * r2x
-    n1, n2 = np.hypot(r1x, r1y), np.hypot(r2x, r2y)
-    dot = (bx - ax) * (r1x / n1 - r2x / n2) + (by - ay) * (r1y / n1 - r2y / n2)
-    tiny = 1e-14 * np.maximum(n1, n2) ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(np.abs(cross) > tiny, dot / np.where(np.abs(cross) > tiny, cross, 1.0), 0.0) / (4.0 * np.pi)
+    cross = r1x * r2y
+    cross -= r1y * r2x
+    n1 = np.sqrt(r1x * r1x + r1y * r1y)
+    n2 = np.sqrt(r2x * r2x + r2y * r2y)
+    tiny = np.maximum(n1, n2)
+    tiny *= tiny
+    tiny *= 1e-14
+    r1x /= n1
+    r1x -= r2x / n2
+    r1y /= n1
+    r1y -= r2y / n2
+    dot = (bx - ax) * r1x
+    dot += (by - ay) * r1y
+    w = np.divide(dot, cross, out=np.zeros_like(dot), where=np.abs(cross) > tiny)
+    w *= 1.0 / (4.0 * np.pi)
+    return w
 
 
 def quad_influence(px, py, corners):
@@ -474,17 +484,68 @@ def _rings(grid):
     return corners, q, nxt, h
 
 
+def _lattice_lines(grid, corners):
+    """The lattice's distinct spanwise lines and each ring's leading and trailing one.
+
+    A ring's trailing line is the next ring's leading line in the same strip; the strips' last
+    rings end on their own lines x_w. Returns (x0, y0, x1, y1) of the N + j_s lines (from the
+    ring strip's y0 to its ry1) and the indices ``lead``, ``trail`` (N,) into them."""
+    n = grid.n_elements
+    te = grid.trailing_edge
+    x0 = np.concatenate([corners[0, 0], corners[1, 0][te]])
+    y0 = np.concatenate([corners[0, 1], corners[1, 1][te]])
+    x1 = np.concatenate([corners[3, 0], corners[2, 0][te]])
+    y1 = np.concatenate([corners[3, 1], corners[2, 1][te]])
+    lead = np.arange(n)
+    trail = np.arange(1, n + 1)
+    trail[te] = n + np.arange(te.size)
+    return x0, y0, x1, y1, lead, trail
+
+
+def _side_node(px, py, x, y):
+    """Normal wash at P of the streamwise vortex line from (x, y) to x = +inf, times -1:
+    (1/4 pi) (p_x - x)/(|P - (x, y)| (p_y - y)); zero for p_y = y. A streamwise segment from
+    x_a to x_b at y is then ``_side_node(x_a) - _side_node(x_b)``, as ``_segment`` of it."""
+    dx = px - x
+    dy = py - y
+    r = np.sqrt(dx * dx + dy * dy)
+    r *= dy
+    out = np.divide(dx, r, out=np.zeros_like(dx), where=dy != 0.0)
+    out *= 1.0 / (4.0 * np.pi)
+    return out
+
+
+def _line_potentials(px, py, lines):
+    """D (n, N + j_s): per lattice line, its own wash plus the streamwise sides' nodes on its ends,
+    so that a ring's wash is -(D[:, trail] - D[:, lead]) (``_influence_matrix``)."""
+    x0, y0, x1, y1 = lines
+    D = _segment(px, py, x0, y0, x1, y1)
+    D -= _side_node(px, py, x0, y0)
+    D += _side_node(px, py, x1, y1)
+    return D
+
+
 def _influence_matrix(grid, symmetry, corners):
-    """W (N, N): direct rings plus s times their mirror images about y = 0 (Eq. 21)."""
+    """W (N, N): direct rings plus s times their mirror images about y = 0 (Eq. 21).
+
+    Each ring is -(c0 -> c1 + c1 -> c2 + c2 -> c3 + c3 -> c0) of ``_segment`` (as ``quad_influence``);
+    the spanwise segments are lattice lines shared by neighbouring rings and the streamwise sides
+    differences of end-point terms (``_side_node``), so each line is evaluated once per point
+    (``_line_potentials``). The mirror image of a ring at P, reflected and reordered to stay
+    counterclockwise, is the ring's wash at P reflected, (X, -Y)."""
     X, Y = grid.X, grid.Y
-    mirror = corners[::-1].copy()
-    mirror[:, 1] *= -1.0                                       # reflected, order reversed: still CCW
+    x0, y0, x1, y1, lead, trail = _lattice_lines(grid, corners)
+    lines = (x0, y0, x1, y1)
     n = X.size
     W = np.empty((n, n))
     for start in range(0, n, _BLOCK):
         sl = slice(start, start + _BLOCK)
         px, py = X[sl, None], Y[sl, None]
-        W[sl] = quad_influence(px, py, corners) + symmetry * quad_influence(px, py, mirror)
+        D = _line_potentials(px, py, lines)
+        if symmetry:
+            D += symmetry * _line_potentials(px, -py, lines)
+        W[sl] = D[:, lead]
+        W[sl] -= D[:, trail]
     return W
 
 
@@ -530,7 +591,10 @@ def _wake_tables(grid, symmetry, h, rings):
 
 def _sheet_tail(p, wake, nodes=SHEET_NODES):
     """int_A^inf e^{-p (a - A)} k(a) da for each point and strip, shape (N, j_s), on the ray
-    a = A + u e^{-i arg p} with u = L s/(1 - s), L = 1/(|p| + 1/A), Gauss-Legendre in s."""
+    a = A + u e^{-i arg p} with u = L s/(1 - s), L = 1/(|p| + 1/A), Gauss-Legendre in s.
+
+    k = ``_strip_k`` in real arithmetic (``_add_b_over_R``), one node at a time so that the
+    (N, j_s) temporaries stay in cache."""
     A = wake.A
     if p == 0:
         return (_strip_S(A, wake.b[0], wake.b[1]) + wake.symmetry * _strip_S(A, wake.b[2], wake.b[3])).astype(complex)
@@ -538,14 +602,43 @@ def _sheet_tail(p, wake, nodes=SHEET_NODES):
     s, w = 0.5 * (s + 1.0), 0.5 * w
     rot = np.exp(-1j * np.angle(p))
     L = 1.0 / (abs(p) + 1.0 / A)                               # (N, j_s)
-    out = np.zeros(A.shape, complex)
+    edges = ((wake.b[1], 1.0), (wake.b[0], -1.0))             # [[b/R]] over the strip's edges
+    if wake.symmetry:
+        edges += ((wake.b[3], float(wake.symmetry)), (wake.b[2], -float(wake.symmetry)))
+    edges = [(b * b, sign * b) for b, sign in edges]
+    re, im = np.zeros(A.shape), np.zeros(A.shape)
+    kr, ki = np.empty(A.shape), np.empty(A.shape)
     for sq, wq in zip(s, w):
-        u = L * sq / (1.0 - sq)
-        du = L / (1.0 - sq) ** 2
-        a = A + u * rot
-        k = _strip_k(a, wake.b[0], wake.b[1]) + wake.symmetry * _strip_k(a, wake.b[2], wake.b[3])
-        out += wq * du * np.exp(-abs(p) * u) * k * rot
-    return out
+        u = L * (sq / (1.0 - sq))
+        ar = A + u * rot.real                                  # a = ar + i ai on the ray
+        ai = u * rot.imag
+        zr = ar * ar - ai * ai                                 # a^2 = zr + i zi
+        zi = 2.0 * ar * ai
+        kr.fill(0.0)
+        ki.fill(0.0)
+        for bb, sb in edges:
+            _add_b_over_R(zr, zi, bb, sb, kr, ki)
+        # weight w du e^{-|p| u}/(4 pi a^2), du = L/(1 - s)^2; 1/a^2 = conj(a^2)/|a^2|^2
+        g = np.exp(-abs(p) * u)
+        g *= L * (wq / (1.0 - sq) ** 2 / (4.0 * np.pi))
+        g /= zr * zr + zi * zi
+        re += (kr * zr + ki * zi) * g
+        im += (ki * zr - kr * zi) * g
+    return (re + 1j * im) * rot
+
+
+def _add_b_over_R(zr, zi, bb, sb, kr, ki):
+    """kr + i ki += sb/sqrt(z), z = a^2 + b^2 = zr + bb + i zi (sb = +-b, bb = b^2), in real
+    arithmetic on the principal branch (as ``_strip_k``): sqrt(z) = (t, zi/2t) for Re z >= 0 and
+    (|zi|/2t, +-t) else, t = sqrt((|z| + |Re z|)/2), free of cancellation; 1/sqrt(z) = conj(sqrt z)/|z|."""
+    x = zr + bb
+    m = np.sqrt(x * x + zi * zi)
+    t = np.sqrt(0.5 * (m + np.abs(x)))
+    q = zi / (2.0 * t)
+    pos = x >= 0.0
+    f = sb / m
+    kr += f * np.where(pos, t, np.abs(q))
+    ki -= f * np.where(pos, q, np.copysign(t, zi))
 
 
 def _wake_columns(p, wake):
@@ -642,6 +735,7 @@ class ConformingOperator:
         A_r = np.empty((p.size, 2, nm, nm), complex)
         res = np.empty(p.size)
         S = self.grid.S_ref
+        w_norm = np.abs(self.W).sum(axis=0).max()                # ||W||_1, once for all p
         for k, pk in enumerate(p):
             U = _wake_columns(complex(pk), self.wake)           # (N, j_s)
             if self.method == "dense":
@@ -655,7 +749,7 @@ class ConformingOperator:
                 corr = lu_solve(self.lu, Uc.real) + 1j * lu_solve(self.lu, Uc.imag)
                 phi = phi0 - corr
             r = self.W @ phi + U @ phi[te] - self.w
-            res[k] = np.linalg.norm(r) / (np.abs(self.W).sum(axis=0).max() * max(np.linalg.norm(phi), 1e-300))
+            res[k] = np.linalg.norm(r) / (w_norm * max(np.linalg.norm(phi), 1e-300))
             Ar = (-2.0 * self.g_line.T @ phi - 2.0 * pk * self.g_area.T @ phi) / S
             A_r[k, 0], A_r[k, 1] = Ar[:, :nm], Ar[:, nm:]
         A = A_r[:, 0] + p[:, None, None] * A_r[:, 1]
