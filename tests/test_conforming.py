@@ -149,3 +149,85 @@ def test_cropped_delta_steady_lift_slope():
            for i, j in ((12, 10), (24, 20))]
     assert cla[1] == pytest.approx(datcom, rel=0.05)
     assert cla[0] == pytest.approx(cla[1], rel=0.01)
+
+
+# ----------------------------------------------------------------------------------------------
+# the fast assembly against the straightforward formulas it replaced (four Biot-Savart segments per
+# ring, mirror rings by copied corners, the sheet tail's complex k node by node)
+
+
+def _ref_segment(px, py, ax, ay, bx, by):
+    """Biot-Savart normal wash of a unit segment A -> B, written out (zero on the segment's line)."""
+    r1x, r1y = px - ax, py - ay
+    r2x, r2y = px - bx, py - by
+    cross = r1x * r2y - r1y * r2x
+    n1, n2 = np.hypot(r1x, r1y), np.hypot(r2x, r2y)
+    dot = (bx - ax) * (r1x / n1 - r2x / n2) + (by - ay) * (r1y / n1 - r2y / n2)
+    off = np.abs(cross) > 1e-14 * np.maximum(n1, n2) ** 2
+    return np.where(off, dot / np.where(off, cross, 1.0), 0.0) / (4.0 * np.pi)
+
+
+def _ref_quad(px, py, corners):
+    return -sum(_ref_segment(px, py, *corners[k], *corners[(k + 1) % 4]) for k in range(4))
+
+
+def _ref_influence_matrix(grid, symmetry, corners):
+    mirror = corners[::-1].copy()
+    mirror[:, 1] *= -1.0
+    px, py = grid.X[:, None], grid.Y[:, None]
+    return _ref_quad(px, py, corners) + symmetry * _ref_quad(px, py, mirror)
+
+
+def _ref_sheet_tail(p, wake, nodes=16):
+    from aero.conforming import _strip_k, _strip_S
+
+    if p == 0:
+        return (_strip_S(wake.A, wake.b[0], wake.b[1]) + wake.symmetry * _strip_S(wake.A, wake.b[2], wake.b[3])) + 0j
+    s, w = np.polynomial.legendre.leggauss(nodes)
+    s, w = 0.5 * (s + 1.0), 0.5 * w
+    rot = np.exp(-1j * np.angle(p))
+    L = 1.0 / (abs(p) + 1.0 / wake.A)
+    out = np.zeros(wake.A.shape, complex)
+    for sq, wq in zip(s, w):
+        u = L * sq / (1.0 - sq)
+        a = wake.A + u * rot
+        k = _strip_k(a, wake.b[0], wake.b[1]) + wake.symmetry * _strip_k(a, wake.b[2], wake.b[3])
+        out += wq * L / (1.0 - sq) ** 2 * np.exp(-abs(p) * u) * k * rot
+    return out
+
+
+def test_quad_influence_matches_the_segment_formula_on_random_quadrilaterals():
+    rng = np.random.default_rng(7)
+    corners = rng.uniform(-1.0, 1.0, size=(4, 2, 50))
+    px, py = rng.uniform(-2.0, 2.0, size=(60, 1)), rng.uniform(-2.0, 2.0, size=(60, 1))
+    ref = _ref_quad(px, py, corners)
+    np.testing.assert_allclose(quad_influence(px, py, corners), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    # a point on a segment's line (zero there) and a scalar point
+    c = np.array([[[0.0], [0.0]], [[1.0], [0.0]], [[1.0], [1.0]], [[0.0], [1.0]]])
+    assert quad_influence(np.array([[2.0]]), np.array([[0.0]]), c)[0, 0] == pytest.approx(
+        _ref_quad(np.array([[2.0]]), np.array([[0.0]]), c)[0, 0], rel=1e-13)
+    assert np.isfinite(quad_influence(0.3, 0.4, c[:, :, 0]))
+
+
+@pytest.mark.parametrize("case", [c for c in BUNDLED if c.modes], ids=lambda c: c.name)
+def test_fast_assembly_gives_the_reference_matrix_and_A(case, monkeypatch):
+    """W (both symmetries), the sheet tail and A(p) of the lattice-line assembly and the real-arithmetic
+    tail equal the straightforward formulas above to 1e-12 of their largest entries (the difference
+    is rounding: ~3e-13 of max|W| on the cropped delta, 3e-15 of max|A|)."""
+    import aero.conforming as conf
+
+    g = make_conforming_grid(case.planform, 12, max(10, 1 + 2 * len(case.control_surfaces)), case.control_surfaces)
+    corners, _, _, h = conf._rings(g)
+    for s in (1, -1):
+        W, W_ref = conf._influence_matrix(g, s, corners), _ref_influence_matrix(g, s, corners)
+        assert np.abs(W - W_ref).max() <= 1e-12 * np.abs(W_ref).max()
+        wake = conf._wake_tables(g, s, h, 8)
+        for p in (0.4j, 2.0j, 0.3 + 0.8j, 1e-3):
+            ref = _ref_sheet_tail(p, wake)
+            assert np.abs(conf._sheet_tail(p, wake) - ref).max() <= 1e-12 * np.abs(ref).max()
+    p = np.array([0.0, 0.3j, 1.5j, 0.2 + 0.6j])
+    A = conf.conforming_operator(g, case.modes).transfer(p).A
+    monkeypatch.setattr(conf, "_influence_matrix", _ref_influence_matrix)
+    monkeypatch.setattr(conf, "_sheet_tail", _ref_sheet_tail)
+    A_ref = conf.conforming_operator(g, case.modes).transfer(p).A
+    assert np.abs(A - A_ref).max() <= 1e-12 * np.abs(A_ref).max()
