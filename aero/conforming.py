@@ -563,8 +563,9 @@ def _strip_k(a, b1, b2):
 
 @dataclass(frozen=True, eq=False)
 class _Wake:
-    """Wake tables: ring-line strips S (N, j_s, M + 1) at lines m = 0..M, the sheet's start A (N, j_s),
-    the spanwise bounds of the strips relative to each point (direct and image), per-strip h, M."""
+    """Wake tables: ring-line strips S (j_s, N, M + 1; strip-major for the per-p product) at lines
+    m = 0..M, the sheet's start A (N, j_s), the spanwise bounds of the strips relative to each point
+    (direct and image), per-strip h, M."""
 
     S: np.ndarray
     A: np.ndarray
@@ -586,7 +587,7 @@ def _wake_tables(grid, symmetry, h, rings):
     S = (_strip_S(a, b[0][..., None], b[1][..., None])
          + symmetry * _strip_S(a, b[2][..., None], b[3][..., None]))
     A = xw[None, :] + M[None, :] * h[None, :] - X
-    return _Wake(S=S, A=A, b=b, h=h, M=M, symmetry=symmetry)
+    return _Wake(S=np.ascontiguousarray(S.transpose(1, 0, 2)), A=A, b=b, h=h, M=M, symmetry=symmetry)
 
 
 def _sheet_tail(p, wake, nodes=SHEET_NODES):
@@ -608,37 +609,51 @@ def _sheet_tail(p, wake, nodes=SHEET_NODES):
     edges = [(b * b, sign * b) for b, sign in edges]
     re, im = np.zeros(A.shape), np.zeros(A.shape)
     kr, ki = np.empty(A.shape), np.empty(A.shape)
+    buf = tuple(np.empty(A.shape) for _ in range(4))
     for sq, wq in zip(s, w):
         u = L * (sq / (1.0 - sq))
         ar = A + u * rot.real                                  # a = ar + i ai on the ray
         ai = u * rot.imag
         zr = ar * ar - ai * ai                                 # a^2 = zr + i zi
-        zi = 2.0 * ar * ai
+        hzi = ar * ai                                          # zi / 2
+        zi2 = 4.0 * hzi * hzi
         kr.fill(0.0)
         ki.fill(0.0)
         for bb, sb in edges:
-            _add_b_over_R(zr, zi, bb, sb, kr, ki)
+            _add_b_over_R(zr, zi2, hzi, bb, sb, kr, ki, buf)
         # weight w du e^{-|p| u}/(4 pi a^2), du = L/(1 - s)^2; 1/a^2 = conj(a^2)/|a^2|^2
         g = np.exp(-abs(p) * u)
         g *= L * (wq / (1.0 - sq) ** 2 / (4.0 * np.pi))
-        g /= zr * zr + zi * zi
-        re += (kr * zr + ki * zi) * g
-        im += (ki * zr - kr * zi) * g
+        g /= zr * zr + zi2
+        re += (kr * zr + 2.0 * ki * hzi) * g
+        im += (ki * zr - 2.0 * kr * hzi) * g
     return (re + 1j * im) * rot
 
 
-def _add_b_over_R(zr, zi, bb, sb, kr, ki):
-    """kr + i ki += sb/sqrt(z), z = a^2 + b^2 = zr + bb + i zi (sb = +-b, bb = b^2), in real
-    arithmetic on the principal branch (as ``_strip_k``): sqrt(z) = (t, zi/2t) for Re z >= 0 and
-    (|zi|/2t, +-t) else, t = sqrt((|z| + |Re z|)/2), free of cancellation; 1/sqrt(z) = conj(sqrt z)/|z|."""
-    x = zr + bb
-    m = np.sqrt(x * x + zi * zi)
-    t = np.sqrt(0.5 * (m + np.abs(x)))
-    q = zi / (2.0 * t)
+def _add_b_over_R(zr, zi2, hzi, bb, sb, kr, ki, buf):
+    """kr + i ki += sb/sqrt(z), z = a^2 + b^2 = zr + bb + 2 i hzi (sb = +-b, bb = b^2, zi2 = (2 hzi)^2),
+    in real arithmetic on the principal branch (as ``_strip_k``), free of cancellation:
+    t = sqrt((|z| + |Re z|)/2), Re sqrt(z) = t for Re z >= 0 and |hzi|/t else, Im sqrt(z) = hzi/Re sqrt(z);
+    1/sqrt(z) = conj(sqrt z)/|z|. ``buf``: four scratch arrays of the shape of zr."""
+    x, m, t, f = buf
+    np.add(zr, bb, out=x)
+    np.multiply(x, x, out=m)
+    m += zi2
+    np.sqrt(m, out=m)                                          # |z|
+    np.abs(x, out=t)
+    t += m
+    t *= 0.5
+    np.sqrt(t, out=t)
     pos = x >= 0.0
-    f = sb / m
-    kr += f * np.where(pos, t, np.abs(q))
-    ki -= f * np.where(pos, q, np.copysign(t, zi))
+    np.divide(hzi, t, out=x)
+    np.abs(x, out=x)
+    np.copyto(x, t, where=pos)                                 # Re sqrt(z)
+    np.divide(sb, m, out=f)
+    np.multiply(f, x, out=t)
+    kr += t
+    np.divide(hzi, x, out=t)                                   # Im sqrt(z)
+    t *= f
+    ki -= t
 
 
 def _wake_columns(p, wake):
@@ -653,7 +668,8 @@ def _wake_columns(p, wake):
     coef = np.zeros_like(zm)
     coef[:, :-1] += zm[:, 1:]                                  # + z^{m+1} S_m  (m = 0..M-1)
     coef -= np.where(m[None, :] >= 1, zm, 0.0)                 # - z^m S_m      (m = 1..M)
-    U = np.einsum("njm,jm->nj", S, coef)
+    U = S @ np.stack([coef.real, coef.imag], axis=-1)         # (j_s, N, 2): real products per strip
+    U = (U[..., 0] + 1j * U[..., 1]).T
     ph = p * h
     mean = np.where(ph == 0, 1.0, z * ph / np.where(ph == 0, 1.0, -np.expm1(-ph)))
     return U + (z ** M * mean)[None, :] * _sheet_tail(p, wake)
@@ -708,6 +724,17 @@ def _area_weights(grid, modes, lo, hi, owner):
     return out
 
 
+def _real_view(z):
+    """A complex (n, m) array as the real (n, 2m) array of its interleaved parts (no copy when
+    C-contiguous): a real matrix times it is the real matrix times the complex one, in real BLAS."""
+    return np.ascontiguousarray(z).view(float)
+
+
+def _complex_view(x):
+    """Inverse of ``_real_view``."""
+    return np.ascontiguousarray(x).view(complex)
+
+
 @dataclass(frozen=True, eq=False)
 class ConformingOperator:
     """The p-independent part of the conforming solver; ``transfer(p)`` gives A(p) (an
@@ -736,6 +763,7 @@ class ConformingOperator:
         res = np.empty(p.size)
         S = self.grid.S_ref
         w_norm = np.abs(self.W).sum(axis=0).max()                # ||W||_1, once for all p
+        g_line_T, g_area_T = np.ascontiguousarray(self.g_line.T), np.ascontiguousarray(self.g_area.T)
         for k, pk in enumerate(p):
             U = _wake_columns(complex(pk), self.wake)           # (N, j_s)
             if self.method == "dense":
@@ -746,11 +774,12 @@ class ConformingOperator:
                 cap = np.eye(te.size) + self.P_E @ U
                 c = np.linalg.solve(cap, phi0[te])
                 Uc = U @ c
-                corr = lu_solve(self.lu, Uc.real) + 1j * lu_solve(self.lu, Uc.imag)
+                corr = _complex_view(lu_solve(self.lu, _real_view(Uc)))
                 phi = phi0 - corr
-            r = self.W @ phi + U @ phi[te] - self.w
+            r = _complex_view(self.W @ _real_view(phi)) + U @ phi[te] - self.w
             res[k] = np.linalg.norm(r) / (w_norm * max(np.linalg.norm(phi), 1e-300))
-            Ar = (-2.0 * self.g_line.T @ phi - 2.0 * pk * self.g_area.T @ phi) / S
+            Ar = (-2.0 * _complex_view(g_line_T @ _real_view(phi))
+                  - 2.0 * pk * _complex_view(g_area_T @ _real_view(phi))) / S
             A_r[k, 0], A_r[k, 1] = Ar[:, :nm], Ar[:, nm:]
         A = A_r[:, 0] + p[:, None, None] * A_r[:, 1]
         return OscillatingResult(grid=self.grid, modes=tuple(m.name for m in self.modes), symmetry=self.symmetry,

@@ -5,7 +5,8 @@ Usage: python benchmarks/conforming.py [--repeat R] [--i-s 40] [--j-s 32] [--n-p
 The case is cases/cropped_delta.toml on a 40 x 32 conforming grid (1280 panels, the flutter
 run's finest grid). The baseline is a copy of the previous functions kept here (four Biot-Savart
 segments per ring and copied mirror corners in ``_influence_matrix``; the sheet tail's complex
-``_strip_k`` node by node; ||W||_1 recomputed per p), measured in the same run. Prints the best
+``_strip_k`` node by node; the transfer loop's complex products and ||W||_1 per p; the wake
+ring sum ``_wake_columns`` is the current one in both), measured in the same run. Prints the best
 wall time of R runs of
 
 * W, the influence matrix (both the direct rings and their mirror images, symmetry +1);
@@ -85,10 +86,26 @@ def old_sheet_tail(p, wake, nodes=conf.SHEET_NODES):
     return out
 
 
-def old_residual_norm(op, n_p):
-    """The per-p ||W||_1 of the previous ``transfer`` (now computed once per call)."""
-    for _ in range(n_p):
-        np.abs(op.W).sum(axis=0).max()
+def old_transfer(op, p):
+    """The previous ``ConformingOperator.transfer`` loop (Woodbury), returning A (n_p, nm, nm):
+    complex W @ phi and g.T @ phi (W cast to complex per p), two real LU solves, ||W||_1 per p."""
+    from scipy.linalg import lu_solve
+
+    nm = len(op.modes)
+    te = op.grid.trailing_edge
+    phi0 = lu_solve(op.lu, op.w)
+    A = np.empty((p.size, nm, nm), complex)
+    for k, pk in enumerate(p):
+        U = conf._wake_columns(complex(pk), op.wake)
+        cap = np.eye(te.size) + op.P_E @ U
+        c = np.linalg.solve(cap, phi0[te])
+        Uc = U @ c
+        phi = phi0 - (lu_solve(op.lu, Uc.real) + 1j * lu_solve(op.lu, Uc.imag))
+        r = op.W @ phi + U @ phi[te] - op.w
+        np.linalg.norm(r) / (np.abs(op.W).sum(axis=0).max() * max(np.linalg.norm(phi), 1e-300))
+        Ar = (-2.0 * op.g_line.T @ phi - 2.0 * pk * op.g_area.T @ phi) / op.grid.S_ref
+        A[k] = Ar[:, :nm] + pk * Ar[:, nm:]
+    return A
 
 
 # ----------------------------------------------------------------------------------------------
@@ -140,10 +157,7 @@ def main(argv=None):
         fast = conf._influence_matrix, conf._sheet_tail
         conf._influence_matrix, conf._sheet_tail = old_influence_matrix, old_sheet_tail
         try:
-            op = conf.conforming_operator(g, case.modes)
-            A = op.transfer(p).A
-            old_residual_norm(op, p.size)
-            return A
+            return old_transfer(conf.conforming_operator(g, case.modes), p)
         finally:
             conf._influence_matrix, conf._sheet_tail = fast
 
