@@ -264,24 +264,29 @@ def _hinge_knots(planform, surfaces, n):
     return knots
 
 
-def _chord_lines(planform, knots, y, n):
-    """x of the n + 1 chordwise grid lines at y: x_le + c F, F the nodes of ``_mapped_nodes``
-    through the hinge knots (s_k, g_k(y)); uniform fractions without control surfaces."""
-    x_le = float(planform.x_le(y))
+def _chord_lines(planform, knots, ys, n):
+    """x of the n + 1 chordwise grid lines at each y of ``ys``, shape (len(ys), n + 1): x_le + c F,
+    F the nodes of ``_mapped_nodes`` through the hinge knots (s_k, g_k(y)); uniform fractions
+    without control surfaces. One interpolant for all y (the knots s_k are shared)."""
+    x_le = np.array([float(planform.x_le(y)) for y in ys])
     c = 2.0 - x_le
     if not knots:
-        return x_le + c * np.arange(n + 1) / n
-    t = np.array([k[2](y) for k in knots])
-    if np.any(np.diff(t) <= 0) or t[0] <= 0 or t[-1] >= 1:
+        return x_le[:, None] + c[:, None] * np.arange(n + 1) / n
+    t = np.array([[k[2](y) for k in knots] for y in ys])           # (n_y, K)
+    crossed = np.any(np.diff(t, axis=1) <= 0, axis=1) | (t[:, 0] <= 0) | (t[:, -1] >= 1)
+    if crossed[0]:
         raise GridError("the hinge lines of the control surfaces cross on the grid or leave the chord")
     try:
-        F = _mapped_nodes([k[1] for k in knots], t, n)
+        F = _mapped_nodes([k[1] for k in knots], t.T, n)          # (n + 1, n_y)
     except GridError:
         raise GridError(f"`grid.i_s` = {n} is too few to put a chordwise line on each hinge; raise `grid.i_s`") from None
-    x = x_le + c * F
-    for k in knots:
-        if knots and abs(k[2](y) - _hinge_fraction(planform, k[3].x_hinge, y)) < 1e-14:
-            x[k[0]] = k[3].x_hinge                                    # the hinge exactly
+    if crossed.any():
+        raise GridError("the hinge lines of the control surfaces cross on the grid or leave the chord")
+    x = x_le[:, None] + c[:, None] * F.T
+    for j, y in enumerate(ys):
+        for i, k in enumerate(knots):
+            if abs(t[j, i] - _hinge_fraction(planform, k[3].x_hinge, y)) < 1e-14:
+                x[j, k[0]] = k[3].x_hinge                              # the hinge exactly
     return x
 
 
@@ -317,7 +322,7 @@ def _rational_knots(targets):
 
 def _mapped_nodes(knots_s, knots_t, n):
     """Nodes t_0 = 0 < ... < t_n = 1 of the monotone C1 mapping (PCHIP) through (0, 0), (s_k, t_k),
-    (1, 1), evaluated at i/n with each knot moved to its nearest node (exact for n a multiple of the
+    (1, 1) (t_k of shape (K,) or (K, n_y): one mapping per column), evaluated at i/n with each knot moved to its nearest node (exact for n a multiple of the
     knots' denominator): every break is a node, the widths vary smoothly (a jump of the width at a
     break costs the lattice a first-order error there)."""
     from scipy.interpolate import PchipInterpolator
@@ -327,10 +332,13 @@ def _mapped_nodes(knots_s, knots_t, n):
     m = np.clip(np.floor(n * np.asarray(knots_s) + 0.5).astype(int), 1, n - 1)
     if np.any(np.diff(m) <= 0):
         raise GridError(f"{n} grid lines are too few to put a line on each break")
+    knots_t = np.asarray(knots_t, float)
+    ends = np.ones((1,) + knots_t.shape[1:])
     nodes = PchipInterpolator(np.concatenate([[0.0], m / n, [1.0]]),
-                              np.concatenate([[0.0], knots_t, [1.0]]))(np.arange(n + 1) / n)
+                              np.concatenate([0.0 * ends, knots_t, ends]), axis=0)(np.arange(n + 1) / n)
     nodes[m] = knots_t
-    nodes[[0, -1]] = 0.0, 1.0
+    nodes[0] = 0.0
+    nodes[-1] = 1.0
     return nodes
 
 
@@ -390,7 +398,7 @@ def make_conforming_grid(planform: Planform, i_s: int, j_s: int, control_surface
     chord_q = _rational_knots(np.unique(np.round(mids, 12)))[1]
     strip, xl, xt = [], [], []
     member = {cs.name: [] for cs in surfaces}
-    edge_lines = [_chord_lines(planform, knots, y, n) for y in y_edges]      # each strip edge once
+    edge_lines = _chord_lines(planform, knots, y_edges, n)                  # each strip edge once
     for j in range(int(j_s)):
         ya, yb = y_edges[j], y_edges[j + 1]
         yc = 0.5 * (ya + yb)

@@ -13,7 +13,8 @@ wall time of R runs of
 * the sheet tail at one p on the imaginary axis (per p of A(p));
 * set-up plus A(p) at n_p values of p (the whole ``conforming_operator(...).transfer(p)``);
 
-each as old, new and the ratio old/new, and the largest difference of W and A(p) relative to
+each as old, new and the ratio old/new (also the grid build: one PCHIP mapping per strip edge
+before, one for all edges now), and the largest difference of W and A(p) relative to
 their largest entry (the fast path must give the same numbers to rounding).
 """
 from __future__ import annotations
@@ -108,6 +109,31 @@ def old_transfer(op, p):
     return A
 
 
+def old_chord_lines(planform, knots, ys, n):
+    """The previous chordwise lines: one PCHIP mapping per strip edge (in the shape of the new one)."""
+    from scipy.interpolate import PchipInterpolator
+
+    rows = []
+    for y in ys:
+        x_le = float(planform.x_le(y))
+        c = 2.0 - x_le
+        if not knots:
+            rows.append(x_le + c * np.arange(n + 1) / n)
+            continue
+        t = np.array([k[2](y) for k in knots])
+        m = np.clip(np.floor(n * np.asarray([k[1] for k in knots]) + 0.5).astype(int), 1, n - 1)
+        F = PchipInterpolator(np.concatenate([[0.0], m / n, [1.0]]),
+                              np.concatenate([[0.0], t, [1.0]]))(np.arange(n + 1) / n)
+        F[m] = t
+        F[[0, -1]] = 0.0, 1.0
+        x = x_le + c * F
+        for k in knots:
+            if abs(k[2](y) - conf._hinge_fraction(planform, k[3].x_hinge, y)) < 1e-14:
+                x[k[0]] = k[3].x_hinge
+        rows.append(x)
+    return np.array(rows)
+
+
 # ----------------------------------------------------------------------------------------------
 
 def best_time(fn, repeat):
@@ -131,11 +157,25 @@ def main(argv=None):
     ap.add_argument("--n-p", type=int, default=20)
     args = ap.parse_args(argv)
     case = load_case(CASE)
-    g = conf.make_conforming_grid(case.planform, args.i_s, args.j_s, case.control_surfaces)
+    def build():
+        return conf.make_conforming_grid(case.planform, args.i_s, args.j_s, case.control_surfaces)
+
+    def old_build():
+        fast = conf._chord_lines
+        conf._chord_lines = old_chord_lines
+        try:
+            return build()
+        finally:
+            conf._chord_lines = fast
+
+    t_old, g_old = best_time(old_build, args.repeat)
+    t_new, g = best_time(build, args.repeat)
+    same_grid = np.array_equal(g.xl, g_old.xl) and np.array_equal(g.xt, g_old.xt)
     corners, _, _, h = conf._rings(g)
     print(f"cropped delta, conforming grid {args.i_s} x {args.j_s} ({g.n_elements} panels), "
           f"{len(case.modes)} modes, best of {args.repeat}")
 
+    row("grid (make_conforming_grid)", t_old, t_new)
     t_old, W_old = best_time(lambda: old_influence_matrix(g, 1, corners), args.repeat)
     t_new, W_new = best_time(lambda: conf._influence_matrix(g, 1, corners), args.repeat)
     row("W (direct + mirror rings)", t_old, t_new)
@@ -165,7 +205,8 @@ def main(argv=None):
     t_new, A_new = best_time(new_run, args.repeat)
     row(f"set-up + A(p) at {p.size} p", t_old, t_new)
     dA = np.abs(A_new - A_old).max() / np.abs(A_old).max()
-    print(f"  max difference / max entry: W {dW:.1e}, sheet tail {dT:.1e}, A(p) {dA:.1e}")
+    print(f"  max difference / max entry: W {dW:.1e}, sheet tail {dT:.1e}, A(p) {dA:.1e}; "
+          f"grid lines {'identical' if same_grid else 'DIFFERENT'}")
 
 
 if __name__ == "__main__":

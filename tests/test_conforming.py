@@ -231,3 +231,18 @@ def test_fast_assembly_gives_the_reference_matrix_and_A(case, monkeypatch):
     monkeypatch.setattr(conf, "_sheet_tail", _ref_sheet_tail)
     A_ref = conf.conforming_operator(g, case.modes).transfer(p).A
     assert np.abs(A - A_ref).max() <= 1e-12 * np.abs(A_ref).max()
+
+
+def test_mapped_nodes_of_many_columns_are_each_columns_own():
+    """The chordwise lines of all strip edges come from one PCHIP with a column per edge: each column
+    is exactly the single mapping through its own knots (so the grid is bit-for-bit the per-edge one)."""
+    from aero.conforming import _mapped_nodes
+
+    rng = np.random.default_rng(3)
+    s = [0.25, 0.5, 0.75]
+    T = np.sort(rng.uniform(0.05, 0.95, size=(3, 7)), axis=0)
+    F = _mapped_nodes(s, T, 24)
+    assert F.shape == (25, 7)
+    for j in range(7):
+        np.testing.assert_array_equal(F[:, j], _mapped_nodes(s, T[:, j], 24))
+    assert np.all(np.diff(F, axis=0) > 0) and np.all(F[[6, 12, 18]] == T)
