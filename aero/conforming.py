@@ -264,24 +264,29 @@ def _hinge_knots(planform, surfaces, n):
     return knots
 
 
-def _chord_lines(planform, knots, y, n):
-    """x of the n + 1 chordwise grid lines at y: x_le + c F, F the nodes of ``_mapped_nodes``
-    through the hinge knots (s_k, g_k(y)); uniform fractions without control surfaces."""
-    x_le = float(planform.x_le(y))
+def _chord_lines(planform, knots, ys, n):
+    """x of the n + 1 chordwise grid lines at each y of ``ys``, shape (len(ys), n + 1): x_le + c F,
+    F the nodes of ``_mapped_nodes`` through the hinge knots (s_k, g_k(y)); uniform fractions
+    without control surfaces. One interpolant for all y (the knots s_k are shared)."""
+    x_le = np.array([float(planform.x_le(y)) for y in ys])
     c = 2.0 - x_le
     if not knots:
-        return x_le + c * np.arange(n + 1) / n
-    t = np.array([k[2](y) for k in knots])
-    if np.any(np.diff(t) <= 0) or t[0] <= 0 or t[-1] >= 1:
+        return x_le[:, None] + c[:, None] * np.arange(n + 1) / n
+    t = np.array([[k[2](y) for k in knots] for y in ys])           # (n_y, K)
+    crossed = np.any(np.diff(t, axis=1) <= 0, axis=1) | (t[:, 0] <= 0) | (t[:, -1] >= 1)
+    if crossed[0]:
         raise GridError("the hinge lines of the control surfaces cross on the grid or leave the chord")
     try:
-        F = _mapped_nodes([k[1] for k in knots], t, n)
+        F = _mapped_nodes([k[1] for k in knots], t.T, n)          # (n + 1, n_y)
     except GridError:
         raise GridError(f"`grid.i_s` = {n} is too few to put a chordwise line on each hinge; raise `grid.i_s`") from None
-    x = x_le + c * F
-    for k in knots:
-        if knots and abs(k[2](y) - _hinge_fraction(planform, k[3].x_hinge, y)) < 1e-14:
-            x[k[0]] = k[3].x_hinge                                    # the hinge exactly
+    if crossed.any():
+        raise GridError("the hinge lines of the control surfaces cross on the grid or leave the chord")
+    x = x_le[:, None] + c[:, None] * F.T
+    for j, y in enumerate(ys):
+        for i, k in enumerate(knots):
+            if abs(t[j, i] - _hinge_fraction(planform, k[3].x_hinge, y)) < 1e-14:
+                x[j, k[0]] = k[3].x_hinge                              # the hinge exactly
     return x
 
 
@@ -317,7 +322,7 @@ def _rational_knots(targets):
 
 def _mapped_nodes(knots_s, knots_t, n):
     """Nodes t_0 = 0 < ... < t_n = 1 of the monotone C1 mapping (PCHIP) through (0, 0), (s_k, t_k),
-    (1, 1), evaluated at i/n with each knot moved to its nearest node (exact for n a multiple of the
+    (1, 1) (t_k of shape (K,) or (K, n_y): one mapping per column), evaluated at i/n with each knot moved to its nearest node (exact for n a multiple of the
     knots' denominator): every break is a node, the widths vary smoothly (a jump of the width at a
     break costs the lattice a first-order error there)."""
     from scipy.interpolate import PchipInterpolator
@@ -327,10 +332,13 @@ def _mapped_nodes(knots_s, knots_t, n):
     m = np.clip(np.floor(n * np.asarray(knots_s) + 0.5).astype(int), 1, n - 1)
     if np.any(np.diff(m) <= 0):
         raise GridError(f"{n} grid lines are too few to put a line on each break")
+    knots_t = np.asarray(knots_t, float)
+    ends = np.ones((1,) + knots_t.shape[1:])
     nodes = PchipInterpolator(np.concatenate([[0.0], m / n, [1.0]]),
-                              np.concatenate([[0.0], knots_t, [1.0]]))(np.arange(n + 1) / n)
+                              np.concatenate([0.0 * ends, knots_t, ends]), axis=0)(np.arange(n + 1) / n)
     nodes[m] = knots_t
-    nodes[[0, -1]] = 0.0, 1.0
+    nodes[0] = 0.0
+    nodes[-1] = 1.0
     return nodes
 
 
@@ -390,7 +398,7 @@ def make_conforming_grid(planform: Planform, i_s: int, j_s: int, control_surface
     chord_q = _rational_knots(np.unique(np.round(mids, 12)))[1]
     strip, xl, xt = [], [], []
     member = {cs.name: [] for cs in surfaces}
-    edge_lines = [_chord_lines(planform, knots, y, n) for y in y_edges]      # each strip edge once
+    edge_lines = _chord_lines(planform, knots, y_edges, n)                  # each strip edge once
     for j in range(int(j_s)):
         ya, yb = y_edges[j], y_edges[j + 1]
         yc = 0.5 * (ya + yb)
@@ -423,12 +431,22 @@ def _segment(px, py, ax, ay, bx, by):
     """
     r1x, r1y = px - ax, py - ay
     r2x, r2y = px - bx, py - by
-    cross = r1x * r2y - r1y * r2x
-    n1, n2 = np.hypot(r1x, r1y), np.hypot(r2x, r2y)
-    dot = (bx - ax) * (r1x / n1 - r2x / n2) + (by - ay) * (r1y / n1 - r2y / n2)
-    tiny = 1e-14 * np.maximum(n1, n2) ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(np.abs(cross) > tiny, dot / np.where(np.abs(cross) > tiny, cross, 1.0), 0.0) / (4.0 * np.pi)
+    cross = r1x * r2y
+    cross -= r1y * r2x
+    n1 = np.sqrt(r1x * r1x + r1y * r1y)
+    n2 = np.sqrt(r2x * r2x + r2y * r2y)
+    tiny = np.maximum(n1, n2)
+    tiny *= tiny
+    tiny *= 1e-14
+    r1x /= n1
+    r1x -= r2x / n2
+    r1y /= n1
+    r1y -= r2y / n2
+    dot = (bx - ax) * r1x
+    dot += (by - ay) * r1y
+    w = np.divide(dot, cross, out=np.zeros_like(dot), where=np.abs(cross) > tiny)
+    w *= 1.0 / (4.0 * np.pi)
+    return w
 
 
 def quad_influence(px, py, corners):
@@ -474,17 +492,68 @@ def _rings(grid):
     return corners, q, nxt, h
 
 
+def _lattice_lines(grid, corners):
+    """The lattice's distinct spanwise lines and each ring's leading and trailing one.
+
+    A ring's trailing line is the next ring's leading line in the same strip; the strips' last
+    rings end on their own lines x_w. Returns (x0, y0, x1, y1) of the N + j_s lines (from the
+    ring strip's y0 to its ry1) and the indices ``lead``, ``trail`` (N,) into them."""
+    n = grid.n_elements
+    te = grid.trailing_edge
+    x0 = np.concatenate([corners[0, 0], corners[1, 0][te]])
+    y0 = np.concatenate([corners[0, 1], corners[1, 1][te]])
+    x1 = np.concatenate([corners[3, 0], corners[2, 0][te]])
+    y1 = np.concatenate([corners[3, 1], corners[2, 1][te]])
+    lead = np.arange(n)
+    trail = np.arange(1, n + 1)
+    trail[te] = n + np.arange(te.size)
+    return x0, y0, x1, y1, lead, trail
+
+
+def _side_node(px, py, x, y):
+    """Normal wash at P of the streamwise vortex line from (x, y) to x = +inf, times -1:
+    (1/4 pi) (p_x - x)/(|P - (x, y)| (p_y - y)); zero for p_y = y. A streamwise segment from
+    x_a to x_b at y is then ``_side_node(x_a) - _side_node(x_b)``, as ``_segment`` of it."""
+    dx = px - x
+    dy = py - y
+    r = np.sqrt(dx * dx + dy * dy)
+    r *= dy
+    out = np.divide(dx, r, out=np.zeros_like(dx), where=dy != 0.0)
+    out *= 1.0 / (4.0 * np.pi)
+    return out
+
+
+def _line_potentials(px, py, lines):
+    """D (n, N + j_s): per lattice line, its own wash plus the streamwise sides' nodes on its ends,
+    so that a ring's wash is -(D[:, trail] - D[:, lead]) (``_influence_matrix``)."""
+    x0, y0, x1, y1 = lines
+    D = _segment(px, py, x0, y0, x1, y1)
+    D -= _side_node(px, py, x0, y0)
+    D += _side_node(px, py, x1, y1)
+    return D
+
+
 def _influence_matrix(grid, symmetry, corners):
-    """W (N, N): direct rings plus s times their mirror images about y = 0 (Eq. 21)."""
+    """W (N, N): direct rings plus s times their mirror images about y = 0 (Eq. 21).
+
+    Each ring is -(c0 -> c1 + c1 -> c2 + c2 -> c3 + c3 -> c0) of ``_segment`` (as ``quad_influence``);
+    the spanwise segments are lattice lines shared by neighbouring rings and the streamwise sides
+    differences of end-point terms (``_side_node``), so each line is evaluated once per point
+    (``_line_potentials``). The mirror image of a ring at P, reflected and reordered to stay
+    counterclockwise, is the ring's wash at P reflected, (X, -Y)."""
     X, Y = grid.X, grid.Y
-    mirror = corners[::-1].copy()
-    mirror[:, 1] *= -1.0                                       # reflected, order reversed: still CCW
+    x0, y0, x1, y1, lead, trail = _lattice_lines(grid, corners)
+    lines = (x0, y0, x1, y1)
     n = X.size
     W = np.empty((n, n))
     for start in range(0, n, _BLOCK):
         sl = slice(start, start + _BLOCK)
         px, py = X[sl, None], Y[sl, None]
-        W[sl] = quad_influence(px, py, corners) + symmetry * quad_influence(px, py, mirror)
+        D = _line_potentials(px, py, lines)
+        if symmetry:
+            D += symmetry * _line_potentials(px, -py, lines)
+        W[sl] = D[:, lead]
+        W[sl] -= D[:, trail]
     return W
 
 
@@ -502,8 +571,9 @@ def _strip_k(a, b1, b2):
 
 @dataclass(frozen=True, eq=False)
 class _Wake:
-    """Wake tables: ring-line strips S (N, j_s, M + 1) at lines m = 0..M, the sheet's start A (N, j_s),
-    the spanwise bounds of the strips relative to each point (direct and image), per-strip h, M."""
+    """Wake tables: ring-line strips S (j_s, N, M + 1; strip-major for the per-p product) at lines
+    m = 0..M, the sheet's start A (N, j_s), the spanwise bounds of the strips relative to each point
+    (direct and image), per-strip h, M."""
 
     S: np.ndarray
     A: np.ndarray
@@ -525,12 +595,15 @@ def _wake_tables(grid, symmetry, h, rings):
     S = (_strip_S(a, b[0][..., None], b[1][..., None])
          + symmetry * _strip_S(a, b[2][..., None], b[3][..., None]))
     A = xw[None, :] + M[None, :] * h[None, :] - X
-    return _Wake(S=S, A=A, b=b, h=h, M=M, symmetry=symmetry)
+    return _Wake(S=np.ascontiguousarray(S.transpose(1, 0, 2)), A=A, b=b, h=h, M=M, symmetry=symmetry)
 
 
 def _sheet_tail(p, wake, nodes=SHEET_NODES):
     """int_A^inf e^{-p (a - A)} k(a) da for each point and strip, shape (N, j_s), on the ray
-    a = A + u e^{-i arg p} with u = L s/(1 - s), L = 1/(|p| + 1/A), Gauss-Legendre in s."""
+    a = A + u e^{-i arg p} with u = L s/(1 - s), L = 1/(|p| + 1/A), Gauss-Legendre in s.
+
+    k = ``_strip_k`` in real arithmetic (``_add_b_over_R``), one node at a time so that the
+    (N, j_s) temporaries stay in cache."""
     A = wake.A
     if p == 0:
         return (_strip_S(A, wake.b[0], wake.b[1]) + wake.symmetry * _strip_S(A, wake.b[2], wake.b[3])).astype(complex)
@@ -538,14 +611,57 @@ def _sheet_tail(p, wake, nodes=SHEET_NODES):
     s, w = 0.5 * (s + 1.0), 0.5 * w
     rot = np.exp(-1j * np.angle(p))
     L = 1.0 / (abs(p) + 1.0 / A)                               # (N, j_s)
-    out = np.zeros(A.shape, complex)
+    edges = ((wake.b[1], 1.0), (wake.b[0], -1.0))             # [[b/R]] over the strip's edges
+    if wake.symmetry:
+        edges += ((wake.b[3], float(wake.symmetry)), (wake.b[2], -float(wake.symmetry)))
+    edges = [(b * b, sign * b) for b, sign in edges]
+    re, im = np.zeros(A.shape), np.zeros(A.shape)
+    kr, ki = np.empty(A.shape), np.empty(A.shape)
+    buf = tuple(np.empty(A.shape) for _ in range(4))
     for sq, wq in zip(s, w):
-        u = L * sq / (1.0 - sq)
-        du = L / (1.0 - sq) ** 2
-        a = A + u * rot
-        k = _strip_k(a, wake.b[0], wake.b[1]) + wake.symmetry * _strip_k(a, wake.b[2], wake.b[3])
-        out += wq * du * np.exp(-abs(p) * u) * k * rot
-    return out
+        u = L * (sq / (1.0 - sq))
+        ar = A + u * rot.real                                  # a = ar + i ai on the ray
+        ai = u * rot.imag
+        zr = ar * ar - ai * ai                                 # a^2 = zr + i zi
+        hzi = ar * ai                                          # zi / 2
+        zi2 = 4.0 * hzi * hzi
+        kr.fill(0.0)
+        ki.fill(0.0)
+        for bb, sb in edges:
+            _add_b_over_R(zr, zi2, hzi, bb, sb, kr, ki, buf)
+        # weight w du e^{-|p| u}/(4 pi a^2), du = L/(1 - s)^2; 1/a^2 = conj(a^2)/|a^2|^2
+        g = np.exp(-abs(p) * u)
+        g *= L * (wq / (1.0 - sq) ** 2 / (4.0 * np.pi))
+        g /= zr * zr + zi2
+        re += (kr * zr + 2.0 * ki * hzi) * g
+        im += (ki * zr - 2.0 * kr * hzi) * g
+    return (re + 1j * im) * rot
+
+
+def _add_b_over_R(zr, zi2, hzi, bb, sb, kr, ki, buf):
+    """kr + i ki += sb/sqrt(z), z = a^2 + b^2 = zr + bb + 2 i hzi (sb = +-b, bb = b^2, zi2 = (2 hzi)^2),
+    in real arithmetic on the principal branch (as ``_strip_k``), free of cancellation:
+    t = sqrt((|z| + |Re z|)/2), Re sqrt(z) = t for Re z >= 0 and |hzi|/t else, Im sqrt(z) = hzi/Re sqrt(z);
+    1/sqrt(z) = conj(sqrt z)/|z|. ``buf``: four scratch arrays of the shape of zr."""
+    x, m, t, f = buf
+    np.add(zr, bb, out=x)
+    np.multiply(x, x, out=m)
+    m += zi2
+    np.sqrt(m, out=m)                                          # |z|
+    np.abs(x, out=t)
+    t += m
+    t *= 0.5
+    np.sqrt(t, out=t)
+    pos = x >= 0.0
+    np.divide(hzi, t, out=x)
+    np.abs(x, out=x)
+    np.copyto(x, t, where=pos)                                 # Re sqrt(z)
+    np.divide(sb, m, out=f)
+    np.multiply(f, x, out=t)
+    kr += t
+    np.divide(hzi, x, out=t)                                   # Im sqrt(z)
+    t *= f
+    ki -= t
 
 
 def _wake_columns(p, wake):
@@ -560,7 +676,8 @@ def _wake_columns(p, wake):
     coef = np.zeros_like(zm)
     coef[:, :-1] += zm[:, 1:]                                  # + z^{m+1} S_m  (m = 0..M-1)
     coef -= np.where(m[None, :] >= 1, zm, 0.0)                 # - z^m S_m      (m = 1..M)
-    U = np.einsum("njm,jm->nj", S, coef)
+    U = S @ np.stack([coef.real, coef.imag], axis=-1)         # (j_s, N, 2): real products per strip
+    U = (U[..., 0] + 1j * U[..., 1]).T
     ph = p * h
     mean = np.where(ph == 0, 1.0, z * ph / np.where(ph == 0, 1.0, -np.expm1(-ph)))
     return U + (z ** M * mean)[None, :] * _sheet_tail(p, wake)
@@ -615,6 +732,17 @@ def _area_weights(grid, modes, lo, hi, owner):
     return out
 
 
+def _real_view(z):
+    """A complex (n, m) array as the real (n, 2m) array of its interleaved parts (no copy when
+    C-contiguous): a real matrix times it is the real matrix times the complex one, in real BLAS."""
+    return np.ascontiguousarray(z).view(float)
+
+
+def _complex_view(x):
+    """Inverse of ``_real_view``."""
+    return np.ascontiguousarray(x).view(complex)
+
+
 @dataclass(frozen=True, eq=False)
 class ConformingOperator:
     """The p-independent part of the conforming solver; ``transfer(p)`` gives A(p) (an
@@ -642,6 +770,8 @@ class ConformingOperator:
         A_r = np.empty((p.size, 2, nm, nm), complex)
         res = np.empty(p.size)
         S = self.grid.S_ref
+        w_norm = np.abs(self.W).sum(axis=0).max()                # ||W||_1, once for all p
+        g_line_T, g_area_T = np.ascontiguousarray(self.g_line.T), np.ascontiguousarray(self.g_area.T)
         for k, pk in enumerate(p):
             U = _wake_columns(complex(pk), self.wake)           # (N, j_s)
             if self.method == "dense":
@@ -652,11 +782,12 @@ class ConformingOperator:
                 cap = np.eye(te.size) + self.P_E @ U
                 c = np.linalg.solve(cap, phi0[te])
                 Uc = U @ c
-                corr = lu_solve(self.lu, Uc.real) + 1j * lu_solve(self.lu, Uc.imag)
+                corr = _complex_view(lu_solve(self.lu, _real_view(Uc)))
                 phi = phi0 - corr
-            r = self.W @ phi + U @ phi[te] - self.w
-            res[k] = np.linalg.norm(r) / (np.abs(self.W).sum(axis=0).max() * max(np.linalg.norm(phi), 1e-300))
-            Ar = (-2.0 * self.g_line.T @ phi - 2.0 * pk * self.g_area.T @ phi) / S
+            r = _complex_view(self.W @ _real_view(phi)) + U @ phi[te] - self.w
+            res[k] = np.linalg.norm(r) / (w_norm * max(np.linalg.norm(phi), 1e-300))
+            Ar = (-2.0 * _complex_view(g_line_T @ _real_view(phi))
+                  - 2.0 * pk * _complex_view(g_area_T @ _real_view(phi))) / S
             A_r[k, 0], A_r[k, 1] = Ar[:, :nm], Ar[:, nm:]
         A = A_r[:, 0] + p[:, None, None] * A_r[:, 1]
         return OscillatingResult(grid=self.grid, modes=tuple(m.name for m in self.modes), symmetry=self.symmetry,
