@@ -121,19 +121,21 @@ def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(
 
 
 def test_the_approximations_start_beside_the_flutter_step_only_within_the_memory_estimate():
-    """The paper grid's oscillating solves are a few MB: beside the flutter step's; on the 96 x 80
-    grid the two together would exceed the serial estimate the caps were checked against
-    (budget.concurrent_memory_ok), so the run keeps them one after the other."""
+    """The bundled 40 x 32 conforming grid's oscillating solves are about 70 MB: beside the flutter
+    step's; on 96 x 80 panels (2.6 GB estimated each) the two together would exceed the 4 GB cap
+    the run was checked against (budget.concurrent_memory_ok), so the run keeps them one after the
+    other; a smaller cap does so already on the bundled grid."""
     from dataclasses import replace
 
     from flutter.app import budget
     from flutter.casefile import load_case
 
     paper = load_case(ROOT / "cases" / "cropped_delta.toml")
-    fine = replace(paper, grid=replace(paper.grid, i_s=96, j_s=80, rule="trailing_edge"))
+    fine = replace(paper, grid=replace(paper.grid, aero_i_s=96, aero_j_s=80))
     beside = ("transfer", "structure", "flutter")
-    assert budget.concurrent_memory_ok(paper, "approximations", beside)
-    assert not budget.concurrent_memory_ok(fine, "approximations", beside)
+    assert budget.concurrent_memory_ok(paper, "approximations", beside, cap_bytes=4e9)
+    assert not budget.concurrent_memory_ok(fine, "approximations", beside, cap_bytes=4e9)
+    assert not budget.concurrent_memory_ok(paper, "approximations", beside, cap_bytes=0.3e9)
 
 
 def test_jobs_by_the_environment_and_the_load_of_the_machine(monkeypatch):

@@ -332,17 +332,18 @@ def totals(parts) -> tuple:
 CONCURRENT_SLACK_BYTES = 64e6
 
 
-def concurrent_memory_ok(case, part: str, beside) -> bool:
+def concurrent_memory_ok(case, part: str, beside, cap_bytes: float | None = None) -> bool:
     """True when the step ``part`` of ``run`` (an ``ESTIMATORS`` name) may run in a child process
-    beside the steps ``beside``: their largest memory plus its own stays within the serial peak of
-    ``totals(estimate(case, "run"))`` plus ``CONCURRENT_SLACK_BYTES``, so the caps checked before
-    the run hold for the concurrent run too (flutter.app.parallel)."""
+    beside the steps ``beside``: their largest memory plus its own (plus ``BASE_BYTES`` and
+    ``CONCURRENT_SLACK_BYTES`` for the child) stays within the memory cap the run was checked
+    against (``cap_bytes``; default ``Caps.from_settings()``), so the caps hold for the concurrent
+    run too (flutter.app.parallel)."""
     def memory(step):
         return sum(p.memory_bytes for p in ESTIMATORS[step](case))
 
-    serial = totals(estimate(case, "run"))[0] - BASE_BYTES
+    cap = Caps.from_settings().memory_bytes if cap_bytes is None else float(cap_bytes)
     together = memory(part) + max((memory(step) for step in beside), default=0.0)
-    return together <= serial + CONCURRENT_SLACK_BYTES
+    return BASE_BYTES + CONCURRENT_SLACK_BYTES + together <= cap
 
 
 def describe(parts) -> str:

@@ -255,8 +255,11 @@ def _run(args, Progress):
         shown.append(True)
 
     with staged_directory(out) as stage:
+        from .budget import Caps
+
+        cap = Caps.from_settings(args.max_memory_gb, args.max_hours).memory_bytes
         files, summary, warnings = report.run_all(case, stage, Progress, with_summary=True, on_summary=show,
-                                                  axis=args.axis, vg_range=args.vg_range)
+                                                  axis=args.axis, vg_range=args.vg_range, memory_cap_bytes=cap)
     if not shown:
         show(summary, warnings)
     print(f"wrote {len(files)} files to {out}/: {', '.join(sorted(files))}")

@@ -232,7 +232,8 @@ def _approximations_ready(run: Run) -> bool:
     from . import budget
 
     return ("approximations" in run.case.sections and indicial_step in run.completed
-            and budget.concurrent_memory_ok(run.case, "approximations", ("transfer", "structure", "flutter")))
+            and budget.concurrent_memory_ok(run.case, "approximations", ("transfer", "structure", "flutter"),
+                                            cap_bytes=run.options.get("memory_cap_bytes")))
 
 
 def response_step(run: Run) -> None:
