@@ -93,14 +93,16 @@ BAD = [
 
 
 @pytest.mark.parametrize("old,new,field", BAD, ids=[b[2] + ":" + b[1].split("\n")[-1] for b in BAD])
-def test_bad_input_exits_2_with_one_line_naming_the_field(tmp_path, old, new, field):
+def test_bad_input_exits_2_with_one_line_naming_the_field(tmp_path, capsys, old, new, field):
+    """In-process (the CLI's main, which a process runs; tests/test_malformed.py runs the
+    oversized and signalled cases as processes)."""
     case = variant(tmp_path, old, new)
     out = tmp_path / "out.json"
-    p = run("flutter", case, "--json", out)
-    assert p.returncode == 2, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and re.search(re.escape(f"`{field}`"), lines[0]), p.stderr
-    assert "Traceback" not in p.stderr and not out.exists()
+    code, _, err = run_cli(["flutter", case, "--json", out], capsys)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and re.search(re.escape(f"`{field}`"), lines[0]), err
+    assert "Traceback" not in err and not out.exists()
 
 
 def test_flutter_table_defaults_and_values():
