@@ -47,9 +47,19 @@ def cli_run(tmp_path_factory):
     import contextlib
     import io
 
+    from flutter.app import cli
+
+    class Immediate(cli.Progress):   # progress lines of short runs too (the threshold is 1 s)
+        def __init__(self, label, stream=None, min_seconds=0.0):
+            super().__init__(label, stream, min_seconds=0.0)
+
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["study", str(path), "-o", str(folder), "--workers", "2"])
+    saved, cli.Progress = cli.Progress, Immediate
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(["study", str(path), "-o", str(folder), "--workers", "2"])
+    finally:
+        cli.Progress = saved
     return path, folder, code, out.getvalue(), err.getvalue()
 
 

@@ -6,8 +6,9 @@
   written atomically to ``out/variants/<hash>.json`` as soon as it is done, and a variant whose
   file is already there is read back, not computed (a killed study resumes where it stopped);
 * the variants still to compute run in this process (``workers=1``), on a
-  ``concurrent.futures.ProcessPoolExecutor`` of ``workers`` spawned processes (default: the
-  cores this process may use; each worker pinned to one BLAS thread), or, with ``scheduler`` (an
+  ``concurrent.futures.ProcessPoolExecutor`` of ``workers`` processes (default: the cores this
+  process may use; each worker pinned to one BLAS thread; forked from this process, which has
+  imported the analyses, when it runs a single thread on Linux, else spawned: ``_pool_context``), or, with ``scheduler`` (an
   address or a ``distributed.Client``), on a Dask cluster (the optional extra ``[dask]``). The
   same function computes each variant wherever it runs, so the results are the same;
 * A(p) is shared through ``out/cache`` (``worker.aero_for``).
@@ -147,11 +148,9 @@ def _single_thread_environment():
 
 
 def _on_pool(todo, workers, cache_dir):
-    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    context = multiprocessing.get_context("spawn")   # safe with threads and on every platform
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(), initializer=_init_worker)
     finished = False
     try:
         with _single_thread_environment():
@@ -164,6 +163,31 @@ def _on_pool(todo, workers, cache_dir):
             for process in list((getattr(pool, "_processes", None) or {}).values()):
                 process.terminate()
         pool.shutdown(wait=finished, cancel_futures=True)
+
+
+#: What a variant's analysis imports (the CLI imports them lazily): loaded before forking workers.
+_WORKER_MODULES = ("scipy.linalg", "scipy.optimize", "scipy.special", "scipy.interpolate", "aero.conforming",
+                   "aero.oscillating", "aero.rational", "aero.theodorsen", "aero.transfer", "flutter.problem",
+                   "flutter.sweep.methods", "flutter.app.pipeline", "structures.beam", "structures.plate",
+                   "structures.typical_section")
+
+
+def _pool_context():
+    """The workers' start method: "fork" on Linux when this process runs one thread, after importing
+    what a variant needs, so that each worker starts with the analyses loaded (a spawned worker
+    pays about a second of imports before its first variant: 20 Goland variants on 2 workers took
+    1.5x less time than serially with spawned workers); "spawn" otherwise (threads, other systems)."""
+    import multiprocessing
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        import importlib
+
+        for name in _WORKER_MODULES:          # the analyses, inherited by the forked workers
+            importlib.import_module(name)
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("spawn")
 
 
 def _init_worker() -> None:
