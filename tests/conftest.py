@@ -10,9 +10,15 @@ import json
 import os
 from pathlib import Path
 
-import matplotlib
-import pytest
-from hypothesis import settings
+# One OpenBLAS thread per test process unless the user chose a count, the application's own policy
+# (flutter/app/__init__.py): with one pytest-xdist worker per core, more threads only oversubscribe
+# the cores (2 workers x 2 threads: 156 s against 111 s on 2 cores). Set before numpy loads.
+if not any(os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 matplotlib.use("Agg")
 
