@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
-from .grid import GridError, Planform
+from .grid import GridError, Planform, region_mask
 
 __all__ = [
     "SHEET_NODES",
@@ -216,13 +216,7 @@ class ConformingGrid:
 
     def surface(self, name: str) -> np.ndarray:
         """Panel membership of a region ("wing" or a control surface)."""
-        if name == "wing":
-            return np.ones(self.n_elements, dtype=bool)
-        try:
-            return self.surfaces[name]
-        except KeyError:
-            valid = ", ".join(["wing", *self.surfaces])
-            raise GridError(f"region {name!r} is not defined; valid regions: {valid}") from None
+        return region_mask(self.surfaces, self.n_elements, name)
 
 
 def _hinge_fraction(planform, x_hinge, y):

@@ -272,13 +272,19 @@ class Grid:
 
     def surface(self, name: str) -> np.ndarray:
         """Membership mask of a named region ("wing" or a control surface)."""
-        if name == "wing":
-            return np.ones(self.n_elements, dtype=bool)
-        try:
-            return self.surfaces[name]
-        except KeyError:
-            valid = ", ".join(["wing", *self.surfaces])
-            raise GridError(f"region {name!r} is not defined; valid regions: {valid}") from None
+        return region_mask(self.surfaces, self.n_elements, name)
+
+
+def region_mask(surfaces: dict, n_elements: int, name: str) -> np.ndarray:
+    """Membership of a named region among ``n_elements`` elements: "wing" (all) or a control
+    surface of ``surfaces`` (name -> mask); any other name is a ``GridError`` listing the valid ones."""
+    if name == "wing":
+        return np.ones(n_elements, dtype=bool)
+    try:
+        return surfaces[name]
+    except KeyError:
+        valid = ", ".join(["wing", *surfaces])
+        raise GridError(f"region {name!r} is not defined; valid regions: {valid}") from None
 
 
 GRID_RULES = ("trailing_edge", "leading_edge")
