@@ -392,34 +392,38 @@ def test_cli_on_a_dask_scheduler_address(cli_run, result, tmp_path):
     assert payload["table"] == json.loads((folder / "study.json").read_text())["table"]
 
 
-def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(cli_run, result, tmp_path):
+def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(tmp_path):
     """The CLI on 2 worker processes, sent SIGTERM once its first record is written: exit 143,
-    the finished records stay, no worker is left, and the rerun computes only the others."""
+    the finished records stay, no worker is left, and the rerun computes only the others. Eight
+    variants, each computing its own A(p) (GJ changes Goland's mode shapes): with 2 workers the
+    study is far from done when the first record appears, whatever the machine's speed."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
-    path, folder, *_ = cli_run
-    copy = tmp_path / "out"
-    copy.mkdir()
-    shutil.copytree(folder / "cache", copy / "cache")   # A(p) from the cache: the variants start at once
+    path = write_study(tmp_path, """
+[[vary]]
+key = "structure.torsion_stiffness_n_m2"
+range = [0.8e6, 1.2e6, 8]
+""", 'name = "gj8"')
+    out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "flutter", "study", str(path), "-o", str(copy), "--workers", "2"],
+    proc = subprocess.Popen([sys.executable, "-m", "flutter", "study", str(path), "-o", str(out), "--workers", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
     deadline = time.monotonic() + 120
-    while not list((copy / "variants").glob("*.json")) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
+    while not list((out / "variants").glob("*.json")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    kept = {p.stem for p in (copy / "variants").glob("*.json")}
+    kept = {p.stem for p in (out / "variants").glob("*.json")}
     assert proc.returncode == 143, err
     assert "a rerun computes only the others" in err
-    assert 1 <= len(kept) <= 2
-    again = run_study(load_study(path), workers=1, out=copy)
-    assert set(again.reused) == kept and set(again.computed) == set(result.hashes) - kept
-    assert again.table == result.table
+    assert 1 <= len(kept) < 8
+    again = run_study(load_study(path), workers=1, out=out)
+    assert set(again.reused) == kept and len(again.computed) == 8 - len(kept)
+    assert set(again.hashes) == kept | set(again.computed)
 
 
 def test_study_folder_refuses_a_run_folder_and_a_file(tmp_path, capsys):
