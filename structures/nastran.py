@@ -95,14 +95,8 @@ def read_f06(path) -> F06Modes:
         (or NaN/inf), an eigenvector for a mode not in the table, a mode without its eigenvector,
         blocks of different grids, a grid twice in a block.
     """
-    path = Path(path)
     name = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except FileNotFoundError:
-        raise NastranError(f"{name}: not found") from None
-    except OSError as exc:
-        raise NastranError(f"{name}: cannot be read: {exc.strerror or exc}") from None
+    lines = _read_lines(path)
     state, current = None, None
     table, vectors, skipped, seen_table = [], {}, 0, False
 
@@ -279,14 +273,8 @@ def read_bdf(path) -> BdfGrids:
     NastranError
         Unreadable, no GRID card, a field that is not a number, a grid defined twice.
     """
-    path = Path(path)
     name = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except FileNotFoundError:
-        raise NastranError(f"{name}: not found") from None
-    except OSError as exc:
-        raise NastranError(f"{name}: cannot be read: {exc.strerror or exc}") from None
+    lines = _read_lines(path)
     upper = [ln.strip().upper() for ln in lines]
     start = next((k + 1 for k, ln in enumerate(upper) if ln.startswith("BEGIN BULK") or ln == "BEGIN BULK"), 0)
     stop = next((k for k, ln in enumerate(upper) if ln.startswith("ENDDATA") and k >= start), len(lines))
@@ -533,3 +521,14 @@ __all__ = [
     "select",
     "to_basic",
 ]
+
+
+def _read_lines(path) -> list:
+    """The lines of a NASTRAN text file (undecodable bytes replaced); a missing or unreadable file is
+    a one-line ``NastranError``."""
+    try:
+        return Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
+    except FileNotFoundError:
+        raise NastranError(f"{path}: not found") from None
+    except OSError as exc:
+        raise NastranError(f"{path}: cannot be read: {exc.strerror or exc}") from None
