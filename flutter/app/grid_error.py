@@ -41,6 +41,7 @@ __all__ = [
     "flutter_with_error",
     "locate",
     "observed_order",
+    "refine",
 ]
 
 #: Candidate companion pairs as fractions of the case's grid counts (each direction); the pair whose
@@ -327,6 +328,14 @@ def flutter_with_error(case, Progress=None, method=None, label="flutter speeds")
     (case, result, estimates, note): ``estimates`` is the tuple of ``estimates`` (one per density with
     a flutter onset, () without), ``note`` one line when the target could not be reached (else "")."""
     progress = Progress(label) if Progress is not None else None
+    case, result, _, _, found, note = refine(case, progress, method)
+    return case, result, found, note
+
+
+def refine(case, progress=None, method=None):
+    """``flutter_with_error``'s analysis with what it computed on the final grid: (case, result,
+    A(p) model or None, oscillating source or None, estimates, note), so that ``run`` reuses the
+    sweep, the fit and the estimates of the grid that meets ``grid.target_error``."""
     nonlinear = method in (None, "nonlinear") and getattr(case.sections.get("flutter"), "method", "nonlinear") in (
         None, "nonlinear")
 
@@ -339,7 +348,7 @@ def flutter_with_error(case, Progress=None, method=None, label="flutter speeds")
 
     result, aero, src = run(case)
     if aero is None or not nonlinear:
-        return case, result, (), ""
+        return case, result, aero, src, (), ""
     found = estimates(case, result, aero, src)
     target = case.grid.target_error
     note = ""
@@ -355,7 +364,7 @@ def flutter_with_error(case, Progress=None, method=None, label="flutter speeds")
         case = with_counts(case, nxt)
         result, aero, src = run(case)
         found = estimates(case, result, aero, src)
-    return case, result, found, note
+    return case, result, aero, src, found, note
 
 
 #: Most panels ``grid.target_error`` refines to: the dense wing matrix (8 N^2 bytes) and its LU stay

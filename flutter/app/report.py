@@ -159,15 +159,18 @@ def flutter_step(run: Run) -> None:
         return
     from . import grid_error
 
+    refined = None
     if case.grid.target_error is not None and grid_error.applies(case):
         import sys
 
-        case, _, _, note = grid_error.flutter_with_error(case)       # the grid that meets the target
+        refined = grid_error.refine(case)        # the grid that meets the target, and what was computed there
+        case, _, aero, source, _, note = refined
         if note:
             print(note, file=sys.stderr)
             run.results["grid_error_note"] = note
-    source = pipeline.oscillating_source(case) if grid_error.applies(case) else None
-    aero = pipeline.aero_model(case, run.data.get("indicial"), source=source)
+    else:
+        source = pipeline.oscillating_source(case) if grid_error.applies(case) else None
+        aero = pipeline.aero_model(case, run.data.get("indicial"), source=source)
     run.data["aero"] = aero
     run.results["flutter_aero_model"] = _aero_model_record(case, aero)
     from .report_flutter import FIGURES
@@ -175,13 +178,14 @@ def flutter_step(run: Run) -> None:
     ticks = Ticks(run.Progress("flutter speeds and figures"), len(FIGURES))
     result, figures, _ = flutter_outputs(case, run.folder, run.data.get("indicial"), progress=ticks,
                                          axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick,
-                                         vg_range=run.options.get("vg_range", "default"))
+                                         vg_range=run.options.get("vg_range", "default"),
+                                         result=None if refined is None else refined[1])
     ticks.done()
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
     if source is not None and result.method == "nonlinear":
-        found = grid_error.estimates(case, result, aero, source)
+        found = refined[4] if refined is not None else grid_error.estimates(case, result, aero, source)
         if found:
             run.data["grid_error"] = found
             run.results["grid_error"] = min(found, key=lambda e: e.speed_m_s).to_dict()   # the lowest-speed point

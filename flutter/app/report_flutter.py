@@ -15,14 +15,15 @@ FIGURES = {"vg": "flutter_vg.png", "vf": "flutter_vf.png", "locus": "flutter_loc
 
 
 def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axis: str = "speed", aero=None,
-                    on_figure=None, vg_range: str = "default"):
+                    on_figure=None, vg_range: str = "default", result=None):
     """Run the case's flutter analysis and write its figures into ``folder``.
 
     ``axis`` is the horizontal axis of the V-g and V-f figures: "speed", "k" or "1/k"
     (``flutter.plots.AXES``); ``aero`` the A(p) to use (default ``pipeline.aero_model(case,
     indicial_result)``); ``on_figure()``, if given, is called after each figure is saved (progress);
     ``vg_range`` the V-g figure's vertical range ("default": within +-0.5 but every crossing and hump,
-    "all": every branch's whole range; ``flutter.plots.sweep.g_limits``).
+    "all": every branch's whole range; ``flutter.plots.sweep.g_limits``); ``result`` a sweep of this
+    case already computed (then only the figures are made).
 
     Returns
     -------
@@ -32,7 +33,8 @@ def flutter_outputs(case, folder: Path, indicial_result=None, progress=None, axi
     section : str
         Markdown section for report.md.
     """
-    result = pipeline.flutter(case, progress=progress, aero=aero, indicial_result=indicial_result)
+    if result is None:
+        result = pipeline.flutter(case, progress=progress, aero=aero, indicial_result=indicial_result)
     files = []
     altitudes = case.sections["flight"].altitudes_m
     for kind, name in FIGURES.items():
