@@ -68,6 +68,16 @@ def bundled_run(tmp_path_factory):
     return code, stdout.getvalue(), stderr.getvalue(), out
 
 
+#: Python code importing every module of the project (an optional extra that is not installed is
+#: left out): a test process that drops root privileges runs it first, since the CLI imports its
+#: parts lazily and a checkout in a folder only root may read (``mktemp -d``) has nothing more to
+#: give the unprivileged user.
+IMPORT_ALL = ("import importlib, pkgutil; "
+              "[importlib.import_module(m.name) for p in ('aero', 'structures', 'flutter') "
+              "for m in pkgutil.walk_packages(importlib.import_module(p).__path__, p + '.') "
+              "if m.name.rsplit('.', 1)[-1] not in ('__main__', 'nastran_op2', 'dask')]; ")
+
+
 def write_case(tmp_path, text, name="case.toml"):
     """Write a case file into tmp_path and return its path."""
     path = tmp_path / name

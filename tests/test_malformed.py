@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT
+from tests.conftest import IMPORT_ALL, ROOT
 
 MALFORMED = Path(__file__).resolve().parent / "malformed"
 FILES = sorted(MALFORMED.glob("*.toml"))
@@ -145,8 +145,8 @@ def test_a_case_path_that_is_not_a_file_is_refused(kind, tmp_path, capsys):
 
 def test_an_unreadable_case_file_is_refused(tmp_path):
     """Without read permission: exit 2, one line. Root reads any file, so as root the process
-    drops to an unprivileged user after its imports: the CLI and the case loader, which the CLI
-    imports when it reads a case (the refusal needs no further import)."""
+    drops to an unprivileged user after importing every module of the project
+    (``conftest.IMPORT_ALL``: the CLI imports its parts lazily)."""
     work = tmp_path / "work"
     work.mkdir()
     work.chmod(0o777)
@@ -154,7 +154,7 @@ def test_an_unreadable_case_file_is_refused(tmp_path):
     case.write_text(VALID)
     case.chmod(0)
     drop = "os.setgid(65534); os.setuid(65534); " if os.geteuid() == 0 else ""
-    code = ("import os, sys; import flutter.app.cli as cli, flutter.casefile.loader; " + drop +
+    code = ("import os, sys; import flutter.app.cli as cli; " + IMPORT_ALL + drop +
             f"sys.exit(cli.main(['flutter', {str(case)!r}, '--json', '-']))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
     lines = [line for line in done.stderr.splitlines() if line.strip()]

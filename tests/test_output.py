@@ -7,7 +7,7 @@ import pytest
 
 from flutter.app.output import (MARKER, OutputError, check_output_dir, previous_results, remove_stale,
                                 staged_directory, write_text)
-from tests.conftest import ROOT, run_cli
+from tests.conftest import IMPORT_ALL, ROOT, run_cli
 
 
 def _mode():
@@ -88,7 +88,7 @@ def test_a_folder_without_write_permission_is_refused_before_any_work(tmp_path):
     drop = "os.setgid(65534); os.setuid(65534); " if os.geteuid() == 0 else ""
     for args, expect in ((["flutter", "case.toml", "--json", "ro/x.json"], "--json"),
                          (["run", "case.toml", "--out", "ro/out"], "--out")):
-        code = "import os, sys; import flutter.app.cli as cli; " + drop + f"sys.exit(cli.main({args!r}))"
+        code = "import os, sys; import flutter.app.cli as cli; " + IMPORT_ALL + drop + f"sys.exit(cli.main({args!r}))"
         done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
                               env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=home)
         lines = [line for line in done.stderr.splitlines() if line.strip()]
