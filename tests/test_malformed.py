@@ -254,24 +254,44 @@ OVERSIZED = ["grid__elements_over_memory_cap", "grid__aero_counts_over_memory_ca
              "structure__stations_over_memory_cap", "approximations__n_k_over_cap", "response__n_times_over_cap"]
 
 
+_REFUSE_ALL = """
+import contextlib, io, json, sys
+from flutter.app.cli import main
+out = []
+for args in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(args)
+        except SystemExit as exc:
+            code = exc.code
+    out.append([code, err.getvalue()])
+print(json.dumps(out))
+"""
+
+
 def test_oversized_cases_are_refused_under_a_2_gb_address_space(tmp_path):
-    """Each oversized case is refused by the estimate without allocating (the process could not
-    hold 2 GB)."""
-    procs = []
-    for name in OVERSIZED:
-        path = MALFORMED / f"{name}.toml"
-        head = header(path)
-        def limit():
-            resource.setrlimit(resource.RLIMIT_AS, (2 * 10**9, 2 * 10**9))
-        env = {**ENV, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        args = cli_args(head.get("command", "flutter"), path, tmp_path, head.get("args", ""))
-        procs.append((name, head, time.perf_counter(), subprocess.Popen(
-            [sys.executable, "-m", "flutter", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            env=env, preexec_fn=limit)))
-    for name, head, start, proc in procs:
-        out, err = proc.communicate(timeout=60)
+    """Each oversized case is refused by the estimate without allocating: one interpreter under a
+    2 GB address space (which could not hold any of them) runs all of them through
+    ``flutter.app.cli.main``, one after the other."""
+    import json
+
+    heads = [header(MALFORMED / f"{name}.toml") for name in OVERSIZED]
+    runs = [cli_args(head.get("command", "flutter"), MALFORMED / f"{name}.toml", tmp_path, head.get("args", ""))
+            for name, head in zip(OVERSIZED, heads)]
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (2 * 10**9, 2 * 10**9))
+
+    env = {**ENV, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    done = subprocess.run([sys.executable, "-c", _REFUSE_ALL, json.dumps(runs)], capture_output=True, text=True,
+                          env=env, preexec_fn=limit, timeout=120)
+    assert done.returncode == 0, done.stderr
+    results = json.loads(done.stdout)
+    assert len(results) == len(OVERSIZED)
+    for name, head, (code, err) in zip(OVERSIZED, heads, results):
         lines = [line for line in err.splitlines() if line.strip()]
-        assert proc.returncode == 2 and len(lines) == 1 and re.search(head["expect"], lines[0]), (name, err)
+        assert code == 2 and len(lines) == 1 and re.search(head["expect"], lines[0]), (name, err)
         assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
