@@ -201,7 +201,15 @@ def test_run_shows_progress_of_every_step(tmp_path, capsys, monkeypatch):
             super().__init__(label, stream, min_seconds=0.0)
 
     monkeypatch.setattr(cli, "Progress", Immediate)
-    code, out, err = run_cli(["run", ROOT / "cases" / "typical_section.toml", "--out", tmp_path / "o"], capsys)
+    text = (ROOT / "cases" / "typical_section.toml").read_text()
+    lighter = {"n_speeds = 80": "n_speeds = 24", "n_times = 501": "n_times = 101",
+               'methods = ["jones", "roger", "minimum_state", "phi_frequency"]': 'methods = ["jones", "roger"]'}
+    for old, new in lighter.items():      # every step still runs: fewer speeds, fits and times
+        assert old in text
+        text = text.replace(old, new)
+    case = tmp_path / "typical_section.toml"
+    case.write_text(text)
+    code, out, err = run_cli(["run", case, "--out", tmp_path / "o"], capsys)
     assert code == 0, err
     lines = progress_lines(err)
     for label in ("structure and mode shapes", "flutter speeds and figures",
