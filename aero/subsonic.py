@@ -47,12 +47,14 @@ from scipy.linalg import lu_factor, lu_solve
 
 __all__ = [
     "EXPONENTIAL_FIT",
+    "LASCHKA_FIT",
     "MACH_MAX",
     "SubsonicOperator",
     "doublet_lattice_pressure",
     "doublet_lattice_transfer",
     "kernel_I1",
     "kernel_numerator",
+    "kernel_total",
     "line_integral_weights",
     "subsonic_operator",
 ]
@@ -72,8 +74,21 @@ EXPONENTIAL_FIT = (
 )
 _B2 = EXPONENTIAL_FIT[1] ** 2
 
+#: Laschka's 11-term sum R(u) ~ sum_n a_n exp(-n c u), c = 0.372 (B. Laschka, Z. Flugwiss. 11(7), 1963), as
+#: printed by M. Blair (WL-TR-92-3028, 1992, p. 89) and used by the doublet-lattice programs of Albano &
+#: Rodden and Blair: |error| <= 1.4e-3 on u >= 0 (tests/test_subsonic_refs.py). Only for reproducing
+#: results computed with it (``doublet_lattice_pressure(exponential_fit="laschka")``).
+LASCHKA_FIT = (
+    np.array([0.24186198, -2.7918027, 24.991079, -111.59196, 271.43549, -305.75288,
+              -41.183630, 545.98537, -644.78155, 328.72755, -64.279511]),
+    0.372 * np.arange(1, 12),
+)
+_FITS = {"desmarais": EXPONENTIAL_FIT, "laschka": LASCHKA_FIT}
+
 #: Sample points of the quartic along each line (fractions of its half-span).
 _QUARTIC = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+#: Sample points of the parabola of Albano & Rodden (1969).
+_PARABOLA = np.array([-1.0, 0.0, 1.0])
 #: Beyond |sigma| = (distance of the point from the line's centre)/(half-span) > _FAR the quadrature
 #: weights of the quartic come from Gauss-Legendre (the closed forms lose digits to cancellation).
 _FAR = 3.0
@@ -224,6 +239,50 @@ def kernel_numerator(x0, y0, k, mach):
     return kernel_parts(x0.reshape(-1), y0.reshape(-1), mach).numerator(k).reshape(x0.shape)
 
 
+def _I1_fit(u1, k1, fit):
+    """I1(u1, k1) (module docstring) with the exponential sum ``fit`` = (a, b); for u1 < 0 the reflection
+    I1(u1) = 2 Re I1(0) - conj I1(-u1) with I1(0) from the same sum (Blair 1992, Eq. 275)."""
+    a, b = fit
+
+    def pos(u):
+        E = a[:, None] * np.exp(-b[:, None] * u[None, :])
+        J = (E / (b[:, None] + 1j * k1[None, :])).sum(axis=0)
+        return np.exp(-1j * k1 * u) * (_R(u) - 1j * k1 * J)
+
+    au = np.abs(u1)
+    out = pos(au)
+    neg = u1 < 0
+    if neg.any():
+        twice = 2.0 * pos(np.zeros(au.shape)).real
+        out = np.where(neg, twice - out.conj(), out)
+    return out
+
+
+def kernel_total(x0, y0, k, mach, fit=EXPONENTIAL_FIT):
+    """e^{-i k x0} K1(x0, y0): the planar kernel numerator with its steady part (module docstring; the
+    doublet-lattice kernel before the horseshoe is split off), any x0, y0 [L], k >= 0 [U/L].
+
+    I1 comes from the exponential sum ``fit`` = (a, b) (``EXPONENTIAL_FIT`` or ``LASCHKA_FIT``), for
+    u1 < 0 through I1(u1) = 2 Re I1(0) - conj I1(-u1) with I1(0) from the same sum. At r1 = |y0| = 0:
+    -2 e^{-i k x0} behind the doublet (x0 > 0), 0 ahead of it.
+    """
+    x0, y0 = np.broadcast_arrays(np.asarray(x0, float), np.asarray(y0, float))
+    shape = x0.shape
+    x0, y0 = x0.reshape(-1), y0.reshape(-1)
+    beta2 = 1.0 - mach * mach
+    r1 = np.abs(y0)
+    on = r1 == 0.0
+    r1s = np.where(on, 1.0, r1)
+    R = np.sqrt(x0 * x0 + beta2 * r1s * r1s)
+    u1 = (mach * R - x0) / (beta2 * r1s)
+    k1 = k * r1s
+    K1 = -_I1_fit(u1, k1, (np.asarray(fit[0], float), np.asarray(fit[1], float)))
+    K1 = K1 - (mach * r1s / R) * np.exp(-1j * k1 * u1) / np.sqrt(1.0 + u1 * u1)
+    out = np.exp(-1j * k * x0) * K1
+    out = np.where(on, np.where(x0 > 0.0, -2.0 * np.exp(-1j * k * x0), 0.0), out)
+    return out.reshape(shape)
+
+
 # ----------------------------------------------------------------------------------------------
 # integration along a line
 
@@ -259,21 +318,28 @@ def _gauss_moments(sigma, nodes: int = 10):
     return np.stack([(f * s ** m).sum(axis=-1) for m in range(5)], axis=-1)
 
 
-def line_integral_weights(sigma):
-    """Weights omega_s (..., 5) with FP int_{-1}^{1} N(s)/(s - sigma)^2 ds = sum_s omega_s N(s_s)
-    for the quartic through the samples s_s = -1, -1/2, 0, 1/2, 1 (exact for N of degree <= 4).
+def line_integral_weights(sigma, degree: int = 4):
+    """Weights omega_s (..., degree + 1) with FP int_{-1}^{1} N(s)/(s - sigma)^2 ds = sum_s omega_s N(s_s)
+    for the polynomial through the samples: ``degree=4`` the quartic through s_s = -1, -1/2, 0, 1/2, 1
+    (Rodden, Taylor & McIntosh 1998), ``degree=2`` the parabola through -1, 0, 1 (Albano & Rodden 1969);
+    exact for N of that degree.
 
     Parameters
     ----------
     sigma : array_like
         The point's position relative to the line's centre, in half-spans.
+    degree : {4, 2}
     """
+    if degree not in (2, 4):
+        raise ValueError(f"`degree` must be 4 (quartic) or 2 (parabola), got {degree!r}")
     sg = np.asarray(sigma, float)
     far = np.abs(sg) > _FAR
     m = np.empty(sg.shape + (5,))
     m[far] = _gauss_moments(sg[far])
     m[~far] = _fp_moments(sg[~far])
-    return m @ _quartic_inverse()
+    if degree == 4:
+        return m @ _quartic_inverse()
+    return m[..., :3] @ np.linalg.inv(np.vander(_PARABOLA, 3, increasing=True))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -364,15 +430,19 @@ def _residual(W, x, b) -> float:
     return float(np.linalg.norm(W @ x - b) / (np.abs(W).sum(axis=0).max() * max(np.linalg.norm(x), 1e-300)))
 
 
+def _dlm_collocation(grid, yc):
+    """The 3/4 points of the boxes at the lines' centre y: (X, Y)."""
+    t = (yc - grid.y0) / grid.width
+    x34 = grid.xl + 0.75 * (grid.xt - grid.xl)
+    return x34[:, 0] + t * (x34[:, 1] - x34[:, 0]), yc
+
+
 def _dlm_matrix(grid, k, symmetry, mach, tip_inset):
     """-(1/2) [D(M) + dD(M, k)] (N, N) of the classical doublet-lattice method on the panels' quarter
     lines, collocated at the 3/4 point of each panel at the lines' centre y, and the lines' corners."""
     beta = np.sqrt(1.0 - mach * mach)
     xc, yc, e, slope, corners = _line_geometry(grid, tip_inset)
-    Y = yc
-    t = (Y - grid.y0) / grid.width
-    x34 = grid.xl + 0.75 * (grid.xt - grid.xl)
-    X = x34[:, 0] + t * (x34[:, 1] - x34[:, 0])
+    X, Y = _dlm_collocation(grid, yc)
     lines = (corners[0, 0] / beta, corners[0, 1], corners[3, 0] / beta, corners[3, 1])
     D = _horseshoes(X / beta, Y, lines)
     if symmetry:
@@ -383,12 +453,55 @@ def _dlm_matrix(grid, k, symmetry, mach, tip_inset):
     return (W.conj() if k < 0 else W), corners
 
 
-def doublet_lattice_pressure(grid, w, k: float, symmetry: int = 1, mach: float = 0.0, tip_inset: bool = False):
+def _dlm_matrix_sampled(grid, k, symmetry, mach, tip_inset, degree, steady, fit):
+    """The doublet-lattice matrix W (N, N) (F = W^{-1} w, as ``_dlm_matrix``) with the line integral of
+    every pair from the polynomial of ``degree`` through the kernel's samples at all distances, the
+    kernel's I1 from ``fit``, and the steady part either the horseshoes (``steady="horseshoe"``: the
+    polynomial fits e^{-ikx0} K1 - K10) or in the fitted kernel itself (``"kernel"``: e^{-ikx0} K1, as
+    Albano & Rodden's and Blair's programs)."""
+    xc, yc, e, slope, corners = _line_geometry(grid, tip_inset)
+    X, Y = _dlm_collocation(grid, yc)
+    s = _QUARTIC if degree == 4 else _PARABOLA
+    ka = abs(float(k))
+    W = np.zeros((X.size, xc.size), complex)
+    for sign, py in ((1.0, Y), (float(symmetry), -Y)):
+        if sign == 0.0:
+            continue
+        sigma = (py[:, None] - yc[None, :]) / e[None, :]
+        w = line_integral_weights(sigma, degree) / e[None, :, None]
+        eta = e[None, :, None] * s
+        x0 = X[:, None, None] - (xc[None, :, None] + slope[None, :, None] * eta)
+        y0 = py[:, None, None] - (yc[None, :, None] + eta)
+        N = kernel_total(x0, y0, ka, mach, fit)
+        if steady == "horseshoe":
+            R = np.sqrt(x0 * x0 + (1.0 - mach * mach) * y0 * y0)
+            N = N - np.where(y0 == 0.0, np.where(x0 > 0.0, -2.0, 0.0), -1.0 - x0 / np.where(R > 0.0, R, 1.0))
+        W += sign * _KERNEL_SIGN / (8.0 * np.pi) * (w * N).sum(axis=-1)
+    if steady == "horseshoe":
+        W += _dlm_matrix(grid, 0.0, symmetry, mach, tip_inset)[0]
+    return (W.conj() if k < 0 else W), corners
+
+
+_LINE_FITS = {"quartic": 4, "parabolic": 2}
+_STEADY = ("horseshoe", "kernel")
+
+
+def doublet_lattice_pressure(grid, w, k: float, symmetry: int = 1, mach: float = 0.0, tip_inset: bool = False, *,
+                             line_fit: str = "quartic", steady: str = "horseshoe",
+                             exponential_fit: str = "desmarais"):
     """Pressure coefficients Delta p / q of the classical doublet-lattice method for a normal wash w/U.
 
     Each panel is a box with its doublet line on its quarter line and its collocation point at the
     3/4 point of its centre line; ``tip_inset=False`` (default) takes the boxes to the tip, as Albano &
     Rodden do, ``True`` ends the tip strip's lines a quarter of its width inboard (``aero.conforming``).
+
+    The defaults are the project's scheme (the steady horseshoes in Prandtl-Glauert coordinates, the
+    quartic for the oscillatory increment, Desmarais' sum, the two-point rule beyond 4 half-spans).
+    ``line_fit="parabolic", steady="kernel", exponential_fit="laschka"`` is the original method of
+    Albano & Rodden as Blair's compendium programs it (M. Blair, WL-TR-92-3028, 1992): the whole kernel
+    e^{-ikx0} K1, steady part included, fitted by a parabola along each line, I1 from Laschka's sum
+    (docs/validation.md §13: it reproduces Blair's tabulated example). Any other combination samples
+    the chosen polynomial at all distances.
 
     Parameters
     ----------
@@ -399,15 +512,33 @@ def doublet_lattice_pressure(grid, w, k: float, symmetry: int = 1, mach: float =
         Reduced frequency [U/L].
     symmetry : {+1, -1, 0}
     mach : float
+    tip_inset : bool
+    line_fit : {"quartic", "parabolic"}
+        The polynomial through the kernel's samples along each line (5 or 3 points).
+    steady : {"horseshoe", "kernel"}
+        The steady part as exact horseshoes, or inside the fitted kernel.
+    exponential_fit : {"desmarais", "laschka"}
+        The sum for I1 (``EXPONENTIAL_FIT``, ``LASCHKA_FIT``).
 
     Returns
     -------
-    ndarray, shape of w, complex: Delta p/q of each box (F_l over the box's chord at the line's centre).
+    ndarray, shape of w, complex: Delta p/q of each box (F_l over the box's chord at the line's centre),
+    positive with the normal wash's sign convention of ``aero.conforming`` (Blair's Delta C_p is its
+    negative: Blair's normal wash has the project's sign, his Delta C_p the opposite one).
     """
     from .kernel import _check_symmetry
 
     _check_symmetry(symmetry)
-    W, _ = _dlm_matrix(grid, float(k), symmetry, _check_mach(mach), tip_inset)
+    mach = _check_mach(mach)
+    for name, value, allowed in (("line_fit", line_fit, tuple(_LINE_FITS)), ("steady", steady, _STEADY),
+                                 ("exponential_fit", exponential_fit, tuple(_FITS))):
+        if value not in allowed:
+            raise ValueError(f"`{name}` must be one of {', '.join(allowed)}, got {value!r}")
+    if (line_fit, steady, exponential_fit) == ("quartic", "horseshoe", "desmarais"):
+        W, _ = _dlm_matrix(grid, float(k), symmetry, mach, tip_inset)
+    else:
+        W, _ = _dlm_matrix_sampled(grid, float(k), symmetry, mach, tip_inset, _LINE_FITS[line_fit], steady,
+                                   _FITS[exponential_fit])
     F = np.linalg.solve(W, np.asarray(w, complex))
     _, yc, _, _, _ = _line_geometry(grid, tip_inset)
     t = (yc - grid.y0) / grid.width
