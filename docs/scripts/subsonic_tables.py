@@ -8,6 +8,9 @@
    (4 states) fitted to the same A(ik), with each fit's held-out error.
 5. The same with the tabulated A(ik) and the p-k method (the default of a compressible case).
 6. Fixed-Mach curves and matched points at sea level and 6000 m, figures docs/figures/matched_*.png.
+7. Blair's 3 x 3 box example (WL-TR-92-3028, 1992): his table against doublet_lattice_pressure with
+   his scheme and with the project's, which of the scheme's three choices matter, and the lift of
+   the same wing on finer grids against the subsonic solver.
 
 Run: python docs/scripts/subsonic_tables.py [--quick] [--part N]
 """
@@ -217,6 +220,56 @@ def matched_points(quick):
     print()
 
 
+#: Blair's example (M. Blair, WL-TR-92-3028, 1992): Delta C_p of the 3 x 3 boxes of a square half wing
+#: (chord = semispan), M = 0.5, k = omega b/U = 1 (b the semichord), normal wash w/U = -i, symmetric;
+#: strip by strip from the root, each from the leading edge (as tests/test_subsonic_refs.py).
+BLAIR = np.array([-5.4900e-01 + 6.2682e+00j, -3.8862e+00 + 2.4495e+00j, -3.8736e+00 + 1.1745e+00j,
+                  -5.9144e-01 + 5.8092e+00j, -3.6405e+00 + 2.1530e+00j, -3.6234e+00 + 1.0281e+00j,
+                  -5.8286e-01 + 4.5474e+00j, -2.8983e+00 + 1.4663e+00j, -2.8893e+00 + 7.1186e-01j])
+BLAIR_SCHEME = {"line_fit": "parabolic", "steady": "kernel", "exponential_fit": "laschka"}
+
+
+def blair(quick):
+    from aero.modes import PolynomialMode
+
+    square = Planform(semispan=2.0, taper=1.0, kind="rectangular")
+    g = make_conforming_grid(square, 3, 3)
+    w = -1j * np.ones(9)
+    print("Blair's 3 x 3 example: Blair's Delta C_p against -doublet_lattice_pressure (its sign convention)")
+    print()
+    print("| box (strip, chordwise) | Blair | Blair's scheme | project's scheme |")
+    print("|---|---|---|---|")
+    mine = -S.doublet_lattice_pressure(g, w, 1.0, 1, 0.5, **BLAIR_SCHEME)
+    ours = -S.doublet_lattice_pressure(g, w, 1.0, 1, 0.5)
+    for i in range(9):
+        print(f"| {i // 3 + 1}, {i % 3 + 1} | {BLAIR[i].real:+.4f} {BLAIR[i].imag:+.4f}i | "
+              f"{mine[i].real:+.5f} {mine[i].imag:+.5f}i | {ours[i].real:+.4f} {ours[i].imag:+.4f}i |")
+    print()
+    print("| line fit | steady part | I1 sum | max abs difference | ratio to Blair (modulus) |")
+    print("|---|---|---|---|---|")
+    for lf in ("parabolic", "quartic"):
+        for st in ("kernel", "horseshoe"):
+            for fit in ("laschka", "desmarais"):
+                c = -S.doublet_lattice_pressure(g, w, 1.0, 1, 0.5, line_fit=lf, steady=st, exponential_fit=fit)
+                r = np.abs(c / BLAIR)
+                print(f"| {lf} | {st} | {fit} | {np.abs(c - BLAIR).max():.2e} | {r.min():.4f} - {r.max():.4f} |")
+    print()
+    print("Lift of the square wing, C_L = mean Delta C_p = A_11 of plunge (k = 1, M = 0.5), on n x n grids:")
+    print()
+    print("| n | DLM, Blair's scheme | DLM, project's scheme | subsonic solver A_11 |")
+    print("|---|---|---|---|")
+    plunge = (PolynomialMode("plunge", ((0, 0, 1.0),)),)
+    for n in ((3, 6, 12) if quick else (3, 6, 12, 24)):
+        g = make_conforming_grid(square, n, n)
+        w = -1j * np.ones(g.n_elements)
+        area = (g.xt - g.xl).mean(axis=1) * np.diff(g.y_edges)[g.strip]
+        cl = [complex((-S.doublet_lattice_pressure(g, w, 1.0, 1, 0.5, **kw) * area).sum() / area.sum())
+              for kw in (BLAIR_SCHEME, {})]
+        A = S.subsonic_operator(g, plunge, 1, 0.5).transfer(np.array([1j])).A[0, 0, 0]
+        print(f"| {n} | {cl[0]:.4f} | {cl[1]:.4f} | {A:.4f} |")
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -224,7 +277,7 @@ def main():
     a = ap.parse_args()
     parts = {1: goethert, 2: lambda: convergence(a.quick), 3: lambda: against_dlm(a.quick),
              4: lambda: flutter_vs_mach(a.quick), 5: lambda: tabulated_vs_mach(a.quick),
-             6: lambda: matched_points(a.quick)}
+             6: lambda: matched_points(a.quick), 7: lambda: blair(a.quick)}
     for i, f in parts.items():
         if a.part in (0, i):
             f()
