@@ -464,19 +464,22 @@ def _dlm_matrix_sampled(grid, k, symmetry, mach, tip_inset, degree, steady, fit)
     s = _QUARTIC if degree == 4 else _PARABOLA
     ka = abs(float(k))
     W = np.zeros((X.size, xc.size), complex)
-    for sign, py in ((1.0, Y), (float(symmetry), -Y)):
+    rows = max(1, _SAMPLES_PER_BLOCK // (len(fit[0]) * s.size * xc.size))     # the sums' terms per block
+    for sign, Y_img in ((1.0, Y), (float(symmetry), -Y)):
         if sign == 0.0:
             continue
-        sigma = (py[:, None] - yc[None, :]) / e[None, :]
-        w = line_integral_weights(sigma, degree) / e[None, :, None]
-        eta = e[None, :, None] * s
-        x0 = X[:, None, None] - (xc[None, :, None] + slope[None, :, None] * eta)
-        y0 = py[:, None, None] - (yc[None, :, None] + eta)
-        N = kernel_total(x0, y0, ka, mach, fit)
-        if steady == "horseshoe":
-            R = np.sqrt(x0 * x0 + (1.0 - mach * mach) * y0 * y0)
-            N = N - np.where(y0 == 0.0, np.where(x0 > 0.0, -2.0, 0.0), -1.0 - x0 / np.where(R > 0.0, R, 1.0))
-        W += sign * _KERNEL_SIGN / (8.0 * np.pi) * (w * N).sum(axis=-1)
+        for r in range(0, X.size, rows):
+            px, py = X[r:r + rows], Y_img[r:r + rows]
+            sigma = (py[:, None] - yc[None, :]) / e[None, :]
+            w = line_integral_weights(sigma, degree) / e[None, :, None]
+            eta = e[None, :, None] * s
+            x0 = px[:, None, None] - (xc[None, :, None] + slope[None, :, None] * eta)
+            y0 = py[:, None, None] - (yc[None, :, None] + eta)
+            N = kernel_total(x0, y0, ka, mach, fit)
+            if steady == "horseshoe":
+                R = np.sqrt(x0 * x0 + (1.0 - mach * mach) * y0 * y0)
+                N = N - np.where(y0 == 0.0, np.where(x0 > 0.0, -2.0, 0.0), -1.0 - x0 / np.where(R > 0.0, R, 1.0))
+            W[r:r + rows] += sign * _KERNEL_SIGN / (8.0 * np.pi) * (w * N).sum(axis=-1)
     if steady == "horseshoe":
         W += _dlm_matrix(grid, 0.0, symmetry, mach, tip_inset)[0]
     return (W.conj() if k < 0 else W), corners
