@@ -23,29 +23,53 @@ __all__ = ["state_space_sweep"]
 
 
 def _sweep_system(problem, rat):
-    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, and the
-    problem's ``RationalModel`` ``rat`` to evaluate T(s) at many roots."""
+    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, the problem's
+    ``RationalModel`` ``rat`` and the coefficients of T(s; U) as one product (``_t_coefficients``)."""
     co = _coefficients(problem, rat)
     S0, S1, S2, Mi, _ = _speed_parts(problem, co)
     rng = np.random.default_rng(12345)
     probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
-    return dict(S=(S0, S1, S2), Mi=Mi, co=co, rat=rat, problem=problem, n=problem.n, probe=probe)
+    lam, coef, real = _t_coefficients(problem, co, rat)
+    return dict(S=(S0, S1, S2), Mi=Mi, co=co, rat=rat, problem=problem, n=problem.n, probe=probe,
+                t_lam=lam, t_coef=coef, t_real=real)
 
 
-def _T_batch(sy, U, lam):
-    """T(lam; U) = M s^2 + C s + K + (rho U^2/2) S L A(s L/U) of the rational model; U (N,), lam (N, k)."""
-    P = sy["problem"]
-    U = np.broadcast_to(np.asarray(U, float)[:, None], lam.shape)
-    s = lam[..., None, None]
-    A = sy["rat"].A(lam * P.L / U)
-    # (M s + C) s + K + (rho S L/2) U^2 A, in place: the same operations in the same order
-    T = np.multiply(P.M, s)
-    T += P.C
-    T *= s
-    T += P.K
-    A *= (0.5 * P.rho * P.S * P.L) * (U * U)[..., None, None]
-    T += A
-    return T
+def _t_coefficients(problem, co, rat):
+    """T(s; U) of the rational model as one product basis(s, U) @ coef (docs/statespace.md Eq. 2):
+
+        T = Mb s^2 + C s + K + C1 (U s) + K2 U^2 + sum_g G_g U^2 p/(p - lambda_g),   p = s L/U,
+
+    with Mb, C1, K2 of ``_coefficients`` and G_g = (rho S L/2) sum_{l: lambda_l = lambda_g}
+    (D X)[:, l] (X^-1 E)[l] the lag terms of the modal form (``RationalModel.modal``) summed per
+    distinct pole (a Roger fit's rank-6 poles: 4 terms instead of 24). Returns (distinct lambda_g
+    (G,), coef (5 + G, n * n), real: every coefficient and pole real, so T is real at real s)."""
+    lam, Dv, Ev = rat.modal
+    n = problem.n
+    poles, group = np.unique(lam, return_inverse=True) if lam.size else (lam, np.zeros(0, int))
+    lag = np.zeros((poles.size, n, n), complex)
+    np.add.at(lag, group, Dv.T[:, :, None] * Ev[:, None, :])
+    lag *= 0.5 * problem.rho * problem.S * problem.L
+    coef = np.concatenate([np.stack([co["Mb"], co["C"], co["K"], co["C1"], co["K2"]]).astype(complex), lag])
+    coef = coef.reshape(-1, n * n)
+    real = bool(np.all(coef.imag == 0) and np.all(poles.imag == 0))
+    return (poles.real, coef.real.copy(), True) if real else (poles, coef, False)
+
+
+def _T_at(sy, U, s):
+    """T(s; U) (N, n, n) at N pairs U (N,) [m/s], s (N,) [rad/s], by ``_t_coefficients``: real when
+    s and the model are real."""
+    lam, coef = sy["t_lam"], sy["t_coef"]
+    real = sy["t_real"] and not np.iscomplexobj(s)
+    if not real:
+        coef = coef.astype(complex, copy=False)
+        lam = lam.astype(complex, copy=False)
+    U2 = U * U
+    basis = np.empty((s.size, 5 + lam.size), complex if not real else float)
+    basis[:, 0], basis[:, 1], basis[:, 2], basis[:, 3], basis[:, 4] = s * s, s, 1.0, U * s, U2
+    p = s * (sy["problem"].L / U)
+    basis[:, 5:] = (U2 * p)[:, None] / (p[:, None] - lam)
+    n = sy["n"]
+    return (basis @ coef).reshape(s.size, n, n)
 
 
 def _null_vectors(sy, U, lam):
@@ -68,31 +92,53 @@ def _null_vectors(sy, U, lam):
 
 
 def _null_vectors_direct(sy, U, lam, mask):
-    """_null_vectors at the roots ``mask`` (others left zero)."""
+    """_null_vectors at the roots ``mask`` (others left zero): the real roots of a real model in real
+    arithmetic (``_inverse_step`` with the probe's real and imaginary parts as two right-hand sides),
+    the others in complex."""
     rows, cols = np.nonzero(mask)
     n = sy["n"]
     v_all = np.zeros(lam.shape + (n,), complex)
     r_all = np.full(lam.shape, np.nan)
-    T = _T_batch(sy, np.asarray(U, float)[rows], lam[rows, cols][:, None])[:, 0]
-    b = np.broadcast_to(sy["probe"], T.shape[:-1])[..., None]
+    s, Uk = lam[rows, cols], np.asarray(U, float)[rows]
+    real = (s.imag == 0) if sy["t_real"] else np.zeros(s.size, bool)
+    probe = sy["probe"]
+    for part, rhs in ((real, np.stack([probe.real, probe.imag], axis=1)), (~real, probe[:, None])):
+        if not np.any(part):
+            continue
+        x = s[part].real if rhs.shape[1] == 2 else s[part]
+        v, r = _inverse_step(_T_at(sy, Uk[part], x), rhs)
+        v_all[rows[part], cols[part]], r_all[rows[part], cols[part]] = v, r
+    return np.moveaxis(v_all, -1, -2), r_all  # (N, n, k), (N, k)
+
+
+def _inverse_step(T, rhs):
+    """One step of inverse iteration on each T (N, n, n) from the probe ``rhs`` (n, 1) complex, or
+    (n, 2) its real and imaginary parts for a real T: unit v (N, n) complex and the relative
+    residual ||T v||/(||T||_F ||v||) (N,)."""
+    N, n = T.shape[:2]
     # shifted by 1e-14 ||T||: a T singular in floating point (a real root) stays solvable, and the
     # solution is the null vector to about 1e-14 over the gap to the next singular value
-    tnorm = np.linalg.norm(T.reshape(T.shape[0], -1), axis=1)
+    tnorm = np.linalg.norm(T.reshape(N, -1), axis=1)
     Ts = T.copy()
     diag = np.arange(n)
     Ts[:, diag, diag] += (NULL_SHIFT * tnorm)[:, None]
+    b = np.broadcast_to(rhs, (N,) + rhs.shape)
     with np.errstate(all="ignore"):
         try:
-            v = np.linalg.solve(Ts, b)[..., 0]
+            x = np.linalg.solve(Ts, b)
         except np.linalg.LinAlgError:
-            v = np.full(T.shape[:-1], np.nan, complex)
+            x = np.full(b.shape, np.nan, T.dtype)
+    v = x[..., 0] + 1j * x[..., 1] if rhs.shape[1] == 2 else x[..., 0]
     bad = ~np.all(np.isfinite(v), axis=-1)
     if np.any(bad):  # T exactly singular in floating point: its right singular vector
         v[bad] = np.linalg.svd(T[bad])[2][..., -1, :].conj()
     v = v / np.linalg.norm(v, axis=-1, keepdims=True)
-    r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / tnorm
-    v_all[rows, cols], r_all[rows, cols] = v, r
-    return np.moveaxis(v_all, -1, -2), r_all  # (N, n, k), (N, k)
+    if rhs.shape[1] == 2:   # ||T v||^2 = ||T Re v||^2 + ||T Im v||^2 for a real T
+        Tv = T @ np.stack([v.real, v.imag], axis=-1)
+        r = np.sqrt(np.einsum("...ij,...ij->...", Tv, Tv)) / tnorm
+    else:
+        r = np.linalg.norm((T @ v[..., None])[..., 0], axis=-1) / tnorm
+    return v, r
 
 
 def _full(sy, U):
