@@ -23,15 +23,16 @@ __all__ = ["state_space_sweep"]
 
 
 def _sweep_system(problem, rat):
-    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2, Mb^-1, the problem's
+    """What a sweep at the problem's density needs: A(U) = S0 + U S1 + U^2 S2 (and the flat indices
+    where S1 or S2 is non-zero, ``_stack``), Mb^-1, the problem's
     ``RationalModel`` ``rat`` and the coefficients of T(s; U) as one product (``_t_coefficients``)."""
     co = _coefficients(problem, rat)
     S0, S1, S2, Mi, _ = _speed_parts(problem, co)
     rng = np.random.default_rng(12345)
     probe = rng.standard_normal(problem.n) + 1j * rng.standard_normal(problem.n)
     lam, coef, real = _t_coefficients(problem, co, rat)
-    return dict(S=(S0, S1, S2), Mi=Mi, co=co, rat=rat, problem=problem, n=problem.n, probe=probe,
-                t_lam=lam, t_coef=coef, t_real=real)
+    return dict(S=(S0, S1, S2), S_idx=np.flatnonzero((S1 != 0) | (S2 != 0)), Mi=Mi, co=co, rat=rat,
+                problem=problem, n=problem.n, probe=probe, t_lam=lam, t_coef=coef, t_real=real)
 
 
 def _t_coefficients(problem, co, rat):
@@ -191,9 +192,17 @@ def _interval(sy, Ua, Ub, a, b, mac_ab, options, depth):
 
 
 def _stack(sy, speeds):
+    """A(U) = S0 + U S1 + U^2 S2 at all ``speeds`` (N, ns, ns): S0 copied, and the sum formed only on
+    the entries where S1 or S2 is non-zero (the q' rows and the lag diagonal, 240 of 1296 for the
+    cropped delta's Roger model); bitwise the dense sum."""
     S0, S1, S2 = sy["S"]
-    U = np.asarray(speeds, dtype=float)[:, None, None]
-    return S0 + U * S1 + (U * U) * S2
+    idx = sy["S_idx"]
+    U = np.asarray(speeds, dtype=float)[:, None]
+    ns = S0.shape[0]
+    A = np.empty((U.shape[0], ns * ns))
+    A[:] = S0.ravel()
+    A[:, idx] = S0.ravel()[idx] + U * S1.ravel()[idx] + (U * U) * S2.ravel()[idx]
+    return A.reshape(-1, ns, ns)
 
 
 def _follow(sy, speeds, options, flags):
