@@ -161,7 +161,8 @@ def describe(result, problem):
     """
     Phi, nat_names = (None, None) if coordinates_are_natural(problem.M, problem.K) else _natural_basis(problem)
     L = problem.L
-    branches, rename = [], {}
+    branches, rename, real_of = [], {}, {}
+    lowest_speed = float(np.min(result.speeds_m_s))
     for rho in result.densities_kg_m3:
         mine = [b for b in result.branches if b.density_kg_m3 == rho]
 
@@ -173,17 +174,19 @@ def describe(result, problem):
         rank = {id(b): i + 1 for i, b in enumerate(sorted(mine, key=key))}
         diverging = {c.branch: c.speed_m_s for c in result.divergence if c.density_kg_m3 == rho}
         for b in mine:
-            j = _label_sample(b, float(np.min(result.speeds_m_s)))
+            j = _label_sample(b, lowest_speed)
             v = None if j is None or b.vectors is None else b.vectors[:, j]
             coord, nat = _fractions(v, problem, Phi, nat_names)
             U_label = b.speeds_m_s[j] if j is not None else np.nan
-            if b.is_real and b.name.startswith("real:") and b.name[5:] in diverging:
+            real = b.is_real          # once per branch: it scans the branch's samples
+            if real and b.name.startswith("real:") and b.name[5:] in diverging:
                 U_label = diverging[b.name[5:]]      # through s = 0 at U_D (tracked once it enters the band)
-            label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], U_label, coord, nat, b.is_real)
+            label = "" if j is None else branch_label(rank[id(b)], b.frequency_hz[j], U_label, coord, nat, real)
             name = b.name if _is_lag(b.name) else branch_name(rank[id(b)])
             rename[(b.name, rho)] = name
             branches.append(replace(b, name=name, index=rank[id(b)], label=label, participation=coord,
                                     natural_participation=nat, reference_length_m=L))
+            real_of[id(branches[-1])] = real
     by_name = {(b.name, b.density_kg_m3): b for b in branches}
     next_index = {rho: 1 + max([b.index for b in branches if b.density_kg_m3 == rho and not _is_lag(b.name)] or [0])
                   for rho in result.densities_kg_m3}
@@ -199,7 +202,7 @@ def describe(result, problem):
         extra = {}
         if c.kind == "flutter":
             others = [(abs(_frequency_at(o, c.speed_m_s) - c.frequency_hz), o) for o in branches
-                      if o.density_kg_m3 == c.density_kg_m3 and o is not b and not o.is_real]
+                      if o.density_kg_m3 == c.density_kg_m3 and o is not b and not real_of[id(o)]]
             others = [t for t in others if np.isfinite(t[0])]
             name = new_name(c.branch, c.density_kg_m3)
             if others:
