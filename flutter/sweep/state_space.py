@@ -84,18 +84,18 @@ def _null_vectors(sy, U, lam):
     pair = np.zeros(lam.shape, bool)
     pair[:, 1:] = lower[:, 1:] & (lam[:, :-1] == lam[:, 1:].conj())
     if np.all(pair == lower):
-        v, r = _null_vectors_direct(sy, U, lam, ~lower)
-        idx = np.nonzero(lower)
-        v[idx[0], :, idx[1]] = v[idx[0], :, idx[1] - 1].conj()
-        r[idx] = r[idx[0], idx[1] - 1]
-        return v, r
+        v, r = _null_vectors_direct(sy, U, lam, ~lower, moved=False)
+        i, j = np.nonzero(lower)
+        v[i, j] = v[i, j - 1].conj()
+        r[i, j] = r[i, j - 1]
+        return np.moveaxis(v, -1, -2), r
     return _null_vectors_direct(sy, U, lam, np.ones(lam.shape, bool))
 
 
-def _null_vectors_direct(sy, U, lam, mask):
+def _null_vectors_direct(sy, U, lam, mask, moved=True):
     """_null_vectors at the roots ``mask`` (others left zero): the real roots of a real model in real
     arithmetic (``_inverse_step`` with the probe's real and imaginary parts as two right-hand sides),
-    the others in complex."""
+    the others in complex. Vectors (N, n, k), or (N, k, n) with ``moved=False``."""
     rows, cols = np.nonzero(mask)
     n = sy["n"]
     v_all = np.zeros(lam.shape + (n,), complex)
@@ -109,7 +109,7 @@ def _null_vectors_direct(sy, U, lam, mask):
         x = s[part].real if rhs.shape[1] == 2 else s[part]
         v, r = _inverse_step(_T_at(sy, Uk[part], x), rhs)
         v_all[rows[part], cols[part]], r_all[rows[part], cols[part]] = v, r
-    return np.moveaxis(v_all, -1, -2), r_all  # (N, n, k), (N, k)
+    return (np.moveaxis(v_all, -1, -2) if moved else v_all), r_all  # (N, n, k), (N, k)
 
 
 def _inverse_step(T, rhs):
@@ -212,9 +212,10 @@ def _follow(sy, speeds, options, flags):
     iteration on T (n x n, batched); the exact tangent dlambda/dU = l^H A'(U) r at the first speed
     and secants after it as the predictor; MAC of consecutive speeds in one batched product.
     """
-    lam = np.linalg.eigvals(_stack(sy, speeds))
     l0, V0, W0 = _full(sy, speeds[0])
-    lam[0] = l0
+    lam = np.empty((speeds.size, l0.size), complex)
+    lam[0] = l0                             # the first speed's from its full decomposition
+    lam[1:] = np.linalg.eigvals(_stack(sy, speeds[1:]))
     Vq, res = _null_vectors(sy, speeds, lam)
     S0, S1, S2 = sy["S"]
     slope = np.einsum("ij,ji->i", W0, (S1 + 2.0 * speeds[0] * S2) @ V0)
