@@ -32,24 +32,34 @@ from importlib import resources
 
 import numpy as np
 
-from .grid import Planform, make_grid
+from .grid import ControlSurface, GridError, Planform, make_grid
 from .indicial import PRESSURES, solve_indicial_schemes
 from .modes import PolynomialMode
 
 __all__ = [
     "CORRELATION_MODES",
     "DATA_FILE",
+    "FEATURES",
     "TARGETS",
     "VARIABLES",
     "Correlation",
+    "FlapCorrection",
+    "FlapSample",
     "PlanformT",
     "TrainingSettings",
+    "correlation_T",
     "correlation_data",
     "cross_validated_error",
     "fit_correlation",
+    "fit_flap_correction",
+    "flap_modes",
+    "flap_terms",
     "load_correlation",
+    "load_flap_correction",
     "monomials",
     "planform_T",
+    "planform_flap_T",
+    "wing_terms",
 ]
 
 _G = ((0, 2, 1.2), (0, 4, -0.2))
@@ -116,6 +126,8 @@ class PlanformT:
         times (the normalized deficiency is 1 at t = 0, so these are relative errors).
     n_pairs, steps : int
         Pairs averaged into T; time steps marched.
+    i_s, j_s, rule : int, int, str
+        The grid (``aero.grid.make_grid``).
     """
 
     aspect_ratio: float
@@ -127,6 +139,9 @@ class PlanformT:
     phi_max: float
     n_pairs: int
     steps: int
+    i_s: int = 24
+    j_s: int = 24
+    rule: str = "trailing_edge"
 
     @property
     def T_semispan(self) -> float:
@@ -136,7 +151,7 @@ class PlanformT:
     def to_dict(self) -> dict:
         return {"aspect_ratio": self.aspect_ratio, "taper": self.taper, "semispan": self.semispan,
                 "pressure": self.pressure, "T": self.T, "phi_rms": self.phi_rms, "phi_max": self.phi_max,
-                "n_pairs": self.n_pairs, "steps": self.steps}
+                "n_pairs": self.n_pairs, "steps": self.steps, "i_s": self.i_s, "j_s": self.j_s, "rule": self.rule}
 
 
 def phi_error(result, T: float | None = None) -> tuple:
@@ -184,8 +199,41 @@ def planform_T(aspect_ratio: float, taper: float, settings: TrainingSettings = T
     for name, res in results.items():
         rms, worst = phi_error(res)
         out[name] = PlanformT(float(aspect_ratio), float(taper), planform.semispan, name, res.T_mean, rms, worst,
-                              int(res.T_used.sum()), steps)
+                              int(res.T_used.sum()), steps, settings.i_s, settings.j_s, settings.rule)
     return out
+
+
+def flap_modes(x_hinge: float, region: str = "flap") -> tuple:
+    """The two modes of a trailing-edge flap of Stark's Eq. 27: h_5 = 1 (flap plunge) and
+    h_6 = x - x_h (flap rotation about the hinge), zero off the flap."""
+    return (PolynomialMode("flap_plunge", ((0, 0, 1.0),), region=region),
+            PolynomialMode("flap_rotation", ((1, 0, 1.0),), region=region, x_shift=float(x_hinge)))
+
+
+def planform_flap_T(aspect_ratio: float, taper: float, eta_inner: float, eta_outer: float, x_hinge: float,
+                    settings: TrainingSettings = TrainingSettings(), pressures=("stark",)) -> dict:
+    """T_mean of the four wing modes and of the six with a trailing-edge flap's two modes
+    (``flap_modes``) on one grid with the flap, for each pressure scheme: pressure -> FlapSample.
+
+    Raises
+    ------
+    aero.grid.GridError
+        For a planform, flap or grid the solver does not admit.
+    """
+    planform = Planform.from_aspect_ratio(float(aspect_ratio), float(taper))
+    flap = ControlSurface("flap", float(eta_inner), float(eta_outer), float(x_hinge))
+    grid = make_grid(planform, settings.i_s, settings.j_s, (flap,), rule=settings.rule)
+    if not grid.surfaces["flap"].any():
+        raise GridError(f"the flap {eta_inner:g} ... {eta_outer:g}, x_h = {x_hinge:g} holds no element of the grid")
+    steps = settings.steps(grid)
+    modes = (*CORRELATION_MODES, *flap_modes(x_hinge))
+    results = solve_indicial_schemes(grid, modes, n_steps=steps, symmetry=settings.symmetry,
+                                     exponent=settings.exponent, pressures=tuple(pressures))
+    nw = len(CORRELATION_MODES)   # the wing pairs of the same march: the four-mode T_mean (pairs are independent)
+    return {p: FlapSample(float(aspect_ratio), float(taper), settings.i_s, settings.j_s, float(eta_inner),
+                          float(eta_outer), float(x_hinge), p,
+                          float(np.mean(r.T_pairs[:, :nw, :nw][r.T_used[:, :nw, :nw]])), r.T_mean)
+            for p, r in results.items()}
 
 
 def monomials(degree: int) -> tuple:
@@ -193,15 +241,102 @@ def monomials(degree: int) -> tuple:
     return tuple((i, d - i) for d in range(degree + 1) for i in range(d, -1, -1))
 
 
-def _design(aspect_ratio, taper, terms, variable="1/A") -> np.ndarray:
-    u = VARIABLES[variable](np.asarray(aspect_ratio, float))
-    tau = np.asarray(taper, float)
-    return np.stack([u ** i * tau ** j for i, j in terms], axis=-1)
+#: The variables of a correlation's monomials (``Correlation.terms`` are exponent tuples over these):
+#: u (``VARIABLES``: 1/A or ln A), tau, the grid's hx = 1/i_s and hy = 1/j_s, le (1 on the
+#: "leading_edge" placement rule, 0 on "trailing_edge"), and a trailing-edge flap's spanwise bounds
+#: eta_inner, eta_outer and root chord fraction c_f = (2 - x_h)/2.
+FEATURES = ("u", "tau", "hx", "hy", "le", "eta_inner", "eta_outer", "chord")
+
+
+def _term(**powers) -> tuple:
+    return tuple(int(powers.get(f, 0)) for f in FEATURES)
+
+
+def wing_terms(degree: int, grid_degree: int | None = None, le: bool = False) -> tuple:
+    """Monomials of a wing correlation: u^i tau^j (total degree <= ``degree``); with ``grid_degree``
+    also hx m and hy m for the monomials m of degree <= ``grid_degree`` in (u, tau) (the first-order
+    grid error, Stark's scheme being first order in dx), and with ``le`` le hy m (the placement
+    rule's first-order difference; on the "leading_edge" rule dx follows from dy)."""
+    terms = [_term(u=i, tau=j) for i, j in monomials(degree)]
+    if grid_degree is not None:
+        for h in ("hx", "hy"):
+            terms += [_term(u=i, tau=j, **{h: 1}) for i, j in monomials(grid_degree)]
+        if le:
+            terms += [_term(u=i, tau=j, hy=1, le=1) for i, j in monomials(grid_degree)]
+    return tuple(terms)
+
+
+def flap_terms(degree: int, grid: bool = True, chord: bool = True) -> tuple:
+    """Monomials of a flap correction: total degree <= ``degree`` in (u, tau, eta_inner, eta_outer),
+    with (``grid``) hx and hy and (``chord``) c_f, each times 1, u and tau."""
+    terms = []
+    for d in range(degree + 1):
+        for a in range(d, -1, -1):
+            for b in range(d - a, -1, -1):
+                for c in range(d - a - b, -1, -1):
+                    terms.append(_term(u=a, tau=b, eta_inner=c, eta_outer=d - a - b - c))
+    extra = (("hx", "hy") if grid else ()) + (("chord",) if chord else ())
+    for f in extra:
+        terms += [_term(u=i, tau=j, **{f: 1}) for i, j in monomials(1)]
+    return tuple(terms)
+
+
+def _features(variable, aspect_ratio, taper, i_s=24, j_s=24, rule="trailing_edge",
+              eta_inner=0.0, eta_outer=0.0, x_hinge=2.0) -> dict:
+    A = np.asarray(aspect_ratio, float)
+    r = np.asarray(rule)
+    le = (r == "leading_edge").astype(float) if r.dtype.kind in "US" else r.astype(float)
+    return {"u": VARIABLES[variable](A), "tau": np.asarray(taper, float), "hx": 1.0 / np.asarray(i_s, float),
+            "hy": 1.0 / np.asarray(j_s, float), "le": le, "eta_inner": np.asarray(eta_inner, float),
+            "eta_outer": np.asarray(eta_outer, float), "chord": (2.0 - np.asarray(x_hinge, float)) / 2.0}
+
+
+def _design_of(features: dict, terms) -> np.ndarray:
+    shape = np.broadcast_shapes(*(np.shape(v) for v in features.values()))
+    cols = []
+    for powers in terms:
+        col = np.ones(shape)
+        for f, p in zip(FEATURES, powers):
+            if p:
+                col = col * features[f] ** p
+        cols.append(col)
+    return np.stack(cols, axis=-1)
+
+
+def _design(aspect_ratio, taper, terms, variable="1/A", **grid) -> np.ndarray:
+    terms = tuple(_as_term(t) for t in terms)
+    return _design_of(_features(variable, aspect_ratio, taper, **grid), terms)
+
+
+def _as_term(t) -> tuple:
+    """A term as an exponent tuple over ``FEATURES`` ((i, j) of u^i tau^j is padded)."""
+    t = tuple(int(v) for v in t)
+    return t + (0,) * (len(FEATURES) - len(t))
+
+
+def _monomial_text(powers, variable) -> str:
+    names = {"u": f"({variable})", "eta_inner": "eta_i", "eta_outer": "eta_o", "chord": "c_f"}
+    return " ".join((names.get(f, f) + (f"^{p}" if p > 1 else "")) for f, p in zip(FEATURES, powers) if p)
+
+
+def _formula(lhs, terms, coefficients, variable, digits) -> str:
+    text = ""
+    for k, (powers, c) in enumerate(zip(terms, coefficients)):
+        mono = _monomial_text(powers, variable)
+        body = f"{abs(c):.{digits}g}" + (f" {mono}" if mono else "")
+        text += (("-" if c < 0 else "") + body) if k == 0 else f" {'-' if c < 0 else '+'} {body}"
+    return f"{lhs} = {text}"
+
+
+def _in(value, bounds, slack=1e-9) -> bool:
+    lo, hi = bounds
+    return bool(lo - slack * max(1.0, abs(lo)) <= value <= hi + slack * max(1.0, abs(hi)))
 
 
 @dataclass(frozen=True)
 class Correlation:
-    """A least-squares correlation T(A, tau) (module docstring), with its residual.
+    """A least-squares correlation T(A, tau; grid) of the four wing modes (module docstring), with
+    its residual.
 
     Attributes
     ----------
@@ -211,14 +346,18 @@ class Correlation:
         A key of ``TARGETS``.
     variable : str
         A key of ``VARIABLES``: u = 1/A or ln A.
-    terms : tuple of (i, j)
-        Monomials u^i tau^j.
+    terms : tuple of tuple of int
+        Monomials: exponent tuples over ``FEATURES`` (u, tau and, for a correlation trained on
+        several grids, hx = 1/i_s, hy = 1/j_s and le; ``wing_terms``).
     coefficients : tuple of float
     aspect_ratio_range, taper_range : (float, float)
         The training range; ``T`` is defined on it only.
     residual : dict
         On the training set: "rms_rel", "max_rel" (relative, T_corr/T - 1), "rms", "max" [L/U];
         "cv_rms_rel", "cv_max_rel": the same relative errors held out (``cross_validated_error``).
+    grids : dict
+        Placement rule -> {"i_s": [min, max], "j_s": [min, max], "taper": [min, max]}: the grids
+        trained (empty: the one grid of ``TrainingSettings``, which ``T`` then assumes).
     """
 
     pressure: str
@@ -229,47 +368,47 @@ class Correlation:
     aspect_ratio_range: tuple
     taper_range: tuple
     residual: dict = field(default_factory=dict)
+    grids: dict = field(default_factory=dict)
 
-    def in_range(self, aspect_ratio: float, taper: float) -> bool:
-        """True inside the training range (bounds included, 1e-9 relative slack)."""
-        (a0, a1), (t0, t1) = self.aspect_ratio_range, self.taper_range
-        return bool(a0 * (1 - 1e-9) <= aspect_ratio <= a1 * (1 + 1e-9) and t0 - 1e-9 <= taper <= t1 + 1e-9)
+    def __post_init__(self):
+        object.__setattr__(self, "terms", tuple(_as_term(t) for t in self.terms))
 
-    def T(self, aspect_ratio, taper):
-        """T [L/U] of the correlation at A, tau (arrays broadcast; no range check: ``in_range``)."""
+    def in_range(self, aspect_ratio: float, taper: float, i_s: int | None = None, j_s: int | None = None,
+                 rule: str = "trailing_edge") -> bool:
+        """True inside the training range (bounds included, 1e-9 relative slack); with a grid
+        (i_s, j_s, rule) also inside the grids trained on that rule."""
+        inside = _in(aspect_ratio, self.aspect_ratio_range) and _in(taper, self.taper_range)
+        if i_s is None or not self.grids:
+            return inside
+        g = self.grids.get(rule)
+        return bool(inside and g is not None and _in(i_s, g["i_s"]) and _in(j_s, g["j_s"]) and _in(taper, g["taper"]))
+
+    def T(self, aspect_ratio, taper, i_s=24, j_s=24, rule="trailing_edge"):
+        """T [L/U] of the correlation at A, tau on the grid i_s x j_s of ``rule`` (arrays
+        broadcast; no range check: ``in_range``)."""
         A = np.asarray(aspect_ratio, float)
         tau = np.asarray(taper, float)
         b = A * (1.0 + tau) / 2.0
-        y = _design(A, tau, self.terms, self.variable) @ np.asarray(self.coefficients)
+        y = _design(A, tau, self.terms, self.variable, i_s=i_s, j_s=j_s, rule=rule) @ np.asarray(self.coefficients)
         T = TARGETS[self.target][1](y, b)
         return float(T) if np.ndim(T) == 0 else T
 
     def formula(self, digits: int = 5) -> str:
-        """The correlation as text, e.g. "T/b = 1.23 + 4.56 (1/A) - ..."."""
-        parts = []
-        u = f"({self.variable})"
-        for (i, j), c in zip(self.terms, self.coefficients):
-            mono = " ".join(p for p in ((f"{u}^{i}" if i > 1 else u if i else ""),
-                                         (f"tau^{j}" if j > 1 else "tau" if j else "")) if p)
-            parts.append((c, mono))
-        text = ""
-        for k, (c, mono) in enumerate(parts):
-            sign = "-" if c < 0 else "+"
-            body = f"{abs(c):.{digits}g}" + (f" {mono}" if mono else "")
-            text += (("-" if c < 0 else "") + body) if k == 0 else f" {sign} {body}"
-        return f"{self.target} = {text}"
+        """The correlation as text, e.g. "log T = 0.094 + 0.63 (ln A) - ... + 1.2 hx - ..."."""
+        return _formula(self.target, self.terms, self.coefficients, self.variable, digits)
 
     def to_dict(self) -> dict:
-        return {"pressure": self.pressure, "target": self.target, "variable": self.variable, "terms": [list(t) for t in self.terms],
+        return {"pressure": self.pressure, "target": self.target, "variable": self.variable,
+                "features": list(FEATURES), "terms": [list(t) for t in self.terms],
                 "coefficients": list(self.coefficients), "aspect_ratio_range": list(self.aspect_ratio_range),
-                "taper_range": list(self.taper_range), "residual": dict(self.residual),
+                "taper_range": list(self.taper_range), "grids": self.grids, "residual": dict(self.residual),
                 "formula": self.formula()}
 
     @classmethod
     def from_dict(cls, d: dict) -> Correlation:
         return cls(d["pressure"], d["target"], d["variable"], tuple(tuple(int(v) for v in t) for t in d["terms"]),
                    tuple(float(c) for c in d["coefficients"]), tuple(d["aspect_ratio_range"]),
-                   tuple(d["taper_range"]), dict(d.get("residual", {})))
+                   tuple(d["taper_range"]), dict(d.get("residual", {})), dict(d.get("grids", {})))
 
     def plot(self, samples=None, held_out=(), ax=None):
         """T/b against A per taper ratio with the correlation curves, and the relative residual
@@ -279,22 +418,31 @@ class Correlation:
         return plot_t_correlation(self, samples or (), held_out, ax=ax)
 
 
-def _solve(A, tau, T, terms, target, variable):
-    b = np.asarray(A) * (1.0 + np.asarray(tau)) / 2.0
-    y = TARGETS[target][0](np.asarray(T), b)
-    X = _design(A, tau, terms, variable)
+def _grid_of(samples) -> dict:
+    return {"i_s": np.array([s.i_s for s in samples]), "j_s": np.array([s.j_s for s in samples]),
+            "rule": np.array([1.0 if s.rule == "leading_edge" else 0.0 for s in samples])}
+
+
+def _lstsq(X, y):
     coef, *_ = np.linalg.lstsq(X, y, rcond=None)
     return coef
 
 
+def _groups(A, tau) -> np.ndarray:
+    """Index of each sample's planform (A, tau), in order of first appearance."""
+    keys = {}
+    return np.array([keys.setdefault((float(a), float(t)), len(keys)) for a, t in zip(A, tau)])
+
+
 def fit_correlation(samples, target: str = "log T", degree: int = 3, variable: str = "1/A",
-                    folds: int = 5) -> Correlation:
-    """Least-squares correlation of one pressure scheme's T over planforms.
+                    folds: int = 5, grid_degree: int | None = None) -> Correlation:
+    """Least-squares correlation of one pressure scheme's T over planforms (and grids).
 
     Parameters
     ----------
     samples : sequence of PlanformT
-        One pressure scheme.
+        One pressure scheme; with ``grid_degree`` on several grids (``PlanformT.i_s``, ``j_s``,
+        ``rule``).
     target : str
         A key of ``TARGETS``.
     degree : int
@@ -302,7 +450,11 @@ def fit_correlation(samples, target: str = "log T", degree: int = 3, variable: s
     variable : str
         A key of ``VARIABLES``.
     folds : int
-        Folds of the held-out error in ``residual`` (``cross_validated_error``).
+        Folds of the held-out error in ``residual`` (``cross_validated_error``: whole planforms,
+        all their grids, are held out together).
+    grid_degree : int, optional
+        Degree in (u, tau) of the grid terms hx m, hy m (and le hy m if a sample has the
+        "leading_edge" rule; ``wing_terms``); None: no grid terms (one grid).
 
     Returns
     -------
@@ -316,34 +468,164 @@ def fit_correlation(samples, target: str = "log T", degree: int = 3, variable: s
     if len(schemes) != 1:
         raise ValueError(f"`samples` must hold one pressure scheme, got {sorted(schemes)}")
     A, tau, T = (np.array([getattr(s, k) for s in samples]) for k in ("aspect_ratio", "taper", "T"))
-    terms = monomials(degree)
+    grid = _grid_of(samples)
+    terms = wing_terms(degree, grid_degree, le=bool(grid["rule"].any()))
     if len(terms) > A.size:
         raise ValueError(f"degree {degree} has {len(terms)} terms for {A.size} samples")
-    coef = _solve(A, tau, T, terms, target, variable)
-    corr = Correlation(schemes.pop(), target, variable, terms, tuple(float(c) for c in coef),
-                       (float(A.min()), float(A.max())), (float(tau.min()), float(tau.max())))
-    rel = corr.T(A, tau) / T - 1.0
-    absolute = corr.T(A, tau) - T
-    cv = cross_validated_error(A, tau, T, terms, target, variable, folds)
+    b = A * (1.0 + tau) / 2.0
+    X = _design(A, tau, terms, variable, **grid)
+    y = TARGETS[target][0](T, b)
+    coef = _lstsq(X, y)
+    grids = {}
+    if grid_degree is not None:
+        for flag, rule in ((0.0, "trailing_edge"), (1.0, "leading_edge")):
+            on = grid["rule"] == flag
+            if on.any():
+                grids[rule] = {"i_s": [int(grid["i_s"][on].min()), int(grid["i_s"][on].max())],
+                               "j_s": [int(grid["j_s"][on].min()), int(grid["j_s"][on].max())],
+                               "taper": [float(tau[on].min()), float(tau[on].max())]}
+    T_fit = TARGETS[target][1](X @ coef, b)
+    rel = T_fit / T - 1.0
+    absolute = T_fit - T
+    cv = _cross_validated(X, y, b, T, _groups(A, tau), target, folds)
     residual = {"rms_rel": float(np.sqrt(np.mean(rel ** 2))), "max_rel": float(np.max(np.abs(rel))),
                 "rms": float(np.sqrt(np.mean(absolute ** 2))), "max": float(np.max(np.abs(absolute))),
-                "cv_rms_rel": cv[0], "cv_max_rel": cv[1], "n": int(A.size)}
-    return Correlation(corr.pressure, target, variable, terms, corr.coefficients, corr.aspect_ratio_range,
-                       corr.taper_range, residual)
+                "cv_rms_rel": cv[0], "cv_max_rel": cv[1], "n": int(A.size), "planforms": int(_groups(A, tau).max() + 1)}
+    return Correlation(schemes.pop(), target, variable, terms, tuple(float(c) for c in coef),
+                       (float(A.min()), float(A.max())), (float(tau.min()), float(tau.max())), residual, grids)
 
 
-def cross_validated_error(A, tau, T, terms, target, variable="1/A", folds: int = 5) -> tuple:
-    """(RMS, max) of the relative error T_corr/T - 1 of each sample predicted by the fit to the
-    other folds (samples dealt to ``folds`` folds in order of index, i.e. interleaved)."""
-    A, tau, T = (np.asarray(v, float) for v in (A, tau, T))
-    fold = np.arange(A.size) % folds
-    rel = np.empty(A.size)
+def _cross_validated(X, y, b, T, groups, target, folds) -> tuple:
+    fold = groups % folds
+    rel = np.empty(T.size)
     for f in range(folds):
         test = fold == f
-        coef = _solve(A[~test], tau[~test], T[~test], terms, target, variable)
-        corr = Correlation("", target, variable, terms, tuple(coef), (0, 0), (0, 0))
-        rel[test] = corr.T(A[test], tau[test]) / T[test] - 1.0
+        coef = _lstsq(X[~test], y[~test])
+        rel[test] = TARGETS[target][1](X[test] @ coef, b[test]) / T[test] - 1.0
     return float(np.sqrt(np.mean(rel ** 2))), float(np.max(np.abs(rel)))
+
+
+def cross_validated_error(A, tau, T, terms, target, variable="1/A", folds: int = 5, grid=None) -> tuple:
+    """(RMS, max) of the relative error T_corr/T - 1 of each sample predicted by the fit to the
+    other folds (planforms dealt to ``folds`` folds in order of first appearance, i.e.
+    interleaved; all grids of a planform in one fold). ``grid``: dict of i_s, j_s, rule arrays."""
+    A, tau, T = (np.asarray(v, float) for v in (A, tau, T))
+    b = A * (1.0 + tau) / 2.0
+    X = _design(A, tau, terms, variable, **(grid or {}))
+    return _cross_validated(X, TARGETS[target][0](T, b), b, T, _groups(A, tau), target, folds)
+
+
+@dataclass(frozen=True)
+class FlapSample:
+    """T of the four wing modes and of the six modes with a trailing-edge flap's plunge and
+    rotation (``FLAP_MODES``), one planform, flap and grid, one pressure scheme [L/U]."""
+
+    aspect_ratio: float
+    taper: float
+    i_s: int
+    j_s: int
+    eta_inner: float
+    eta_outer: float
+    x_hinge: float
+    pressure: str
+    T_wing: float
+    T: float
+
+    def to_row(self) -> list:
+        return [self.aspect_ratio, self.taper, self.i_s, self.j_s, self.eta_inner, self.eta_outer, self.x_hinge,
+                self.T_wing, self.T]
+
+    @classmethod
+    def from_row(cls, row, pressure: str) -> FlapSample:
+        A, tau, i, j, e0, e1, xh, T4, T6 = row
+        return cls(float(A), float(tau), int(i), int(j), float(e0), float(e1), float(xh), pressure, float(T4),
+                   float(T6))
+
+
+@dataclass(frozen=True)
+class FlapCorrection:
+    """ln(T_6 / T_4): what a trailing-edge flap's two modes (``FLAP_MODES``) do to T_mean, as a
+    least-squares polynomial (``flap_terms``) in u, tau, the flap's eta_inner, eta_outer, c_f and
+    the grid's hx, hy; the six-mode T of a case is ``Correlation.T`` times ``ratio``.
+
+    Attributes
+    ----------
+    pressure, variable : str
+    terms, coefficients : tuple
+    ranges : dict
+        Feature -> [min, max] of the training set (aspect_ratio, taper, eta_inner, eta_outer,
+        x_hinge, i_s, j_s).
+    residual : dict
+        Over the training set, of the six-mode T predicted as ``Correlation.T`` x ``ratio`` against
+        the computed six-mode T: "rms_rel", "max_rel", "cv_rms_rel", "cv_max_rel" (held out by
+        planform); "ratio_rms", "ratio_max": of the ratio alone against T_6/T_4 computed.
+    """
+
+    pressure: str
+    variable: str
+    terms: tuple
+    coefficients: tuple
+    ranges: dict
+    residual: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "terms", tuple(_as_term(t) for t in self.terms))
+
+    def ratio(self, aspect_ratio, taper, eta_inner, eta_outer, x_hinge, i_s=24, j_s=24):
+        """T_6 / T_4 at a planform, flap and grid (no range check: ``in_range``)."""
+        X = _design(aspect_ratio, taper, self.terms, self.variable, i_s=i_s, j_s=j_s, eta_inner=eta_inner,
+                    eta_outer=eta_outer, x_hinge=x_hinge)
+        r = np.exp(X @ np.asarray(self.coefficients))
+        return float(r) if np.ndim(r) == 0 else r
+
+    def out_of_range(self, **values) -> list:
+        """Names of the given values (keys of ``ranges``) outside the training range."""
+        return [k for k, v in values.items() if not _in(v, self.ranges[k])]
+
+    def formula(self, digits: int = 5) -> str:
+        return _formula("ln(T_6/T_4)", self.terms, self.coefficients, self.variable, digits)
+
+    def to_dict(self) -> dict:
+        return {"pressure": self.pressure, "variable": self.variable, "features": list(FEATURES),
+                "terms": [list(t) for t in self.terms], "coefficients": list(self.coefficients),
+                "ranges": self.ranges, "residual": dict(self.residual), "formula": self.formula()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> FlapCorrection:
+        return cls(d["pressure"], d["variable"], tuple(tuple(int(v) for v in t) for t in d["terms"]),
+                   tuple(float(c) for c in d["coefficients"]), dict(d["ranges"]), dict(d.get("residual", {})))
+
+
+def fit_flap_correction(samples, wing: Correlation, degree: int = 2, grid: bool = True, chord: bool = True,
+                        folds: int = 5) -> FlapCorrection:
+    """Least-squares ``FlapCorrection`` of ln(T_6/T_4) over ``samples`` (FlapSample, one pressure
+    scheme), with its residual measured on the six-mode T predicted with ``wing``."""
+    schemes = {s.pressure for s in samples} | {wing.pressure}
+    if len(schemes) != 1:
+        raise ValueError(f"`samples` and `wing` must hold one pressure scheme, got {sorted(schemes)}")
+    get = {k: np.array([getattr(s, k) for s in samples], float)
+           for k in ("aspect_ratio", "taper", "i_s", "j_s", "eta_inner", "eta_outer", "x_hinge", "T_wing", "T")}
+    terms = flap_terms(degree, grid, chord)
+    X = _design(get["aspect_ratio"], get["taper"], terms, wing.variable, i_s=get["i_s"], j_s=get["j_s"],
+                eta_inner=get["eta_inner"], eta_outer=get["eta_outer"], x_hinge=get["x_hinge"])
+    y = np.log(get["T"] / get["T_wing"])
+    coef = _lstsq(X, y)
+    T4 = wing.T(get["aspect_ratio"], get["taper"], get["i_s"], get["j_s"], "trailing_edge")
+    rel = T4 * np.exp(X @ coef) / get["T"] - 1.0
+    ratio = np.exp(X @ coef - y) - 1.0
+    fold = _groups(get["aspect_ratio"], get["taper"]) % folds
+    cv = np.empty(y.size)
+    for f in range(folds):
+        test = fold == f
+        c = _lstsq(X[~test], y[~test])
+        cv[test] = T4[test] * np.exp(X[test] @ c) / get["T"][test] - 1.0
+    ranges = {k: [float(get[k].min()), float(get[k].max())]
+              for k in ("aspect_ratio", "taper", "eta_inner", "eta_outer", "x_hinge", "i_s", "j_s")}
+    residual = {"rms_rel": float(np.sqrt(np.mean(rel ** 2))), "max_rel": float(np.max(np.abs(rel))),
+                "cv_rms_rel": float(np.sqrt(np.mean(cv ** 2))), "cv_max_rel": float(np.max(np.abs(cv))),
+                "ratio_rms": float(np.sqrt(np.mean(ratio ** 2))), "ratio_max": float(np.max(np.abs(ratio))),
+                "n": int(y.size)}
+    return FlapCorrection(wing.pressure, wing.variable, terms, tuple(float(c) for c in coef), ranges, residual)
 
 
 @lru_cache(maxsize=1)
@@ -359,3 +641,48 @@ def load_correlation(pressure: str = "stark") -> Correlation:
     if pressure not in data:
         raise ValueError(f"no T correlation for pressure scheme {pressure!r}; shipped: {', '.join(data)}")
     return Correlation.from_dict(data[pressure])
+
+
+def load_flap_correction(pressure: str = "stark") -> FlapCorrection | None:
+    """The shipped flap correction of a pressure scheme, or None where none is shipped (the
+    continuous scheme's flap pairs are not a smooth function of the flap: docs/validation.md §12)."""
+    data = correlation_data().get("flap_corrections", {})
+    return FlapCorrection.from_dict(data[pressure]) if pressure in data else None
+
+
+def correlation_T(pressure: str, aspect_ratio: float, taper: float, i_s: int = 24, j_s: int = 24,
+                  rule: str = "trailing_edge", flap=None) -> tuple:
+    """T [L/U] of the shipped correlations for a wing of the four modes of ``CORRELATION_MODES``
+    on the grid i_s x j_s of ``rule``, with (``flap``: an ``aero.grid.ControlSurface``) the two
+    flap modes of ``flap_modes``; and the largest training residual that applies (relative).
+
+    Raises
+    ------
+    ValueError
+        One line naming what lies outside the training ranges (or the missing flap correction).
+    """
+    corr = load_correlation(pressure)
+    if not corr.in_range(aspect_ratio, taper):
+        (a0, a1), (t0, t1) = corr.aspect_ratio_range, corr.taper_range
+        raise ValueError(f"holds for aspect ratio {a0:g} ... {a1:g} and taper {t0:g} ... {t1:g}; "
+                         f"the `planform` has A = {aspect_ratio:.4g}, taper = {taper:.4g}")
+    if not corr.in_range(aspect_ratio, taper, i_s, j_s, rule):
+        g = corr.grids.get(rule)
+        trained = "; ".join(f"{r}: i_s {v['i_s'][0]} ... {v['i_s'][1]}, j_s {v['j_s'][0]} ... {v['j_s'][1]}, "
+                            f"taper {v['taper'][0]:g} ... {v['taper'][1]:g}" for r, v in corr.grids.items())
+        raise ValueError(f"was trained on the grids {trained}; the case's grid is {i_s} x {j_s}, rule {rule!r}"
+                         + ("" if g else " (rule not trained)") + f", taper {taper:.4g}")
+    T = corr.T(aspect_ratio, taper, i_s, j_s, rule)
+    if flap is None:
+        return T, corr.residual["max_rel"]
+    fc = load_flap_correction(pressure)
+    if fc is None:
+        raise ValueError(f"has no flap correction for `aero.pressure` = {pressure!r} (control-surface modes need "
+                         f"{', '.join(repr(p) for p in correlation_data().get('flap_corrections', {})) or 'none'})")
+    bad = fc.out_of_range(aspect_ratio=aspect_ratio, taper=taper, eta_inner=flap.eta_inner,
+                          eta_outer=flap.eta_outer, x_hinge=flap.x_hinge, i_s=i_s, j_s=j_s)
+    if bad:
+        ranges = ", ".join(f"{k} {fc.ranges[k][0]:g} ... {fc.ranges[k][1]:g}" for k in bad)
+        raise ValueError(f"with flap modes holds for {ranges}; the case is outside ({', '.join(bad)})")
+    return T * fc.ratio(aspect_ratio, taper, flap.eta_inner, flap.eta_outer, flap.x_hinge, i_s, j_s), \
+        fc.residual["max_rel"]
