@@ -40,6 +40,7 @@ __all__ = [
     "CORRELATION_MODES",
     "DATA_FILE",
     "FEATURES",
+    "MIN_FLAP_ELEMENTS",
     "TARGETS",
     "VARIABLES",
     "Correlation",
@@ -52,6 +53,7 @@ __all__ = [
     "cross_validated_error",
     "fit_correlation",
     "fit_flap_correction",
+    "flap_elements",
     "flap_modes",
     "flap_terms",
     "load_correlation",
@@ -203,6 +205,18 @@ def planform_T(aspect_ratio: float, taper: float, settings: TrainingSettings = T
     return out
 
 
+#: Chordwise elements a flap must hold in each of its strips for the flap correction (the samples
+#: and the cases): Stark's cropped delta has three (docs/validation.md §12).
+MIN_FLAP_ELEMENTS = 3
+
+
+def flap_elements(grid, name: str) -> int:
+    """Fewest chordwise elements of control surface ``name`` in any strip it covers (0: none)."""
+    mask = grid.surfaces[name]
+    counts = np.bincount(grid.strip[mask], minlength=grid.j_s)
+    return int(counts[counts > 0].min()) if mask.any() else 0
+
+
 def flap_modes(x_hinge: float, region: str = "flap") -> tuple:
     """The two modes of a trailing-edge flap of Stark's Eq. 27: h_5 = 1 (flap plunge) and
     h_6 = x - x_h (flap rotation about the hinge), zero off the flap."""
@@ -223,8 +237,10 @@ def planform_flap_T(aspect_ratio: float, taper: float, eta_inner: float, eta_out
     planform = Planform.from_aspect_ratio(float(aspect_ratio), float(taper))
     flap = ControlSurface("flap", float(eta_inner), float(eta_outer), float(x_hinge))
     grid = make_grid(planform, settings.i_s, settings.j_s, (flap,), rule=settings.rule)
-    if not grid.surfaces["flap"].any():
-        raise GridError(f"the flap {eta_inner:g} ... {eta_outer:g}, x_h = {x_hinge:g} holds no element of the grid")
+    n = flap_elements(grid, "flap")
+    if n < MIN_FLAP_ELEMENTS:
+        raise GridError(f"the flap {eta_inner:g} ... {eta_outer:g}, x_h = {x_hinge:g} holds {n} elements chordwise in "
+                        f"its thinnest strip, fewer than {MIN_FLAP_ELEMENTS}")
     steps = settings.steps(grid)
     modes = (*CORRELATION_MODES, *flap_modes(x_hinge))
     results = solve_indicial_schemes(grid, modes, n_steps=steps, symmetry=settings.symmetry,
@@ -684,5 +700,11 @@ def correlation_T(pressure: str, aspect_ratio: float, taper: float, i_s: int = 2
     if bad:
         ranges = ", ".join(f"{k} {fc.ranges[k][0]:g} ... {fc.ranges[k][1]:g}" for k in bad)
         raise ValueError(f"with flap modes holds for {ranges}; the case is outside ({', '.join(bad)})")
+    grid = make_grid(Planform.from_aspect_ratio(float(aspect_ratio), float(taper)), i_s, j_s,
+                     (ControlSurface(flap.name, flap.eta_inner, flap.eta_outer, flap.x_hinge),), rule=rule)
+    n = flap_elements(grid, flap.name)
+    if n < MIN_FLAP_ELEMENTS:
+        raise ValueError(f"with flap modes was trained on flaps of at least {MIN_FLAP_ELEMENTS} elements chordwise in "
+                         f"every strip; `{flap.name}` holds {n} in its thinnest strip on the case's grid")
     return T * fc.ratio(aspect_ratio, taper, flap.eta_inner, flap.eta_outer, flap.x_hinge, i_s, j_s), \
         fc.residual["max_rel"]

@@ -9,21 +9,29 @@ import pytest
 
 from aero.correlation import (
     CORRELATION_MODES,
+    FlapSample,
     PlanformT,
     TrainingSettings,
     correlation_data,
+    correlation_T,
     fit_correlation,
+    fit_flap_correction,
     load_correlation,
+    load_flap_correction,
     monomials,
+    planform_flap_T,
     planform_T,
 )
-from aero.grid import Planform, make_grid
+from aero.grid import ControlSurface, Planform, make_grid
 from aero.indicial import solve_indicial
 from flutter.casefile import CaseError, parse_case
 from tests.conftest import ROOT
 
 COARSE = TrainingSettings(i_s=8, j_s=6)
 CROPPED_DELTA = tomllib.loads((ROOT / "cases" / "cropped_delta.toml").read_text())
+RECTANGLE = tomllib.loads((ROOT / "cases" / "rectangular_ar3.toml").read_text())
+#: The cropped delta's flap (cases/cropped_delta.toml).
+FLAP = ControlSurface("flap", 20 / 81, 52 / 81, 1.75)
 
 
 def test_planform_T_is_the_indicial_modules_T_mean_and_phi_error():
@@ -45,41 +53,105 @@ def test_planform_T_is_the_indicial_modules_T_mean_and_phi_error():
 
 
 @pytest.mark.parametrize("pressure", ["stark", "continuous"])
-@pytest.mark.parametrize("A, taper", [(1.6, 0.35), (2.4, 0.17)])
-def test_shipped_correlation_reproduces_a_planform_computed_here(pressure, A, taper):
-    """A planform off the training points (1.6, 0.35) and the held-out cropped delta (2.4, 0.17),
-    computed on the training settings (24 x 24, 0.03 s each): the correlation gives their T within
-    its stated largest training residual."""
+@pytest.mark.parametrize("A, taper, grid", [(1.6, 0.35, (24, 24, "trailing_edge")), (2.4, 0.17, (24, 24, "trailing_edge")),
+                                            (1.6, 0.35, (16, 20, "trailing_edge")), (2.4, 0.17, (24, 20, "leading_edge")),
+                                            (5.0, 0.8, (12, 14, "trailing_edge"))])
+def test_shipped_correlation_reproduces_a_planform_computed_here(pressure, A, taper, grid):
+    """Planforms and grids off the training points (1.6, 0.35; 5, 0.8 on 12 x 14) and the held-out
+    cropped delta (2.4, 0.17), computed here on the grid given (0.01-0.06 s each): the correlation
+    on that grid gives their T within its stated largest training residual."""
     corr = load_correlation(pressure)
-    T = planform_T(A, taper, TrainingSettings(), pressures=(pressure,))[pressure].T
-    assert corr.in_range(A, taper)
-    assert abs(corr.T(A, taper) / T - 1) <= corr.residual["max_rel"]
-    if (A, taper) == (2.4, 0.17):   # the data file's held-out record is this computation
+    i_s, j_s, rule = grid
+    T = planform_T(A, taper, TrainingSettings(i_s=i_s, j_s=j_s, rule=rule), pressures=(pressure,))[pressure].T
+    assert corr.in_range(A, taper, i_s, j_s, rule)
+    assert abs(corr.T(A, taper, i_s, j_s, rule) / T - 1) <= corr.residual["max_rel"]
+    if (A, taper, grid) == (2.4, 0.17, (24, 24, "trailing_edge")):   # the data file's held-out record
         assert correlation_data()["held_out"][pressure]["cropped_delta"]["T_training_settings"] == pytest.approx(
             T, rel=1e-9)
 
 
+def _near(A, tau, a, t):
+    return abs(np.log(A / a)) < 0.1 and abs(tau - t) < 0.05
+
+
 @pytest.mark.parametrize("pressure", ["stark", "continuous"])
 def test_shipped_file_is_the_fit_of_its_samples(pressure):
-    """Refitting the shipped samples with the shipped form gives the shipped coefficients and
-    residual (the file is what docs/scripts/t_correlation.py fitted), and the residual is the one
-    documented in docs/validation.md section 12 (RMS below 1 %, largest below 3 %)."""
+    """Refitting the shipped samples (planform x grid) with the shipped form gives the shipped
+    coefficients and residual (the file is what docs/scripts/t_correlation.py fitted), the
+    residual is the one documented in docs/validation.md section 12, and the bundled wings'
+    planforms are not among the samples."""
     data = correlation_data()
     corr = load_correlation(pressure)
-    samples = [PlanformT(A, tau, A * (1 + tau) / 2, pressure, T, rms, mx, 16, 0)
-               for A, tau, T, rms, mx in data["samples"][pressure]]
-    assert 100 <= len(samples) <= 300
-    degree = max(i + j for i, j in corr.terms)
-    again = fit_correlation(samples, corr.target, degree, corr.variable)
+    samples = [PlanformT(A, tau, A * (1 + tau) / 2, pressure, T, rms, mx, 16, 0, int(i), int(j),
+                         "leading_edge" if le else "trailing_edge")
+               for A, tau, i, j, le, T, rms, mx in data["samples"][pressure]]
+    assert 2000 <= len(samples) <= 3000 and len({(s.aspect_ratio, s.taper) for s in samples}) == 183
+    degree = max(t[0] + t[1] for t in corr.terms)
+    grid_degree = max(t[0] + t[1] for t in corr.terms if t[2] or t[3])
+    again = fit_correlation(samples, corr.target, degree, corr.variable, grid_degree=grid_degree)
+    assert again.terms == corr.terms
     assert np.allclose(again.coefficients, corr.coefficients, rtol=1e-6, atol=1e-9)
-    assert again.residual["rms_rel"] == pytest.approx(corr.residual["rms_rel"], rel=1e-4)
-    assert corr.residual["rms_rel"] < 0.01 and corr.residual["max_rel"] < 0.03
-    assert len(corr.terms) <= 10                  # low order: at most cubic
-    held = data["held_out"][pressure]
-    for name in ("cropped_delta", "rectangular_ar3"):  # not in the training set, reproduced within the residual
-        A, tau = held[name]["aspect_ratio"], held[name]["taper"]
-        assert all(abs(np.log(a / A)) >= 0.1 or abs(t - tau) >= 0.05 for a, t, *_ in data["samples"][pressure])
-        assert abs(held[name]["rel_error"]) <= corr.residual["max_rel"]
+    assert again.residual["max_rel"] == pytest.approx(corr.residual["max_rel"], rel=1e-6)
+    assert corr.residual["rms_rel"] < 0.01 and corr.residual["max_rel"] < 0.035
+    assert corr.grids["trailing_edge"]["i_s"] == [12, 24] and corr.grids["trailing_edge"]["j_s"] == [12, 24]
+    for name, (a, t) in {"cropped_delta": (2.4, 0.17), "rectangular_ar3": (3.0, 1.0)}.items():
+        assert data["held_out"][pressure][name]["aspect_ratio"] == a
+        assert not any(_near(s.aspect_ratio, s.taper, a, t) for s in samples)
+        assert not any(_near(r[0], r[1], a, t) for r in data["flap_samples"]["stark"])
+
+
+def test_shipped_flap_correction_is_the_fit_of_its_samples():
+    """The flap correction (Stark's scheme only) refitted from its shipped samples, with its
+    residual: the six-mode T predicted through the wing correlation against the computed one."""
+    data = correlation_data()
+    fc, wing = load_flap_correction("stark"), load_correlation("stark")
+    assert load_flap_correction("continuous") is None
+    samples = [FlapSample.from_row(r, "stark") for r in data["flap_samples"]["stark"]]
+    degree = max(sum(t[:2]) + sum(t[5:7]) for t in fc.terms)
+    again = fit_flap_correction(samples, wing, degree, grid=True, chord=any(t[7] for t in fc.terms))
+    assert again.terms == fc.terms and np.allclose(again.coefficients, fc.coefficients, rtol=1e-6, atol=1e-9)
+    assert again.residual["max_rel"] == pytest.approx(fc.residual["max_rel"], rel=1e-6)
+    assert fc.residual["rms_rel"] < 0.01 and fc.residual["max_rel"] < 0.04
+
+
+def test_planform_flap_T_wing_part_is_the_four_mode_run():
+    """The four-mode T of a flap sample (the wing pairs of the six-mode march) is the four-mode
+    run's T_mean on the same grid; the six-mode one is the six-mode run's."""
+    from aero.correlation import flap_modes
+    from aero.grid import GridError
+
+    s = TrainingSettings(i_s=10, j_s=8)
+    got = planform_flap_T(3.0, 0.5, 0.2, 0.8, 1.4, s, pressures=("stark",))["stark"]
+    grid = make_grid(Planform.from_aspect_ratio(3.0, 0.5), 10, 8, (ControlSurface("flap", 0.2, 0.8, 1.4),))
+    steps = s.steps(grid)
+    four = solve_indicial(grid, CORRELATION_MODES, n_steps=steps)
+    six = solve_indicial(grid, (*CORRELATION_MODES, *flap_modes(1.4)), n_steps=steps)
+    with pytest.raises(GridError, match="holds 2 elements chordwise in its thinnest strip, fewer than 3"):
+        planform_flap_T(3.0, 0.5, 0.2, 0.8, 1.6, s)          # 0.4 L of flap chord: two elements of 0.2
+    assert got.T_wing == pytest.approx(four.T_mean, rel=1e-10) and got.T == pytest.approx(six.T_mean, rel=1e-12)
+    assert abs(got.T / got.T_wing - 1) > 1e-4                # the flap modes do move T_mean (by -0.02 % here)
+
+
+@pytest.mark.parametrize("name, data", [("cropped_delta", CROPPED_DELTA), ("rectangular_ar3", RECTANGLE)])
+def test_bundled_case_files_fitted_T_within_the_stated_residual(name, data):
+    """The acceptance item of docs/validation.md section 12: the T a bundled case file fits (its
+    own grid, steps and mode set, as ``flutter.app.pipeline.indicial`` computes it: 2.5995 L/U for
+    the cropped delta's 24 x 20 leading-edge grid with two flap modes, 5.6074 L/U for the
+    rectangle's 12 x 20) against ``T = "correlation"`` on the same file; both planforms were held
+    out of the training. Within the residual stated for that mode set (the flap correction's for
+    the cropped delta, the wing correlation's for the rectangle)."""
+    from flutter.app import pipeline
+
+    fitted = parse_case(data, f"{name}.toml")
+    T_fit = pipeline.indicial(fitted).T_mean
+    corr = parse_case({**data, "aero": {**data["aero"], "T": "correlation", "transfer": "phi"}}, f"{name}.toml")
+    flap = name == "cropped_delta"
+    stated = (load_flap_correction("stark") if flap else load_correlation("stark")).residual["max_rel"]
+    assert abs(corr.aero.T / T_fit - 1) <= stated
+    record = correlation_data()["held_out"]["stark"][name]
+    assert record["T_case_file"] == pytest.approx(T_fit, rel=1e-9)
+    assert record["T_correlation"] == pytest.approx(corr.aero.T, rel=1e-12)
+    assert abs(corr.aero.T / T_fit - 1) < 0.005     # docs/validation.md §12: -0.18 % and -0.19 %, measured
 
 
 def test_fit_correlation_recovers_an_exact_form():
@@ -119,22 +191,31 @@ def _case(**aero):
     return {**data, "aero": {k: v for k, v in data["aero"].items() if v is not None}}
 
 
-@pytest.mark.parametrize("pressure", ["stark", "continuous"])
-def test_case_key_correlation_gives_the_correlations_T(pressure):
-    case = parse_case(_case(pressure=pressure), "cd.toml")
+def test_case_key_correlation_gives_the_correlations_T():
+    """T = "correlation" on the cropped delta: the wing correlation on the case's grid (24 x 20,
+    leading-edge rule) times the flap correction of its two flap modes; without the flap modes
+    (any pressure scheme) the wing correlation alone."""
+    case = parse_case(_case(), "cd.toml")
     assert case.aero.T_source == "correlation"
-    assert case.aero.T == pytest.approx(load_correlation(pressure).T(2.4, 0.17), rel=1e-15)
-    assert 2.3 < case.aero.T < 2.7                  # Stark's 2.55 for this wing, within the grid's spread
+    wing = load_correlation("stark").T(2.4, 0.17, 24, 20, "leading_edge")
+    ratio = load_flap_correction("stark").ratio(2.4, 0.17, 20 / 81, 52 / 81, 1.75, 24, 20)
+    assert case.aero.T == pytest.approx(wing * ratio, rel=1e-14)
+    assert case.aero.T == pytest.approx(correlation_T("stark", 2.4, 0.17, 24, 20, "leading_edge", FLAP)[0], rel=1e-15)
+    assert 2.5 < case.aero.T < 2.7                  # the case's own fit: 2.5995 (Stark: 2.55)
+    for pressure in ("stark", "continuous"):
+        four = parse_case(_without_mode("flap_plunge", "flap_rotation", pressure=pressure), "cd.toml")
+        assert four.aero.T == pytest.approx(load_correlation(pressure).T(2.4, 0.17, 24, 20, "leading_edge"), rel=1e-15)
     given = parse_case(_case(T=2.6), "cd.toml")
     assert (given.aero.T, given.aero.T_source) == (2.6, "given")
     fit = parse_case(CROPPED_DELTA, "cd.toml")
     assert (fit.aero.T, fit.aero.T_source) == (None, "fit")
 
 
-def _without_mode(name):
-    data = _case()
-    data["modes"] = [m for m in data["modes"] if m["name"] != name]
-    data["flutter"]["modes"] = [m for m in data["flutter"]["modes"] if m != name]
+def _without_mode(*names, **aero):
+    data = _case(**aero)
+    data["modes"] = [m for m in data["modes"] if m["name"] not in names]
+    data["flutter"]["modes"] = [m for m in data["flutter"]["modes"] if m not in names]
+    data.pop("response", None)    # its input is the flap rotation
     return data
 
 
@@ -153,7 +234,19 @@ def _shifted_pitch():
 
 def test_modes_up_to_a_factor_and_any_name_are_the_correlations_mode_set():
     case = parse_case(_scaled_and_renamed(), "cd.toml")
-    assert case.aero.T == pytest.approx(load_correlation().T(2.4, 0.17), rel=1e-15)
+    assert case.aero.T == pytest.approx(parse_case(_case(), "cd.toml").aero.T, rel=1e-15)
+
+
+def _grid(**keys):
+    data = _case()
+    data["grid"].update(keys)
+    return data
+
+
+def _flap_rotation_about(x_shift):
+    data = _case()
+    data["modes"][5] = {**data["modes"][5], "x_shift": x_shift}
+    return data
 
 
 def _planform(**keys):
@@ -173,6 +266,12 @@ REFUSED = [
     (lambda: _planform(aspect_ratio=0.8), r"holds for aspect ratio 1 \.\.\. 8 .* A = 0\.8"),
     (lambda: _without_mode("bending"), r"`aero\.T` = 'correlation' was built for the wing modes .* differ"),
     (_shifted_pitch, r"the case's wing modes \(plunge, bending, pitch, pitch_bending\) differ"),
+    (lambda: _without_mode("flap_plunge"), (r"knows control-surface modes only as one trailing-edge flap's plunge "
+                                            r".* the case's modes on flap \(flap_rotation\) differ")),
+    (lambda: _flap_rotation_about(1.7), r"rotation \(h = x - x_h, `x_shift` = x_hinge\)"),
+    (lambda: _case(pressure="continuous"), r"has no flap correction for `aero\.pressure` = 'continuous'"),
+    (lambda: _grid(i_s=30, j_s=20, rule="trailing_edge"),
+     r"was trained on the grids trailing_edge: i_s 12 \.\.\. 24, j_s 12 \.\.\. 24.* the case's grid is 30 x 20"),
 ]
 
 
@@ -181,6 +280,17 @@ def test_case_key_correlation_is_refused_in_one_line(make, message):
     with pytest.raises(CaseError, match=message) as info:
         parse_case(make(), "cd.toml")
     assert "\n" not in str(info.value) and str(info.value).startswith("cd.toml: ")
+
+
+def test_case_key_correlation_follows_the_case_grid():
+    """Another grid of the case gives the correlation's T on that grid (coarser: larger T, Stark's
+    scheme being first order in dx)."""
+    coarse = parse_case(_grid(i_s=20, j_s=16, rule="trailing_edge"), "cd.toml").aero.T
+    assert coarse == pytest.approx(correlation_T("stark", 2.4, 0.17, 20, 16, "trailing_edge", FLAP)[0], rel=1e-15)
+    assert coarse > parse_case(_case(), "cd.toml").aero.T
+    with pytest.raises(CaseError, match=r"trained on flaps of at least 3 elements chordwise in every strip; `flap` "
+                                        r"holds 2 in its thinnest strip on the case's grid"):
+        parse_case(_grid(i_s=16, j_s=12, rule="trailing_edge"), "cd.toml")   # 0.25 L of flap, elements of 0.12
 
 
 def test_correlation_is_refused_for_modes_from_the_structure_and_for_2d_models():
@@ -195,18 +305,18 @@ def test_correlation_is_refused_for_modes_from_the_structure_and_for_2d_models()
         parse_case(section, "ts.toml")
 
 
-def test_flutter_with_the_correlations_T_costs_a_fifth_of_a_percent(cropped_delta_indicial):
+def test_flutter_with_the_correlations_T_costs_a_hundredth_of_a_percent(cropped_delta_indicial):
     """The cropped delta's flutter point with the phi model of Stark's scheme (transfer = "phi"),
-    T fitted (2.5995 L/U) against T = "correlation" (2.5288 L/U), on the same indicial run.
-    Regression pins from docs/scripts/t_correlation.py --flutter (docs/validation.md §12):
-    97.386 and 97.595 m/s."""
+    T fitted (2.5995 L/U) against T = "correlation" (2.5949 L/U: its grid and flap modes), on the
+    same indicial run. Regression pins from docs/scripts/t_correlation.py --flutter
+    (docs/validation.md §12): 97.386 and 97.400 m/s."""
     from flutter.app import pipeline
 
     fitted = parse_case(_case(T=None), "cd.toml")
     corr = parse_case(_case(), "cd.toml")
     a, b = (pipeline.flutter(c, indicial_result=cropped_delta_indicial).first_flutter() for c in (fitted, corr))
-    assert a.speed_m_s == pytest.approx(97.386, abs=2e-3) and b.speed_m_s == pytest.approx(97.595, abs=2e-3)
-    assert abs(b.speed_m_s / a.speed_m_s - 1) < 0.005 and abs(b.frequency_hz / a.frequency_hz - 1) < 0.002
+    assert a.speed_m_s == pytest.approx(97.386, abs=2e-3) and b.speed_m_s == pytest.approx(97.400, abs=2e-3)
+    assert abs(b.speed_m_s / a.speed_m_s - 1) < 0.0005 and abs(b.frequency_hz / a.frequency_hz - 1) < 0.0002
 
 
 def test_T_source_of_the_2d_default():

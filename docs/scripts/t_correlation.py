@@ -5,7 +5,7 @@ Wing: for every planform of the training set (A geometric in [1, 8], 17 values; 
 out) ``aero.correlation.planform_T`` gives T of the four wing modes, both pressure schemes, on
 the grids i_s x j_s = {12, 18, 24} x {12, 16, 20, 24} of the "trailing_edge" rule and, where the
 "leading_edge" rule admits an i_s in 12 ... 32 (taper up to about 0.6), on j_s = 12, 16, 20, 24 of
-that rule. For each scheme the form (u = 1/A or ln A, log T or T/b, total degree 2 or 3 in u and
+that rule. For each scheme the form (u = 1/A or ln A, log T or T/b, total degree 2 ... 4 in u and
 tau, grid terms hx m, hy m, le hy m with m of degree 0 ... 2 in u and tau;
 ``aero.correlation.wing_terms``) with the smallest 5-fold held-out RMS relative error (whole
 planforms held out) is kept.
@@ -13,8 +13,9 @@ planforms held out) is kept.
 Flap (Stark's scheme): ``aero.correlation.planform_flap_T`` gives the four-mode and the six-mode T
 (the flap's plunge and rotation) for A geometric in [1, 8] (8 values), tau = 0, 0.2, ..., 1 (the
 bundled planforms' neighbourhoods left out), flaps eta_inner = 0, 0.2, 0.4 x eta_outer = 0.6, 0.8,
-1 x x_h = 1.5, 1.8 (those inside the wing) on the grids 12 x 12, 18 x 16 and 24 x 24
-("trailing_edge"); ln(T_6/T_4) is fitted (``aero.correlation.flap_terms``, degree chosen by
+1 x x_h = 1.5, 1.8 (those inside the wing, holding at least ``MIN_FLAP_ELEMENTS`` = 3 elements
+chordwise in every strip) on the grids 12 x 12, 18 x 16 and 24 x 24 ("trailing_edge"); ln(T_6/T_4)
+is fitted (``aero.correlation.flap_terms``, degree chosen by
 held-out error) and its residual is that of the six-mode T predicted through the wing correlation.
 
 The bundled cases are then computed as their files give them (``flutter.app.pipeline``) and
@@ -165,7 +166,7 @@ def case_prediction(corr, flap, case) -> tuple:
 
 
 #: Wing forms tried: total degree in (u, tau) and degree of the grid terms' factor m(u, tau).
-DEGREES = (2, 3)
+DEGREES = (2, 3, 4)
 GRID_DEGREES = (0, 1, 2)
 FLAP_DEGREES = (1, 2, 3)
 
@@ -251,7 +252,7 @@ def main():
         print(f"  refused {p} {g}: {why}")
     flap_ok = [r for _, r in flap_rows if r is not None]
     print(f"flap: {len(flap_ok)} of {len(jobs)} (planform, flap, grid) computed in {t2 - t1:.1f} s "
-          f"({len(jobs) - len(flap_ok)} refused by the grid)")
+          f"({len(jobs) - len(flap_ok)} refused: outside the grid, or fewer than 3 flap elements chordwise in a strip)")
 
     schemes = list(rows[0][1][0])
     le_i = sorted({s.i_s for r in rows for g in r[1] for s in g.values() if s.rule == "leading_edge"})
@@ -348,10 +349,13 @@ def main():
                    "T_correlation_training_settings": best.T(A, tau), "T_case_grid_four_modes": four[name][p],
                    "T_case_file": Tc[p], "grid": [case.grid.i_s, case.grid.j_s, case.grid.rule],
                    "T_correlation": T_pred, "rel_error": err, "residual_max": resid, "used": which,
-                   "within_residual_max": bool(abs(err) <= resid) if np.isfinite(err) else None}
+                   "within_residual_max": bool(abs(err) <= resid)}
+            if which == "none":     # refused: no flap correction for this scheme (JSON has no NaN)
+                rec.update(T_correlation=None, rel_error=None, residual_max=None, within_residual_max=None)
             out["held_out"][p][name] = rec
             print(f"| {name} | {p} | {held[name][p].T:.4f} | {best.T(A, tau):.4f} | {four[name][p]:.4f} | {Tc[p]:.4f} | "
-                  f"{T_pred:.4f} ({which}) | {100 * err:+.2f} % | {pct(resid)} % |")
+                  + (f"{T_pred:.4f} ({which}) | {100 * err:+.2f} % | {pct(resid)} % |" if which != "none"
+                     else "refused (no flap correction) | | |"))
         if p == "stark":
             std_samples = [s for s in samples if (s.i_s, s.j_s, s.rule) == (24, 24, "trailing_edge")]
             fig, _ = best.plot(std_samples, [(n, *HELD_OUT[n], held[n][p].T) for n in HELD_OUT])

@@ -121,14 +121,16 @@ def _check_correlation_settings(t: Table, symmetry: int, k: int, pressure: str, 
         raise t.error("T", f"{rule} has no correlation for `aero.pressure` = {pressure!r}")
 
 
-def resolve_correlation_T(aero: AeroOptions, planform, modes, file: str) -> AeroOptions:
-    """``aero`` with T of the shipped correlation at the planform's (A, taper) when
-    ``T_source`` is "correlation", else ``aero`` itself.
+def resolve_correlation_T(aero: AeroOptions, planform, modes, file: str, grid=None, surfaces=()) -> AeroOptions:
+    """``aero`` with T of the shipped correlations for the case when ``T_source`` is "correlation",
+    else ``aero`` itself.
 
-    The case must lie in the correlation's range and its modes on the wing must be the
-    correlation's mode set (``aero.correlation.CORRELATION_MODES``: modes 1-4 of Stark's Eq. 27
-    given as ``[[modes]]``, any names and order, each up to a constant factor); modes on control
-    surfaces are allowed and do not enter T (the correlation is of the wing's four modes).
+    T is that of the case's planform (A, taper), its grid (``grid``: i_s, j_s, rule) and its mode
+    set (``aero.correlation.correlation_T``): the wing's modes must be the correlation's
+    (``aero.correlation.CORRELATION_MODES``: modes 1-4 of Stark's Eq. 27 given as ``[[modes]]``,
+    any names and order, each up to a constant factor), and modes on a control surface either
+    none (the surface does not enter T) or the plunge h = 1 and the rotation h = x - x_h of one
+    trailing-edge flap (``aero.correlation.flap_modes``), which the flap correction adds.
 
     Raises
     ------
@@ -137,19 +139,13 @@ def resolve_correlation_T(aero: AeroOptions, planform, modes, file: str) -> Aero
     """
     from dataclasses import replace
 
-    from aero.correlation import CORRELATION_MODES, load_correlation
+    from aero.correlation import CORRELATION_MODES, correlation_T, flap_modes
 
     from .validate import CaseError
 
     if aero.T_source != CORRELATION:
         return aero
-    corr = load_correlation(aero.pressure)
     rule = f"`aero.T` = {CORRELATION!r}"
-    A, tau = planform.aspect_ratio, planform.taper
-    if not corr.in_range(A, tau):
-        (a0, a1), (t0, t1) = corr.aspect_ratio_range, corr.taper_range
-        raise CaseError(file, f"{rule} holds for aspect ratio {a0:g} ... {a1:g} and taper {t0:g} ... {t1:g}; "
-                              f"the `planform` has A = {A:.4g}, taper = {tau:.4g}")
     if not modes:
         raise CaseError(file, f"{rule} was built for the modes 1-4 of Stark's Eq. 27 given as [[modes]]; "
                               f"this case takes its modes from [structure]")
@@ -160,18 +156,39 @@ def resolve_correlation_T(aero: AeroOptions, planform, modes, file: str) -> Aero
         raise CaseError(file, f"{rule} was built for the wing modes {names} of Stark's Eq. 27 (h = 1, g(eta), x, "
                               f"x g(eta), g = 1.2 eta^2 - 0.2 eta^4), each once; the case's wing modes "
                               f"({', '.join(m.name for m in wing) or 'none'}) differ")
-    return replace(aero, T=float(corr.T(A, tau)))
+    regions = sorted({m.region for m in modes if m.region != "wing"})
+    flap = None
+    if regions:
+        (flap,) = [s for s in surfaces if s.name == regions[0]] or (None,)
+        on = [m for m in modes if m.region == regions[0]]
+        found = [_matching(m, flap_modes(flap.x_hinge, flap.name)) for m in on] if flap else [None]
+        if len(regions) > 1 or None in found or sorted(found) != [0, 1]:
+            raise CaseError(file, f"{rule} knows control-surface modes only as one trailing-edge flap's plunge "
+                                  f"(h = 1) and rotation (h = x - x_h, `x_shift` = x_hinge), both, each once; the "
+                                  f"case's modes on {', '.join(regions)} "
+                                  f"({', '.join(m.name for m in modes if m.region != 'wing')}) differ")
+    g = grid
+    try:
+        T, _ = correlation_T(aero.pressure, planform.aspect_ratio, planform.taper,
+                             *((g.i_s, g.j_s, g.rule) if g is not None else ()), flap=flap)
+    except ValueError as exc:
+        raise CaseError(file, f"{rule} {exc}") from None
+    return replace(aero, T=float(T))
 
 
 def _matching(mode, reference) -> int | None:
-    """Index of the reference polynomial mode that ``mode`` equals up to a constant factor, or None."""
+    """Index of the reference polynomial mode that ``mode`` equals up to a constant factor (same
+    region, same ``x_shift`` unless both are constant), or None."""
     from aero.modes import PolynomialMode
 
-    if not isinstance(mode, PolynomialMode) or mode.x_shift != 0:
+    if not isinstance(mode, PolynomialMode):
         return None
     own = {(int(a), int(b)): float(c) for a, b, c in mode.terms if c != 0}
     for i, ref in enumerate(reference):
         target = {(a, b): c for a, b, c in ref.terms}
+        constant = set(target) == {(0, 0)}
+        if mode.region != ref.region or (not constant and abs(mode.x_shift - ref.x_shift) > 1e-12):
+            continue
         if own.keys() == target.keys():
             ratios = [own[key] / target[key] for key in target]
             if all(abs(r - ratios[0]) <= 1e-9 * abs(ratios[0]) for r in ratios):

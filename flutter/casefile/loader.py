@@ -235,7 +235,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     names = [m.name for m in modes]
     if len(set(names)) != len(names):
         raise CaseError(file, f"`modes.name` must be unique, got {names}")
-    aero = resolve_correlation_T(aero, planform, modes, file)   # T = "correlation": a number from here on
+    aero = resolve_correlation_T(aero, planform, modes, file, grid, surfaces)   # T = "correlation": a number
     aero = _compressible_default(aero, data)
     partial = dict(file=file, planform=planform, reference_length_m=L, modes=modes,
                    control_surfaces=surfaces, grid=grid, aero=aero)
