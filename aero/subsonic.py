@@ -638,3 +638,191 @@ def subsonic_operator(grid, modes, symmetry: int = 1, mach: float = 0.0) -> Subs
     return SubsonicOperator(grid=grid, modes=ring.modes, symmetry=symmetry, mach=mach, ring=ring,
                             dD_steady=steady, T=_ring_pressure_lines(grid), lines=(xc, yc, e, slope))
 
+
+
+# ----------------------------------------------------------------------------------------------
+# the compressible correction by strip blocks (the fast path of ``SubsonicOperator.increments``)
+
+
+#: Samples per chunk of the block evaluation (the k-independent arrays, ~40 float64 per sample).
+_BLOCK_SAMPLES = 32768
+
+
+def _groups(keys) -> np.ndarray:
+    """Indices of equal rows of ``keys`` (n, c) as a padded table (n_groups, width), -1 for padding."""
+    _, inv = np.unique(keys, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    order = np.argsort(inv, kind="stable")
+    counts = np.bincount(inv)
+    table = np.full((counts.size, counts.max()), -1)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pos = np.arange(inv.size) - np.repeat(start, counts)
+    table[inv[order], pos] = order
+    return table
+
+
+def _exponentials(au, out):
+    """a_n e^{-b_n au} into out (G, 12, m) for au (G, m) (one exp, then squarings: b_{n+1} = 2 b_n)."""
+    a, b = EXPONENTIAL_FIT
+    q = np.exp(-b[0] * au)
+    for n, an in enumerate(a):
+        np.multiply(q, an, out=out[:, n])
+        if n + 1 < a.size:
+            q *= q
+    return out
+
+
+def _phase_steps(ks):
+    """For each k of ``ks`` (sorted or not): None (evaluate e^{-i k x} directly) or the index j of the
+    previous k with k - ks[j] equal to the common step ks[1] - ks[0] (to 1e-13 of max k): e^{-i k x} by
+    one complex product from there (at most 15 products in a row)."""
+    out = [None] * ks.size
+    if ks.size < 2:
+        return out, 0.0
+    step = ks[1] - ks[0]
+    tol = 1e-13 * np.abs(ks).max()
+    run = 0
+    for j in range(1, ks.size):
+        if step != 0.0 and abs(ks[j] - ks[j - 1] - step) <= tol and run < 15:
+            out[j] = j - 1
+            run += 1
+        else:
+            run = 0
+    return out, step
+
+
+def _correction_increments(X, Y, lines, ks, mach, symmetry):
+    """dD(M, k) - dD(0, k) (n_k, n, N) at the points (X, Y) against the lines, by blocks of equal
+    sample ordinates: receivers of one y (a strip's collocation points) against the lines of one
+    (centre y, half-span) (a strip's lines) share the rule, its weights and r1 = |y0| at each node, so
+    that the exponential sums of every k are one matrix product per node, and the phases
+    e^{-i k x0} K1 = -sign(u1) e^{-i k phi} Q - [u1 < 0] 2 k1 K_1(k1) e^{-i k x0}, phi = x0 + r1 u1
+    (phi = 0 at M = 0; ``_Parts`` for the terms) need one complex exponential per sample and k, and
+    e^{-i k x0} only where 0 < x0 <= M r1 (where the two Mach numbers' branches differ). The same
+    sums as ``_increments_at(..., minus=0)`` to rounding."""
+    from scipy.special import k1 as bessel_k1
+
+    xc, yc, e, slope = lines
+    n, N = X.size, xc.size
+    out = np.zeros((ks.size, n * N), complex)
+    live = np.flatnonzero(ks != 0.0)
+    if live.size == 0 or mach == 0.0:
+        return out.reshape(ks.size, n, N)
+    kl = ks[live]
+    K = kl.size
+    prev, step = _phase_steps(kl)
+    a, b = EXPONENTIAL_FIT
+    beta2 = 1.0 - mach * mach
+    rows = _groups(Y[:, None])
+    cols = _groups(np.column_stack([yc, e]))
+    Yg = Y[rows[:, 0]]
+    ycg, eg = yc[cols[:, 0]], e[cols[:, 0]]
+    na, nb = rows.shape[1], cols.shape[1]
+    m = na * nb
+    # padded receivers/lines take the group's first member's coordinates; their sums are dropped
+    rpad = np.where(rows < 0, rows[:, :1], rows)
+    cpad = np.where(cols < 0, cols[:, :1], cols)
+    signs = (1.0,) + ((float(symmetry),) if symmetry else ())
+    for isign, sgn_y in enumerate(signs):
+        py = (Yg if isign == 0 else -Yg)
+        sigma = (py[:, None] - ycg[None, :]) / eg[None, :]
+        for near in (True, False):
+            sel = np.abs(sigma) <= _NEAR if near else np.abs(sigma) > _NEAR
+            ai, bi = np.nonzero(sel)
+            if ai.size == 0:
+                continue
+            s = _QUARTIC if near else np.polynomial.legendre.leggauss(2)[0]
+            S = s.size
+            W = _rule_weights(sigma[ai, bi], None if near else 2) / eg[bi, None] * sgn_y      # (P, S)
+            per = max(1, _BLOCK_SAMPLES // (S * m))
+            for c0 in range(0, ai.size, per):
+                A_, B_ = ai[c0:c0 + per], bi[c0:c0 + per]
+                w = W[c0:c0 + per]
+                P = A_.size
+                eta = eg[B_, None] * s[None, :]                                    # (P, S)
+                r1 = np.abs(py[A_, None] - (ycg[B_, None] + eta))
+                on = r1 == 0.0                                                    # limits: M-independent
+                w = np.where(on, 0.0, w)
+                r1 = np.where(on, 1.0, r1)
+                Xr = X[rpad[A_]]                                                  # (P, na)
+                xl = xc[cpad[B_]]                                                 # (P, nb)
+                sl = slope[cpad[B_]]
+                x0 = (Xr[:, None, :, None] - xl[:, None, None, :]
+                      - sl[:, None, None, :] * eta[:, :, None, None]).reshape(P * S, m)
+                G = P * S
+                r = r1.reshape(G, 1)
+                # M: u1, sign, R(|u1|), the second term, phi, K10
+                R = np.sqrt(x0 * x0 + beta2 * r * r)
+                u1 = (mach * R - x0) / (beta2 * r)
+                sg = np.where(u1 < 0.0, -1.0, 1.0)
+                au = np.abs(u1)
+                E = _exponentials(au, np.empty((G, a.size, m)))
+                Pm = -sg * _R(au) - (mach * r / R) / np.sqrt(1.0 + u1 * u1)
+                phi = x0 + r * u1
+                C = x0 / R
+                del u1, au
+                # M = 0: u1 = -x0/r1
+                R0 = np.sqrt(x0 * x0 + r * r)
+                au0 = np.abs(x0) / r
+                sg0 = np.where(x0 > 0.0, -1.0, 1.0)
+                E0 = _exponentials(au0, np.empty((G, a.size, m)))
+                C += sg0 * _R(au0) - x0 / R0                                       # -(K10 - K10(0)) + sg0 R0
+                del R, R0, au0
+                # exponential sums of every k: (G, 2K, 12) @ (G, 12, m)
+                k1 = kl[None, :] * r                                               # (G, K)
+                cn = 1.0 / (_B2[None, None, :] + (k1 * k1)[:, :, None])            # (G, K, 12)
+                coef = np.concatenate([cn, cn * b[None, None, :]], axis=1)
+                IM = np.matmul(coef, E)
+                IM0 = np.matmul(coef, E0)
+                del E, E0
+                wedge = np.flatnonzero((x0 > 0.0) & (sg > 0.0))
+                if wedge.size:
+                    kw = 2.0 * k1 * bessel_k1(k1)                                  # (G, K)
+                    gw = wedge // m
+                    xw = x0.reshape(-1)[wedge]
+                # flat destination of each block entry
+                dest = (rows[A_][:, None, :, None] * N + cols[B_][:, None, None, :]).reshape(P, m)
+                valid = (rows[A_][:, :, None] >= 0) & (cols[B_][:, None, :] >= 0)
+                valid = valid.reshape(P, m)
+                ww = w[:, None, :]                                                 # (P, 1, S)
+                cph = sph = cst = sst = None
+                for j in range(K):
+                    k = kl[j]
+                    if prev[j] is None:
+                        cph, sph = np.cos(k * phi), np.sin(k * phi)
+                    else:
+                        if cst is None:
+                            cst, sst = np.cos(step * phi), np.sin(step * phi)
+                        cph, sph = cph * cst - sph * sst, sph * cst + cph * sst
+                    kk = k1[:, j:j + 1]
+                    k2 = kk * kk
+                    Ur = IM[:, j]
+                    Ur *= sg
+                    Ur *= k2
+                    Ur += Pm
+                    Ui = IM[:, K + j]
+                    Ui *= kk
+                    Nr = cph * Ur
+                    Nr += sph * Ui
+                    Nr += C
+                    t = IM0[:, j]
+                    t *= sg0
+                    t *= k2
+                    Nr -= t
+                    Ni = cph * Ui
+                    Ni -= sph * Ur
+                    t = IM0[:, K + j]
+                    t *= kk
+                    Ni -= t
+                    if wedge.size:
+                        f = kw[gw, j]
+                        ph = k * xw
+                        Nr.reshape(-1)[wedge] += f * np.cos(ph)
+                        Ni.reshape(-1)[wedge] -= f * np.sin(ph)
+                    br = np.matmul(ww, Nr.reshape(P, S, m))[:, 0]
+                    bi_ = np.matmul(ww, Ni.reshape(P, S, m))[:, 0]
+                    o = out[live[j]]
+                    d = dest[valid]
+                    o[d] += br[valid] + 1j * bi_[valid]
+    out *= -_KERNEL_SIGN / (4.0 * np.pi)
+    return out.reshape(ks.size, n, N)
