@@ -317,8 +317,8 @@ class SubsonicOperator:
     def increments(self, ks) -> np.ndarray:
         """dD(M, k) - dD(0, k) for each k >= 0 of ``ks``, shape (n_k, N, N): the incremental kernels'
         difference (module docstring), with the image of the symmetry folded in."""
-        return _increments_at(self.grid.X, self.grid.Y, self.lines, np.asarray(ks, float), self.mach, 0.0,
-                              self.symmetry)
+        return _correction_increments(self.grid.X, self.grid.Y, self.lines, np.asarray(ks, float), self.mach,
+                                      self.symmetry)
 
     def transfer(self, p):
         """A(ik) for p = i k (k real), an ``aero.oscillating.OscillatingResult``; at M = 0 the result of
@@ -339,13 +339,17 @@ class SubsonicOperator:
         rhs = ring.w.astype(complex)
         chunk = _k_chunk(self.grid.n_elements)
         for first in range(0, p.size, chunk):
-            dD = self.increments(ks[first:first + chunk])
+            dD = _correction_blocks(self.grid.X, self.grid.Y, self.lines, ks[first:first + chunk], self.mach,
+                                    self.symmetry)
             for j, k in enumerate(ks[first:first + chunk]):
                 i = first + j
                 pk = 1j * k
                 W = ring.W.astype(complex)
                 W[:, te] += _wake_columns(pk, ring.wake)
-                W -= 0.5 * _times_T(self.dD_steady + dD[j], self.T, pk)
+                D = dD.matrix(j)
+                D += self.dD_steady
+                W -= 0.5 * _times_T(D, self.T, pk)
+                del D
                 phi = lu_solve(lu_factor(W, check_finite=False), rhs, check_finite=False)
                 res[i] = _residual(W, phi, rhs)
                 Ar = (-2.0 * ring.g_line.T @ phi - 2.0 * pk * ring.g_area.T @ phi) / S
@@ -691,138 +695,269 @@ def _phase_steps(ks):
     return out, step
 
 
-def _correction_increments(X, Y, lines, ks, mach, symmetry):
+def _rules(sigma):
+    """The line rules by |sigma| (``_samples``): (is_quartic, selection, nodes (m, n_s) in half-spans,
+    weights (m, n_s) of FP int_{-1}^{1} N(s)/(s - sigma)^2 ds)."""
+    a = np.abs(sigma)
+    g = 1.0 / np.sqrt(3.0)
+    out = []
+    for quartic, sel in ((True, a <= _NEAR), (False, a > _NEAR)):
+        sg = sigma[sel]
+        if sg.size:
+            nodes = _QUARTIC if quartic else np.array([-g, g])
+            out.append((quartic, sel, nodes, _rule_weights(sg, None if quartic else 2)))
+    return out
+
+
+def _correction_increments(X, Y, lines, ks, mach, symmetry, table_gain=None):
     """dD(M, k) - dD(0, k) (n_k, n, N) at the points (X, Y) against the lines, by blocks of equal
     sample ordinates: receivers of one y (a strip's collocation points) against the lines of one
     (centre y, half-span) (a strip's lines) share the rule, its weights and r1 = |y0| at each node, so
     that the exponential sums of every k are one matrix product per node, and the phases
     e^{-i k x0} K1 = -sign(u1) e^{-i k phi} Q - [u1 < 0] 2 k1 K_1(k1) e^{-i k x0}, phi = x0 + r1 u1
     (phi = 0 at M = 0; ``_Parts`` for the terms) need one complex exponential per sample and k, and
-    e^{-i k x0} only where 0 < x0 <= M r1 (where the two Mach numbers' branches differ). The same
-    sums as ``_increments_at(..., minus=0)`` to rounding."""
+    e^{-i k x0} only where 0 < x0 <= M r1 (where the two Mach numbers' branches differ). With
+    ``far=inf`` the same sums as ``_increments_at(..., minus=0)`` to rounding; by default lines beyond
+    ``_FAR_ONE`` half-spans take the one-point rule (``_rules``)."""
     from scipy.special import k1 as bessel_k1
 
+    blocks = _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain)
+    return np.stack([blocks.matrix(j) for j in range(ks.size)]) if ks.size else np.zeros((0, X.size, lines[0].size),
+                                                                                          complex)
+
+
+@dataclass(frozen=True, eq=False)
+class _Blocks:
+    """The correction by blocks: ``sums`` (A, B, na, nb, n_k), receiver group a (``rows`` (A, na), -1
+    padding), line group b (``cols`` (B, nb)); ``matrix(j)`` the (n, N) matrix of the j-th k."""
+
+    sums: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    n: int
+    N: int
+
+    def matrix(self, j: int) -> np.ndarray:
+        A, na = self.rows.shape
+        B, nb = self.cols.shape
+        full = self.sums[..., j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
+        r, c = self.rows.ravel(), self.cols.ravel()
+        if np.array_equal(r, np.arange(self.n)) and np.array_equal(c, np.arange(self.N)):
+            return full                                         # strip-major panels: the blocks are the matrix
+        out = np.zeros((self.n, self.N), complex)
+        rv, cv = r >= 0, c >= 0
+        out[np.ix_(r[rv], c[cv])] = full[rv][:, cv]
+        return out
+
+
+def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blocks:
+    """``_correction_increments`` by blocks (``_Blocks``)."""
+    from scipy.special import k1 as bessel_k1
+
+    table_gain = _TABLE_GAIN if table_gain is None else table_gain
     xc, yc, e, slope = lines
-    n, N = X.size, xc.size
-    out = np.zeros((ks.size, n * N), complex)
+    ks = np.asarray(ks, float)
     live = np.flatnonzero(ks != 0.0)
-    if live.size == 0 or mach == 0.0:
-        return out.reshape(ks.size, n, N)
-    kl = ks[live]
-    K = kl.size
-    prev, step = _phase_steps(kl)
-    a, b = EXPONENTIAL_FIT
-    beta2 = 1.0 - mach * mach
     rows = _groups(Y[:, None])
     cols = _groups(np.column_stack([yc, e]))
+    A, na = rows.shape
+    B, nb = cols.shape
+    buf = np.zeros((A, B, na, nb, ks.size), complex)
+    if live.size and mach != 0.0:
+        if live.size == ks.size:
+            _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain)
+        else:
+            sub = np.zeros(buf.shape[:-1] + (live.size,), complex)
+            _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain)
+            buf[..., live] = sub
+    buf *= -_KERNEL_SIGN / (4.0 * np.pi)
+    return _Blocks(sums=buf, rows=rows, cols=cols, n=X.size, N=xc.size)
+
+
+def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain):
+    """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
+    buf (A, B, na, nb, n_k): receiver group a, line group b, the receiver's and the line's place in them.
+    Blocks of the two-point rule whose samples at a node outnumber the node's table (``_table_sizes``)
+    ``table_gain`` times over take their sums from the table (``_table_sums``)."""
+    xc, yc, e, slope = lines
+    K = kl.size
+    prev, step = _phase_steps(kl)
+    beta2 = 1.0 - mach * mach
+    rpad = np.where(rows < 0, rows[:, :1], rows)   # padding: the group's first member (sums dropped later)
+    cpad = np.where(cols < 0, cols[:, :1], cols)
     Yg = Y[rows[:, 0]]
     ycg, eg = yc[cols[:, 0]], e[cols[:, 0]]
     na, nb = rows.shape[1], cols.shape[1]
     m = na * nb
-    # padded receivers/lines take the group's first member's coordinates; their sums are dropped
-    rpad = np.where(rows < 0, rows[:, :1], rows)
-    cpad = np.where(cols < 0, cols[:, :1], cols)
-    signs = (1.0,) + ((float(symmetry),) if symmetry else ())
-    for isign, sgn_y in enumerate(signs):
-        py = (Yg if isign == 0 else -Yg)
-        sigma = (py[:, None] - ycg[None, :]) / eg[None, :]
-        for near in (True, False):
-            sel = np.abs(sigma) <= _NEAR if near else np.abs(sigma) > _NEAR
+    Xr = X[rpad]                                                   # (A, na)
+    Xlo, Xhi = Xr.min(axis=1), Xr.max(axis=1)
+    omega = _table_wavenumber(kl, mach)
+    for image, sgn_y in enumerate((1.0,) + ((float(symmetry),) if symmetry else ())):
+        py = -Yg if image else Yg
+        sigma_all = (py[:, None] - ycg[None, :]) / eg[None, :]
+        for quartic, sel, nodes, W in _rules(sigma_all):
             ai, bi = np.nonzero(sel)
-            if ai.size == 0:
-                continue
-            s = _QUARTIC if near else np.polynomial.legendre.leggauss(2)[0]
-            S = s.size
-            W = _rule_weights(sigma[ai, bi], None if near else 2) / eg[bi, None] * sgn_y      # (P, S)
-            per = max(1, _BLOCK_SAMPLES // (S * m))
-            for c0 in range(0, ai.size, per):
-                A_, B_ = ai[c0:c0 + per], bi[c0:c0 + per]
-                w = W[c0:c0 + per]
-                P = A_.size
-                eta = eg[B_, None] * s[None, :]                                    # (P, S)
-                r1 = np.abs(py[A_, None] - (ycg[B_, None] + eta))
-                on = r1 == 0.0                                                    # limits: M-independent
-                w = np.where(on, 0.0, w)
-                r1 = np.where(on, 1.0, r1)
-                Xr = X[rpad[A_]]                                                  # (P, na)
-                xl = xc[cpad[B_]]                                                 # (P, nb)
-                sl = slope[cpad[B_]]
-                x0 = (Xr[:, None, :, None] - xl[:, None, None, :]
-                      - sl[:, None, None, :] * eta[:, :, None, None]).reshape(P * S, m)
-                G = P * S
-                r = r1.reshape(G, 1)
-                # M: u1, sign, R(|u1|), the second term, phi, K10
-                R = np.sqrt(x0 * x0 + beta2 * r * r)
-                u1 = (mach * R - x0) / (beta2 * r)
-                sg = np.where(u1 < 0.0, -1.0, 1.0)
-                au = np.abs(u1)
-                E = _exponentials(au, np.empty((G, a.size, m)))
-                Pm = -sg * _R(au) - (mach * r / R) / np.sqrt(1.0 + u1 * u1)
-                phi = x0 + r * u1
-                C = x0 / R
-                del u1, au
-                # M = 0: u1 = -x0/r1
-                R0 = np.sqrt(x0 * x0 + r * r)
-                au0 = np.abs(x0) / r
-                sg0 = np.where(x0 > 0.0, -1.0, 1.0)
-                E0 = _exponentials(au0, np.empty((G, a.size, m)))
-                C += sg0 * _R(au0) - x0 / R0                                       # -(K10 - K10(0)) + sg0 R0
-                del R, R0, au0
-                # exponential sums of every k: (G, 2K, 12) @ (G, 12, m)
-                k1 = kl[None, :] * r                                               # (G, K)
-                cn = 1.0 / (_B2[None, None, :] + (k1 * k1)[:, :, None])            # (G, K, 12)
-                coef = np.concatenate([cn, cn * b[None, None, :]], axis=1)
-                IM = np.matmul(coef, E)
-                IM0 = np.matmul(coef, E0)
-                del E, E0
-                wedge = np.flatnonzero((x0 > 0.0) & (sg > 0.0))
-                if wedge.size:
-                    kw = 2.0 * k1 * bessel_k1(k1)                                  # (G, K)
-                    gw = wedge // m
-                    xw = x0.reshape(-1)[wedge]
-                # flat destination of each block entry
-                dest = (rows[A_][:, None, :, None] * N + cols[B_][:, None, None, :]).reshape(P, m)
-                valid = (rows[A_][:, :, None] >= 0) & (cols[B_][:, None, :] >= 0)
-                valid = valid.reshape(P, m)
-                ww = w[:, None, :]                                                 # (P, 1, S)
-                cph = sph = cst = sst = None
-                for j in range(K):
-                    k = kl[j]
-                    if prev[j] is None:
-                        cph, sph = np.cos(k * phi), np.sin(k * phi)
+            S = nodes.size
+            W = W / eg[bi, None] * sgn_y
+            eta = eg[bi, None] * nodes[None, :]                                  # (n_pairs, S)
+            r1 = np.abs(py[ai, None] - (ycg[bi, None] + eta))
+            on = r1 == 0.0                                                      # limits: M-independent
+            W = np.where(on, 0.0, W)
+            r1 = np.where(on, 1.0, r1)
+            xi = xc[cpad[bi]][:, None, :] + slope[cpad[bi]][:, None, :] * eta[:, :, None]   # (n_pairs, S, nb)
+            lo = Xlo[ai, None] - xi.max(axis=2)
+            hi = Xhi[ai, None] - xi.min(axis=2)
+            T = _table_sizes(lo, hi, r1, omega, beta2)
+            tab = np.zeros(ai.size, bool) if quartic else (T.max(axis=1) * table_gain <= m)
+            for use_table in (False, True):
+                sub = np.flatnonzero(tab == use_table)
+                per = max(1, _BLOCK_SAMPLES // (S * (int(T[sub].max()) if use_table and sub.size else m)))
+                for c0 in range(0, sub.size, per):
+                    q = sub[c0:c0 + per]
+                    A_, B_ = ai[q], bi[q]
+                    P = q.size
+                    r = r1[q].reshape(P * S, 1)
+                    x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+                    if use_table:
+                        blk = _table_sums(x0, r, W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(), kl, prev,
+                                          step, mach, beta2, bessel_k1)                      # (P, m, K)
                     else:
-                        if cst is None:
-                            cst, sst = np.cos(step * phi), np.sin(step * phi)
-                        cph, sph = cph * cst - sph * sst, sph * cst + cph * sst
-                    kk = k1[:, j:j + 1]
-                    k2 = kk * kk
-                    Ur = IM[:, j]
-                    Ur *= sg
-                    Ur *= k2
-                    Ur += Pm
-                    Ui = IM[:, K + j]
-                    Ui *= kk
-                    Nr = cph * Ur
-                    Nr += sph * Ui
-                    Nr += C
-                    t = IM0[:, j]
-                    t *= sg0
-                    t *= k2
-                    Nr -= t
-                    Ni = cph * Ui
-                    Ni -= sph * Ur
-                    t = IM0[:, K + j]
-                    t *= kk
-                    Ni -= t
-                    if wedge.size:
-                        f = kw[gw, j]
-                        ph = k * xw
-                        Nr.reshape(-1)[wedge] += f * np.cos(ph)
-                        Ni.reshape(-1)[wedge] -= f * np.sin(ph)
-                    br = np.matmul(ww, Nr.reshape(P, S, m))[:, 0]
-                    bi_ = np.matmul(ww, Ni.reshape(P, S, m))[:, 0]
-                    o = out[live[j]]
-                    d = dest[valid]
-                    o[d] += br[valid] + 1j * bi_[valid]
-    out *= -_KERNEL_SIGN / (4.0 * np.pi)
-    return out.reshape(ks.size, n, N)
+                        sums = _kernel_block(x0, r, kl, prev, step, mach, beta2, bessel_k1)  # (2, K, G, m)
+                        ww = W[q][None, :, None, :]
+                        blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
+                               + 1j * np.matmul(ww, sums[1].reshape(K, P, S, m))[:, :, 0]).transpose(1, 2, 0)
+                    buf[A_, B_] += blk.reshape(P, na, nb, K)
+
+
+#: The kernel tables of the compressible correction: Lagrange interpolation of order _TABLE_ORDER
+#: (points per stencil) in x0 on equally spaced nodes, the step the smaller of _TABLE_STEP[0] beta r1
+#: (the kernel's branch points sit at x0 = +-i beta r1) and _TABLE_STEP[1]/omega (radians per step of
+#: the fastest phase, ``_table_wavenumber``); tables are used where they are at least _TABLE_GAIN times
+#: smaller than the samples they replace.
+_TABLE_ORDER = 6
+_TABLE_STEP = (0.3, 0.4)
+_TABLE_GAIN = 4.0
+
+
+def _table_wavenumber(kl, mach) -> float:
+    """Fastest phase of N(M) - N(0) along x0 [1/L]: e^{-i k phi}, dphi/dx0 = M (x0/R - M)/beta^2 in
+    [-M/(1 - M), M/(1 + M)], and e^{-i k x0}."""
+    return float(np.abs(kl).max()) * max(1.0, mach / (1.0 - mach))
+
+
+def _table_sizes(lo, hi, r1, omega, beta2):
+    """Nodes of each table covering [lo, hi] with the stencil (``_TABLE_ORDER``)."""
+    h = np.minimum(_TABLE_STEP[0] * np.sqrt(beta2) * r1, _TABLE_STEP[1] / omega)
+    return np.ceil((hi - lo) / h).astype(int) + _TABLE_ORDER
+
+
+def _table_sums(x0, r, w, lo, hi, T, kl, prev, step, mach, beta2, bessel_k1):
+    """sum_s w_s (N(M) - N(0))(x0_s) (n_k, P, m) for P blocks of S nodes (x0 (P S, m), r (P S, 1),
+    w (P, S)), N interpolated from its table at each node: T nodes x_j = lo + (j - c) h, c = order/2 - 1,
+    h = (hi - lo)/(T - order), Lagrange's stencil of ``_TABLE_ORDER`` nodes around each sample."""
+    from scipy.sparse import csr_matrix
+
+    G, m = x0.shape
+    P, S = w.shape
+    K = kl.size
+    p = _TABLE_ORDER
+    c = p // 2 - 1
+    Tm = int(T.max())
+    h = (hi - lo) / np.maximum(T - p, 1)
+    h = np.where(h > 0, h, 1.0)
+    xt = lo[:, None] + (np.arange(Tm)[None, :] - c) * h[:, None]              # (G, Tm); past T: unused
+    vals = _kernel_block(xt, r, kl, prev, step, mach, beta2, bessel_k1)          # (2, K, G, Tm)
+    table = vals.transpose(2, 3, 1, 0).reshape(G * Tm, 2 * K)                   # columns Re, Im of each k
+    # per block entry (P, m) and node (S): the stencil's first node i0 and the sample's place theta in it
+    u = ((x0 - lo[:, None]) / h[:, None] + c).reshape(P, S, m).transpose(0, 2, 1)
+    i0 = np.clip(np.floor(u).astype(np.int32) - c, 0, (T - p).astype(np.int32).reshape(P, 1, S))
+    theta = u - i0                                                               # in [c, c + 1] inside
+    # Lagrange weights on the nodes 0 .. p-1 from prefix and suffix products of theta - b
+    d = [theta - b_ for b_ in range(p)]
+    pre = [None] * p
+    suf = [None] * p
+    pre[0], suf[p - 1] = np.ones_like(theta), np.ones_like(theta)
+    for a_ in range(1, p):
+        pre[a_] = pre[a_ - 1] * d[a_ - 1]
+        suf[p - 1 - a_] = suf[p - a_] * d[p - a_]
+    wn = w[:, None, :]
+    denom = [np.prod([a_ - b_ for b_ in range(p) if b_ != a_]) for a_ in range(p)]
+    data = np.stack([pre[a_] * suf[a_] * (wn / denom[a_]) for a_ in range(p)], axis=2)    # (P, m, p, S)
+    base = (np.arange(G, dtype=np.int32).reshape(P, 1, S) * np.int32(Tm) + i0)
+    idx = base[:, :, None, :] + np.arange(p, dtype=np.int32)[None, None, :, None]
+    mat = csr_matrix((data.reshape(-1), idx.reshape(-1), np.arange(0, data.size + 1, S * p)),
+                     shape=(P * m, G * Tm))
+    res = mat @ table                                                            # (P m, 2K)
+    return res.view(complex).reshape(P, m, K)
+
+
+def _kernel_block(x0, r, kl, prev, step, mach, beta2, bessel_k1):
+    """(Re, Im) of N(M) - N(0) (2, n_k, G, m) at samples x0 (G, m) of ordinates r (G, 1) > 0."""
+    a_fit, b_fit = EXPONENTIAL_FIT
+    G, m = x0.shape
+    K = kl.size
+    nt = a_fit.size
+    # M: u1, sign, R(|u1|), the second term, phi, K10
+    R = np.sqrt(x0 * x0 + beta2 * r * r)
+    u1 = (mach * R - x0) / (beta2 * r)
+    sg = np.where(u1 < 0.0, -1.0, 1.0)
+    au = np.abs(u1)
+    E = _exponentials(au, np.empty((G, nt, m)))
+    Pm = -sg * _R(au) - (mach * r / R) / np.sqrt(1.0 + u1 * u1)
+    phi = x0 + r * u1
+    C = x0 / R
+    del u1, au
+    # M = 0: u1 = -x0/r1
+    R0 = np.sqrt(x0 * x0 + r * r)
+    au0 = np.abs(x0) / r
+    sg0 = np.where(x0 > 0.0, -1.0, 1.0)
+    E0 = _exponentials(au0, np.empty((G, nt, m)))
+    C += sg0 * _R(au0) - x0 / R0                                   # -(K10(M) - K10(0)) + sg0 R(|u1(0)|)
+    del R, R0, au0
+    # k1^2 sum_n E_n/(b_n^2 + k1^2) and k1 sum_n b_n E_n/(b_n^2 + k1^2) of every k: (G, 2K, 12) @ (G, 12, m)
+    k1 = kl[None, :] * r                                           # (G, K)
+    cn = 1.0 / (_B2[None, None, :] + (k1 * k1)[:, :, None])        # (G, K, 12)
+    coef = np.concatenate([cn * (k1 * k1)[:, :, None], cn * b_fit[None, None, :] * k1[:, :, None]], axis=1)
+    IM = np.matmul(coef, E)
+    IM0 = np.matmul(coef, E0)
+    del E, E0
+    wedge = np.flatnonzero((x0 > 0.0) & (sg > 0.0))                # 0 < x0 <= M r1: the branches differ
+    if wedge.size:
+        kw = 2.0 * k1 * bessel_k1(k1)                              # (G, K)
+        gw = wedge // m
+        xw = x0.reshape(-1)[wedge]
+    out = np.empty((2, K, G, m))
+    cph = sph = cst = sst = cw = sw = cwst = swst = None
+    for j in range(K):
+        k = kl[j]
+        if prev[j] is None:
+            cph, sph = np.cos(k * phi), np.sin(k * phi)
+            if wedge.size:
+                cw, sw = np.cos(k * xw), np.sin(k * xw)
+        else:
+            if cst is None:
+                cst, sst = np.cos(step * phi), np.sin(step * phi)
+                if wedge.size:
+                    cwst, swst = np.cos(step * xw), np.sin(step * xw)
+            cph, sph = cph * cst - sph * sst, sph * cst + cph * sst
+            if wedge.size:
+                cw, sw = cw * cwst - sw * swst, sw * cwst + cw * swst
+        Ur = IM[:, j]
+        Ur *= sg
+        Ur += Pm
+        Ui = IM[:, K + j]
+        Nr, Ni = out[0, j], out[1, j]
+        np.multiply(cph, Ur, out=Nr)
+        Nr += sph * Ui
+        Nr += C
+        t = IM0[:, j]
+        t *= sg0
+        Nr -= t
+        np.multiply(cph, Ui, out=Ni)
+        Ni -= sph * Ur
+        Ni -= IM0[:, K + j]
+        if wedge.size:
+            f = kw[gw, j]
+            Nr.reshape(-1)[wedge] += f * cw
+            Ni.reshape(-1)[wedge] -= f * sw
+    return out
