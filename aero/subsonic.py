@@ -728,7 +728,7 @@ def _correction_increments(X, Y, lines, ks, mach, symmetry, table_gain=None):
 
 @dataclass(frozen=True, eq=False)
 class _Blocks:
-    """The correction by blocks: ``sums`` (A, B, na, nb, n_k), receiver group a (``rows`` (A, na), -1
+    """The correction by blocks: ``sums`` (n_k, A, B, na, nb), receiver group a (``rows`` (A, na), -1
     padding), line group b (``cols`` (B, nb)); ``matrix(j)`` the (n, N) matrix of the j-th k."""
 
     sums: np.ndarray
@@ -740,7 +740,7 @@ class _Blocks:
     def matrix(self, j: int) -> np.ndarray:
         A, na = self.rows.shape
         B, nb = self.cols.shape
-        full = self.sums[..., j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
+        full = self.sums[j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
         r, c = self.rows.ravel(), self.cols.ravel()
         if np.array_equal(r, np.arange(self.n)) and np.array_equal(c, np.arange(self.N)):
             return full                                         # strip-major panels: the blocks are the matrix
@@ -762,21 +762,21 @@ def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blo
     cols = _groups(np.column_stack([yc, e]))
     A, na = rows.shape
     B, nb = cols.shape
-    buf = np.zeros((A, B, na, nb, ks.size), complex)
+    buf = np.zeros((ks.size, A, B, na, nb), complex)
     if live.size and mach != 0.0:
         if live.size == ks.size:
             _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain)
         else:
-            sub = np.zeros(buf.shape[:-1] + (live.size,), complex)
+            sub = np.zeros((live.size,) + buf.shape[1:], complex)
             _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain)
-            buf[..., live] = sub
+            buf[live] = sub
     buf *= -_KERNEL_SIGN / (4.0 * np.pi)
     return _Blocks(sums=buf, rows=rows, cols=cols, n=X.size, N=xc.size)
 
 
 def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain):
     """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
-    buf (A, B, na, nb, n_k): receiver group a, line group b, the receiver's and the line's place in them.
+    buf (n_k, A, B, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
     Blocks of the two-point rule whose samples at a node outnumber the node's table (``_table_sizes``)
     ``table_gain`` times over take their sums from the table (``_table_sums``)."""
     xc, yc, e, slope = lines
@@ -788,10 +788,12 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
     Yg = Y[rows[:, 0]]
     ycg, eg = yc[cols[:, 0]], e[cols[:, 0]]
     na, nb = rows.shape[1], cols.shape[1]
+    B = cols.shape[0]
     m = na * nb
     Xr = X[rpad]                                                   # (A, na)
     Xlo, Xhi = Xr.min(axis=1), Xr.max(axis=1)
     omega = _table_wavenumber(kl, mach)
+    tables = []                                                   # (pairs, r1, W, xi, lo, hi, T) of table blocks
     for image, sgn_y in enumerate((1.0,) + ((float(symmetry),) if symmetry else ())):
         py = -Yg if image else Yg
         sigma_all = (py[:, None] - ycg[None, :]) / eg[None, :]
@@ -809,24 +811,47 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
             hi = Xhi[ai, None] - xi.min(axis=2)
             T = _table_sizes(lo, hi, r1, omega, beta2)
             tab = np.zeros(ai.size, bool) if quartic else (T.max(axis=1) * table_gain <= m)
-            for use_table in (False, True):
-                sub = np.flatnonzero(tab == use_table)
-                per = max(1, _BLOCK_SAMPLES // (S * (int(T[sub].max()) if use_table and sub.size else m)))
-                for c0 in range(0, sub.size, per):
-                    q = sub[c0:c0 + per]
-                    A_, B_ = ai[q], bi[q]
-                    P = q.size
-                    r = r1[q].reshape(P * S, 1)
-                    x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
-                    if use_table:
-                        blk = _table_sums(x0, r, W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(), kl, prev,
-                                          step, mach, beta2, bessel_k1)                      # (P, m, K)
-                    else:
-                        sums = _kernel_block(x0, r, kl, prev, step, mach, beta2, bessel_k1)  # (2, K, G, m)
-                        ww = W[q][None, :, None, :]
-                        blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
-                               + 1j * np.matmul(ww, sums[1].reshape(K, P, S, m))[:, :, 0]).transpose(1, 2, 0)
-                    buf[A_, B_] += blk.reshape(P, na, nb, K)
+            t = np.flatnonzero(tab)
+            if t.size:
+                tables.append((ai[t] * B + bi[t], r1[t], W[t], xi[t], lo[t], hi[t], T[t]))
+            sub = np.flatnonzero(~tab)
+            per = max(1, _BLOCK_SAMPLES // (S * m))
+            for c0 in range(0, sub.size, per):
+                q = sub[c0:c0 + per]
+                A_, B_ = ai[q], bi[q]
+                P = q.size
+                x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+                sums = _kernel_block(x0, r1[q].reshape(P * S, 1), kl, prev, step, mach, beta2, bessel_k1)
+                ww = W[q][None, :, None, :]
+                blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
+                       + 1j * np.matmul(ww, sums[1].reshape(K, P, S, m))[:, :, 0])           # (K, P, m)
+                for j in range(K):
+                    buf[j, A_, B_] += blk[j].reshape(P, na, nb)
+    if not tables:
+        return
+    # the table blocks: a block's nodes of both signs in one sum (one pass over its entries)
+    key, r1, W, xi, lo, hi, T = (np.concatenate(v) for v in zip(*tables))
+    order = np.argsort(key, kind="stable")
+    key, r1, W, xi, lo, hi, T = key[order], r1[order], W[order], xi[order], lo[order], hi[order], T[order]
+    first = np.concatenate([[True], key[1:] != key[:-1]])
+    twice = np.flatnonzero(~first)                                 # the second entry of a doubled block
+    single = np.setdiff1d(np.flatnonzero(first), twice - 1)
+    for sel in ((single,), (twice - 1, twice)):
+        if sel[0].size == 0:
+            continue
+        cat = lambda v: np.concatenate([v[s_] for s_ in sel], axis=1)         # noqa: E731
+        kb, rb, Wb, xb, lb, hb, Tb = key[sel[0]], cat(r1), cat(W), cat(xi), cat(lo), cat(hi), cat(T)
+        S = rb.shape[1]
+        per = max(1, min(_BLOCK_SAMPLES // (S * int(Tb.max())), _TABLE_NNZ // (m * S * _TABLE_ORDER)))
+        for c0 in range(0, kb.size, per):
+            q = slice(c0, c0 + per)
+            A_, B_ = kb[q] // B, kb[q] % B
+            P = A_.size
+            x0 = (Xr[A_][:, None, :, None] - xb[q][:, :, None, :]).reshape(P * S, m)
+            blk = _table_sums(x0, rb[q].reshape(P * S, 1), Wb[q], lb[q].ravel(), hb[q].ravel(), Tb[q].ravel(),
+                              kl, prev, step, mach, beta2, bessel_k1)                        # (P, m, K)
+            for j in range(K):
+                buf[j, A_, B_] += blk[:, :, j].reshape(P, na, nb)
 
 
 #: The kernel tables of the compressible correction: Lagrange interpolation of order _TABLE_ORDER
@@ -837,6 +862,8 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
 _TABLE_ORDER = 6
 _TABLE_STEP = (0.3, 0.4)
 _TABLE_GAIN = 4.0
+#: Stencil weights per chunk of the table sums (their sparse matrix stays in cache).
+_TABLE_NNZ = 2**18
 
 
 def _table_wavenumber(kl, mach) -> float:
@@ -882,11 +909,13 @@ def _table_sums(x0, r, w, lo, hi, T, kl, prev, step, mach, beta2, bessel_k1):
         suf[p - 1 - a_] = suf[p - a_] * d[p - a_]
     wn = w[:, None, :]
     denom = [np.prod([a_ - b_ for b_ in range(p) if b_ != a_]) for a_ in range(p)]
-    data = np.stack([pre[a_] * suf[a_] * (wn / denom[a_]) for a_ in range(p)], axis=2)    # (P, m, p, S)
+    data = np.empty((P, m, p, S))
+    for a_ in range(p):
+        np.multiply(pre[a_] * suf[a_], wn / denom[a_], out=data[:, :, a_])             # (P, m, p, S)
     base = (np.arange(G, dtype=np.int32).reshape(P, 1, S) * np.int32(Tm) + i0)
     idx = base[:, :, None, :] + np.arange(p, dtype=np.int32)[None, None, :, None]
-    mat = csr_matrix((data.reshape(-1), idx.reshape(-1), np.arange(0, data.size + 1, S * p)),
-                     shape=(P * m, G * Tm))
+    mat = csr_matrix((data.reshape(-1), idx.reshape(-1), np.arange(0, data.size + 1, S * p, dtype=np.int32)),
+                     shape=(P * m, G * Tm), copy=False)
     res = mat @ table                                                            # (P m, 2K)
     return res.view(complex).reshape(P, m, K)
 
