@@ -793,7 +793,7 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
     Xr = X[rpad]                                                   # (A, na)
     Xlo, Xhi = Xr.min(axis=1), Xr.max(axis=1)
     omega = _table_wavenumber(kl, mach)
-    tables = []                                                   # (pairs, r1, W, xi, lo, hi, T) of table blocks
+    tables = []                             # nodes (block, r1, w, xi, lo, hi, T) of the blocks that take tables
     for image, sgn_y in enumerate((1.0,) + ((float(symmetry),) if symmetry else ())):
         py = -Yg if image else Yg
         sigma_all = (py[:, None] - ycg[None, :]) / eg[None, :]
@@ -810,10 +810,12 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
             lo = Xlo[ai, None] - xi.max(axis=2)
             hi = Xhi[ai, None] - xi.min(axis=2)
             T = _table_sizes(lo, hi, r1, omega, beta2)
-            tab = np.zeros(ai.size, bool) if quartic else (T.max(axis=1) * table_gain <= m)
+            tab = T.max(axis=1) * table_gain <= m
             t = np.flatnonzero(tab)
             if t.size:
-                tables.append((ai[t] * B + bi[t], r1[t], W[t], xi[t], lo[t], hi[t], T[t]))
+                keep = ~on[t]                                                   # nodes on the line add nothing
+                tables.append((np.repeat(ai[t] * B + bi[t], S)[keep.ravel()], r1[t][keep], W[t][keep],
+                               xi[t][keep], lo[t][keep], hi[t][keep], T[t][keep]))
             sub = np.flatnonzero(~tab)
             per = max(1, _BLOCK_SAMPLES // (S * m))
             for c0 in range(0, sub.size, per):
@@ -829,26 +831,22 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
                     buf[j, A_, B_] += blk[j].reshape(P, na, nb)
     if not tables:
         return
-    # the table blocks: a block's nodes of both signs in one sum (one pass over its entries)
+    # the table blocks: all of a block's nodes (both signs) in one sum, blocks grouped by their node count
     key, r1, W, xi, lo, hi, T = (np.concatenate(v) for v in zip(*tables))
     order = np.argsort(key, kind="stable")
     key, r1, W, xi, lo, hi, T = key[order], r1[order], W[order], xi[order], lo[order], hi[order], T[order]
-    first = np.concatenate([[True], key[1:] != key[:-1]])
-    twice = np.flatnonzero(~first)                                 # the second entry of a doubled block
-    single = np.setdiff1d(np.flatnonzero(first), twice - 1)
-    for sel in ((single,), (twice - 1, twice)):
-        if sel[0].size == 0:
-            continue
-        cat = lambda v: np.concatenate([v[s_] for s_ in sel], axis=1)         # noqa: E731
-        kb, rb, Wb, xb, lb, hb, Tb = key[sel[0]], cat(r1), cat(W), cat(xi), cat(lo), cat(hi), cat(T)
-        S = rb.shape[1]
-        per = max(1, min(_BLOCK_SAMPLES // (S * int(Tb.max())), _TABLE_NNZ // (m * S * _TABLE_ORDER)))
+    start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    count = np.diff(np.append(start, key.size))
+    for S in np.unique(count):
+        nodes = start[count == S][:, None] + np.arange(S)[None, :]                # (n_blocks, S)
+        kb = key[nodes[:, 0]]
+        per = max(1, min(_BLOCK_SAMPLES // (S * int(T[nodes].max())), _TABLE_NNZ // (m * S * _TABLE_ORDER)))
         for c0 in range(0, kb.size, per):
-            q = slice(c0, c0 + per)
-            A_, B_ = kb[q] // B, kb[q] % B
+            q = nodes[c0:c0 + per]
+            A_, B_ = kb[c0:c0 + per] // B, kb[c0:c0 + per] % B
             P = A_.size
-            x0 = (Xr[A_][:, None, :, None] - xb[q][:, :, None, :]).reshape(P * S, m)
-            blk = _table_sums(x0, rb[q].reshape(P * S, 1), Wb[q], lb[q].ravel(), hb[q].ravel(), Tb[q].ravel(),
+            x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+            blk = _table_sums(x0, r1[q].reshape(P * S, 1), W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(),
                               kl, prev, step, mach, beta2, bessel_k1)                        # (P, m, K)
             for j in range(K):
                 buf[j, A_, B_] += blk[:, :, j].reshape(P, na, nb)
@@ -872,16 +870,41 @@ def _table_wavenumber(kl, mach) -> float:
     return float(np.abs(kl).max()) * max(1.0, mach / (1.0 - mach))
 
 
+def _table_scales(r1, omega, beta2):
+    """(a, c, h) of the table coordinate t(x0) = asinh(x0/a)/c + x0/h of ``_table_map``."""
+    return np.sqrt(beta2) * r1, _TABLE_STEP[0], _TABLE_STEP[1] / omega
+
+
+def _table_map(x, a, c, h):
+    """t(x) = asinh(x/a)/c + x/h: unit steps in t are steps in x0 of about min(c sqrt(x0^2 + a^2), h)
+    (the kernel's branch points at x0 = +-i a, the fastest phase), smooth in x0."""
+    return np.arcsinh(x / a) / c + x / h
+
+
+def _table_unmap(t, a, c, h):
+    """x with t(x) = t (``_table_map``; Newton from below on the concave branch, |x| from |t|)."""
+    at = np.abs(t)
+    x = at / (1.0 / (c * a) + 1.0 / h)                             # t(x) <= t: the tangent at 0
+    for _ in range(100):
+        dx = (at - _table_map(x, a, c, h)) / (1.0 / (c * np.sqrt(x * x + a * a)) + 1.0 / h)
+        x = x + dx
+        if np.all(np.abs(dx) <= 1e-15 * np.maximum(x, a)):
+            break
+    return np.sign(t) * x
+
+
 def _table_sizes(lo, hi, r1, omega, beta2):
-    """Nodes of each table covering [lo, hi] with the stencil (``_TABLE_ORDER``)."""
-    h = np.minimum(_TABLE_STEP[0] * np.sqrt(beta2) * r1, _TABLE_STEP[1] / omega)
-    return np.ceil((hi - lo) / h).astype(int) + _TABLE_ORDER
+    """Nodes of each table covering [lo, hi] in unit steps of t (``_table_map``) with the stencil."""
+    a, c, h = _table_scales(r1, omega, beta2)
+    span = _table_map(hi, a, c, h) - _table_map(lo, a, c, h)
+    return np.ceil(span).astype(int) + _TABLE_ORDER
 
 
 def _table_sums(x0, r, w, lo, hi, T, kl, prev, step, mach, beta2, bessel_k1):
-    """sum_s w_s (N(M) - N(0))(x0_s) (n_k, P, m) for P blocks of S nodes (x0 (P S, m), r (P S, 1),
-    w (P, S)), N interpolated from its table at each node: T nodes x_j = lo + (j - c) h, c = order/2 - 1,
-    h = (hi - lo)/(T - order), Lagrange's stencil of ``_TABLE_ORDER`` nodes around each sample."""
+    """sum_s w_s (N(M) - N(0))(x0_s) (P, m, n_k) for P blocks of S nodes (x0 (P S, m), r (P S, 1),
+    w (P, S)), N interpolated at each node from its table: T nodes equally spaced in t (``_table_map``),
+    t_j = t(lo) + (j - c) dt, c = order/2 - 1, dt = (t(hi) - t(lo))/(T - order) <= 1, and Lagrange's
+    stencil of ``_TABLE_ORDER`` nodes around each sample (a sparse matrix of all k at once)."""
     from scipy.sparse import csr_matrix
 
     G, m = x0.shape
@@ -890,13 +913,15 @@ def _table_sums(x0, r, w, lo, hi, T, kl, prev, step, mach, beta2, bessel_k1):
     p = _TABLE_ORDER
     c = p // 2 - 1
     Tm = int(T.max())
-    h = (hi - lo) / np.maximum(T - p, 1)
-    h = np.where(h > 0, h, 1.0)
-    xt = lo[:, None] + (np.arange(Tm)[None, :] - c) * h[:, None]              # (G, Tm); past T: unused
+    omega = _table_wavenumber(kl, mach)
+    a, cs, hs = _table_scales(r, omega, beta2)                                   # (G, 1)
+    tlo = _table_map(lo[:, None], a, cs, hs)
+    dt = (_table_map(hi[:, None], a, cs, hs) - tlo) / np.maximum(T - p, 1)[:, None]
+    dt = np.where(dt > 0, dt, 1.0)
+    xt = _table_unmap(tlo + (np.arange(Tm)[None, :] - c) * dt, a, cs, hs)          # (G, Tm); past T: unused
     vals = _kernel_block(xt, r, kl, prev, step, mach, beta2, bessel_k1)          # (2, K, G, Tm)
     table = vals.transpose(2, 3, 1, 0).reshape(G * Tm, 2 * K)                   # columns Re, Im of each k
-    # per block entry (P, m) and node (S): the stencil's first node i0 and the sample's place theta in it
-    u = ((x0 - lo[:, None]) / h[:, None] + c).reshape(P, S, m).transpose(0, 2, 1)
+    u = ((_table_map(x0, a, cs, hs) - tlo) / dt + c).reshape(P, S, m).transpose(0, 2, 1)
     i0 = np.clip(np.floor(u).astype(np.int32) - c, 0, (T - p).astype(np.int32).reshape(P, 1, S))
     theta = u - i0                                                               # in [c, c + 1] inside
     # Lagrange weights on the nodes 0 .. p-1 from prefix and suffix products of theta - b
