@@ -728,7 +728,7 @@ def _correction_increments(X, Y, lines, ks, mach, symmetry, table_gain=None):
 
 @dataclass(frozen=True, eq=False)
 class _Blocks:
-    """The correction by blocks: ``sums`` (n_k, A, B, na, nb), receiver group a (``rows`` (A, na), -1
+    """The correction by blocks: ``sums`` (A, B, n_k, na, nb), receiver group a (``rows`` (A, na), -1
     padding), line group b (``cols`` (B, nb)); ``matrix(j)`` the (n, N) matrix of the j-th k."""
 
     sums: np.ndarray
@@ -740,7 +740,7 @@ class _Blocks:
     def matrix(self, j: int) -> np.ndarray:
         A, na = self.rows.shape
         B, nb = self.cols.shape
-        full = self.sums[j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
+        full = self.sums[:, :, j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
         r, c = self.rows.ravel(), self.cols.ravel()
         if np.array_equal(r, np.arange(self.n)) and np.array_equal(c, np.arange(self.N)):
             return full                                         # strip-major panels: the blocks are the matrix
@@ -762,21 +762,21 @@ def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blo
     cols = _groups(np.column_stack([yc, e]))
     A, na = rows.shape
     B, nb = cols.shape
-    buf = np.zeros((ks.size, A, B, na, nb), complex)
+    buf = np.zeros((A, B, ks.size, na, nb), complex)
     if live.size and mach != 0.0:
         if live.size == ks.size:
             _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain)
         else:
-            sub = np.zeros((live.size,) + buf.shape[1:], complex)
+            sub = np.zeros((A, B, live.size, na, nb), complex)
             _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain)
-            buf[live] = sub
+            buf[:, :, live] = sub
     buf *= -_KERNEL_SIGN / (4.0 * np.pi)
     return _Blocks(sums=buf, rows=rows, cols=cols, n=X.size, N=xc.size)
 
 
 def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain):
     """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
-    buf (n_k, A, B, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
+    buf (A, B, n_k, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
     Blocks of the two-point rule whose samples at a node outnumber the node's table (``_table_sizes``)
     ``table_gain`` times over take their sums from the table (``_table_sums``)."""
     xc, yc, e, slope = lines
@@ -827,8 +827,7 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
                 ww = W[q][None, :, None, :]
                 blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
                        + 1j * np.matmul(ww, sums[1].reshape(K, P, S, m))[:, :, 0])           # (K, P, m)
-                for j in range(K):
-                    buf[j, A_, B_] += blk[j].reshape(P, na, nb)
+                buf[A_, B_] += blk.transpose(1, 0, 2).reshape(P, K, na, nb)
     if not tables:
         return
     # the table blocks: all of a block's nodes (both signs) in one sum, blocks grouped by their node count
@@ -848,8 +847,7 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
             x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
             blk = _table_sums(x0, r1[q].reshape(P * S, 1), W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(),
                               kl, prev, step, mach, beta2, bessel_k1)                        # (P, m, K)
-            for j in range(K):
-                buf[j, A_, B_] += blk[:, :, j].reshape(P, na, nb)
+            buf[A_, B_] += blk.transpose(0, 2, 1).reshape(P, K, na, nb)
 
 
 #: The kernel tables of the compressible correction: Lagrange interpolation of order _TABLE_ORDER
@@ -857,8 +855,8 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
 #: (the kernel's branch points sit at x0 = +-i beta r1) and _TABLE_STEP[1]/omega (radians per step of
 #: the fastest phase, ``_table_wavenumber``); tables are used where they are at least _TABLE_GAIN times
 #: smaller than the samples they replace.
-_TABLE_ORDER = 6
-_TABLE_STEP = (0.3, 0.4)
+_TABLE_ORDER = 4
+_TABLE_STEP = (0.3, 0.45)
 _TABLE_GAIN = 4.0
 #: Stencil weights per chunk of the table sums (their sparse matrix stays in cache).
 _TABLE_NNZ = 2**18
