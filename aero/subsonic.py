@@ -344,12 +344,14 @@ class SubsonicOperator:
             for j, k in enumerate(ks[first:first + chunk]):
                 i = first + j
                 pk = 1j * k
-                W = ring.W.astype(complex)
-                W[:, te] += _wake_columns(pk, ring.wake)
                 D = dD.matrix(j)
+                if np.shares_memory(D, dD.sums):
+                    D = D.copy()
                 D += self.dD_steady
-                W -= 0.5 * _times_T(D, self.T, pk)
+                W = _minus_half_times_T(D, self.T, pk)                 # D is overwritten
                 del D
+                W += ring.W
+                W[:, te] += _wake_columns(pk, ring.wake)
                 phi = lu_solve(lu_factor(W, check_finite=False), rhs, check_finite=False)
                 res[i] = _residual(W, phi, rhs)
                 Ar = (-2.0 * ring.g_line.T @ phi - 2.0 * pk * ring.g_area.T @ phi) / S
@@ -578,11 +580,39 @@ def _horseshoes(px, py, lines):
     return D
 
 
-def _times_T(M, T, p):
-    """M (T0 + p T1) for the bidiagonal T of ``_ring_pressure_lines`` (column j: its own line and the next)."""
+def _horseshoes_of_rings(W, X, Y, lattice, trail, symmetry):
+    """The M = 0 horseshoes of the leading lines (``_horseshoes`` with the image) from the rings'
+    matrix W = D[:, lead] - D[:, trail] of ``aero.conforming`` (lead = line l of ring l): D[:, l] =
+    W[:, l] + D[:, trail[l]], from the trailing-edge lines (evaluated) forward along each strip, plus the
+    x-independent part of the streamwise legs."""
+    from .conforming import _line_potentials
+
+    n = X.size
+    x0, y0, x1, y1 = lattice
+    px, py = X[:, None], Y[:, None]
+    te_lines = (x0[n:], y0[n:], x1[n:], y1[n:])
+    D_te = _line_potentials(px, py, te_lines)
+    if symmetry:
+        D_te += symmetry * _line_potentials(px, -py, te_lines)
+    depth = np.zeros(n, int)                                       # rings between ring l and the trailing edge
+    for l in range(n - 1, -1, -1):
+        depth[l] = 0 if trail[l] >= n else depth[trail[l]] + 1
+    D = np.empty((n, n))
+    for d in range(int(depth.max()) + 1):
+        cols = np.flatnonzero(depth == d)
+        D[:, cols] = W[:, cols] + (D_te[:, trail[cols] - n] if d == 0 else D[:, trail[cols]])
+    for q, factor in ((py, 1.0),) + (((-py, float(symmetry)),) if symmetry else ()):
+        D += factor * (1.0 / (q - y1[None, :n]) - 1.0 / (q - y0[None, :n])) / (4.0 * np.pi)
+    return D
+
+
+def _minus_half_times_T(M, T, p):
+    """-(1/2) M (T0 + p T1) for the bidiagonal T of ``_ring_pressure_lines`` (column j: its own line and
+    the next), with M overwritten: one new N x N array."""
     d0, d1, s0, s1 = T
-    out = M * (d0 + p * d1)[None, :]
-    out[:, :-1] += M[:, 1:] * (s0 + p * s1)[None, :]
+    out = M * (-0.5 * (d0 + p * d1))[None, :]
+    M[:, 1:] *= (-0.5 * (s0 + p * s1))[None, :]
+    out[:, :-1] += M[:, 1:]
     return out
 
 
@@ -629,16 +659,16 @@ def subsonic_operator(grid, modes, symmetry: int = 1, mach: float = 0.0) -> Subs
     ring = conforming_operator(grid, modes, symmetry)
     beta = np.sqrt(1.0 - mach * mach)
     xc, yc, e, slope, corners = _line_geometry(grid)
-    x0l, y0l, x1l, y1l, _, _ = _lattice_lines(grid, corners)
+    x0l, y0l, x1l, y1l, _, trail = _lattice_lines(grid, corners)
     n = grid.n_elements
     X, Y = grid.X, grid.Y
     steady = np.zeros((n, n))
-    for b, sign in ((beta, 1.0), (1.0, -1.0)):
-        lines = (x0l[:n] / b, y0l[:n], x1l[:n] / b, y1l[:n])
-        D = _horseshoes(X / b, Y, lines)
+    if mach:
+        lines = (x0l[:n] / beta, y0l[:n], x1l[:n] / beta, y1l[:n])
+        steady = _horseshoes(X / beta, Y, lines)
         if symmetry:
-            D += symmetry * _horseshoes(X / b, -Y, lines)
-        steady += sign * D
+            steady += symmetry * _horseshoes(X / beta, -Y, lines)
+        steady -= _horseshoes_of_rings(ring.W, X, Y, (x0l, y0l, x1l, y1l), trail, symmetry)
     return SubsonicOperator(grid=grid, modes=ring.modes, symmetry=symmetry, mach=mach, ring=ring,
                             dD_steady=steady, T=_ring_pressure_lines(grid), lines=(xc, yc, e, slope))
 
