@@ -740,18 +740,10 @@ def _rules(sigma):
 
 
 def _correction_increments(X, Y, lines, ks, mach, symmetry, table_gain=None):
-    """dD(M, k) - dD(0, k) (n_k, n, N) at the points (X, Y) against the lines, by blocks of equal
-    sample ordinates: receivers of one y (a strip's collocation points) against the lines of one
-    (centre y, half-span) (a strip's lines) share the rule, its weights and r1 = |y0| at each node, so
-    that the exponential sums of every k are one matrix product per node, and the phases
-    e^{-i k x0} K1 = -sign(u1) e^{-i k phi} Q - [u1 < 0] 2 k1 K_1(k1) e^{-i k x0}, phi = x0 + r1 u1
-    (phi = 0 at M = 0; ``_Parts`` for the terms) need one complex exponential per sample and k, and
-    e^{-i k x0} only where 0 < x0 <= M r1 (where the two Mach numbers' branches differ). With
-    ``far=inf`` the same sums as ``_increments_at(..., minus=0)`` to rounding; by default lines beyond
-    ``_FAR_ONE`` half-spans take the one-point rule (``_rules``)."""
-    from scipy.special import k1 as bessel_k1
-
+    """dD(M, k) - dD(0, k) (n_k, n, N) at the points (X, Y) against the lines: ``_increments_at(...,
+    minus=0)`` (the pairwise evaluation) by blocks (``_correction_blocks``)."""
     blocks = _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain)
+    ks = np.asarray(ks, float)
     return np.stack([blocks.matrix(j) for j in range(ks.size)]) if ks.size else np.zeros((0, X.size, lines[0].size),
                                                                                           complex)
 
@@ -781,11 +773,23 @@ class _Blocks:
 
 
 def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blocks:
-    """``_correction_increments`` by blocks (``_Blocks``)."""
+    """dD(M, k) - dD(0, k) by blocks (``_Blocks``) of equal sample ordinates: the receivers of one y (a
+    strip's collocation points) against the lines of one (centre y, half-span) (a strip's lines) share
+    the rule (``_rules``), its weights and r1 = |y0| at each node. The kernel difference (``_Parts``)
+    is written with one phase per sample and k,
+
+        e^{-i k x0} K1 = -sign(u1) e^{-i k phi} Q - [u1 < 0] 2 k1 K_1(k1) e^{-i k x0},  phi = x0 + r1 u1,
+
+    (Q = R(|u1|) - k1^2 sum_n E_n/(b_n^2 + k1^2) - i sign(u1) k1 sum_n b_n E_n/(b_n^2 + k1^2) + sign(u1)
+    times the second term; phi = 0 at M = 0, and the Bessel terms of the two Mach numbers differ only
+    where 0 < x0 <= M r1), the exponential sums of every k one matrix product (``_kernel_block``).
+    A node whose samples outnumber its table ``table_gain`` (default ``_TABLE_GAIN``) times over takes
+    N(M) - N(0) from the table (``_table_sums``); the others are evaluated at each sample, the sums of
+    the pairwise evaluation to rounding."""
     from scipy.special import k1 as bessel_k1
 
     table_gain = _TABLE_GAIN if table_gain is None else table_gain
-    xc, yc, e, slope = lines
+    xc, yc, e, _ = lines
     ks = np.asarray(ks, float)
     live = np.flatnonzero(ks != 0.0)
     rows = _groups(Y[:, None])
@@ -807,8 +811,9 @@ def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blo
 def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain):
     """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
     buf (A, B, n_k, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
-    Blocks of the two-point rule whose samples at a node outnumber the node's table (``_table_sizes``)
-    ``table_gain`` times over take their sums from the table (``_table_sums``)."""
+    Blocks whose samples at every node outnumber the node's table (``_table_sizes``) ``table_gain``
+    times over take their sums from the tables (``_table_sums``), all of a block's nodes (both signs)
+    in one sparse product."""
     xc, yc, e, slope = lines
     K = kl.size
     prev, step = _phase_steps(kl)
