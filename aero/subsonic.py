@@ -772,7 +772,7 @@ class _Blocks:
         return out
 
 
-def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blocks:
+def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None, stats=None) -> _Blocks:
     """dD(M, k) - dD(0, k) by blocks (``_Blocks``) of equal sample ordinates: the receivers of one y (a
     strip's collocation points) against the lines of one (centre y, half-span) (a strip's lines) share
     the rule (``_rules``), its weights and r1 = |y0| at each node. The kernel difference (``_Parts``)
@@ -785,7 +785,8 @@ def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blo
     where 0 < x0 <= M r1), the exponential sums of every k one matrix product (``_kernel_block``).
     A node whose samples outnumber its table ``table_gain`` (default ``_TABLE_GAIN``) times over takes
     N(M) - N(0) from the table (``_table_sums``); the others are evaluated at each sample, the sums of
-    the pairwise evaluation to rounding."""
+    the pairwise evaluation to rounding. ``stats``, a dict, receives the counts of kernel evaluations
+    ("direct" samples, "table" nodes: both Mach numbers, every k) and of "weights" (stencil weights)."""
     from scipy.special import k1 as bessel_k1
 
     table_gain = _TABLE_GAIN if table_gain is None else table_gain
@@ -799,16 +800,16 @@ def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None) -> _Blo
     buf = np.zeros((A, B, ks.size, na, nb), complex)
     if live.size and mach != 0.0:
         if live.size == ks.size:
-            _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain)
+            _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain, stats)
         else:
             sub = np.zeros((A, B, live.size, na, nb), complex)
-            _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain)
+            _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain, stats)
             buf[:, :, live] = sub
     buf *= -_KERNEL_SIGN / (4.0 * np.pi)
     return _Blocks(sums=buf, rows=rows, cols=cols, n=X.size, N=xc.size)
 
 
-def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain):
+def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain, stats=None):
     """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
     buf (A, B, n_k, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
     Blocks whose samples at every node outnumber the node's table (``_table_sizes``) ``table_gain``
@@ -816,6 +817,9 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
     in one sparse product."""
     xc, yc, e, slope = lines
     K = kl.size
+    stats = {} if stats is None else stats
+    for name in ("direct", "table", "weights"):
+        stats.setdefault(name, 0)
     prev, step = _phase_steps(kl)
     beta2 = 1.0 - mach * mach
     rpad = np.where(rows < 0, rows[:, :1], rows)   # padding: the group's first member (sums dropped later)
@@ -858,6 +862,7 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
                 A_, B_ = ai[q], bi[q]
                 P = q.size
                 x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+                stats["direct"] += x0.size
                 sums = _kernel_block(x0, r1[q].reshape(P * S, 1), kl, prev, step, mach, beta2, bessel_k1)
                 ww = W[q][None, :, None, :]
                 blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
@@ -880,6 +885,8 @@ def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, tab
             A_, B_ = kb[c0:c0 + per] // B, kb[c0:c0 + per] % B
             P = A_.size
             x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+            stats["table"] += int(T[q].max()) * q.size
+            stats["weights"] += x0.size * _TABLE_ORDER
             blk = _table_sums(x0, r1[q].reshape(P * S, 1), W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(),
                               kl, prev, step, mach, beta2, bessel_k1)                        # (P, m, K)
             buf[A_, B_] += blk.transpose(0, 2, 1).reshape(P, K, na, nb)

@@ -8,8 +8,14 @@ For each grid it prints the best wall time of R runs of
 
 * the set-up (``subsonic_operator``) and A(ik) at k = 0.25 ... 2 (8 values): seconds, and the ratio
   to the incompressible solver (``aero.conforming``) on the same grid and k, measured in the same run;
-* how the time splits: the kernel sums (``SubsonicOperator.increments``) against the rest;
-* the number of kernel samples per k.
+* how the time splits: the compressible correction by blocks (``aero.subsonic._correction_blocks``,
+  the solver's path) against the rest;
+* the same correction by the pairwise evaluation (every sample of every point-line pair,
+  ``aero.subsonic._increments_at``; the solver's path before the block evaluation) and its ratio to
+  the block evaluation, measured in the same run (left out with --large: about 4 minutes per k);
+* the block evaluation's kernel points per call (samples evaluated directly and table nodes, each at
+  both Mach numbers and every k) and its stencil weights (the tables' interpolation, all k at once),
+  against the pairwise evaluation's samples (both Mach numbers) per k.
 
 Threads: run with OPENBLAS_NUM_THREADS=1 (the tool's default) for figures comparable to the docs.
 """
@@ -41,24 +47,35 @@ def best(f, repeat):
     return out, t
 
 
-def samples_per_k(grid, op):
+def pairwise_samples(grid, op):
     n = 0
     for py in (grid.Y, -grid.Y):
-        for pair, x0, _, _ in S._samples(grid.X, py, op.lines):
+        for _, x0, _, _ in S._samples(grid.X, py, op.lines):
             n += x0.size
     return 2 * n                                           # at M and at M = 0
 
 
-def row(case, counts, ks, mach, repeat):
+def row(case, counts, ks, mach, repeat, pairwise):
     grid = case.make_aero_grid(counts)
     modes = aero_modes(case)
-    inc, t_inc = best(lambda: conforming_operator(grid, modes, 1).transfer(1j * ks).A, repeat)
-    (op, A), t_sub = best(lambda: (lambda o: (o, o.transfer(1j * ks).A))(S.subsonic_operator(grid, modes, 1, mach)),
-                          repeat)
-    _, t_kernel = best(lambda: op.increments(ks), repeat)
-    n = samples_per_k(grid, op)
+    _, t_inc = best(lambda: conforming_operator(grid, modes, 1).transfer(1j * ks).A, repeat)
+    def solve():
+        o = S.subsonic_operator(grid, modes, 1, mach)
+        return o, o.transfer(1j * ks).A
+
+    (op, _), t_sub = best(solve, repeat)
+    stats = {}
+    _, t_blocks = best(lambda: S._correction_blocks(grid.X, grid.Y, op.lines, ks, mach, 1, stats=stats), repeat)
+    points = (stats["direct"] + stats["table"]) // repeat
+    weights = stats["weights"] // repeat
+    if pairwise:
+        _, t_pair = best(lambda: S._increments_at(grid.X, grid.Y, op.lines, ks, mach, 0.0, 1), 1)
+        pair = f"{t_pair:.2f} ({t_pair / t_blocks:.1f}x)"
+    else:
+        pair = "-"
     print(f"| {counts[0]} x {counts[1]} ({grid.n_elements}) | {ks.size} | {t_sub:.2f} | {t_inc:.2f} | "
-          f"{t_sub / t_inc:.1f} | {t_kernel:.2f} ({t_kernel / t_sub:.0%}) | {n:.2e} |", flush=True)
+          f"{t_sub / t_inc:.1f} | {t_blocks:.2f} ({t_blocks / t_sub:.0%}) | {pair} | {points:.2e} | {weights:.2e} | "
+          f"{pairwise_samples(grid, op):.2e} |", flush=True)
 
 
 def main():
@@ -71,14 +88,15 @@ def main():
     case = load_case(CASE)
     ks = np.linspace(0.25, 2.0, 8)
     print(f"M = {a.mach}, cropped delta, 6 modes\n")
-    print("| grid (panels) | n_k | subsonic [s] | incompressible [s] | ratio | kernel sums [s] (share) | "
-          "kernel samples per k |")
-    print("|---|---|---|---|---|---|---|")
+    print("| grid (panels) | n_k | subsonic [s] | incompressible [s] | ratio | correction by blocks [s] (share) | "
+          "pairwise correction [s] (ratio) | kernel points per call | stencil weights per call | "
+          "pairwise samples per k |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for g in a.grids.split(","):
         i, j = (int(v) for v in g.split("x"))
-        row(case, (i, j), ks, a.mach, a.repeat)
+        row(case, (i, j), ks, a.mach, a.repeat, True)
     if a.large:
-        row(case, (96, 80), ks[-1:], a.mach, 1)
+        row(case, (96, 80), ks[-1:], a.mach, 1, False)
 
 
 if __name__ == "__main__":

@@ -199,6 +199,68 @@ def test_two_point_rule_beyond_four_half_spans(delta_grid, monkeypatch):
     assert 0 < np.abs(a - b).max() < 1e-4 * np.abs(b).max()
 
 
+def _lines(grid):
+    xc, yc, e, slope, _ = S._line_geometry(grid)
+    return xc, yc, e, slope
+
+
+@pytest.mark.parametrize("symmetry", [1, -1])
+def test_block_evaluation_is_the_pairwise_sum(delta_grid, symmetry):
+    """Without tables the block evaluation (one phase per sample and k, exponential sums as matrix
+    products) is the pairwise evaluation of today's kernel (``_increments_at``) to rounding, k = 0 included."""
+    k = np.array([0.0, 0.4, 1.7, 3.0])
+    args = (delta_grid.X, delta_grid.Y, _lines(delta_grid), k, 0.9)
+    fast = S._correction_increments(*args, symmetry, table_gain=np.inf)
+    pair = S._increments_at(*args, 0.0, symmetry)
+    assert np.abs(fast - pair).max() < 1e-12 * np.abs(pair).max() and not fast[0].any()
+
+
+def test_blocks_in_any_panel_order(delta_grid):
+    """The blocks are found from the points' y and the lines' (centre, half-span), not from the order."""
+    rng = np.random.default_rng(3)
+    perm, perm_l = rng.permutation(delta_grid.n_elements), rng.permutation(delta_grid.n_elements)
+    lines = _lines(delta_grid)
+    k = np.array([0.6, 2.5])
+    a = S._correction_increments(delta_grid.X, delta_grid.Y, lines, k, 0.8, 1)
+    b = S._correction_increments(delta_grid.X[perm], delta_grid.Y[perm], tuple(v[perm_l] for v in lines), k, 0.8, 1)
+    assert np.abs(b - a[:, perm][:, :, perm_l]).max() < 1e-13 * np.abs(a).max()
+
+
+def test_table_coordinate_inverts():
+    x = np.concatenate([-np.geomspace(4.0, 1e-6, 50), [0.0], np.geomspace(1e-6, 4.0, 50)])[:, None]
+    a, c, h = np.array([[0.003], [0.2]]).T, 0.3, 0.05
+    t = S._table_map(x, a, c, h)
+    assert np.all(np.diff(t, axis=0) > 0)
+    assert np.abs(S._table_unmap(t, a, c, h) - x).max() < 1e-14 * 4.0
+
+
+def _pairwise(X, Y, lines, ks, mach, symmetry, table_gain=None):
+    """Today's evaluation of the correction (every sample of every pair) in the blocks' interface."""
+    sums = S._increments_at(X, Y, lines, np.asarray(ks, float), mach, 0.0, symmetry)
+    return type("Pairwise", (), {"sums": sums, "matrix": lambda self, j: sums[j]})()
+
+
+@pytest.mark.parametrize("M", [0.5, 0.8, 0.9])
+@pytest.mark.parametrize("wing", ["rectangle", "delta"])
+def test_tables_move_A_by_less_than_1e_4(M, wing, delta_grid, monkeypatch):
+    """With every block on tables (``_TABLE_GAIN`` = 0; the solver takes them only where they save
+    samples) A(ik) stays within 1e-4 of its largest entry of the pairwise evaluation at k = 0.1 ... 3
+    (measured: at most 1.9e-5, the rectangle at M = 0.9 and k = 3; docs/oscillating.md)."""
+    if wing == "rectangle":
+        g, modes = make_conforming_grid(Planform(semispan=3.0, taper=1.0, kind="rectangular"), 6, 8), _modes()
+    else:
+        g, modes = delta_grid, _modes(True)
+    k = np.array([0.1, 1.0, 3.0])
+    op = S.subsonic_operator(g, modes, 1, M)
+    with monkeypatch.context() as mp_:
+        mp_.setattr(S, "_correction_blocks", _pairwise)
+        ref = op.transfer(1j * k).A
+    monkeypatch.setattr(S, "_TABLE_GAIN", 0.0)
+    A = op.transfer(1j * k).A
+    err = np.abs(A - ref).max(axis=(1, 2)) / np.abs(ref).max(axis=(1, 2))
+    assert 0 < err.max() < 1e-4
+
+
 def test_doublet_lattice_steady_is_the_lattice(delta_grid):
     """At k = 0 the classical method on the same lines is the Prandtl-Glauert lattice (to rounding)."""
     a = S.subsonic_operator(delta_grid, _modes(True), 1, 0.7).transfer(np.array([0.0])).A
