@@ -311,7 +311,7 @@ def test_source_at_mach(delta_grid):
 
 
 def test_resource_estimate_sizes_the_compressible_solver():
-    """A compressible A(ik) costs a dense complex LU and ~10 N^2 kernel samples per k: the estimate
+    """A compressible A(ik) costs a dense complex LU and ~17 N^2 stencil weights per k: the estimate
     counts them, so a grid the incompressible solver could take is refused at M = 0.8 by time."""
     import copy
     import tomllib
@@ -328,7 +328,7 @@ def test_resource_estimate_sizes_the_compressible_solver():
         d["flight"]["mach"] = M
         case = parse_case(d, "cropped_delta.toml")
         est[M] = budget.totals(budget.estimate(case, "flutter"))
-    assert est[0.8][0] > est[0.0][0] + 13 * 16.0 * 1280**2            # 13.5 complex N x N arrays measured
+    assert est[0.8][0] > est[0.0][0] + 7 * 16.0 * 1280**2             # 7.2 complex N x N arrays measured
     assert est[0.8][1] > est[0.0][1] + 6 * budget.SUBSONIC_SAMPLE_S * budget.SUBSONIC_SAMPLES * 1280**2
 
 

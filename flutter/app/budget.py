@@ -182,14 +182,16 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
     return [Part(step, field, value, memory, seconds)]
 
 
-#: The subsonic solver (aero.subsonic) per value of k: kernel samples (about 8 N^2: both Mach
-#: numbers of the correction, direct and image lines, 5 or 2 per line) at SUBSONIC_SAMPLE_S each
-#: (the `flutter` command on the cropped delta at M = 0.5, 40 x 32: 156 s measured, 147 s estimated)
-#: and one dense complex LU; complex N x N arrays held at once (measured: 12.8 GB peak on the
-#: 96 x 80 grid, 7680 panels, benchmarks/subsonic.py --large: 13.5 of them).
-SUBSONIC_SAMPLES = 10
-SUBSONIC_SAMPLE_S = 1.8e-7
-SUBSONIC_DENSE_COPIES = 14
+#: The subsonic solver (aero.subsonic) per value of k: the compressible correction's stencil weights
+#: (about 17 N^2: every node of the direct and image lines on its table, cubic stencils; the tables'
+#: own kernel points are 3e5 per call on 40 x 32) at SUBSONIC_SAMPLE_S each and k (benchmarks/
+#: subsonic.py: 40 x 32, 8 k, 0.23 s per k measured on the shared machine under load; 96 x 80 at one
+#: k, the weights not shared between k, 2.6 s of CPU per 10^7 weights), and one dense complex LU;
+#: complex N x N arrays held at once (measured: 6.8 GB peak on the 96 x 80 grid, 7680 panels, one k:
+#: 7.2 of them).
+SUBSONIC_SAMPLES = 17
+SUBSONIC_SAMPLE_S = 1.2e-8
+SUBSONIC_DENSE_COPIES = 8
 
 
 def _compressible(case) -> bool:
