@@ -35,6 +35,11 @@ w = dh/dx + p h (p = ik), the mirror image about y = 0 with the symmetry s of Eq
 generalized forces A_mn = (1/S) sum_l F_l int_line h_m dy (the force of each line on its line, as
 the d/dx part of ``aero.conforming``). The steady part D is factored into the solve only through
 the total matrix: one complex LU per k.
+
+The correction is summed by blocks of one receiving strip against one strip of lines, which share the
+rule and r1 at each node; at each node N(M) - N(0) is a smooth function of x0 alone, tabulated on a
+graded set of x0 and interpolated to the samples (``_correction_blocks``; docs/oscillating.md,
+"Evaluation by blocks and tables"). ``_increments_at`` is the pairwise evaluation of every sample.
 """
 from __future__ import annotations
 

@@ -226,6 +226,17 @@ def test_blocks_in_any_panel_order(delta_grid):
     assert np.abs(b - a[:, perm][:, :, perm_l]).max() < 1e-13 * np.abs(a).max()
 
 
+def test_blocks_of_unequal_strips(delta_grid):
+    """Strips with fewer receivers or lines than others (the padded blocks) sum as the pairs do."""
+    keep = np.setdiff1d(np.arange(delta_grid.n_elements), [0, 1, 9, 30])
+    keep_l = np.setdiff1d(np.arange(delta_grid.n_elements), [2, 17, 18, 19, 40])
+    lines = tuple(v[keep_l] for v in _lines(delta_grid))
+    args = (delta_grid.X[keep], delta_grid.Y[keep], lines, np.array([0.8, 2.0]), 0.7)
+    fast = S._correction_increments(*args, 1, table_gain=np.inf)
+    pair = S._increments_at(*args, 0.0, 1)
+    assert fast.shape == pair.shape and np.abs(fast - pair).max() < 1e-12 * np.abs(pair).max()
+
+
 def test_table_coordinate_inverts():
     x = np.concatenate([-np.geomspace(4.0, 1e-6, 50), [0.0], np.geomspace(1e-6, 4.0, 50)])[:, None]
     a, c, h = np.array([[0.003], [0.2]]).T, 0.3, 0.05
