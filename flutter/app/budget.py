@@ -187,8 +187,8 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
 #: own kernel points are 3e5 per call on 40 x 32) at SUBSONIC_SAMPLE_S each and k (benchmarks/
 #: subsonic.py: 40 x 32, 8 k, 0.23 s per k measured on the shared machine under load; 96 x 80 at one
 #: k, the weights not shared between k, 2.6 s of CPU per 10^7 weights), and one dense complex LU;
-#: complex N x N arrays held at once (measured: 6.8 GB peak on the 96 x 80 grid, 7680 panels, one k:
-#: 7.2 of them).
+#: complex N x N arrays held at once (measured: 6.8 GB peak of the solver alone, set-up, correction and
+#: A(ik) at one k, on the 96 x 80 grid, 7680 panels: 7.2 of them).
 SUBSONIC_SAMPLES = 17
 SUBSONIC_SAMPLE_S = 1.2e-8
 SUBSONIC_DENSE_COPIES = 8
