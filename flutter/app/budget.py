@@ -185,8 +185,8 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
 #: The subsonic solver (aero.subsonic) per value of k: the compressible correction's stencil weights
 #: (about 17 N^2: every node of the direct and image lines on its table, cubic stencils; the tables'
 #: own kernel points are 3e5 per call on 40 x 32) at SUBSONIC_SAMPLE_S each and k (benchmarks/
-#: subsonic.py: 40 x 32, 8 k, 0.23 s per k measured on the shared machine under load; 96 x 80 at one
-#: k, the weights not shared between k, 2.6 s of CPU per 10^7 weights), and one dense complex LU;
+#: subsonic.py under a load of 7-8 on the shared machine: 40 x 32, 8 k, 2.28 s, 1.0e-8 s per weight
+#: and k; 96 x 80 at one k, nothing shared between k, 33.7 s, 3.5e-8 s), and one dense complex LU;
 #: complex N x N arrays held at once (measured: 6.8 GB peak of the solver alone, set-up, correction and
 #: A(ik) at one k, on the 96 x 80 grid, 7680 panels: 7.2 of them).
 SUBSONIC_SAMPLES = 17
