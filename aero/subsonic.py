@@ -35,6 +35,11 @@ w = dh/dx + p h (p = ik), the mirror image about y = 0 with the symmetry s of Eq
 generalized forces A_mn = (1/S) sum_l F_l int_line h_m dy (the force of each line on its line, as
 the d/dx part of ``aero.conforming``). The steady part D is factored into the solve only through
 the total matrix: one complex LU per k.
+
+The correction is summed by blocks of one receiving strip against one strip of lines, which share the
+rule and r1 at each node; at each node N(M) - N(0) is a smooth function of x0 alone, tabulated on a
+graded set of x0 and interpolated to the samples (``_correction_blocks``; docs/oscillating.md,
+"Evaluation by blocks and tables"). ``_increments_at`` is the pairwise evaluation of every sample.
 """
 from __future__ import annotations
 
@@ -383,8 +388,8 @@ class SubsonicOperator:
     def increments(self, ks) -> np.ndarray:
         """dD(M, k) - dD(0, k) for each k >= 0 of ``ks``, shape (n_k, N, N): the incremental kernels'
         difference (module docstring), with the image of the symmetry folded in."""
-        return _increments_at(self.grid.X, self.grid.Y, self.lines, np.asarray(ks, float), self.mach, 0.0,
-                              self.symmetry)
+        return _correction_increments(self.grid.X, self.grid.Y, self.lines, np.asarray(ks, float), self.mach,
+                                      self.symmetry)
 
     def transfer(self, p):
         """A(ik) for p = i k (k real), an ``aero.oscillating.OscillatingResult``; at M = 0 the result of
@@ -405,13 +410,19 @@ class SubsonicOperator:
         rhs = ring.w.astype(complex)
         chunk = _k_chunk(self.grid.n_elements)
         for first in range(0, p.size, chunk):
-            dD = self.increments(ks[first:first + chunk])
+            dD = _correction_blocks(self.grid.X, self.grid.Y, self.lines, ks[first:first + chunk], self.mach,
+                                    self.symmetry)
             for j, k in enumerate(ks[first:first + chunk]):
                 i = first + j
                 pk = 1j * k
-                W = ring.W.astype(complex)
+                D = dD.matrix(j)
+                if np.shares_memory(D, dD.sums):
+                    D = D.copy()
+                D += self.dD_steady
+                W = _minus_half_times_T(D, self.T, pk)                 # D is overwritten
+                del D
+                W += ring.W
                 W[:, te] += _wake_columns(pk, ring.wake)
-                W -= 0.5 * _times_T(self.dD_steady + dD[j], self.T, pk)
                 phi = lu_solve(lu_factor(W, check_finite=False), rhs, check_finite=False)
                 res[i] = _residual(W, phi, rhs)
                 Ar = (-2.0 * ring.g_line.T @ phi - 2.0 * pk * ring.g_area.T @ phi) / S
@@ -708,11 +719,39 @@ def _horseshoes(px, py, lines):
     return D
 
 
-def _times_T(M, T, p):
-    """M (T0 + p T1) for the bidiagonal T of ``_ring_pressure_lines`` (column j: its own line and the next)."""
+def _horseshoes_of_rings(W, X, Y, lattice, trail, symmetry):
+    """The M = 0 horseshoes of the leading lines (``_horseshoes`` with the image) from the rings'
+    matrix W = D[:, lead] - D[:, trail] of ``aero.conforming`` (lead = line l of ring l): D[:, l] =
+    W[:, l] + D[:, trail[l]], from the trailing-edge lines (evaluated) forward along each strip, plus the
+    x-independent part of the streamwise legs."""
+    from .conforming import _line_potentials
+
+    n = X.size
+    x0, y0, x1, y1 = lattice
+    px, py = X[:, None], Y[:, None]
+    te_lines = (x0[n:], y0[n:], x1[n:], y1[n:])
+    D_te = _line_potentials(px, py, te_lines)
+    if symmetry:
+        D_te += symmetry * _line_potentials(px, -py, te_lines)
+    depth = np.zeros(n, int)                                       # rings between ring l and the trailing edge
+    for l in range(n - 1, -1, -1):
+        depth[l] = 0 if trail[l] >= n else depth[trail[l]] + 1
+    D = np.empty((n, n))
+    for d in range(int(depth.max()) + 1):
+        cols = np.flatnonzero(depth == d)
+        D[:, cols] = W[:, cols] + (D_te[:, trail[cols] - n] if d == 0 else D[:, trail[cols]])
+    for q, factor in ((py, 1.0),) + (((-py, float(symmetry)),) if symmetry else ()):
+        D += factor * (1.0 / (q - y1[None, :n]) - 1.0 / (q - y0[None, :n])) / (4.0 * np.pi)
+    return D
+
+
+def _minus_half_times_T(M, T, p):
+    """-(1/2) M (T0 + p T1) for the bidiagonal T of ``_ring_pressure_lines`` (column j: its own line and
+    the next), with M overwritten: one new N x N array."""
     d0, d1, s0, s1 = T
-    out = M * (d0 + p * d1)[None, :]
-    out[:, :-1] += M[:, 1:] * (s0 + p * s1)[None, :]
+    out = M * (-0.5 * (d0 + p * d1))[None, :]
+    M[:, 1:] *= (-0.5 * (s0 + p * s1))[None, :]
+    out[:, :-1] += M[:, 1:]
     return out
 
 
@@ -759,16 +798,399 @@ def subsonic_operator(grid, modes, symmetry: int = 1, mach: float = 0.0) -> Subs
     ring = conforming_operator(grid, modes, symmetry)
     beta = np.sqrt(1.0 - mach * mach)
     xc, yc, e, slope, corners = _line_geometry(grid)
-    x0l, y0l, x1l, y1l, _, _ = _lattice_lines(grid, corners)
+    x0l, y0l, x1l, y1l, _, trail = _lattice_lines(grid, corners)
     n = grid.n_elements
     X, Y = grid.X, grid.Y
     steady = np.zeros((n, n))
-    for b, sign in ((beta, 1.0), (1.0, -1.0)):
-        lines = (x0l[:n] / b, y0l[:n], x1l[:n] / b, y1l[:n])
-        D = _horseshoes(X / b, Y, lines)
+    if mach:
+        lines = (x0l[:n] / beta, y0l[:n], x1l[:n] / beta, y1l[:n])
+        steady = _horseshoes(X / beta, Y, lines)
         if symmetry:
-            D += symmetry * _horseshoes(X / b, -Y, lines)
-        steady += sign * D
+            steady += symmetry * _horseshoes(X / beta, -Y, lines)
+        steady -= _horseshoes_of_rings(ring.W, X, Y, (x0l, y0l, x1l, y1l), trail, symmetry)
     return SubsonicOperator(grid=grid, modes=ring.modes, symmetry=symmetry, mach=mach, ring=ring,
                             dD_steady=steady, T=_ring_pressure_lines(grid), lines=(xc, yc, e, slope))
 
+
+
+# ----------------------------------------------------------------------------------------------
+# the compressible correction by strip blocks (the fast path of ``SubsonicOperator.increments``)
+
+
+#: Samples per chunk of the block evaluation (the k-independent arrays, ~40 float64 per sample).
+_BLOCK_SAMPLES = 32768
+
+
+def _groups(keys) -> np.ndarray:
+    """Indices of equal rows of ``keys`` (n, c) as a padded table (n_groups, width), -1 for padding."""
+    _, inv = np.unique(keys, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    order = np.argsort(inv, kind="stable")
+    counts = np.bincount(inv)
+    table = np.full((counts.size, counts.max()), -1)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pos = np.arange(inv.size) - np.repeat(start, counts)
+    table[inv[order], pos] = order
+    return table
+
+
+def _exponentials(au, out):
+    """a_n e^{-b_n au} into out (G, 12, m) for au (G, m) (one exp, then squarings: b_{n+1} = 2 b_n)."""
+    a, b = EXPONENTIAL_FIT
+    q = np.exp(-b[0] * au)
+    for n, an in enumerate(a):
+        np.multiply(q, an, out=out[:, n])
+        if n + 1 < a.size:
+            q *= q
+    return out
+
+
+def _phase_steps(ks):
+    """For each k of ``ks`` (sorted or not): None (evaluate e^{-i k x} directly) or the index j of the
+    previous k with k - ks[j] equal to the common step ks[1] - ks[0] (to 1e-13 of max k): e^{-i k x} by
+    one complex product from there (at most 15 products in a row)."""
+    out = [None] * ks.size
+    if ks.size < 2:
+        return out, 0.0
+    step = ks[1] - ks[0]
+    tol = 1e-13 * np.abs(ks).max()
+    run = 0
+    for j in range(1, ks.size):
+        if step != 0.0 and abs(ks[j] - ks[j - 1] - step) <= tol and run < 15:
+            out[j] = j - 1
+            run += 1
+        else:
+            run = 0
+    return out, step
+
+
+def _rules(sigma):
+    """The line rules by |sigma| (``_samples``): (is_quartic, selection, nodes (m, n_s) in half-spans,
+    weights (m, n_s) of FP int_{-1}^{1} N(s)/(s - sigma)^2 ds)."""
+    a = np.abs(sigma)
+    g = 1.0 / np.sqrt(3.0)
+    out = []
+    for quartic, sel in ((True, a <= _NEAR), (False, a > _NEAR)):
+        sg = sigma[sel]
+        if sg.size:
+            nodes = _QUARTIC if quartic else np.array([-g, g])
+            out.append((quartic, sel, nodes, _rule_weights(sg, None if quartic else 2)))
+    return out
+
+
+def _correction_increments(X, Y, lines, ks, mach, symmetry, table_gain=None):
+    """dD(M, k) - dD(0, k) (n_k, n, N) at the points (X, Y) against the lines: ``_increments_at(...,
+    minus=0)`` (the pairwise evaluation) by blocks (``_correction_blocks``)."""
+    blocks = _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain)
+    ks = np.asarray(ks, float)
+    return np.stack([blocks.matrix(j) for j in range(ks.size)]) if ks.size else np.zeros((0, X.size, lines[0].size),
+                                                                                          complex)
+
+
+@dataclass(frozen=True, eq=False)
+class _Blocks:
+    """The correction by blocks: ``sums`` (A, B, n_k, na, nb), receiver group a (``rows`` (A, na), -1
+    padding), line group b (``cols`` (B, nb)); ``matrix(j)`` the (n, N) matrix of the j-th k."""
+
+    sums: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    n: int
+    N: int
+
+    def matrix(self, j: int) -> np.ndarray:
+        A, na = self.rows.shape
+        B, nb = self.cols.shape
+        full = self.sums[:, :, j].transpose(0, 2, 1, 3).reshape(A * na, B * nb)
+        r, c = self.rows.ravel(), self.cols.ravel()
+        if np.array_equal(r, np.arange(self.n)) and np.array_equal(c, np.arange(self.N)):
+            return full                                         # strip-major panels: the blocks are the matrix
+        out = np.zeros((self.n, self.N), complex)
+        rv, cv = r >= 0, c >= 0
+        out[np.ix_(r[rv], c[cv])] = full[rv][:, cv]
+        return out
+
+
+def _correction_blocks(X, Y, lines, ks, mach, symmetry, table_gain=None, stats=None) -> _Blocks:
+    """dD(M, k) - dD(0, k) by blocks (``_Blocks``) of equal sample ordinates: the receivers of one y (a
+    strip's collocation points) against the lines of one (centre y, half-span) (a strip's lines) share
+    the rule (``_rules``), its weights and r1 = |y0| at each node. The kernel difference (``_Parts``)
+    is written with one phase per sample and k,
+
+        e^{-i k x0} K1 = -sign(u1) e^{-i k phi} Q - [u1 < 0] 2 k1 K_1(k1) e^{-i k x0},  phi = x0 + r1 u1,
+
+    (Q = R(|u1|) - k1^2 sum_n E_n/(b_n^2 + k1^2) - i sign(u1) k1 sum_n b_n E_n/(b_n^2 + k1^2) + sign(u1)
+    times the second term; phi = 0 at M = 0, and the Bessel terms of the two Mach numbers differ only
+    where 0 < x0 <= M r1), the exponential sums of every k one matrix product (``_kernel_block``).
+    A node whose samples outnumber its table ``table_gain`` (default ``_TABLE_GAIN``) times over takes
+    N(M) - N(0) from the table (``_table_sums``); the others are evaluated at each sample, the sums of
+    the pairwise evaluation to rounding. ``stats``, a dict, receives the counts of kernel evaluations
+    ("direct" samples, "table" nodes: both Mach numbers, every k) and of "weights" (stencil weights)."""
+    from scipy.special import k1 as bessel_k1
+
+    table_gain = _TABLE_GAIN if table_gain is None else table_gain
+    xc, yc, e, _ = lines
+    ks = np.asarray(ks, float)
+    live = np.flatnonzero(ks != 0.0)
+    rows = _groups(Y[:, None])
+    cols = _groups(np.column_stack([yc, e]))
+    A, na = rows.shape
+    B, nb = cols.shape
+    buf = np.zeros((A, B, ks.size, na, nb), complex)
+    if live.size and mach != 0.0:
+        if live.size == ks.size:
+            _block_sums(buf, X, Y, lines, ks, mach, symmetry, rows, cols, bessel_k1, table_gain, stats)
+        else:
+            sub = np.zeros((A, B, live.size, na, nb), complex)
+            _block_sums(sub, X, Y, lines, ks[live], mach, symmetry, rows, cols, bessel_k1, table_gain, stats)
+            buf[:, :, live] = sub
+    buf *= -_KERNEL_SIGN / (4.0 * np.pi)
+    return _Blocks(sums=buf, rows=rows, cols=cols, n=X.size, N=xc.size)
+
+
+def _block_sums(buf, X, Y, lines, kl, mach, symmetry, rows, cols, bessel_k1, table_gain, stats=None):
+    """Accumulate the kernel sums (``_correction_increments``, before the factor -s/4 pi) into
+    buf (A, B, n_k, na, nb): receiver group a, line group b, the receiver's and the line's place in them.
+    Blocks whose samples at every node outnumber the node's table (``_table_sizes``) ``table_gain``
+    times over take their sums from the tables (``_table_sums``), all of a block's nodes (both signs)
+    in one sparse product."""
+    xc, yc, e, slope = lines
+    K = kl.size
+    stats = {} if stats is None else stats
+    for name in ("direct", "table", "weights"):
+        stats.setdefault(name, 0)
+    prev, step = _phase_steps(kl)
+    beta2 = 1.0 - mach * mach
+    rpad = np.where(rows < 0, rows[:, :1], rows)   # padding: the group's first member (sums dropped later)
+    cpad = np.where(cols < 0, cols[:, :1], cols)
+    Yg = Y[rows[:, 0]]
+    ycg, eg = yc[cols[:, 0]], e[cols[:, 0]]
+    na, nb = rows.shape[1], cols.shape[1]
+    B = cols.shape[0]
+    m = na * nb
+    Xr = X[rpad]                                                   # (A, na)
+    Xlo, Xhi = Xr.min(axis=1), Xr.max(axis=1)
+    omega = _table_wavenumber(kl, mach)
+    tables = []                             # nodes (block, r1, w, xi, lo, hi, T) of the blocks that take tables
+    for image, sgn_y in enumerate((1.0,) + ((float(symmetry),) if symmetry else ())):
+        py = -Yg if image else Yg
+        sigma_all = (py[:, None] - ycg[None, :]) / eg[None, :]
+        for quartic, sel, nodes, W in _rules(sigma_all):
+            ai, bi = np.nonzero(sel)
+            S = nodes.size
+            W = W / eg[bi, None] * sgn_y
+            eta = eg[bi, None] * nodes[None, :]                                  # (n_pairs, S)
+            r1 = np.abs(py[ai, None] - (ycg[bi, None] + eta))
+            on = r1 == 0.0                                                      # limits: M-independent
+            W = np.where(on, 0.0, W)
+            r1 = np.where(on, 1.0, r1)
+            xi = xc[cpad[bi]][:, None, :] + slope[cpad[bi]][:, None, :] * eta[:, :, None]   # (n_pairs, S, nb)
+            lo = Xlo[ai, None] - xi.max(axis=2)
+            hi = Xhi[ai, None] - xi.min(axis=2)
+            T = _table_sizes(lo, hi, r1, omega, beta2)
+            tab = T.max(axis=1) * table_gain <= m
+            t = np.flatnonzero(tab)
+            if t.size:
+                keep = ~on[t]                                                   # nodes on the line add nothing
+                tables.append((np.repeat(ai[t] * B + bi[t], S)[keep.ravel()], r1[t][keep], W[t][keep],
+                               xi[t][keep], lo[t][keep], hi[t][keep], T[t][keep]))
+            sub = np.flatnonzero(~tab)
+            per = max(1, _BLOCK_SAMPLES // (S * m))
+            for c0 in range(0, sub.size, per):
+                q = sub[c0:c0 + per]
+                A_, B_ = ai[q], bi[q]
+                P = q.size
+                x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+                stats["direct"] += x0.size
+                sums = _kernel_block(x0, r1[q].reshape(P * S, 1), kl, prev, step, mach, beta2, bessel_k1)
+                ww = W[q][None, :, None, :]
+                blk = (np.matmul(ww, sums[0].reshape(K, P, S, m))[:, :, 0]
+                       + 1j * np.matmul(ww, sums[1].reshape(K, P, S, m))[:, :, 0])           # (K, P, m)
+                buf[A_, B_] += blk.transpose(1, 0, 2).reshape(P, K, na, nb)
+    if not tables:
+        return
+    # the table blocks: all of a block's nodes (both signs) in one sum, blocks grouped by their node count
+    key, r1, W, xi, lo, hi, T = (np.concatenate(v) for v in zip(*tables))
+    order = np.argsort(key, kind="stable")
+    key, r1, W, xi, lo, hi, T = key[order], r1[order], W[order], xi[order], lo[order], hi[order], T[order]
+    start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    count = np.diff(np.append(start, key.size))
+    for S in np.unique(count):
+        nodes = start[count == S][:, None] + np.arange(S)[None, :]                # (n_blocks, S)
+        kb = key[nodes[:, 0]]
+        per = max(1, min(_BLOCK_SAMPLES // (S * int(T[nodes].max())), _TABLE_NNZ // (m * S * _TABLE_ORDER)))
+        for c0 in range(0, kb.size, per):
+            q = nodes[c0:c0 + per]
+            A_, B_ = kb[c0:c0 + per] // B, kb[c0:c0 + per] % B
+            P = A_.size
+            x0 = (Xr[A_][:, None, :, None] - xi[q][:, :, None, :]).reshape(P * S, m)
+            stats["table"] += int(T[q].max()) * q.size
+            stats["weights"] += x0.size * _TABLE_ORDER
+            blk = _table_sums(x0, r1[q].reshape(P * S, 1), W[q], lo[q].ravel(), hi[q].ravel(), T[q].ravel(),
+                              kl, prev, step, mach, beta2, bessel_k1)                        # (P, m, K)
+            buf[A_, B_] += blk.transpose(0, 2, 1).reshape(P, K, na, nb)
+
+
+#: The kernel tables of the compressible correction: Lagrange interpolation of order _TABLE_ORDER
+#: (points per stencil) in x0 on equally spaced nodes, the step the smaller of _TABLE_STEP[0] beta r1
+#: (the kernel's branch points sit at x0 = +-i beta r1) and _TABLE_STEP[1]/omega (radians per step of
+#: the fastest phase, ``_table_wavenumber``); tables are used where they are at least _TABLE_GAIN times
+#: smaller than the samples they replace.
+_TABLE_ORDER = 4
+_TABLE_STEP = (0.3, 0.45)
+_TABLE_GAIN = 4.0
+#: Stencil weights per chunk of the table sums (their sparse matrix stays in cache).
+_TABLE_NNZ = 2**18
+
+
+def _table_wavenumber(kl, mach) -> float:
+    """Fastest phase of N(M) - N(0) along x0 [1/L]: e^{-i k phi}, dphi/dx0 = M (x0/R - M)/beta^2 in
+    [-M/(1 - M), M/(1 + M)], and e^{-i k x0}."""
+    return float(np.abs(kl).max()) * max(1.0, mach / (1.0 - mach))
+
+
+def _table_scales(r1, omega, beta2):
+    """(a, c, h) of the table coordinate t(x0) = asinh(x0/a)/c + x0/h of ``_table_map``."""
+    return np.sqrt(beta2) * r1, _TABLE_STEP[0], _TABLE_STEP[1] / omega
+
+
+def _table_map(x, a, c, h):
+    """t(x) = asinh(x/a)/c + x/h: unit steps in t are steps in x0 of about min(c sqrt(x0^2 + a^2), h)
+    (the kernel's branch points at x0 = +-i a, the fastest phase), smooth in x0."""
+    return np.arcsinh(x / a) / c + x / h
+
+
+def _table_unmap(t, a, c, h):
+    """x with t(x) = t (``_table_map``; Newton from below on the concave branch, |x| from |t|)."""
+    at = np.abs(t)
+    x = at / (1.0 / (c * a) + 1.0 / h)                             # t(x) <= t: the tangent at 0
+    for _ in range(100):
+        dx = (at - _table_map(x, a, c, h)) / (1.0 / (c * np.sqrt(x * x + a * a)) + 1.0 / h)
+        x = x + dx
+        if np.all(np.abs(dx) <= 1e-15 * np.maximum(x, a)):
+            break
+    return np.sign(t) * x
+
+
+def _table_sizes(lo, hi, r1, omega, beta2):
+    """Nodes of each table covering [lo, hi] in unit steps of t (``_table_map``) with the stencil."""
+    a, c, h = _table_scales(r1, omega, beta2)
+    span = _table_map(hi, a, c, h) - _table_map(lo, a, c, h)
+    return np.ceil(span).astype(int) + _TABLE_ORDER
+
+
+def _table_sums(x0, r, w, lo, hi, T, kl, prev, step, mach, beta2, bessel_k1):
+    """sum_s w_s (N(M) - N(0))(x0_s) (P, m, n_k) for P blocks of S nodes (x0 (P S, m), r (P S, 1),
+    w (P, S)), N interpolated at each node from its table: T nodes equally spaced in t (``_table_map``),
+    t_j = t(lo) + (j - c) dt, c = order/2 - 1, dt = (t(hi) - t(lo))/(T - order) <= 1, and Lagrange's
+    stencil of ``_TABLE_ORDER`` nodes around each sample (a sparse matrix of all k at once)."""
+    from scipy.sparse import csr_matrix
+
+    G, m = x0.shape
+    P, S = w.shape
+    K = kl.size
+    p = _TABLE_ORDER
+    c = p // 2 - 1
+    Tm = int(T.max())
+    omega = _table_wavenumber(kl, mach)
+    a, cs, hs = _table_scales(r, omega, beta2)                                   # (G, 1)
+    tlo = _table_map(lo[:, None], a, cs, hs)
+    dt = (_table_map(hi[:, None], a, cs, hs) - tlo) / np.maximum(T - p, 1)[:, None]
+    dt = np.where(dt > 0, dt, 1.0)
+    xt = _table_unmap(tlo + (np.arange(Tm)[None, :] - c) * dt, a, cs, hs)          # (G, Tm); past T: unused
+    vals = _kernel_block(xt, r, kl, prev, step, mach, beta2, bessel_k1)          # (2, K, G, Tm)
+    table = vals.transpose(2, 3, 1, 0).reshape(G * Tm, 2 * K)                   # columns Re, Im of each k
+    u = ((_table_map(x0, a, cs, hs) - tlo) / dt + c).reshape(P, S, m).transpose(0, 2, 1)
+    i0 = np.clip(np.floor(u).astype(np.int32) - c, 0, (T - p).astype(np.int32).reshape(P, 1, S))
+    theta = u - i0                                                               # in [c, c + 1] inside
+    # Lagrange weights on the nodes 0 .. p-1 from prefix and suffix products of theta - b
+    d = [theta - b_ for b_ in range(p)]
+    pre = [None] * p
+    suf = [None] * p
+    pre[0], suf[p - 1] = np.ones_like(theta), np.ones_like(theta)
+    for a_ in range(1, p):
+        pre[a_] = pre[a_ - 1] * d[a_ - 1]
+        suf[p - 1 - a_] = suf[p - a_] * d[p - a_]
+    wn = w[:, None, :]
+    denom = [np.prod([a_ - b_ for b_ in range(p) if b_ != a_]) for a_ in range(p)]
+    data = np.empty((P, m, p, S))
+    for a_ in range(p):
+        np.multiply(pre[a_] * suf[a_], wn / denom[a_], out=data[:, :, a_])             # (P, m, p, S)
+    base = (np.arange(G, dtype=np.int32).reshape(P, 1, S) * np.int32(Tm) + i0)
+    idx = base[:, :, None, :] + np.arange(p, dtype=np.int32)[None, None, :, None]
+    mat = csr_matrix((data.reshape(-1), idx.reshape(-1), np.arange(0, data.size + 1, S * p, dtype=np.int32)),
+                     shape=(P * m, G * Tm), copy=False)
+    res = mat @ table                                                            # (P m, 2K)
+    return res.view(complex).reshape(P, m, K)
+
+
+def _kernel_block(x0, r, kl, prev, step, mach, beta2, bessel_k1):
+    """(Re, Im) of N(M) - N(0) (2, n_k, G, m) at samples x0 (G, m) of ordinates r (G, 1) > 0."""
+    a_fit, b_fit = EXPONENTIAL_FIT
+    G, m = x0.shape
+    K = kl.size
+    nt = a_fit.size
+    # M: u1, sign, R(|u1|), the second term, phi, K10
+    R = np.sqrt(x0 * x0 + beta2 * r * r)
+    u1 = (mach * R - x0) / (beta2 * r)
+    sg = np.where(u1 < 0.0, -1.0, 1.0)
+    au = np.abs(u1)
+    E = _exponentials(au, np.empty((G, nt, m)))
+    Pm = -sg * _R(au) - (mach * r / R) / np.sqrt(1.0 + u1 * u1)
+    phi = x0 + r * u1
+    C = x0 / R
+    del u1, au
+    # M = 0: u1 = -x0/r1
+    R0 = np.sqrt(x0 * x0 + r * r)
+    au0 = np.abs(x0) / r
+    sg0 = np.where(x0 > 0.0, -1.0, 1.0)
+    E0 = _exponentials(au0, np.empty((G, nt, m)))
+    C += sg0 * _R(au0) - x0 / R0                                   # -(K10(M) - K10(0)) + sg0 R(|u1(0)|)
+    del R, R0, au0
+    # k1^2 sum_n E_n/(b_n^2 + k1^2) and k1 sum_n b_n E_n/(b_n^2 + k1^2) of every k: (G, 2K, 12) @ (G, 12, m)
+    k1 = kl[None, :] * r                                           # (G, K)
+    cn = 1.0 / (_B2[None, None, :] + (k1 * k1)[:, :, None])        # (G, K, 12)
+    coef = np.concatenate([cn * (k1 * k1)[:, :, None], cn * b_fit[None, None, :] * k1[:, :, None]], axis=1)
+    IM = np.matmul(coef, E)
+    IM0 = np.matmul(coef, E0)
+    del E, E0
+    wedge = np.flatnonzero((x0 > 0.0) & (sg > 0.0))                # 0 < x0 <= M r1: the branches differ
+    if wedge.size:
+        kw = 2.0 * k1 * bessel_k1(k1)                              # (G, K)
+        gw = wedge // m
+        xw = x0.reshape(-1)[wedge]
+    out = np.empty((2, K, G, m))
+    cph = sph = cst = sst = cw = sw = cwst = swst = None
+    for j in range(K):
+        k = kl[j]
+        if prev[j] is None:
+            cph, sph = np.cos(k * phi), np.sin(k * phi)
+            if wedge.size:
+                cw, sw = np.cos(k * xw), np.sin(k * xw)
+        else:
+            if cst is None:
+                cst, sst = np.cos(step * phi), np.sin(step * phi)
+                if wedge.size:
+                    cwst, swst = np.cos(step * xw), np.sin(step * xw)
+            cph, sph = cph * cst - sph * sst, sph * cst + cph * sst
+            if wedge.size:
+                cw, sw = cw * cwst - sw * swst, sw * cwst + cw * swst
+        Ur = IM[:, j]
+        Ur *= sg
+        Ur += Pm
+        Ui = IM[:, K + j]
+        Nr, Ni = out[0, j], out[1, j]
+        np.multiply(cph, Ur, out=Nr)
+        Nr += sph * Ui
+        Nr += C
+        t = IM0[:, j]
+        t *= sg0
+        Nr -= t
+        np.multiply(cph, Ui, out=Ni)
+        Ni -= sph * Ur
+        Ni -= IM0[:, K + j]
+        if wedge.size:
+            f = kw[gw, j]
+            Nr.reshape(-1)[wedge] += f * cw
+            Ni.reshape(-1)[wedge] -= f * sw
+    return out
