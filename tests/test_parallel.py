@@ -86,11 +86,13 @@ def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, mo
     monkeypatch.setenv("FLUTTER_ANALYSIS_JOBS", "1")
     code, serial_out, err = run_cli(["run", case, "--out", tmp_path / "serial"], capsys)
     assert code == 0, err
-    forks = []
+    forks, batches = [], []
 
     class Counted(parallel.Job):
         def __init__(self, func, *args, nice=0):
             forks.append(nice)
+            if func is parallel._draw_all:
+                batches.append(len(args[0]))
             super().__init__(func, *args, nice=nice)
 
     monkeypatch.delenv("FLUTTER_ANALYSIS_JOBS")
@@ -103,8 +105,10 @@ def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, mo
     assert set(jobs) == set(serial) and len([n for n in jobs if n.endswith(".png")]) == 7
     assert [n for n in serial if jobs[n] != serial[n]] == []
     assert jobs_out.replace("/jobs/", "/serial/") == serial_out
-    # the reference models' speed loops (phi, exact Theodorsen), then the 7 figures at a lower priority
-    assert sorted(forks) == [0] + [parallel.FIGURE_NICE] * 7
+    # the reference models' speed loops (phi, exact Theodorsen), then the 7 figures at a lower priority,
+    # one child per step that draws (structure, flutter, approximations, responses), not one per figure
+    assert sorted(forks) == [0] + [parallel.FIGURE_NICE] * 4
+    assert sum(batches) == 7 and len(batches) == 4
 
 
 def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(tmp_path, capsys, monkeypatch):

@@ -9,9 +9,12 @@ sweep. ``Workers`` is the context of one run:
   pickled result (or exception) and its warnings back through a pipe; ``Job.result()`` waits,
   re-issues the warnings and returns the value or raises the exception (the child's traceback
   added as a note);
-* ``Workers.render(func)`` is a job for one figure (``flutter.app.output.save_figure`` uses it
-  while a ``Workers`` is active): at most ``FIGURE_JOBS`` render at a time; ``join_figures()``
-  waits for all of them (before the report embeds the files);
+* ``Workers.render(func)`` queues one figure (``flutter.app.output.save_figure`` uses it while a
+  ``Workers`` is active); ``flush_figures()`` forks one job that draws and writes the queued
+  figures in order (``run`` flushes after each step: 5 children for the bundled cropped delta's
+  ten figures, not 10; one child per figure paid the fork, the PNG plug-ins' imports and cold
+  text caches again, 0.5-0.7 s of CPU in all); at most ``FIGURE_JOBS`` batches render at a time;
+  ``join_figures()`` flushes and waits for all of them (before the report embeds the files);
 * leaving the context by an exception (Ctrl-C, SIGTERM, a failed step) kills and reaps every
   child still running, so no child outlives the run or writes into a removed staging folder;
   leaving it normally waits for every job.
@@ -43,10 +46,11 @@ import warnings
 
 __all__ = ["FIGURE_JOBS", "FIGURE_NICE", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled"]
 
-#: Figures rendered at the same time (each a child process), and the niceness increment of their
-#: processes (``Workers.render``). A run has about ten figures: with 4, the main process waited for
-#: the oldest niced figure while the computing jobs kept the other core (a priority inversion of
-#: 1-8 s measured on the bundled cropped delta); 8 lets it go on to the end of the sweeps.
+#: Figure batches rendered at the same time (each a child process), and the niceness increment of
+#: their processes (``Workers.flush_figures``). A run has about ten figures in five batches (one per
+#: step): with 4 single-figure children, the main process waited for the oldest niced figure while
+#: the computing jobs kept the other core (a priority inversion of 1-8 s measured on the bundled
+#: cropped delta); 8 lets it go on to the end of the sweeps.
 FIGURE_JOBS = 8
 FIGURE_NICE = 5
 
@@ -230,7 +234,7 @@ class Workers:
     """The child processes of one run (module docstring); a context manager."""
 
     def __init__(self):
-        self.jobs, self.figures = [], []
+        self.jobs, self.figures, self.pending = [], [], []
 
     def __enter__(self):
         _CURRENT.append(self)
@@ -257,15 +261,24 @@ class Workers:
         return job
 
     def render(self, func) -> None:
-        """Fork a figure job ``func()`` (after the oldest one ends when ``FIGURE_JOBS`` run). Figures
-        are needed only by the report at the end: their jobs run at ``FIGURE_NICE``, so the main
-        process and the computing jobs, which the rest of the run waits for, go first."""
+        """Queue the figure job ``func()`` for the next ``flush_figures``."""
+        self.pending.append(func)
+
+    def flush_figures(self) -> None:
+        """Fork one job drawing the queued figures in order (after the oldest batch ends when
+        ``FIGURE_JOBS`` run). Figures are needed only by the report at the end: their jobs run at
+        ``FIGURE_NICE``, so the main process and the computing jobs, which the rest of the run
+        waits for, go first."""
+        if not self.pending:
+            return
+        batch, self.pending = tuple(self.pending), []
         while len(self.figures) >= FIGURE_JOBS:
             self.figures.pop(0).result()
-        self.figures.append(self.start(func, nice=FIGURE_NICE))
+        self.figures.append(self.start(_draw_all, batch, nice=FIGURE_NICE))
 
     def join_figures(self) -> None:
-        """Wait for every figure job; raise the first failure (an OSError of a full disk, say)."""
+        """Flush and wait for every figure job; raise the first failure (an OSError of a full disk, say)."""
+        self.flush_figures()
         while self.figures:
             self.figures.pop(0).result()
 
@@ -273,3 +286,10 @@ class Workers:
         for job in self.jobs:
             job.kill()
         self.figures.clear()
+        self.pending.clear()
+
+
+def _draw_all(funcs) -> None:
+    """A figure batch (``Workers.flush_figures``): each figure job in order; the first failure ends it."""
+    for func in funcs:
+        func()

@@ -279,9 +279,7 @@ def response_step(run: Run) -> None:
     Theodorsen in 2-D, and each rational fit) and the s-plane picture of the inversion contour."""
     if not ("response" in run.case.sections and "structure" in run.case.sections):
         return
-    from .report_response import response_outputs
-
-    from .report_response import progress_parts
+    from .report_response import progress_parts, response_outputs
 
     ticks = Ticks(run.Progress("responses and figures"), progress_parts(run.case))
     extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick,
@@ -328,21 +326,26 @@ def run_steps(run: Run, after_step=None) -> None:
         step(run)
         run.completed.append(step)
         _start_ready(run, workers)
+        if workers is not None:
+            workers.flush_figures()   # the step's figures in one child (flutter.app.parallel)
         if after_step is not None:
             after_step(step)
 
 
 def _warm_up_text() -> None:
     """Draw a tiny figure with plain and math text once in this process, so that every figure job
-    starts with the fonts loaded and the mathtext parser built (each paid them again otherwise)."""
+    starts with the fonts loaded and the mathtext parser built (each paid them again otherwise),
+    and load PIL's image plug-ins, which the first ``Image.save`` of each child imported (five modules)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from PIL import Image
 
     fig = Figure(figsize=(1.0, 1.0), dpi=20)
     ax = fig.add_subplot()
     ax.set_title(r"warm-up $h_r$")
     ax.set_xlabel("x")
     FigureCanvasAgg(fig).draw()
+    Image.preinit()
 
 
 # ----------------------------------------------------------------------------- sections
@@ -693,7 +696,7 @@ def _transfer_figure(case, schemes, folder: Path) -> dict:
             A_phi[name] = AeroModel.from_indicial(result).A(1j * omega)
     A_osc = oscillating_transfer(indicial.grid, pipeline.aero_modes(case), 1j * omega, case.aero.symmetry).A
     m, n = 0, len(indicial.modes) - 1
-    label = lambda name: f"Stark's φ approximation, {name} pressure"  # noqa: E731
+    label = lambda name: f"Stark's φ approximation, {name} pressure"
     fig, _ = plot_transfer_comparison(omega, A_phi[own], A_osc, m, n, labels=(label(own), "oscillating solver"),
                                       extra=[(label(k), A) for k, A in A_phi.items() if k != own])
     scale = np.max(np.abs(A_osc), axis=0)
