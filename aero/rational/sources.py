@@ -155,6 +155,29 @@ class OscillatingSource:
         out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
         return out.reshape(p.shape + (self.n, self.n))
 
+    def missing(self, p) -> np.ndarray:
+        """The values of ``p`` (flattened, first occurrences in order) whose A(p) is not remembered yet."""
+        cache = self._cache
+        return np.array([z for z in dict.fromkeys(_as_p(p).ravel().tolist()) if z not in cache], dtype=complex)
+
+    @property
+    def solves_each_p_alone(self) -> bool:
+        """True where the solver computes A(p) at each p by itself (a loop over p: the conforming
+        grid at M = 0, ``aero.conforming``), so that A(p) at one p is bit for bit the same whatever
+        other p are solved with it, in whichever instance (``remember``)."""
+        return getattr(self.grid, "kind", "stark") == "conforming" and self.mach == 0
+
+    def remember(self, p, A) -> None:
+        """Remember A(p) (shape p.shape + (n, n)) computed by another instance on the same grid, modes,
+        symmetry and Mach number (e.g. in a child process): ``A(p)`` then returns these values, which
+        are those this instance computes where ``solves_each_p_alone`` (else the caller must have
+        solved the same p together as this instance would)."""
+        p = _as_p(p).ravel()
+        A = np.asarray(A, complex).reshape(p.size, self.n, self.n)
+        if len(self._cache) + p.size > CACHE_SIZE:
+            self._cache.clear()
+        self._cache.update(zip(p.tolist(), A))
+
     def dA(self, p, side=None):
         """dA/dp by a central difference along the imaginary direction, h = 1e-5 max(1, |p|)
         (A is analytic for Re p > 0; stays on Re p >= 0); about 1e-9 relative."""

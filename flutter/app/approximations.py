@@ -52,18 +52,46 @@ def _section_models(case):
     return phi, typical_section_model(section.x_ea, hinge, theory="theodorsen")
 
 
-def oscillating_data(case, opts=None):
+def oscillating_data(case, opts=None, solved=None):
     """A(ik) of the oscillating solver on k = 0, the fit grid of the ``[approximations]`` table ``opts``
     (default the case's) and phi_frequency's k in its range (one vectorized solve of the k the
     case's source has not solved yet: the flutter step's fit shares k = 0 and its 6 values of k)
-    -> aero.rational.FrequencyData."""
+    -> aero.rational.FrequencyData. ``solved``: ``(p, A)`` of ``solve_data_k``, computed by a
+    child process, remembered by the case's source first."""
     opts = case.sections["approximations"] if opts is None else opts
     from aero.rational import FrequencyData
-    from aero.rational.phi_frequency import case_k
 
     src = pipeline.oscillating_source(case)
-    k = np.unique(np.concatenate([[0.0], _table_k(opts), case_k(opts.k_min, opts.k_max)]))
+    if solved is not None:
+        src.remember(*solved)
+    k = data_k(opts)
     return FrequencyData(k, src.A(1j * k), src.names, label="oscillating")
+
+
+def data_k(opts) -> np.ndarray:
+    """The k of ``oscillating_data`` for the ``[approximations]`` table ``opts`` [U/L], increasing."""
+    from aero.rational.phi_frequency import case_k
+
+    return np.unique(np.concatenate([[0.0], _table_k(opts), case_k(opts.k_min, opts.k_max)]))
+
+
+def solve_data_k(case, skip=()) -> tuple:
+    """``(p, A(p))`` of the p = ik of ``oscillating_data`` that the case's source has not solved yet,
+    but those in ``skip``: the part of ``oscillating_data`` that ``run`` computes in a child process."""
+    src = pipeline.oscillating_source(case)
+    p = src.missing(1j * data_k(case.sections["approximations"]))
+    p = p[~np.isin(p, np.asarray(skip, complex))]
+    return p, src.A(p)
+
+
+def case_fit_p(case) -> np.ndarray:
+    """The p = ik at which the flutter step's A(p) samples the oscillating solver, as far as known
+    beforehand: k = 0 (A(0)) and, for the default phi_frequency fit, its 6 values of k
+    (``aero.rational.phi_frequency.case_k``); a child started before the flutter step skips them."""
+    from aero.rational.phi_frequency import case_k
+
+    k = np.concatenate([[0.0], case_k()]) if case.aero.transfer == "phi_frequency" else np.zeros(1)
+    return 1j * k
 
 
 def _table_k(opts):

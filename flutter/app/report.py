@@ -213,10 +213,14 @@ def approximations_step(run: Run) -> None:
 
     ticks = _approximations_ticks(run)
     computed = {"case_model": (run.data.get("aero"), run.data.get("flutter"))}
-    for key, name in (("approximation_loops", "known"), ("approximation_data", "data")):
-        job = run.jobs.pop(key, None)
-        if job is not None:
-            computed[name] = job.result()
+    job = run.jobs.pop("approximation_loops", None)
+    if job is not None:
+        computed["known"] = job.result()
+    job = run.jobs.pop("approximation_data", None)
+    if job is not None:   # the k a child solved; the others (the flutter step's) are the source's already
+        from .approximations import oscillating_data
+
+        computed["data"] = oscillating_data(run.case, solved=job.result())
     payload, figures, approx, fits = report_outputs_and_fits(run.case, run.folder, run.data.get("indicial"),
                                                              tick=ticks.tick, **computed)
     ticks.done()
@@ -252,26 +256,43 @@ def _loops_part(run: Run):
 
 
 def _data_ready(run: Run) -> bool:
-    """The oscillating A(ik) of the fits (a 3-D case's table with ``source = "oscillating"``) once the
-    flutter step has its A(p), so that the child inherits the factored wing matrix and the k solved
-    for that fit; beside the structure and the flutter step only when the memory of both together
-    stays within the run's estimate (``budget.concurrent_memory_ok``: a fine grid's oscillating solves)."""
+    """The oscillating A(ik) of the fits (a 3-D case's table with ``source = "oscillating"``): at the
+    start of the run where the source solves each k alone (``OscillatingSource.solves_each_p_alone``:
+    the conforming grid at M = 0) and the memory of this part beside the indicial, transfer,
+    structure and flutter steps stays within the run's estimate (``budget.concurrent_memory_ok``),
+    so that the child has the other core while this process draws its first figures; the child
+    sets up the wing matrix again and skips the k of the flutter step's fit (``case_fit_p``).
+    Otherwise once the flutter step has its A(p), so that the child inherits the factored wing
+    matrix and the k solved for that fit, beside the structure and the flutter step only within
+    the memory estimate (a fine grid's oscillating solves)."""
     from flutter.casefile import TWO_D_MODELS
 
     from . import budget
 
     case = run.case
     opts = case.sections.get("approximations")
-    return (opts is not None and opts.source == "oscillating" and case.aero.model not in TWO_D_MODELS
-            and ("aero" in run.data or flutter_step in run.completed)
+    if opts is None or opts.source != "oscillating" or case.aero.model in TWO_D_MODELS:
+        return False
+    cap = run.options.get("memory_cap_bytes")
+    if _data_early(run) and budget.concurrent_memory_ok(
+            case, "approximations", ("indicial (both pressure schemes)", "transfer", "structure", "flutter"),
+            cap_bytes=cap):
+        return True
+    return (("aero" in run.data or flutter_step in run.completed)
             and budget.concurrent_memory_ok(case, "approximations", ("transfer", "structure", "flutter"),
-                                            cap_bytes=run.options.get("memory_cap_bytes")))
+                                            cap_bytes=cap))
+
+
+def _data_early(run: Run) -> bool:
+    """Before the flutter step, on a source that solves each k alone (``_data_ready``)."""
+    return "aero" not in run.data and flutter_step not in run.completed and \
+        pipeline.oscillating_source(run.case).solves_each_p_alone
 
 
 def _data_part(run: Run):
-    from .approximations import oscillating_data
+    from .approximations import case_fit_p, solve_data_k
 
-    return oscillating_data(run.case)
+    return solve_data_k(run.case, skip=case_fit_p(run.case) if _data_early(run) else ())
 
 
 def response_step(run: Run) -> None:
@@ -320,6 +341,7 @@ def run_steps(run: Run, after_step=None) -> None:
     from . import parallel
 
     workers = parallel.current()
+    _start_ready(run, workers)   # what needs nothing computed (the oscillating A(ik) of the fits)
     if workers is not None:
         _warm_up_text()
     for step in STEPS:
