@@ -221,3 +221,25 @@ def test_the_fit_equal_to_the_case_model_takes_the_flutter_sweep_with_the_same_r
     assert json.loads(texts[0])["fits"][2]["flutter"]   # the entry has a flutter point to compare
     other = approximations.reused_loops(case, reused.fits, (pipeline.frequency_fit(case, "roger"), result))
     assert other == {}   # a different model's sweep is never taken
+
+
+def test_the_fits_data_solved_apart_from_the_flutter_fit_are_the_serial_data_bit_for_bit(tmp_path):
+    """The conforming source at M = 0 solves each k alone: the k of the approximations solved by a
+    second source (as the child started at the beginning of the run does, skipping the flutter
+    step's fit k) and remembered by the first give the FrequencyData of the serial run, bit for bit."""
+    from flutter.app import approximations, pipeline
+    from flutter.casefile import load_case
+
+    serial_case, split_case = (load_case(write_case(tmp_path, COARSE_DELTA, name)) for name in ("a.toml", "b.toml"))
+    pipeline.aero_model(serial_case)                        # the flutter step's fit, then the data
+    serial = approximations.oscillating_data(serial_case)
+    child_case = load_case(split_case.path)                 # another case object: a source of its own
+    assert pipeline.oscillating_source(child_case) is not pipeline.oscillating_source(split_case)
+    assert pipeline.oscillating_source(split_case).solves_each_p_alone
+    p, A = approximations.solve_data_k(child_case, skip=approximations.case_fit_p(child_case))
+    assert p.size == serial.k.size - 7                      # k = 0 and the fit's 6 k are skipped
+    pipeline.aero_model(split_case)
+    split = approximations.oscillating_data(split_case, solved=(p, A))
+    assert pipeline.oscillating_source(split_case).missing(1j * serial.k).size == 0
+    np.testing.assert_array_equal(split.k, serial.k)
+    assert split.A.tobytes() == serial.A.tobytes()

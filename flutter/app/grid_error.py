@@ -294,8 +294,9 @@ def fit_error(model, source, k: float) -> float:
 
 
 def _companion_model(case):
-    """(model, source) of a companion grid: A(p) fitted to its oscillating solver as for the case."""
-    source = pipeline.oscillating_source(case)
+    """(model, source) of a companion grid: A(p) fitted to its oscillating solver as for the case (a
+    source of its own, not kept: ``pipeline.oscillating_source``)."""
+    source = pipeline.oscillating_source(case, keep=False)
     return pipeline.frequency_fit(case, case.aero.transfer, source=source), source
 
 

@@ -25,7 +25,8 @@ serial run computes it.
 
 The parent's objects are frozen for the garbage collector across the fork (``gc.freeze``), so a
 collection in the child does not write to, and copy, every page of the parent's heap (60-70 ms per
-child measured). A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
+child measured); inside ``quiet_collector`` (the whole of ``run``) they stay frozen in the parent
+too until it ends. A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
 default action, dies with its parent (``PR_SET_PDEATHSIG``), and leaves by ``os._exit`` (none of
 the parent's ``atexit`` handlers, ``finally`` clauses or buffered output run twice). Jobs are used
 on Linux in a single-threaded process with at least two usable CPUs that are not busy with other
@@ -43,8 +44,10 @@ import sys
 import threading
 import traceback
 import warnings
+from contextlib import contextmanager
 
-__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled"]
+__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "GC_THRESHOLD", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled",
+           "quiet_collector"]
 
 #: Figure batches rendered at the same time (each a child process), and the niceness increment of
 #: their processes (``Workers.flush_figures``). A run has about ten figures in five batches (one per
@@ -82,6 +85,33 @@ def enabled() -> bool:
     if cpus < 2:
         return False
     return setting != "auto" or os.getloadavg()[0] < LOAD_PER_CPU * cpus
+
+
+#: The garbage collector's youngest-generation threshold inside ``quiet_collector`` (Python's default
+#: is 700): the figures' many short-lived artists made 320 collections, 0.7 s of a 7 s serial ``run``
+#: of the bundled cropped delta, most of them walking the imported modules' objects again; frozen and
+#: at 10000, 60 collections and 0.2 s.
+GC_THRESHOLD = 10_000
+
+
+@contextmanager
+def quiet_collector(threshold: int = GC_THRESHOLD):
+    """The garbage collector for one run: the objects alive on entry (imported modules, the case)
+    frozen (``gc.freeze``: never walked again), those alive at each fork kept frozen (``Job``), the
+    youngest generation's threshold at ``threshold``; on leaving the thresholds are restored and the
+    objects unfrozen (collectable again). Collection does not change what is computed, only when
+    unreachable cycles are freed. Nested inside another freeze it leaves the freezing alone."""
+    old = gc.get_threshold()
+    owner = gc.get_freeze_count() == 0
+    if owner:
+        gc.freeze()
+    gc.set_threshold(threshold, *old[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
+        if owner:
+            gc.unfreeze()
 
 
 def current():
@@ -161,6 +191,7 @@ class Job:
         sys.stderr.flush()
         read_fd, write_fd = os.pipe()
         parent = os.getpid()
+        kept = gc.get_freeze_count() > 0   # inside quiet_collector: they stay frozen until the run ends
         gc.freeze()   # the child's collections skip the parent's objects: no copy of their pages
         try:
             pid = os.fork()
@@ -168,7 +199,8 @@ class Job:
                 os.close(read_fd)
                 _child(write_fd, parent, func, args, nice)
         finally:
-            gc.unfreeze()
+            if not kept:
+                gc.unfreeze()
         os.close(write_fd)
         self.pid, self._fd, self.cpu_s = pid, read_fd, None
         self._done, self._outcome, self._warned = False, None, False

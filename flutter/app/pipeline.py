@@ -110,15 +110,19 @@ def case_mach(case) -> float:
     return 0.0 if flight is None else float(flight.mach)
 
 
-def oscillating_source(case, mach=None):
+def oscillating_source(case, mach=None, keep: bool = True):
     """The oscillating solver on the case's A(p) grid (``grid.kind``) and modes at Mach ``mach``
     (default the case's ``flight.mach``) as a source of A(ik) (aero.rational). The sources of the
     last two case objects are kept, by (case, Mach): the flutter step, the approximations, the
     responses and the matched-point analysis of one run then factor each wing matrix once (the
-    source remembers its A(p) by p)."""
+    source remembers its A(p) by p). ``keep=False``: a new source, not kept, for a case object used
+    once (the grid-error estimate's companion grids: kept, they pushed the run's own source out, and
+    the approximations factored its wing matrix and solved the flutter fit's k again)."""
     from aero.rational import OscillatingSource
 
     mach = case_mach(case) if mach is None else float(mach)
+    if not keep:
+        return OscillatingSource(case.make_aero_grid(), aero_modes(case), case.aero.symmetry, mach=mach)
     key = id(case)
     if key not in _SOURCES or _SOURCES[key][0] is not case:
         if len(_SOURCES) >= 2:

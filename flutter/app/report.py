@@ -592,7 +592,7 @@ def run_all(case, folder: Path, Progress, with_summary: bool = False, on_summary
         if step is flutter_step and on_summary is not None:
             on_summary(*_summary_and_warnings(run))
 
-    with parallel.Workers() if parallel.enabled() else nullcontext() as workers:
+    with parallel.quiet_collector(), parallel.Workers() if parallel.enabled() else nullcontext() as workers:
         run_steps(run, after_step=summary)
         run.files.append(write_json(run.folder / "results.json", run.results).name)
         sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
