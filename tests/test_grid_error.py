@@ -47,6 +47,18 @@ def goland_small():
     return case, pipeline.flutter(case, aero=aero), aero, source
 
 
+def test_the_companions_leave_the_case_source_with_what_it_solved(goland_small):
+    """The companion grids' sources are not kept (pipeline.oscillating_source(keep=False)): after the
+    estimate the case's own source is still the one kept, with its solved k, so the approximations
+    and responses of a run do not factor its wing matrix again."""
+    case, result, aero, source = goland_small
+    grid_error.estimates(case, result, aero, source)
+    assert pipeline.oscillating_source(case) is source
+    assert source.missing(1j * np.asarray(aero.k_fit)).size == 0   # the fit's k are remembered
+    fresh = pipeline.oscillating_source(case, keep=False)
+    assert fresh is not source and fresh.missing(1j * np.asarray(aero.k_fit)).size == aero.k_fit.size
+
+
 def test_locate_finds_the_sweep_point_again(goland_small):
     case, result, aero, _ = goland_small
     c = result.first_flutter()

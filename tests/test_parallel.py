@@ -105,10 +105,11 @@ def test_a_run_with_jobs_writes_the_files_of_the_serial_run(tmp_path, capsys, mo
     assert set(jobs) == set(serial) and len([n for n in jobs if n.endswith(".png")]) == 7
     assert [n for n in serial if jobs[n] != serial[n]] == []
     assert jobs_out.replace("/jobs/", "/serial/") == serial_out
-    # the reference models' speed loops (phi, exact Theodorsen), then the 7 figures at a lower priority,
-    # one child per step that draws (structure, flutter, approximations, responses), not one per figure
-    assert sorted(forks) == [0] + [parallel.FIGURE_NICE] * 4
-    assert sum(batches) == 7 and len(batches) == 4
+    # the reference models' speed loops (phi, exact Theodorsen), then the figures at a lower priority,
+    # one child per step that draws (structure, flutter, approximations), not one per figure; the
+    # last step's (the two of the responses) drawn by the main process at the end
+    assert sorted(forks) == [0] + [parallel.FIGURE_NICE] * 3
+    assert sum(batches) == 7 - 2 and len(batches) == 3
 
 
 def test_a_failure_in_a_background_part_is_the_one_line_error_of_the_serial_run(tmp_path, capsys, monkeypatch):
@@ -243,3 +244,66 @@ def test_the_fits_data_solved_apart_from_the_flutter_fit_are_the_serial_data_bit
     assert pipeline.oscillating_source(split_case).missing(1j * serial.k).size == 0
     np.testing.assert_array_equal(split.k, serial.k)
     assert split.A.tobytes() == serial.A.tobytes()
+
+
+def test_the_figures_queued_between_two_flushes_are_drawn_by_one_child_with_the_serial_bytes(tmp_path, monkeypatch):
+    """Workers.flush_figures forks one child for the figures queued since the last flush (run flushes
+    after each step but the last); those still queued when the figures are joined are drawn in this
+    process; each PNG has the bytes of the serial save, and a failed write in a batch raises."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from flutter.app.output import save_figure
+
+    def figure(title):
+        fig, ax = plt.subplots()
+        ax.plot([0.0, 1.0, 2.0], [0.0, 1.0, 0.5], label=r"$h_r$")
+        ax.set_title(title)
+        ax.legend()
+        return fig
+
+    for i in range(3):
+        save_figure(figure(f"figure {i}"), tmp_path / f"serial{i}.png")
+    forks = []
+
+    class Counted(parallel.Job):
+        def __init__(self, func, *args, nice=0):
+            forks.append((func, len(args[0]) if func is parallel._draw_all else None))
+            super().__init__(func, *args, nice=nice)
+
+    monkeypatch.setattr(parallel, "Job", Counted)
+    with parallel.Workers() as workers:
+        save_figure(figure("figure 0"), tmp_path / "job0.png")
+        save_figure(figure("figure 1"), tmp_path / "job1.png")
+        assert forks == [] and len(workers.pending) == 2    # queued, not drawn yet
+        workers.flush_figures()
+        save_figure(figure("figure 2"), tmp_path / "job2.png")
+    assert forks == [(parallel._draw_all, 2)]   # the one still queued at the end: drawn here
+    for i in range(3):
+        assert (tmp_path / f"job{i}.png").read_bytes() == (tmp_path / f"serial{i}.png").read_bytes()
+    with pytest.raises(FileNotFoundError), parallel.Workers():
+        save_figure(figure("a"), tmp_path / "fine.png")
+        save_figure(figure("b"), tmp_path / "missing" / "job.png")
+
+
+def test_the_collector_of_a_run_is_frozen_and_restored_and_jobs_keep_the_freeze():
+    """quiet_collector: the objects alive on entry frozen, the youngest generation's threshold raised,
+    both restored on leaving; a Job forked inside leaves the freeze to it, one outside undoes its own."""
+    import gc
+
+    before_threshold, before_frozen = gc.get_threshold(), gc.get_freeze_count()
+    assert before_frozen == 0
+    with parallel.quiet_collector():
+        assert gc.get_threshold()[0] == parallel.GC_THRESHOLD
+        frozen = gc.get_freeze_count()
+        assert frozen > 0
+        keep = [object() for _ in range(10)]   # noqa: F841 - alive at the fork
+        with parallel.Workers() as workers:
+            assert workers.start(abs, -2).result() == 2
+        assert gc.get_freeze_count() >= frozen   # still frozen in the run
+    assert gc.get_threshold() == before_threshold and gc.get_freeze_count() == 0
+    with parallel.Workers() as workers:
+        assert workers.start(abs, -2).result() == 2
+    assert gc.get_freeze_count() == 0

@@ -122,8 +122,30 @@ class OscillatingSource:
     def n(self) -> int:
         return len(self.modes)
 
+    def prepare(self) -> OscillatingSource:
+        """Set up the p-independent operator (the factored wing matrix) now; ``A`` does it on its first
+        call otherwise. Returns the source."""
+        self._set_up()
+        return self
+
     def A(self, p, side=None):
         """A(p) [q S] for Re p >= 0, shape p.shape + (n, n) (the operator is set up once)."""
+        self._set_up()
+        p = _as_p(p)
+        if self.mach > 0 and np.any(p.real != 0):
+            raise RFAError(f"the compressible source (M = {self.mach:g}) gives A(ik) on the imaginary axis only, "
+                           "got Re p != 0: continue A(p) off the axis through a fit (docs/rfa.md)")
+        flat = p.ravel()
+        cache = self._cache
+        missing = np.array([z for z in dict.fromkeys(flat.tolist()) if z not in cache], dtype=complex)
+        if missing.size:
+            if len(cache) + missing.size > CACHE_SIZE:
+                cache.clear()
+            cache.update(zip(missing.tolist(), self._operator.transfer(missing).A))
+        out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
+        return out.reshape(p.shape + (self.n, self.n))
+
+    def _set_up(self) -> None:
         if self._operator is None:
             if getattr(self.grid, "kind", "stark") == "conforming":      # aero.conforming: "continuous" only
                 from ..conforming import conforming_operator
@@ -141,19 +163,6 @@ class OscillatingSource:
 
                 op = oscillating_operator(self.grid, self.modes, self.symmetry, formulation=self.formulation)
             object.__setattr__(self, "_operator", op)
-        p = _as_p(p)
-        if self.mach > 0 and np.any(p.real != 0):
-            raise RFAError(f"the compressible source (M = {self.mach:g}) gives A(ik) on the imaginary axis only, "
-                           "got Re p != 0: continue A(p) off the axis through a fit (docs/rfa.md)")
-        flat = p.ravel()
-        cache = self._cache
-        missing = np.array([z for z in dict.fromkeys(flat.tolist()) if z not in cache], dtype=complex)
-        if missing.size:
-            if len(cache) + missing.size > CACHE_SIZE:
-                cache.clear()
-            cache.update(zip(missing.tolist(), self._operator.transfer(missing).A))
-        out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
-        return out.reshape(p.shape + (self.n, self.n))
 
     def missing(self, p) -> np.ndarray:
         """The values of ``p`` (flattened, first occurrences in order) whose A(p) is not remembered yet."""

@@ -260,8 +260,9 @@ def _data_ready(run: Run) -> bool:
     start of the run where the source solves each k alone (``OscillatingSource.solves_each_p_alone``:
     the conforming grid at M = 0) and the memory of this part beside the indicial, transfer,
     structure and flutter steps stays within the run's estimate (``budget.concurrent_memory_ok``),
-    so that the child has the other core while this process draws its first figures; the child
-    sets up the wing matrix again and skips the k of the flutter step's fit (``case_fit_p``).
+    so that the child has the other core while this process draws its first figures: the wing
+    matrix is factored here first (the flutter step needs it), the child inherits it and skips
+    the k of the flutter step's fit (``case_fit_p``).
     Otherwise once the flutter step has its A(p), so that the child inherits the factored wing
     matrix and the k solved for that fit, beside the structure and the flutter step only within
     the memory estimate (a fine grid's oscillating solves)."""
@@ -277,6 +278,7 @@ def _data_ready(run: Run) -> bool:
     if _data_early(run) and budget.concurrent_memory_ok(
             case, "approximations", ("indicial (both pressure schemes)", "transfer", "structure", "flutter"),
             cap_bytes=cap):
+        pipeline.oscillating_source(case).prepare()
         return True
     return (("aero" in run.data or flutter_step in run.completed)
             and budget.concurrent_memory_ok(case, "approximations", ("transfer", "structure", "flutter"),
@@ -348,8 +350,8 @@ def run_steps(run: Run, after_step=None) -> None:
         step(run)
         run.completed.append(step)
         _start_ready(run, workers)
-        if workers is not None:
-            workers.flush_figures()   # the step's figures in one child (flutter.app.parallel)
+        if workers is not None and step is not STEPS[-1]:
+            workers.flush_figures()   # the step's figures in one child (the last step's: join_figures)
         if after_step is not None:
             after_step(step)
 
