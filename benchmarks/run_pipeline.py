@@ -15,12 +15,14 @@
    <= 1.5), run/floor with run's seconds (target: under 5 s on an idle 2-core machine; the floor
    takes 0.45-0.5 s there) and serial/jobs. Ratios are measured in the same run, so the load of a
    shared machine falls on both sides alike.
-2. ``run`` step by step in this process (flutter.app.report.STEPS), the figures and the
-   background parts (flutter.app.report.BACKGROUND) in child processes as ``run`` does them, then
-   serial: the wall time of each step (in the concurrent run a step that merges a part started
-   earlier waits only for what is left of it), the time spent in ``flutter.app.output.save_figure``
-   (serial: drawing and writing; concurrent: handing the figure to a child), results.json and the
-   report, the size of report.html.
+2. ``run`` step by step in this process (flutter.app.report.STEPS, with the run's garbage-collector
+   setting, flutter.app.parallel.quiet_collector), the figures and the background parts
+   (flutter.app.report.BACKGROUND) in child processes as ``run`` does them, then serial: the wall
+   time of each step (in the concurrent run a step that merges a part started earlier waits only
+   for what is left of it), the time spent in ``flutter.app.output.save_figure`` (serial: drawing
+   and writing; concurrent: queueing the figure for its step's child), results.json and the
+   report (concurrent: with the last step's figures, drawn in this process, and the wait for the
+   others), the size of report.html.
 
 ``--compare-figures`` adds a serial run with the former ``save_figure`` (``bbox_inches="tight"``,
 no layout engine) and prints both figure-saving times and their ratio.
@@ -179,7 +181,7 @@ def _run_once(case, label, concurrent):
             print(f"  {step.__name__:<20} {now - marks['t']:7.2f} s  (save_figure {SAVING['s'] - marks['s']:5.2f} s)")
             marks.update(t=now, s=SAVING["s"])
 
-        with parallel.Workers() if concurrent else nullcontext() as workers:
+        with parallel.quiet_collector(), parallel.Workers() if concurrent else nullcontext() as workers:
             report.run_steps(run, after_step=after)
             t = time.perf_counter()
             output.write_json(run.folder / "results.json", run.results)

@@ -384,8 +384,9 @@ def save_figure(fig, path) -> Path:
     draw (about a third of the figure-saving time), and ``Figure.savefig`` with a layout
     engine also draws once more before printing; drawing the Agg canvas once (the layout is done in
     that draw) and writing its pixels is 1.2-1.3x faster (benchmarks/run_pipeline.py --compare-figures).
-    While a run's ``flutter.app.parallel.Workers`` are active, a PNG is drawn and written by a
-    child process (the same pixels) and the run goes on; ``Workers.join_figures`` waits for it.
+    While a run's ``flutter.app.parallel.Workers`` are active, a PNG is queued and drawn and written
+    with the other figures of its step by a child process (the same pixels) while the run goes on;
+    ``Workers.join_figures`` draws those still queued and waits for the others.
     """
     import matplotlib.pyplot as plt
 
