@@ -286,9 +286,11 @@ def _data_ready(run: Run) -> bool:
 
 
 def _data_early(run: Run) -> bool:
-    """Before the flutter step, on a source that solves each k alone (``_data_ready``)."""
-    return "aero" not in run.data and flutter_step not in run.completed and \
-        pipeline.oscillating_source(run.case).solves_each_p_alone
+    """Before the flutter step, on a source that solves each k alone (``_data_ready``), in a case with
+    the [structure] and [flight] the approximations need (else they refuse the case: nothing to start)."""
+    sections = run.case.sections
+    return "aero" not in run.data and flutter_step not in run.completed and "structure" in sections \
+        and "flight" in sections and pipeline.oscillating_source(run.case).solves_each_p_alone
 
 
 def _data_part(run: Run):
