@@ -184,6 +184,8 @@ def flutter_step(run: Run) -> None:
                                          axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick,
                                          vg_range=run.options.get("vg_range", "default"), result=result)
     ticks.done()
+    if parallel.current() is not None:
+        parallel.current().flush_figures()   # V-g, V-f and root locus drawn beside the grid-error estimate
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
