@@ -122,8 +122,30 @@ class OscillatingSource:
     def n(self) -> int:
         return len(self.modes)
 
+    def prepare(self) -> OscillatingSource:
+        """Set up the p-independent operator (the factored wing matrix) now; ``A`` does it on its first
+        call otherwise. Returns the source."""
+        self._set_up()
+        return self
+
     def A(self, p, side=None):
         """A(p) [q S] for Re p >= 0, shape p.shape + (n, n) (the operator is set up once)."""
+        self._set_up()
+        p = _as_p(p)
+        if self.mach > 0 and np.any(p.real != 0):
+            raise RFAError(f"the compressible source (M = {self.mach:g}) gives A(ik) on the imaginary axis only, "
+                           "got Re p != 0: continue A(p) off the axis through a fit (docs/rfa.md)")
+        flat = p.ravel()
+        cache = self._cache
+        missing = np.array([z for z in dict.fromkeys(flat.tolist()) if z not in cache], dtype=complex)
+        if missing.size:
+            if len(cache) + missing.size > CACHE_SIZE:
+                cache.clear()
+            cache.update(zip(missing.tolist(), self._operator.transfer(missing).A))
+        out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
+        return out.reshape(p.shape + (self.n, self.n))
+
+    def _set_up(self) -> None:
         if self._operator is None:
             if getattr(self.grid, "kind", "stark") == "conforming":      # aero.conforming: "continuous" only
                 from ..conforming import conforming_operator
@@ -141,19 +163,29 @@ class OscillatingSource:
 
                 op = oscillating_operator(self.grid, self.modes, self.symmetry, formulation=self.formulation)
             object.__setattr__(self, "_operator", op)
-        p = _as_p(p)
-        if self.mach > 0 and np.any(p.real != 0):
-            raise RFAError(f"the compressible source (M = {self.mach:g}) gives A(ik) on the imaginary axis only, "
-                           "got Re p != 0: continue A(p) off the axis through a fit (docs/rfa.md)")
-        flat = p.ravel()
+
+    def missing(self, p) -> np.ndarray:
+        """The values of ``p`` (flattened, first occurrences in order) whose A(p) is not remembered yet."""
         cache = self._cache
-        missing = np.array([z for z in dict.fromkeys(flat.tolist()) if z not in cache], dtype=complex)
-        if missing.size:
-            if len(cache) + missing.size > CACHE_SIZE:
-                cache.clear()
-            cache.update(zip(missing.tolist(), self._operator.transfer(missing).A))
-        out = np.array([cache[z] for z in flat.tolist()]).reshape(flat.size, self.n, self.n)
-        return out.reshape(p.shape + (self.n, self.n))
+        return np.array([z for z in dict.fromkeys(_as_p(p).ravel().tolist()) if z not in cache], dtype=complex)
+
+    @property
+    def solves_each_p_alone(self) -> bool:
+        """True where the solver computes A(p) at each p by itself (a loop over p: the conforming
+        grid at M = 0, ``aero.conforming``), so that A(p) at one p is bit for bit the same whatever
+        other p are solved with it, in whichever instance (``remember``)."""
+        return getattr(self.grid, "kind", "stark") == "conforming" and self.mach == 0
+
+    def remember(self, p, A) -> None:
+        """Remember A(p) (shape p.shape + (n, n)) computed by another instance on the same grid, modes,
+        symmetry and Mach number (e.g. in a child process): ``A(p)`` then returns these values, which
+        are those this instance computes where ``solves_each_p_alone`` (else the caller must have
+        solved the same p together as this instance would)."""
+        p = _as_p(p).ravel()
+        A = np.asarray(A, complex).reshape(p.size, self.n, self.n)
+        if len(self._cache) + p.size > CACHE_SIZE:
+            self._cache.clear()
+        self._cache.update(zip(p.tolist(), A))
 
     def dA(self, p, side=None):
         """dA/dp by a central difference along the imaginary direction, h = 1e-5 max(1, |p|)

@@ -9,9 +9,13 @@ sweep. ``Workers`` is the context of one run:
   pickled result (or exception) and its warnings back through a pipe; ``Job.result()`` waits,
   re-issues the warnings and returns the value or raises the exception (the child's traceback
   added as a note);
-* ``Workers.render(func)`` is a job for one figure (``flutter.app.output.save_figure`` uses it
-  while a ``Workers`` is active): at most ``FIGURE_JOBS`` render at a time; ``join_figures()``
-  waits for all of them (before the report embeds the files);
+* ``Workers.render(func)`` queues one figure (``flutter.app.output.save_figure`` uses it while a
+  ``Workers`` is active); ``flush_figures()`` forks one job that draws and writes the queued
+  figures in order (``run`` flushes after each step but the last: 4 children for the bundled
+  cropped delta's ten figures, not 10; one child per figure paid the fork, the PNG plug-ins'
+  imports and cold text caches again, 0.5-0.7 s of CPU in all); at most ``FIGURE_JOBS`` batches
+  render at a time; ``join_figures()`` draws what is still queued in this process, which would
+  only wait otherwise, and waits for the batches (before the report embeds the files);
 * leaving the context by an exception (Ctrl-C, SIGTERM, a failed step) kills and reaps every
   child still running, so no child outlives the run or writes into a removed staging folder;
   leaving it normally waits for every job.
@@ -22,7 +26,8 @@ serial run computes it.
 
 The parent's objects are frozen for the garbage collector across the fork (``gc.freeze``), so a
 collection in the child does not write to, and copy, every page of the parent's heap (60-70 ms per
-child measured). A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
+child measured); inside ``quiet_collector`` (the whole of ``run``) they stay frozen in the parent
+too until it ends. A child ignores SIGINT (the parent receives Ctrl-C too and ends its children), takes SIGTERM's
 default action, dies with its parent (``PR_SET_PDEATHSIG``), and leaves by ``os._exit`` (none of
 the parent's ``atexit`` handlers, ``finally`` clauses or buffered output run twice). Jobs are used
 on Linux in a single-threaded process with at least two usable CPUs that are not busy with other
@@ -40,13 +45,16 @@ import sys
 import threading
 import traceback
 import warnings
+from contextlib import contextmanager
 
-__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled"]
+__all__ = ["FIGURE_JOBS", "FIGURE_NICE", "GC_THRESHOLD", "LOAD_PER_CPU", "Job", "Workers", "current", "enabled",
+           "quiet_collector"]
 
-#: Figures rendered at the same time (each a child process), and the niceness increment of their
-#: processes (``Workers.render``). A run has about ten figures: with 4, the main process waited for
-#: the oldest niced figure while the computing jobs kept the other core (a priority inversion of
-#: 1-8 s measured on the bundled cropped delta); 8 lets it go on to the end of the sweeps.
+#: Figure batches rendered at the same time (each a child process), and the niceness increment of
+#: their processes (``Workers.flush_figures``). A run has about ten figures in five batches (one per
+#: step): with 4 single-figure children, the main process waited for the oldest niced figure while
+#: the computing jobs kept the other core (a priority inversion of 1-8 s measured on the bundled
+#: cropped delta); 8 lets it go on to the end of the sweeps.
 FIGURE_JOBS = 8
 FIGURE_NICE = 5
 
@@ -78,6 +86,33 @@ def enabled() -> bool:
     if cpus < 2:
         return False
     return setting != "auto" or os.getloadavg()[0] < LOAD_PER_CPU * cpus
+
+
+#: The garbage collector's youngest-generation threshold inside ``quiet_collector`` (Python's default
+#: is 700): the figures' many short-lived artists made 320 collections, 0.7 s of a 7 s serial ``run``
+#: of the bundled cropped delta, most of them walking the imported modules' objects again; frozen and
+#: at 10000, 60 collections and 0.2 s.
+GC_THRESHOLD = 10_000
+
+
+@contextmanager
+def quiet_collector(threshold: int = GC_THRESHOLD):
+    """The garbage collector for one run: the objects alive on entry (imported modules, the case)
+    frozen (``gc.freeze``: never walked again), those alive at each fork kept frozen (``Job``), the
+    youngest generation's threshold at ``threshold``; on leaving the thresholds are restored and the
+    objects unfrozen (collectable again). Collection does not change what is computed, only when
+    unreachable cycles are freed. Nested inside another freeze it leaves the freezing alone."""
+    old = gc.get_threshold()
+    owner = gc.get_freeze_count() == 0
+    if owner:
+        gc.freeze()
+    gc.set_threshold(threshold, *old[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
+        if owner:
+            gc.unfreeze()
 
 
 def current():
@@ -157,6 +192,7 @@ class Job:
         sys.stderr.flush()
         read_fd, write_fd = os.pipe()
         parent = os.getpid()
+        kept = gc.get_freeze_count() > 0   # inside quiet_collector: they stay frozen until the run ends
         gc.freeze()   # the child's collections skip the parent's objects: no copy of their pages
         try:
             pid = os.fork()
@@ -164,7 +200,8 @@ class Job:
                 os.close(read_fd)
                 _child(write_fd, parent, func, args, nice)
         finally:
-            gc.unfreeze()
+            if not kept:
+                gc.unfreeze()
         os.close(write_fd)
         self.pid, self._fd, self.cpu_s = pid, read_fd, None
         self._done, self._outcome, self._warned = False, None, False
@@ -230,7 +267,7 @@ class Workers:
     """The child processes of one run (module docstring); a context manager."""
 
     def __init__(self):
-        self.jobs, self.figures = [], []
+        self.jobs, self.figures, self.pending = [], [], []
 
     def __enter__(self):
         _CURRENT.append(self)
@@ -257,15 +294,27 @@ class Workers:
         return job
 
     def render(self, func) -> None:
-        """Fork a figure job ``func()`` (after the oldest one ends when ``FIGURE_JOBS`` run). Figures
-        are needed only by the report at the end: their jobs run at ``FIGURE_NICE``, so the main
-        process and the computing jobs, which the rest of the run waits for, go first."""
+        """Queue the figure job ``func()`` for the next ``flush_figures``."""
+        self.pending.append(func)
+
+    def flush_figures(self) -> None:
+        """Fork one job drawing the queued figures in order (after the oldest batch ends when
+        ``FIGURE_JOBS`` run). Figures are needed only by the report at the end: their jobs run at
+        ``FIGURE_NICE``, so the main process and the computing jobs, which the rest of the run
+        waits for, go first."""
+        if not self.pending:
+            return
+        batch, self.pending = tuple(self.pending), []
         while len(self.figures) >= FIGURE_JOBS:
             self.figures.pop(0).result()
-        self.figures.append(self.start(func, nice=FIGURE_NICE))
+        self.figures.append(self.start(_draw_all, batch, nice=FIGURE_NICE))
 
     def join_figures(self) -> None:
-        """Wait for every figure job; raise the first failure (an OSError of a full disk, say)."""
+        """Draw the queued figures here (this process has nothing else to do but wait: a child would
+        only take the core from the batches still drawing) and wait for every figure job; raise the
+        first failure (an OSError of a full disk, say)."""
+        batch, self.pending = tuple(self.pending), []
+        _draw_all(batch)
         while self.figures:
             self.figures.pop(0).result()
 
@@ -273,3 +322,10 @@ class Workers:
         for job in self.jobs:
             job.kill()
         self.figures.clear()
+        self.pending.clear()
+
+
+def _draw_all(funcs) -> None:
+    """A figure batch (``Workers.flush_figures``): each figure job in order; the first failure ends it."""
+    for func in funcs:
+        func()

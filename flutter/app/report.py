@@ -184,6 +184,8 @@ def flutter_step(run: Run) -> None:
                                          axis=run.options.get("axis", "speed"), aero=aero, on_figure=ticks.tick,
                                          vg_range=run.options.get("vg_range", "default"), result=result)
     ticks.done()
+    if parallel.current() is not None:
+        parallel.current().flush_figures()   # V-g, V-f and root locus drawn beside the grid-error estimate
     run.files += figures
     run.data["flutter"] = result
     run.results.update(pipeline.flutter_entries(case, result))
@@ -213,10 +215,14 @@ def approximations_step(run: Run) -> None:
 
     ticks = _approximations_ticks(run)
     computed = {"case_model": (run.data.get("aero"), run.data.get("flutter"))}
-    for key, name in (("approximation_loops", "known"), ("approximation_data", "data")):
-        job = run.jobs.pop(key, None)
-        if job is not None:
-            computed[name] = job.result()
+    job = run.jobs.pop("approximation_loops", None)
+    if job is not None:
+        computed["known"] = job.result()
+    job = run.jobs.pop("approximation_data", None)
+    if job is not None:   # the k a child solved; the others (the flutter step's) are the source's already
+        from .approximations import oscillating_data
+
+        computed["data"] = oscillating_data(run.case, solved=job.result())
     payload, figures, approx, fits = report_outputs_and_fits(run.case, run.folder, run.data.get("indicial"),
                                                              tick=ticks.tick, **computed)
     ticks.done()
@@ -252,26 +258,47 @@ def _loops_part(run: Run):
 
 
 def _data_ready(run: Run) -> bool:
-    """The oscillating A(ik) of the fits (a 3-D case's table with ``source = "oscillating"``) once the
-    flutter step has its A(p), so that the child inherits the factored wing matrix and the k solved
-    for that fit; beside the structure and the flutter step only when the memory of both together
-    stays within the run's estimate (``budget.concurrent_memory_ok``: a fine grid's oscillating solves)."""
+    """The oscillating A(ik) of the fits (a 3-D case's table with ``source = "oscillating"``): at the
+    start of the run where the source solves each k alone (``OscillatingSource.solves_each_p_alone``:
+    the conforming grid at M = 0) and the memory of this part beside the indicial, transfer,
+    structure and flutter steps stays within the run's estimate (``budget.concurrent_memory_ok``),
+    so that the child has the other core while this process draws its first figures: the wing
+    matrix is factored here first (the flutter step needs it), the child inherits it and skips
+    the k of the flutter step's fit (``case_fit_p``).
+    Otherwise once the flutter step has its A(p), so that the child inherits the factored wing
+    matrix and the k solved for that fit, beside the structure and the flutter step only within
+    the memory estimate (a fine grid's oscillating solves)."""
     from flutter.casefile import TWO_D_MODELS
 
     from . import budget
 
     case = run.case
     opts = case.sections.get("approximations")
-    return (opts is not None and opts.source == "oscillating" and case.aero.model not in TWO_D_MODELS
-            and ("aero" in run.data or flutter_step in run.completed)
+    if opts is None or opts.source != "oscillating" or case.aero.model in TWO_D_MODELS:
+        return False
+    cap = run.options.get("memory_cap_bytes")
+    if _data_early(run) and budget.concurrent_memory_ok(
+            case, "approximations", ("indicial (both pressure schemes)", "transfer", "structure", "flutter"),
+            cap_bytes=cap):
+        pipeline.oscillating_source(case).prepare()
+        return True
+    return (("aero" in run.data or flutter_step in run.completed)
             and budget.concurrent_memory_ok(case, "approximations", ("transfer", "structure", "flutter"),
-                                            cap_bytes=run.options.get("memory_cap_bytes")))
+                                            cap_bytes=cap))
+
+
+def _data_early(run: Run) -> bool:
+    """Before the flutter step, on a source that solves each k alone (``_data_ready``), in a case with
+    the [structure] and [flight] the approximations need (else they refuse the case: nothing to start)."""
+    sections = run.case.sections
+    return "aero" not in run.data and flutter_step not in run.completed and "structure" in sections \
+        and "flight" in sections and pipeline.oscillating_source(run.case).solves_each_p_alone
 
 
 def _data_part(run: Run):
-    from .approximations import oscillating_data
+    from .approximations import case_fit_p, solve_data_k
 
-    return oscillating_data(run.case)
+    return solve_data_k(run.case, skip=case_fit_p(run.case) if _data_early(run) else ())
 
 
 def response_step(run: Run) -> None:
@@ -279,9 +306,7 @@ def response_step(run: Run) -> None:
     Theodorsen in 2-D, and each rational fit) and the s-plane picture of the inversion contour."""
     if not ("response" in run.case.sections and "structure" in run.case.sections):
         return
-    from .report_response import response_outputs
-
-    from .report_response import progress_parts
+    from .report_response import progress_parts, response_outputs
 
     ticks = Ticks(run.Progress("responses and figures"), progress_parts(run.case))
     extra, figures, section = response_outputs(run.case, run.folder, run.data.get("indicial"), tick=ticks.tick,
@@ -322,27 +347,33 @@ def run_steps(run: Run, after_step=None) -> None:
     from . import parallel
 
     workers = parallel.current()
+    _start_ready(run, workers)   # what needs nothing computed (the oscillating A(ik) of the fits)
     if workers is not None:
         _warm_up_text()
     for step in STEPS:
         step(run)
         run.completed.append(step)
         _start_ready(run, workers)
+        if workers is not None and step is not STEPS[-1]:
+            workers.flush_figures()   # the step's figures in one child (the last step's: join_figures)
         if after_step is not None:
             after_step(step)
 
 
 def _warm_up_text() -> None:
     """Draw a tiny figure with plain and math text once in this process, so that every figure job
-    starts with the fonts loaded and the mathtext parser built (each paid them again otherwise)."""
+    starts with the fonts loaded and the mathtext parser built (each paid them again otherwise),
+    and load PIL's image plug-ins, which the first ``Image.save`` of each child imported (five modules)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from PIL import Image
 
     fig = Figure(figsize=(1.0, 1.0), dpi=20)
     ax = fig.add_subplot()
     ax.set_title(r"warm-up $h_r$")
     ax.set_xlabel("x")
     FigureCanvasAgg(fig).draw()
+    Image.preinit()
 
 
 # ----------------------------------------------------------------------------- sections
@@ -567,7 +598,7 @@ def run_all(case, folder: Path, Progress, with_summary: bool = False, on_summary
         if step is flutter_step and on_summary is not None:
             on_summary(*_summary_and_warnings(run))
 
-    with parallel.Workers() if parallel.enabled() else nullcontext() as workers:
+    with parallel.quiet_collector(), parallel.Workers() if parallel.enabled() else nullcontext() as workers:
         run_steps(run, after_step=summary)
         run.files.append(write_json(run.folder / "results.json", run.results).name)
         sections = [out for _, section in REPORT_SECTIONS if (out := section(run)) is not None]
@@ -693,7 +724,7 @@ def _transfer_figure(case, schemes, folder: Path) -> dict:
             A_phi[name] = AeroModel.from_indicial(result).A(1j * omega)
     A_osc = oscillating_transfer(indicial.grid, pipeline.aero_modes(case), 1j * omega, case.aero.symmetry).A
     m, n = 0, len(indicial.modes) - 1
-    label = lambda name: f"Stark's φ approximation, {name} pressure"  # noqa: E731
+    label = lambda name: f"Stark's φ approximation, {name} pressure"
     fig, _ = plot_transfer_comparison(omega, A_phi[own], A_osc, m, n, labels=(label(own), "oscillating solver"),
                                       extra=[(label(k), A) for k, A in A_phi.items() if k != own])
     scale = np.max(np.abs(A_osc), axis=0)
