@@ -391,9 +391,27 @@ class SubsonicOperator:
         return _correction_increments(self.grid.X, self.grid.Y, self.lines, np.asarray(ks, float), self.mach,
                                       self.symmetry)
 
-    def transfer(self, p):
+    def transfer(self, p, *, solver: str = "auto", max_iter: int | None = None, stats=None):
         """A(ik) for p = i k (k real), an ``aero.oscillating.OscillatingResult``; at M = 0 the result of
-        ``aero.conforming`` itself."""
+        ``aero.conforming`` itself.
+
+        Parameters
+        ----------
+        p : complex or array_like
+            i k, k real [U/L].
+        solver : {"auto", "direct", "krylov"}
+            How the N x N systems (S3) are solved (docs/oscillating.md, "The solve"): "direct", one dense
+            complex LU per k; "krylov", one LU at the middle k of each chunk of k and block GMRES
+            preconditioned by the LU of the nearest factored k at the others (``_block_gmres``), a k whose
+            iteration does not reach ``KRYLOV_TOL`` in ``max_iter`` steps being factored directly (and its LU
+            kept as a preconditioner); "auto", "krylov" on grids of at least ``KRYLOV_MIN_N`` elements and
+            more than one k, "direct" otherwise.
+        max_iter : int, optional
+            Block GMRES steps before the direct fallback (default ``KRYLOV_MAX_ITER``).
+        stats : dict, optional
+            Receives "iterations" (per k: block GMRES steps, 0 where the k was factored) and "factored"
+            (the k factored, in order).
+        """
         from .conforming import _wake_columns
         from .oscillating import OscillatingResult
 
@@ -401,19 +419,30 @@ class SubsonicOperator:
         ring = self.ring
         if self.mach == 0.0:
             return ring.transfer(p)
+        if solver not in ("auto", "direct", "krylov"):
+            raise ValueError(f"`solver` must be 'auto', 'direct' or 'krylov', not {solver!r}")
+        max_iter = KRYLOV_MAX_ITER if max_iter is None else int(max_iter)
+        if max_iter < 1:
+            raise ValueError("`max_iter` must be at least 1")
+        n = self.grid.n_elements
+        if solver == "auto":
+            solver = "krylov" if n >= KRYLOV_MIN_N and p.size > 1 else "direct"
         nm = len(self.modes)
         S = self.grid.S_ref
         te = self.grid.trailing_edge
         ks = np.abs(p.imag)
         A_r = np.empty((p.size, 2, nm, nm), complex)
         res = np.empty(p.size)
+        iters = np.zeros(p.size, int)
+        factored = []
+        lus = {}                                                      # k -> LU of W(k): the preconditioners
         rhs = ring.w.astype(complex)
-        chunk = _k_chunk(self.grid.n_elements)
+        chunk = _k_chunk(n)
         for first in range(0, p.size, chunk):
-            dD = _correction_blocks(self.grid.X, self.grid.Y, self.lines, ks[first:first + chunk], self.mach,
-                                    self.symmetry)
-            for j, k in enumerate(ks[first:first + chunk]):
-                i = first + j
+            kc = ks[first:first + chunk]
+            dD = _correction_blocks(self.grid.X, self.grid.Y, self.lines, kc, self.mach, self.symmetry)
+            for j in _middle_first(kc) if solver == "krylov" else range(kc.size):
+                i, k = first + j, kc[j]
                 pk = 1j * k
                 D = dD.matrix(j)
                 if np.shares_memory(D, dD.sums):
@@ -423,10 +452,24 @@ class SubsonicOperator:
                 del D
                 W += ring.W
                 W[:, te] += _wake_columns(pk, ring.wake)
-                phi = lu_solve(lu_factor(W, check_finite=False), rhs, check_finite=False)
-                res[i] = _residual(W, phi, rhs)
+                phi = None
+                if solver == "krylov" and lus:
+                    near = min(lus, key=lambda q: abs(q - k))
+                    phi, R, iters[i] = _block_gmres(W, rhs, lus[near], KRYLOV_TOL, max_iter)
+                if phi is None:
+                    lu = lu_factor(W, check_finite=False)
+                    phi = lu_solve(lu, rhs, check_finite=False)
+                    R = rhs - W @ phi
+                    if solver == "krylov":
+                        lus[k] = lu
+                    factored.append(float(k))
+                    iters[i] = 0
+                res[i] = _residual(W, phi, R)
                 Ar = (-2.0 * ring.g_line.T @ phi - 2.0 * pk * ring.g_area.T @ phi) / S
                 A_r[i, 0], A_r[i, 1] = Ar[:, :nm], Ar[:, nm:]
+        if stats is not None:
+            stats["iterations"] = iters
+            stats["factored"] = factored
         neg = p.imag < 0
         A_r[neg] = A_r[neg].conj()
         A = A_r[:, 0] + p[:, None, None] * A_r[:, 1]
@@ -436,9 +479,72 @@ class SubsonicOperator:
                                  formulation=f"conforming, M = {self.mach:g}", wake_nodes=ring.wake.M.size)
 
 
-def _residual(W, x, b) -> float:
-    """||W x - b|| / (||W||_1 ||x||)."""
-    return float(np.linalg.norm(W @ x - b) / (np.abs(W).sum(axis=0).max() * max(np.linalg.norm(x), 1e-300)))
+#: Block GMRES of ``SubsonicOperator.transfer``: relative residual ||W x_c - b_c|| / ||b_c|| every column
+#: must reach (A(ik) then agrees with the direct LU to ~1e-12 of its largest entry on 40 x 32, within
+#: 1e-10 on the tests' grids), the steps
+#: before the direct fallback, and the smallest grid (elements) on which "auto" takes the iteration
+#: (below it one LU per k is as fast: benchmarks/subsonic.py).
+KRYLOV_TOL = 1e-10
+KRYLOV_MAX_ITER = 12
+KRYLOV_MIN_N = 400
+
+
+def _middle_first(ks) -> list:
+    """Order of the k of a chunk for the iteration: the middle one (it is factored) first, then by
+    distance from it."""
+    mid = 0.5 * (ks.min() + ks.max())
+    first = int(np.argmin(np.abs(ks - mid)))
+    return sorted(range(ks.size), key=lambda j: (j != first, abs(ks[j] - ks[first])))
+
+
+def _block_gmres(W, B, lu, tol, max_iter):
+    """Solve W X = B by block GMRES, right-preconditioned by the LU ``lu`` of a nearby matrix
+    (docs/oscillating.md, "The solve"): X0 = P^-1 B, block Arnoldi on W P^-1 from R0 = B - W X0
+    (classical Gram-Schmidt twice, one QR per step), the block least-squares problem solved at each
+    step for the columns' residuals. Returns (X, R, steps), R = B - W X the true residual (recomputed
+    at the end), X None if a column's ||r_c|| is above ``tol`` ||b_c|| after ``max_iter`` steps."""
+    n, s = B.shape
+    bn = np.linalg.norm(B, axis=0)
+    bn = np.where(bn > 0.0, bn, 1.0)
+    X0 = lu_solve(lu, B, check_finite=False)
+    R0 = B - W @ X0
+    if np.all(np.linalg.norm(R0, axis=0) <= tol * bn):
+        return X0, R0, 0
+    V0, S0 = np.linalg.qr(R0)
+    V = np.empty((n, (max_iter + 1) * s), complex)
+    Z = np.empty((n, max_iter * s), complex)
+    H = np.zeros(((max_iter + 1) * s, max_iter * s), complex)
+    V[:, :s] = V0
+    E = np.zeros(((max_iter + 1) * s, s), complex)
+    E[:s] = S0
+    Y = None
+    for m in range(1, max_iter + 1):
+        a, b = (m - 1) * s, m * s
+        Z[:, a:b] = lu_solve(lu, V[:, a:b], check_finite=False)
+        U = W @ Z[:, a:b]
+        h = V[:, :b].conj().T @ U
+        U -= V[:, :b] @ h
+        h2 = V[:, :b].conj().T @ U
+        U -= V[:, :b] @ h2
+        H[:b, a:b] = h + h2
+        Q, Rq = np.linalg.qr(U)
+        V[:, b:b + s] = Q
+        H[b:b + s, a:b] = Rq
+        Y, *_ = np.linalg.lstsq(H[:b + s, :b], E[:b + s], rcond=None)
+        r = np.linalg.norm(E[:b + s] - H[:b + s, :b] @ Y, axis=0)
+        if np.all(r <= 0.5 * tol * bn):
+            break
+    X = X0 + Z[:, :m * s] @ Y
+    R = B - W @ X
+    if np.all(np.linalg.norm(R, axis=0) <= tol * bn):
+        return X, R, m
+    return None, R, m
+
+
+def _residual(W, x, r) -> float:
+    """||r|| / (||W||_1 ||x||) for the residual r = b - W x (computed by the caller: the true residual of
+    the solution, whichever solver gave it; ||W||_1 exact, one pass over W)."""
+    return float(np.linalg.norm(r) / (np.abs(W).sum(axis=0).max() * max(np.linalg.norm(x), 1e-300)))
 
 
 def _dlm_collocation(grid, yc):
@@ -590,7 +696,7 @@ def doublet_lattice_transfer(grid, modes, p, symmetry: int = 1, mach: float = 0.
         if line is None:
             line = _line_weights(grid, modes, np.column_stack([corners[0, 0], corners[3, 0]]))
         F = np.linalg.solve(W, rhs)
-        res[i] = _residual(W, F, rhs)
+        res[i] = _residual(W, F, rhs - W @ F)
         Ar = line.T @ F / grid.S_ref
         A_r[i, 0], A_r[i, 1] = Ar[:, :nm], Ar[:, nm:]
     return OscillatingResult(grid=grid, modes=tuple(m.name for m in modes), symmetry=symmetry, p=p,
