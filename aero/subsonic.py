@@ -503,9 +503,19 @@ def _block_gmres(W, B, lu, tol, max_iter):
     (classical Gram-Schmidt twice, one QR per step), the block least-squares problem solved at each
     step for the columns' residuals. Returns (X, R, steps), R = B - W X the true residual (recomputed
     at the end), X None if a column's ||r_c|| is above ``tol`` ||b_c|| after ``max_iter`` steps."""
-    n, s = B.shape
     bn = np.linalg.norm(B, axis=0)
-    bn = np.where(bn > 0.0, bn, 1.0)
+    live = bn > 0.0
+    if not np.all(live):                          # zero columns (a mode without slope or without
+        X = np.zeros(B.shape, complex)            # deflection): x = 0 exactly
+        R = np.zeros(B.shape, complex)
+        if np.any(live):
+            x, R[:, live], m = _block_gmres(W, B[:, live], lu, tol, max_iter)
+            if x is None:
+                return None, R, m
+            X[:, live] = x
+            return X, R, m
+        return X, R, 0
+    n, s = B.shape
     X0 = lu_solve(lu, B, check_finite=False)
     R0 = B - W @ X0
     if np.all(np.linalg.norm(R0, axis=0) <= tol * bn):
@@ -526,10 +536,13 @@ def _block_gmres(W, B, lu, tol, max_iter):
         U -= V[:, :b] @ h
         h2 = V[:, :b].conj().T @ U
         U -= V[:, :b] @ h2
-        H[:b, a:b] = h + h2
         Q, Rq = np.linalg.qr(U)
+        c = V[:, :b].conj().T @ Q                 # Q's columns of a (near) rank-deficient U are not
+        Q -= V[:, :b] @ c                         # orthogonal to V: once more, keeping W Z = V H exact
+        Q, R3 = np.linalg.qr(Q)
         V[:, b:b + s] = Q
-        H[b:b + s, a:b] = Rq
+        H[:b, a:b] = h + h2 + c @ Rq
+        H[b:b + s, a:b] = R3 @ Rq
         Y, *_ = np.linalg.lstsq(H[:b + s, :b], E[:b + s], rcond=None)
         r = np.linalg.norm(E[:b + s] - H[:b + s, :b] @ Y, axis=0)
         if np.all(r <= 0.5 * tol * bn):
