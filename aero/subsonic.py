@@ -401,11 +401,12 @@ class SubsonicOperator:
             i k, k real [U/L].
         solver : {"auto", "direct", "krylov"}
             How the N x N systems (S3) are solved (docs/oscillating.md, "The solve"): "direct", one dense
-            complex LU per k; "krylov", one LU at the middle k of each chunk of k and block GMRES
-            preconditioned by the LU of the nearest factored k at the others (``_block_gmres``), a k whose
-            iteration does not reach ``KRYLOV_TOL`` in ``max_iter`` steps being factored directly (and its LU
-            kept as a preconditioner); "auto", "krylov" on grids of at least ``KRYLOV_MIN_N`` elements and
-            more than one k, "direct" otherwise.
+            complex LU per k; "krylov", one LU at the middle k (of the first chunk of k held in memory,
+            ``_k_chunk``) and block GMRES preconditioned by the LU of the nearest factored k at the others
+            (``_block_gmres``), a k whose iteration does not reach ``KRYLOV_TOL`` in ``max_iter`` steps
+            being factored directly (its LU then kept as a preconditioner: never an unconverged answer);
+            "auto", "krylov" on grids of at least ``KRYLOV_MIN_N`` elements and more than one k, "direct"
+            otherwise. The residuals reported are the true ones, ||w - W dphi|| / (||W||_1 ||dphi||).
         max_iter : int, optional
             Block GMRES steps before the direct fallback (default ``KRYLOV_MAX_ITER``).
         stats : dict, optional

@@ -17,6 +17,12 @@ For each grid it prints the best wall time of R runs of
   both Mach numbers and every k) and its stencil weights (the tables' interpolation, all k at once),
   against the pairwise evaluation's samples (both Mach numbers) per k.
 
+* the solve of the N x N systems, in a second table (``SubsonicOperator.transfer(solver=...)`` on one
+  operator, same run): "direct" (one complex LU per k) against "krylov" (one LU, block GMRES at the
+  other k): the whole ``transfer`` and its solve part (LU factorizations, LU solves and the block
+  GMRES, timed by wrapping them), their ratios, the GMRES steps per k (0: factored), the largest
+  difference of A(ik) between the two relative to max |A| and the largest reported residual.
+
 Threads: run with OPENBLAS_NUM_THREADS=1 (the tool's default) for figures comparable to the docs.
 """
 from __future__ import annotations
@@ -78,6 +84,52 @@ def row(case, counts, ks, mach, repeat, pairwise):
           f"{pairwise_samples(grid, op):.2e} |", flush=True)
 
 
+class _Timer:
+    """Wraps functions of aero.subsonic and sums their wall time (the solve part of ``transfer``)."""
+
+    def __init__(self, names):
+        self.t, self.orig = 0.0, {n: getattr(S, n) for n in names}
+
+    def __enter__(self):
+        def wrap(f):
+            def g(*a, **k):
+                t0 = time.perf_counter()
+                try:
+                    return f(*a, **k)
+                finally:
+                    self.t += time.perf_counter() - t0
+            return g
+        for n, f in self.orig.items():
+            setattr(S, n, wrap(f))
+        return self
+
+    def __exit__(self, *exc):
+        for n, f in self.orig.items():
+            setattr(S, n, f)
+
+
+def solve_row(case, counts, ks, mach, repeat):
+    grid = case.make_aero_grid(counts)
+    op = S.subsonic_operator(grid, aero_modes(case), 1, mach)
+    out = {}
+    for solver in ("direct", "krylov"):
+        best_t, best_s = np.inf, np.inf
+        for _ in range(repeat):
+            st = {}
+            with _Timer(("lu_factor", "lu_solve", "_block_gmres")) as tm:
+                t0 = time.perf_counter()
+                r = op.transfer(1j * ks, solver=solver, stats=st)
+                t = time.perf_counter() - t0
+            best_t, best_s = min(best_t, t), min(best_s, tm.t)
+        out[solver] = (r, best_t, best_s, st)
+    (rd, td, sd, _), (rk, tk, sk, st) = out["direct"], out["krylov"]
+    err = np.abs(rk.A - rd.A).max() / np.abs(rd.A).max()
+    steps = " ".join(str(int(v)) for v in st["iterations"])
+    print(f"| {counts[0]} x {counts[1]} ({grid.n_elements}) | {ks.size} | {td:.2f} | {sd:.2f} | {tk:.2f} | {sk:.2f} | "
+          f"{tk / td:.2f} | {sk / sd:.2f} | {steps} | {err:.1e} | {rd.residuals.max():.1e} / {rk.residuals.max():.1e} |",
+          flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--grids", default="24x20,40x32")
@@ -97,6 +149,13 @@ def main():
         row(case, (i, j), ks, a.mach, a.repeat, True)
     if a.large:
         row(case, (96, 80), ks[-1:], a.mach, 1, False)
+    print("\n| grid (panels) | n_k | direct: transfer [s] | direct: solve [s] | krylov: transfer [s] | "
+          "krylov: solve [s] | transfer ratio | solve ratio | GMRES steps per k | max dA / max A | "
+          "residual direct / krylov |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for g in a.grids.split(","):
+        i, j = (int(v) for v in g.split("x"))
+        solve_row(case, (i, j), ks, a.mach, a.repeat)
 
 
 if __name__ == "__main__":

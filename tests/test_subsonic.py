@@ -411,3 +411,69 @@ def test_pk_on_the_tabulated_solver_is_the_k_method_on_the_solver():
     k = pipeline.flutter(case, aero=src, method="k").first_flutter()
     assert pk.speed_m_s == pytest.approx(k.speed_m_s, rel=2e-4)
     assert pk.frequency_hz == pytest.approx(k.frequency_hz, rel=2e-4)
+
+
+# ---------------------------------------------------------------------------------------------- the solve
+
+
+@pytest.fixture(scope="module")
+def small_grid():
+    return make_conforming_grid(_delta(), 10, 8, FLAP)
+
+
+_KS = np.array([0.25, 0.8, 1.4, 2.0, 3.0, -1.1])
+
+
+@pytest.mark.parametrize("M", [0.5, 0.8, 0.9])
+def test_krylov_solve_is_the_direct_solve(M, small_grid):
+    """One LU (the middle k) and block GMRES at the other k give the direct LU's A(ik) within 1e-10 of
+    max |A| (the tolerance the iteration is set for: KRYLOV_TOL on each column's residual), with the
+    true residuals reported and every other k iterated, not factored."""
+    op = S.subsonic_operator(small_grid, _modes(True), 1, M)
+    direct = op.transfer(1j * _KS, solver="direct")
+    stats = {}
+    kry = op.transfer(1j * _KS, solver="krylov", stats=stats)
+    assert np.abs(kry.A - direct.A).max() <= 1e-10 * np.abs(direct.A).max()
+    assert stats["factored"] == [1.4]                      # the k nearest the middle of [0.25, 3]
+    it = stats["iterations"]
+    assert it[2] == 0 and np.all(it[np.arange(it.size) != 2] >= 1) and it.max() <= S.KRYLOV_MAX_ITER
+    assert np.all(kry.residuals > 0) and kry.residuals.max() <= S.KRYLOV_TOL
+    assert direct.residuals.max() < 1e-14
+
+
+def test_krylov_across_chunks_of_k(small_grid, monkeypatch):
+    """With the k split into chunks of two (the memory bound of the correction), the later chunks take
+    the first chunk's LU as their preconditioner: still the direct A(ik) within 1e-10 (both in chunks:
+    the tables' spacing follows the largest k of a chunk)."""
+    op = S.subsonic_operator(small_grid, _modes(True), 1, 0.8)
+    monkeypatch.setattr(S, "_INCREMENT_BYTES", 2 * 16 * small_grid.n_elements ** 2)
+    direct = op.transfer(1j * _KS, solver="direct")
+    stats = {}
+    kry = op.transfer(1j * _KS, solver="krylov", stats=stats)
+    assert len(stats["factored"]) == 1 and stats["factored"][0] in (0.25, 0.8)
+    assert np.abs(kry.A - direct.A).max() <= 1e-10 * np.abs(direct.A).max()
+
+
+def test_krylov_falls_back_to_the_direct_solve(small_grid):
+    """One GMRES step cannot reach the tolerance: every k is then factored, and A(ik) and the residuals
+    are the direct solve's to the last bit (the same matrices, the same LU)."""
+    op = S.subsonic_operator(small_grid, _modes(True), 1, 0.8)
+    direct = op.transfer(1j * _KS, solver="direct")
+    stats = {}
+    kry = op.transfer(1j * _KS, solver="krylov", max_iter=1, stats=stats)
+    assert sorted(stats["factored"]) == sorted(np.abs(_KS).tolist())
+    assert np.all(stats["iterations"] == 0)
+    assert np.array_equal(kry.A, direct.A) and np.array_equal(kry.residuals, direct.residuals)
+
+
+def test_auto_solver_and_bad_solver_options(small_grid):
+    """"auto" is the direct solve below KRYLOV_MIN_N elements (faster there: benchmarks/subsonic.py)."""
+    assert small_grid.n_elements < S.KRYLOV_MIN_N
+    op = S.subsonic_operator(small_grid, _modes(), 1, 0.5)
+    stats = {}
+    op.transfer(1j * _KS[:3], stats=stats)
+    assert stats["factored"] == [0.25, 0.8, 1.4]
+    with pytest.raises(ValueError, match="solver"):
+        op.transfer(1j * _KS, solver="lu")
+    with pytest.raises(ValueError, match="max_iter"):
+        op.transfer(1j * _KS, solver="krylov", max_iter=0)
