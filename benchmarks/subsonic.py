@@ -88,16 +88,19 @@ class _Timer:
     """Wraps functions of aero.subsonic and sums their wall time (the solve part of ``transfer``)."""
 
     def __init__(self, names):
-        self.t, self.orig = 0.0, {n: getattr(S, n) for n in names}
+        self.t, self.depth, self.orig = 0.0, 0, {n: getattr(S, n) for n in names}
 
     def __enter__(self):
         def wrap(f):
-            def g(*a, **k):
+            def g(*a, **k):                                  # nested calls (lu_solve in the GMRES) once
                 t0 = time.perf_counter()
+                self.depth += 1
                 try:
                     return f(*a, **k)
                 finally:
-                    self.t += time.perf_counter() - t0
+                    self.depth -= 1
+                    if not self.depth:
+                        self.t += time.perf_counter() - t0
             return g
         for n, f in self.orig.items():
             setattr(S, n, wrap(f))
