@@ -487,7 +487,7 @@ class SubsonicOperator:
 #: (below it one LU per k is as fast: benchmarks/subsonic.py).
 KRYLOV_TOL = 1e-10
 KRYLOV_MAX_ITER = 12
-KRYLOV_MIN_N = 400
+KRYLOV_MIN_N = 1000
 
 
 def _middle_first(ks) -> list:

@@ -1,6 +1,7 @@
 """Cost of the subsonic solver (aero.subsonic): one Mach number's A(ik) at 8 values of k.
 
-Usage: python benchmarks/subsonic.py [--grids 24x20,40x32] [--large] [--mach 0.8] [--repeat R]
+Usage: python benchmarks/subsonic.py [--grids 24x20,40x32] [--solve-grids 24x20,40x32] [--large] [--mach 0.8]
+                                    [--repeat R]
 
 The case is cases/cropped_delta.toml (six modes of Eq. 27) on its conforming grids: 24 x 20 (the
 size of the case's indicial grid), 40 x 32 (its A(p) grid) and, with --large, 96 x 80 at one k.
@@ -17,7 +18,7 @@ For each grid it prints the best wall time of R runs of
   both Mach numbers and every k) and its stencil weights (the tables' interpolation, all k at once),
   against the pairwise evaluation's samples (both Mach numbers) per k.
 
-* the solve of the N x N systems, in a second table (``SubsonicOperator.transfer(solver=...)`` on one
+* the solve of the N x N systems, in a second table (grids of --solve-grids) (``SubsonicOperator.transfer(solver=...)`` on one
   operator, same run): "direct" (one complex LU per k) against "krylov" (one LU, block GMRES at the
   other k): the whole ``transfer`` and its solve part (LU factorizations, LU solves and the block
   GMRES, timed by wrapping them), their ratios, the GMRES steps per k (0: factored), the largest
@@ -136,6 +137,7 @@ def solve_row(case, counts, ks, mach, repeat):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--grids", default="24x20,40x32")
+    ap.add_argument("--solve-grids", default=None, help="grids of the direct / Krylov table (default: --grids)")
     ap.add_argument("--large", action="store_true", help="add the 96 x 80 grid at one k")
     ap.add_argument("--mach", type=float, default=0.8)
     ap.add_argument("--repeat", type=int, default=1)
@@ -156,7 +158,7 @@ def main():
           "krylov: solve [s] | transfer ratio | solve ratio | GMRES steps per k | max dA / max A | "
           "residual direct / krylov |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for g in a.grids.split(","):
+    for g in (a.solve_grids or a.grids).split(","):
         i, j = (int(v) for v in g.split("x"))
         solve_row(case, (i, j), ks, a.mach, a.repeat)
 
