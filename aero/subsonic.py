@@ -34,7 +34,8 @@ Collocation at the panels' 3/4 points (``ConformingGrid.X``, ``Y``), boundary co
 w = dh/dx + p h (p = ik), the mirror image about y = 0 with the symmetry s of Eq. 21, and the
 generalized forces A_mn = (1/S) sum_l F_l int_line h_m dy (the force of each line on its line, as
 the d/dx part of ``aero.conforming``). The steady part D is factored into the solve only through
-the total matrix: one complex LU per k.
+the total matrix: one complex LU per k, or, on large grids, one LU and block GMRES preconditioned by it
+at the other k (``SubsonicOperator.transfer``; docs/oscillating.md, "The solve").
 
 The correction is summed by blocks of one receiving strip against one strip of lines, which share the
 rule and r1 at each node; at each node N(M) - N(0) is a smooth function of x0 alone, tabulated on a
