@@ -343,6 +343,14 @@ def test_resource_estimate_sizes_the_compressible_solver():
     assert est[0.8][1] > est[0.0][1] + 6 * budget.SUBSONIC_SAMPLE_S * budget.SUBSONIC_SAMPLES * 1280**2
 
 
+def test_budget_follows_the_solvers_krylov_threshold():
+    """The estimate's switch to one LU per call is the solver's own (aero.subsonic.KRYLOV_MIN_N)."""
+    from flutter.app import budget
+
+    assert budget.SUBSONIC_KRYLOV_MIN_N == S.KRYLOV_MIN_N
+    assert budget.SUBSONIC_KRYLOV_STEPS <= S.KRYLOV_MAX_ITER
+
+
 # ---------------------------------------------------------------------------------------------- tabulated A(ik)
 
 

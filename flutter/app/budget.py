@@ -178,7 +178,9 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
         seconds += CONFORMING_ASSEMBLY_S * N * N
         if _compressible(case):
             memory += 16.0 * N * N * SUBSONIC_DENSE_COPIES
-            seconds += F * (SUBSONIC_SAMPLE_S * SUBSONIC_SAMPLES * N * N + 4 * INDICIAL_CUBIC_S * N**3)
+            lus = 1 if N >= SUBSONIC_KRYLOV_MIN_N and F > 1 else F        # aero.subsonic's "auto" solve
+            seconds += (F * SUBSONIC_SAMPLE_S * SUBSONIC_SAMPLES * N * N + lus * 4 * INDICIAL_CUBIC_S * N**3
+                        + (F - lus) * SUBSONIC_KRYLOV_STEPS * SUBSONIC_STEP_S * N * N)
     return [Part(step, field, value, memory, seconds)]
 
 
@@ -186,12 +188,20 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
 #: (about 17 N^2: every node of the direct and image lines on its table, cubic stencils; the tables'
 #: own kernel points are 3e5 per call on 40 x 32) at SUBSONIC_SAMPLE_S each and k (benchmarks/
 #: subsonic.py under a load of 7-8 on the shared machine: 40 x 32, 8 k, 2.28 s, 1.0e-8 s per weight
-#: and k; 96 x 80 at one k, nothing shared between k, 33.7 s, 3.5e-8 s), and one dense complex LU;
-#: complex N x N arrays held at once (measured: 6.8 GB peak of the solver alone, set-up, correction and
-#: A(ik) at one k, on the 96 x 80 grid, 7680 panels: 7.2 of them).
+#: and k; 96 x 80 at one k, nothing shared between k, 33.7 s, 3.5e-8 s), and one dense complex LU, or
+#: from SUBSONIC_KRYLOV_MIN_N elements (aero.subsonic.KRYLOV_MIN_N) one LU per call and at the other k
+#: SUBSONIC_KRYLOV_STEPS block GMRES steps of SUBSONIC_STEP_S N^2 each (two products of N x N with 12
+#: columns; measured 22 ms on 40 x 32 and 73 ms on 60 x 48 per step, 1.3e-8 and 0.9e-8 s N^-2, under a
+#: load of 2-4; 5-8 steps per k at M = 0.8, k = 0.25 ... 2, docs/oscillating.md "The solve": here 8
+#: steps at 3e-8, the fallback to an LU not counted); complex N x N arrays held at once (measured: 6.8 GB
+#: peak of the solver alone, set-up, correction and A(ik) at one k, on the 96 x 80 grid, 7680 panels:
+#: 7.2 of them; the iteration keeps one LU more).
 SUBSONIC_SAMPLES = 17
 SUBSONIC_SAMPLE_S = 1.2e-8
-SUBSONIC_DENSE_COPIES = 8
+SUBSONIC_DENSE_COPIES = 9
+SUBSONIC_KRYLOV_MIN_N = 1000
+SUBSONIC_KRYLOV_STEPS = 8
+SUBSONIC_STEP_S = 3e-8
 
 
 def _compressible(case) -> bool:
