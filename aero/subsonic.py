@@ -488,7 +488,7 @@ class SubsonicOperator:
 #: (below it one LU per k is as fast: benchmarks/subsonic.py).
 KRYLOV_TOL = 1e-10
 KRYLOV_MAX_ITER = 12
-KRYLOV_MIN_N = 1000
+KRYLOV_MIN_N = 2000
 
 
 def _middle_first(ks) -> list:

@@ -192,14 +192,14 @@ def oscillating_parts(case, n_frequencies: int = OSCILLATING_FREQUENCIES, step: 
 #: from SUBSONIC_KRYLOV_MIN_N elements (aero.subsonic.KRYLOV_MIN_N) one LU per call and at the other k
 #: SUBSONIC_KRYLOV_STEPS block GMRES steps of SUBSONIC_STEP_S N^2 each (two products of N x N with 12
 #: columns; measured 22 ms on 40 x 32 and 73 ms on 60 x 48 per step, 1.3e-8 and 0.9e-8 s N^-2, under a
-#: load of 2-4; 5-8 steps per k at M = 0.8, k = 0.25 ... 2, docs/oscillating.md "The solve": here 8
+#: load of 2-4; 5-9 steps per k at M = 0.8, k = 0.25 ... 2, docs/oscillating.md "The solve": here 8
 #: steps at 3e-8, the fallback to an LU not counted); complex N x N arrays held at once (measured: 6.8 GB
 #: peak of the solver alone, set-up, correction and A(ik) at one k, on the 96 x 80 grid, 7680 panels:
 #: 7.2 of them; the iteration keeps one LU more).
 SUBSONIC_SAMPLES = 17
 SUBSONIC_SAMPLE_S = 1.2e-8
 SUBSONIC_DENSE_COPIES = 9
-SUBSONIC_KRYLOV_MIN_N = 1000
+SUBSONIC_KRYLOV_MIN_N = 2000
 SUBSONIC_KRYLOV_STEPS = 8
 SUBSONIC_STEP_S = 3e-8
 
