@@ -418,14 +418,14 @@ class SubsonicOperator:
         from .oscillating import OscillatingResult
 
         p = _check_ik(p)
-        ring = self.ring
-        if self.mach == 0.0:
-            return ring.transfer(p)
         if solver not in ("auto", "direct", "krylov"):
             raise ValueError(f"`solver` must be 'auto', 'direct' or 'krylov', not {solver!r}")
         max_iter = KRYLOV_MAX_ITER if max_iter is None else int(max_iter)
         if max_iter < 1:
             raise ValueError("`max_iter` must be at least 1")
+        ring = self.ring
+        if self.mach == 0.0:
+            return ring.transfer(p)
         n = self.grid.n_elements
         if solver == "auto":
             solver = "krylov" if n >= KRYLOV_MIN_N and p.size > 1 else "direct"

@@ -138,6 +138,8 @@ def test_mach_zero_is_the_conforming_solver(delta_grid):
     a = S.subsonic_operator(delta_grid, _modes(True), 1, 0.0).transfer(1j * k).A
     b = conforming_operator(delta_grid, _modes(True), 1).transfer(1j * k).A
     assert np.array_equal(a, b)
+    c = S.subsonic_operator(delta_grid, _modes(True), 1, 0.0).transfer(1j * k, solver="krylov").A
+    assert np.array_equal(c, b)                             # M = 0 is the conforming solver whatever the solve
 
 
 def test_negative_k_is_the_conjugate(delta_grid):
