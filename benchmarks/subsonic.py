@@ -1,6 +1,7 @@
 """Cost of the subsonic solver (aero.subsonic): one Mach number's A(ik) at 8 values of k.
 
-Usage: python benchmarks/subsonic.py [--grids 24x20,40x32] [--large] [--mach 0.8] [--repeat R]
+Usage: python benchmarks/subsonic.py [--grids 24x20,40x32] [--solve-grids 24x20,40x32] [--large] [--mach 0.8]
+                                    [--repeat R]
 
 The case is cases/cropped_delta.toml (six modes of Eq. 27) on its conforming grids: 24 x 20 (the
 size of the case's indicial grid), 40 x 32 (its A(p) grid) and, with --large, 96 x 80 at one k.
@@ -16,6 +17,12 @@ For each grid it prints the best wall time of R runs of
 * the block evaluation's kernel points per call (samples evaluated directly and table nodes, each at
   both Mach numbers and every k) and its stencil weights (the tables' interpolation, all k at once),
   against the pairwise evaluation's samples (both Mach numbers) per k.
+
+* the solve of the N x N systems, in a second table (grids of --solve-grids) (``SubsonicOperator.transfer(solver=...)`` on one
+  operator, same run): "direct" (one complex LU per k) against "krylov" (one LU, block GMRES at the
+  other k): the whole ``transfer`` and its solve part (LU factorizations, LU solves and the block
+  GMRES, timed by wrapping them), their ratios, the GMRES steps per k (0: factored), the largest
+  difference of A(ik) between the two relative to max |A| and the largest reported residual.
 
 Threads: run with OPENBLAS_NUM_THREADS=1 (the tool's default) for figures comparable to the docs.
 """
@@ -78,9 +85,59 @@ def row(case, counts, ks, mach, repeat, pairwise):
           f"{pairwise_samples(grid, op):.2e} |", flush=True)
 
 
+class _Timer:
+    """Wraps functions of aero.subsonic and sums their wall time (the solve part of ``transfer``)."""
+
+    def __init__(self, names):
+        self.t, self.depth, self.orig = 0.0, 0, {n: getattr(S, n) for n in names}
+
+    def __enter__(self):
+        def wrap(f):
+            def g(*a, **k):                                  # nested calls (lu_solve in the GMRES) once
+                t0 = time.perf_counter()
+                self.depth += 1
+                try:
+                    return f(*a, **k)
+                finally:
+                    self.depth -= 1
+                    if not self.depth:
+                        self.t += time.perf_counter() - t0
+            return g
+        for n, f in self.orig.items():
+            setattr(S, n, wrap(f))
+        return self
+
+    def __exit__(self, *exc):
+        for n, f in self.orig.items():
+            setattr(S, n, f)
+
+
+def solve_row(case, counts, ks, mach, repeat):
+    grid = case.make_aero_grid(counts)
+    op = S.subsonic_operator(grid, aero_modes(case), 1, mach)
+    out = {}
+    for solver in ("direct", "krylov"):
+        best_t, best_s = np.inf, np.inf
+        for _ in range(repeat):
+            st = {}
+            with _Timer(("lu_factor", "lu_solve", "_block_gmres")) as tm:
+                t0 = time.perf_counter()
+                r = op.transfer(1j * ks, solver=solver, stats=st)
+                t = time.perf_counter() - t0
+            best_t, best_s = min(best_t, t), min(best_s, tm.t)
+        out[solver] = (r, best_t, best_s, st)
+    (rd, td, sd, _), (rk, tk, sk, st) = out["direct"], out["krylov"]
+    err = np.abs(rk.A - rd.A).max() / np.abs(rd.A).max()
+    steps = " ".join(str(int(v)) for v in st["iterations"])
+    print(f"| {counts[0]} x {counts[1]} ({grid.n_elements}) | {ks.size} | {td:.2f} | {sd:.2f} | {tk:.2f} | {sk:.2f} | "
+          f"{tk / td:.2f} | {sk / sd:.2f} | {steps} | {err:.1e} | {rd.residuals.max():.1e} / {rk.residuals.max():.1e} |",
+          flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--grids", default="24x20,40x32")
+    ap.add_argument("--solve-grids", default=None, help="grids of the direct / Krylov table (default: --grids)")
     ap.add_argument("--large", action="store_true", help="add the 96 x 80 grid at one k")
     ap.add_argument("--mach", type=float, default=0.8)
     ap.add_argument("--repeat", type=int, default=1)
@@ -97,6 +154,13 @@ def main():
         row(case, (i, j), ks, a.mach, a.repeat, True)
     if a.large:
         row(case, (96, 80), ks[-1:], a.mach, 1, False)
+    print("\n| grid (panels) | n_k | direct: transfer [s] | direct: solve [s] | krylov: transfer [s] | "
+          "krylov: solve [s] | transfer ratio | solve ratio | GMRES steps per k | max dA / max A | "
+          "residual direct / krylov |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for g in (a.solve_grids or a.grids).split(","):
+        i, j = (int(v) for v in g.split("x"))
+        solve_row(case, (i, j), ks, a.mach, a.repeat)
 
 
 if __name__ == "__main__":
