@@ -222,15 +222,21 @@ class _Parts:
         return Nr + 1j * Ni
 
 
-def kernel_parts(x0, y0, mach) -> _Parts:
-    """The k-independent part of the planar kernel at (x0, y0) [L] and Mach ``mach`` (``_Parts``)."""
-    x0, y0 = np.broadcast_arrays(np.asarray(x0, float), np.asarray(y0, float))
+def _kernel_geometry(x0, y0, mach):
+    """(r1, on, R, u1) of the planar kernel at (x0, y0) [L]: r1 = |y0| (1 where it is 0, flagged by
+    ``on``), R = sqrt(x0^2 + beta^2 r1^2), u1 = (M R - x0)/(beta^2 r1) (module docstring)."""
     beta2 = 1.0 - mach * mach
     r1 = np.abs(y0)
     on = r1 == 0.0
     r1s = np.where(on, 1.0, r1)
     R = np.sqrt(x0 * x0 + beta2 * r1s * r1s)
-    u1 = (mach * R - x0) / (beta2 * r1s)
+    return r1s, on, R, (mach * R - x0) / (beta2 * r1s)
+
+
+def kernel_parts(x0, y0, mach) -> _Parts:
+    """The k-independent part of the planar kernel at (x0, y0) [L] and Mach ``mach`` (``_Parts``)."""
+    x0, y0 = np.broadcast_arrays(np.asarray(x0, float), np.asarray(y0, float))
+    r1s, on, R, u1 = _kernel_geometry(x0, y0, mach)
     second = (mach * r1s / R) / np.sqrt(1.0 + u1 * u1) if mach else None
     return _Parts.of(u1, r1s, x0, K10=-1.0 - x0 / R, second=second, on=on)
 
@@ -275,12 +281,7 @@ def kernel_total(x0, y0, k, mach, fit=EXPONENTIAL_FIT):
     x0, y0 = np.broadcast_arrays(np.asarray(x0, float), np.asarray(y0, float))
     shape = x0.shape
     x0, y0 = x0.reshape(-1), y0.reshape(-1)
-    beta2 = 1.0 - mach * mach
-    r1 = np.abs(y0)
-    on = r1 == 0.0
-    r1s = np.where(on, 1.0, r1)
-    R = np.sqrt(x0 * x0 + beta2 * r1s * r1s)
-    u1 = (mach * R - x0) / (beta2 * r1s)
+    r1s, on, R, u1 = _kernel_geometry(x0, y0, mach)
     k1 = k * r1s
     K1 = -_I1_fit(u1, k1, (np.asarray(fit[0], float), np.asarray(fit[1], float)))
     K1 = K1 - (mach * r1s / R) * np.exp(-1j * k1 * u1) / np.sqrt(1.0 + u1 * u1)
