@@ -105,17 +105,29 @@ def _fe_case(case_path, modal_name, structure_lines):
     return head + f'[structure]\nkind = "fe_modes"\nfile = "{modal_name}"\n' + structure_lines + "\n" + tail
 
 
-def test_goland_beam_modes_as_fe_nodes_flutter(tmp_path):
+GOLAND_ONE_DENSITY = ("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+
+
+@pytest.fixture(scope="module")
+def goland_ref_speed(tmp_path_factory):
+    """The flutter speed of cases/goland.toml at its first density alone, the reference of both
+    Goland FE tests below (computed once for the module)."""
+    from flutter.app.pipeline import flutter
+    from flutter.casefile.loader import load_case
+
+    ref_text = GOLAND.read_text().replace(*GOLAND_ONE_DENSITY)
+    return flutter(load_case(write_case(tmp_path_factory.mktemp("goland_ref"), ref_text, "ref.toml"))).flutter[0].speed_m_s
+
+
+def test_goland_beam_modes_as_fe_nodes_flutter(tmp_path, goland_ref_speed):
     from flutter.app.pipeline import flutter
     from flutter.casefile.loader import load_case
 
     _goland_file(tmp_path / "goland_modes.npz")
     text = _fe_case(GOLAND, "goland_modes.npz", '[[structure.splines]]\nkind = "beam"\nslope = "rotations"\n')
-    text = text.replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
-    ref_text = GOLAND.read_text().replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    text = text.replace(*GOLAND_ONE_DENSITY)
     fe = flutter(load_case(write_case(tmp_path, text)))
-    ref = flutter(load_case(write_case(tmp_path, ref_text, "ref.toml")))
-    u_fe, u_ref = fe.flutter[0].speed_m_s, ref.flutter[0].speed_m_s
+    u_fe, u_ref = fe.flutter[0].speed_m_s, goland_ref_speed
     print("GOLAND", u_fe, u_ref, u_fe / u_ref - 1)
     assert abs(u_fe / u_ref - 1) < 0.003, (u_fe, u_ref)
 
@@ -133,9 +145,20 @@ def _convergence_script():
     return mod
 
 
+@pytest.fixture(scope="module")
+def delta_40_10(tmp_path_factory):
+    """``a_error(40, 10, slope="rotations")`` on the script's k values, once for the module:
+    (the A error, the FE case). The case depends only on the nodes and the slope rule, not on the
+    k values of the error, so the two flutter/indicial tests below take it from here."""
+    return _convergence_script().a_error(40, 10, workdir=tmp_path_factory.mktemp("delta_40_10"), slope="rotations")
+
+
 @pytest.mark.parametrize("n_wing, n_flap", [(40, 10), (200, 40)])
-def test_cropped_delta_plate_modes_at_scattered_nodes_give_the_plates_A(tmp_path, n_wing, n_flap):
-    err, _ = _convergence_script().a_error(n_wing, n_flap, workdir=tmp_path, slope="rotations")
+def test_cropped_delta_plate_modes_at_scattered_nodes_give_the_plates_A(tmp_path, n_wing, n_flap, request):
+    if (n_wing, n_flap) == (40, 10):
+        err, _ = request.getfixturevalue("delta_40_10")
+    else:
+        err, _ = _convergence_script().a_error(n_wing, n_flap, workdir=tmp_path, slope="rotations")
     assert err < 0.005, err
 
 
@@ -211,7 +234,7 @@ def test_units_are_converted_on_reading(tmp_path):
     np.testing.assert_allclose(mm.generalized_mass, si.generalized_mass, rtol=1e-12)
 
 
-def test_goland_from_fore_and_aft_points_without_rotations(tmp_path):
+def test_goland_from_fore_and_aft_points_without_rotations(tmp_path, goland_ref_speed):
     """The elastic axis plus fore and aft points, translations only (`slope = "spline"`): the twist
     from the line through each station, the bending a natural cubic spline."""
     from flutter.app.pipeline import flutter
@@ -229,32 +252,31 @@ def test_goland_from_fore_and_aft_points_without_rotations(tmp_path):
                      shapes=new_sh, frequencies_hz=d["frequencies_hz"], generalized_mass=d["generalized_mass"],
                      mode_names=list(d["mode_names"]))
     text = _fe_case(GOLAND, "fore_aft.json", '[[structure.splines]]\nkind = "beam"\nslope = "spline"\n')
-    text = text.replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
-    ref_text = GOLAND.read_text().replace("densities_kg_m3 = [1.02, 1.225]", "densities_kg_m3 = [1.02]")
+    text = text.replace(*GOLAND_ONE_DENSITY)
     u_fe = flutter(load_case(write_case(tmp_path, text))).flutter[0].speed_m_s
-    u_ref = flutter(load_case(write_case(tmp_path, ref_text, "ref.toml"))).flutter[0].speed_m_s
+    u_ref = goland_ref_speed
     print("GOLAND_FORE_AFT", u_fe, u_ref, u_fe / u_ref - 1)
     assert abs(u_fe / u_ref - 1) < 0.003, (u_fe, u_ref)
 
 
-def test_cropped_delta_flutter_from_scattered_nodes(tmp_path):
+def test_cropped_delta_flutter_from_scattered_nodes(delta_40_10):
     from flutter.app.pipeline import flutter
     from flutter.casefile.loader import load_case
 
-    _, fe_case = _convergence_script().a_error(40, 10, workdir=tmp_path, slope="rotations", k_values=(0.5,))
+    _, fe_case = delta_40_10
     u_fe = flutter(fe_case).flutter[0].speed_m_s
     u_ref = flutter(load_case(DELTA)).flutter[0].speed_m_s
     print("DELTA", u_fe, u_ref, u_fe / u_ref - 1)
     assert abs(u_fe / u_ref - 1) < 0.005, (u_fe, u_ref)
 
 
-def test_splined_natural_modes_feed_the_indicial_solver(tmp_path):
+def test_splined_natural_modes_feed_the_indicial_solver(tmp_path, delta_40_10):
     """Natural-mode coordinates mix deficiency functions; pairs that do not decay like phi are left
     out of T_mean (Stark's scheme as the continuous one) and K(inf) is the plate's, transformed."""
     from flutter.app.pipeline import indicial
 
     script = _convergence_script()
-    _, fe_case = script.a_error(40, 10, workdir=tmp_path, slope="rotations", k_values=(0.5,))
+    _, fe_case = delta_40_10
     _, T = script.write_delta_file(tmp_path / "again.npz", 40, 10)
     case, shapes, _, _ = script.delta_modes()
     from aero.indicial import solve_indicial

@@ -1,6 +1,5 @@
 """The package layout: layers, no import cycles, a standalone flutter.nep, packaging, the README's
 Python example, and documentation that cites only this repository."""
-import os
 import re
 import shutil
 import subprocess
@@ -168,7 +167,11 @@ def _readme_python_example():
     return m.group(1)
 
 
-def test_readme_python_example_runs_and_uses_only_public_names(tmp_path):
+def test_readme_python_example_runs_and_uses_only_public_names(tmp_path, monkeypatch, capsys):
+    """The README's Python example, run from a folder holding a copy of `cases/` (its paths are
+    relative to the repository), in this interpreter: it imports every name it uses itself, so a
+    fresh interpreter would run the same code, and this one saves the second import of numpy,
+    scipy and matplotlib (a ``python -c`` subprocess before). The Agg backend is conftest's."""
     code = _readme_python_example()
     imported = re.findall(r"from (\w+(?:\.\w+)*) import ([\w, ]+)", code)
     import importlib
@@ -178,15 +181,21 @@ def test_readme_python_example_runs_and_uses_only_public_names(tmp_path):
         for name in (n.strip() for n in names.split(",")):
             assert name in public, f"{module}.{name} is not in {module}.__all__"
     shutil.copytree(ROOT / "cases", tmp_path / "cases")  # the example runs from the repository's folder
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
-                          env={**os.environ, "MPLBACKEND": "Agg"})
-    assert done.returncode == 0, done.stderr[-3000:]
+    monkeypatch.chdir(tmp_path)
+    import matplotlib.pyplot as plt
+
+    capsys.readouterr()
+    try:
+        exec(compile(code, "README.md", "exec"), {"__name__": "__main__"})  # noqa: S102  (raises if it fails)
+    finally:
+        plt.close("all")
+    stdout = capsys.readouterr().out
     assert (tmp_path / "vg.png").stat().st_size > 1000
-    lines = done.stdout.splitlines()
-    assert re.fullmatch(r"flutter at 218\.\d\d m/s, 10\.\d{3} Hz \(branch mode \d+\)", lines[0]), done.stdout
+    lines = stdout.splitlines()
+    assert re.fullmatch(r"flutter at 218\.\d\d m/s, 10\.\d{3} Hz \(branch mode \d+\)", lines[0]), stdout
     assert lines[1] == "Flutter and divergence: typical_section"          # result.summary(), the console table
     stiffer = re.fullmatch(r"(\d+\.\d\d) m/s with a 10 % stiffer pitch spring", lines[-1])
-    assert stiffer and float(stiffer.group(1)) > 218.6, done.stdout      # case.replace: a stiffer pitch flutters later
+    assert stiffer and float(stiffer.group(1)) > 218.6, stdout      # case.replace: a stiffer pitch flutters later
 
 
 def test_documentation_cites_only_this_repository():
