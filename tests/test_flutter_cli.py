@@ -1,8 +1,6 @@
 """`flutter-analysis flutter CASE.toml --json FILE`: the JSON fields, and bad input (exit 2, one line)."""
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,11 +13,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SECTION = (ROOT / "cases" / "typical_section.toml").read_text()
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "flutter", *map(str, args)], capture_output=True, text=True,
-                          cwd=ROOT)
-
-
 def variant(tmp_path, old, new, name="bad.toml"):
     assert old in SECTION
     path = tmp_path / name
@@ -27,14 +20,15 @@ def variant(tmp_path, old, new, name="bad.toml"):
     return path
 
 
-def test_flutter_command_writes_the_documented_json(tmp_path):
+def test_flutter_command_writes_the_documented_json(tmp_path, capsys):
     """`flutter --json` (docs/results.md): the header, `flight`, `natural_frequencies_hz` and the
     flutter result's entries at the top level, the schema of run's results.json `flutter`
-    (`flutter` and `divergence` are lists of points, as in earlier versions)."""
+    (`flutter` and `divergence` are lists of points, as in earlier versions). In-process (the
+    CLI's main, which `python -m flutter` runs: tests/test_cli.py runs it as a process)."""
     case = variant(tmp_path, "n_speeds = 80", "n_speeds = 30", "ts.toml")
     out, csv = tmp_path / "ts.json", tmp_path / "ts.csv"
-    p = run("flutter", case, "--json", out, "--csv", csv)
-    assert p.returncode == 0, p.stderr
+    code, stdout, err = run_cli(["flutter", case, "--json", out, "--csv", csv], capsys)
+    assert code == 0, err
     d = json.loads(out.read_text())
     assert {"case", "version", "options", "modes", "flight", "natural_frequencies_hz", "flutter"} <= set(d)
     assert "grid" not in d["options"] and "symmetry" not in d["options"]   # 3-D settings do not apply in 2-D
@@ -64,14 +58,14 @@ def test_flutter_command_writes_the_documented_json(tmp_path):
     assert csv.read_text().startswith("density_kg_m3,speed_m_s,branch,branch_index,re_s_rad_s,im_s_rad_s,"
                                       "frequency_hz,damping_g,reduced_frequency")
     # the summary is on stdout as well
-    assert "218.59" in p.stdout and "flutter" in p.stdout
+    assert "218.59" in stdout and "flutter" in stdout
 
 
-def test_flutter_command_method_override(tmp_path):
+def test_flutter_command_method_override(tmp_path, capsys):
     case = variant(tmp_path, "n_speeds = 80", "n_speeds = 20", "ts.toml")
     out = tmp_path / "k.json"
-    p = run("flutter", case, "--json", out, "--method", "k")
-    assert p.returncode == 0, p.stderr
+    code, _, err = run_cli(["flutter", case, "--json", out, "--method", "k"], capsys)
+    assert code == 0, err
     d = json.loads(out.read_text())
     assert d["method"] == "k" and d["count_checks"] == []
     assert abs(d["flutter"][0]["speed_m_s"] - 218.591123857) < 1e-6
