@@ -1,8 +1,6 @@
 """What the user sees on the console: the summary table (flutter.app.console), warnings on
 stderr, `flutter` without --json, `--json -`, run's summary and every command's --help."""
 import json
-import subprocess
-import sys
 import tomllib
 from dataclasses import replace
 
@@ -74,28 +72,27 @@ def test_warnings_list_flags_and_are_capped(result):
     assert console.warnings(result) == []
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "flutter", *map(str, args)], capture_output=True, text=True,
-                          cwd=ROOT)
-
-
-def test_flutter_without_json_prints_both_goland_densities():
-    p = run("flutter", "cases/goland.toml")
-    assert p.returncode == 0, p.stderr
-    rows = [line.split() for line in p.stdout.splitlines() if line.startswith("flutter ")]
+def test_flutter_without_json_prints_both_goland_densities(capfd):
+    """In-process, as the commands below: the CLI's main, which `python -m flutter` runs (it was a
+    process each, ~1 s of imports; tests/test_cli.py runs the entry point as a process). capfd
+    holds what reaches file descriptors 1 and 2 as well as sys.stdout and sys.stderr."""
+    code, stdout, err = run_cli(["flutter", ROOT / "cases" / "goland.toml"], capfd)
+    assert code == 0, err
+    rows = [line.split() for line in stdout.splitlines() if line.startswith("flutter ")]
     # the default A(p) (phi_frequency on the conforming grid), pinned in tests/test_flutter_cases.py:
     # 171.29 m/s at 1.02 kg/m^3, 159.29 m/s at 1.225 kg/m^3
     assert [(r[1], round(float(r[2]), 1)) for r in rows] == [("1.02", 171.3), ("1.225", 159.3)]
-    assert "root semichord L = 0.9144 m" in p.stdout
+    assert "root semichord L = 0.9144 m" in stdout
 
 
-def test_json_dash_puts_only_json_on_stdout(tmp_path):
+def test_json_dash_puts_only_json_on_stdout(tmp_path, capfd, monkeypatch):
     case = write_case(tmp_path, SECTION.replace("n_speeds = 80", "n_speeds = 20"))
-    p = run("flutter", case, "--json", "-")
-    assert p.returncode == 0, p.stderr
-    d = json.loads(p.stdout)   # nothing else on stdout
+    monkeypatch.chdir(tmp_path)   # a file named "-" would be written here
+    code, stdout, err = run_cli(["flutter", case, "--json", "-"], capfd)
+    assert code == 0, err
+    d = json.loads(stdout)   # nothing else on stdout (file descriptor 1 included)
     assert d["flutter"][0]["speed_m_s"] == pytest.approx(218.591123857, rel=1e-9)
-    assert "Flutter and divergence" in p.stderr and "218.59" in p.stderr
+    assert "Flutter and divergence" in err and "218.59" in err
     assert not list(tmp_path.glob("-"))
 
 
