@@ -19,6 +19,7 @@ import os
 import re
 import resource
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -391,36 +392,32 @@ def test_a_signal_ends_the_run_in_one_line_and_keeps_the_previous_results(tmp_pa
     assert _stages(out, tmp_path) == []
 
 
-def test_a_killed_run_leaves_a_stage_that_the_next_run_removes(tmp_path):
+def test_a_live_runs_stage_is_kept_and_a_killed_runs_is_removed_by_the_next_run(tmp_path):
+    """One slow run (a process launch is ~1 s of imports; these were two tests, one process each):
+    while it lives, ``remove_stale`` keeps its stage; SIGKILLed, it leaves the stage, which the
+    next run into the folder removes, and ``remove_stale`` removes it too (on a copy of the
+    killed run's folder: the stage's name, which holds the dead process's id, is kept)."""
     from flutter.app.output import remove_stale, staged_directory
 
     out = tmp_path / "out"
     before = _previous_results(out)
     proc = _start_run(tmp_path, out)
-    proc.kill()
-    proc.communicate(timeout=30)
+    try:
+        assert remove_stale(out) == [] and len(_stages(out)) == 1     # the stage of a live run is kept
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
     left = _stages(out)
     assert len(left) == 1   # SIGKILL cannot be handled
     assert {p.name: p.read_text() for p in out.iterdir() if p not in left} == before
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    assert len(remove_stale(copy)) == 1 and _stages(copy) == []        # a dead run's stage is removed
     with staged_directory(out) as stage:   # the next run into the same folder
         assert _stages(out) == [stage]
         (stage / "results.json").write_text("{}\n")
     assert _stages(out) == [] and remove_stale(out) == []
     assert sorted(p.name for p in out.iterdir()) == [".flutter-analysis.json", "results.json"]
-
-
-def test_the_stage_of_a_live_run_is_kept(tmp_path):
-    from flutter.app.output import remove_stale
-
-    out = tmp_path / "out"
-    _previous_results(out)
-    proc = _start_run(tmp_path, out)
-    try:
-        assert remove_stale(out) == [] and len(_stages(out)) == 1
-    finally:
-        proc.kill()
-        proc.communicate(timeout=30)
-    assert len(remove_stale(out)) == 1 and _stages(out) == []
 
 
 # ----------------------------------------------------------------- absurd numbers, key by key
