@@ -394,9 +394,12 @@ def test_cli_on_a_dask_scheduler_address(cli_run, result, tmp_path):
 
 def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(tmp_path):
     """The CLI on 2 worker processes, sent SIGTERM once its first record is written: exit 143,
-    the finished records stay, no worker is left, and the rerun computes only the others. Eight
-    variants, each computing its own A(p) (GJ changes Goland's mode shapes): with 2 workers the
-    study is far from done when the first record appears, whatever the machine's speed."""
+    the finished records stay, no worker is left, and the rerun computes only the others. Four
+    variants, each computing its own A(p) (GJ changes Goland's mode shapes; about a second each):
+    the main process writes a record as a worker hands it over, so when the first appears at most
+    the two the workers held can be done, and at least two have not started, whatever the
+    machine's speed (eight variants before: the claim does not depend on the count beyond that,
+    and the rerun computes 4 - kept instead of 8 - kept)."""
     import os
     import signal
     import subprocess
@@ -406,8 +409,8 @@ def test_sigterm_mid_study_keeps_finished_variants_and_rerun_computes_the_rest(t
     path = write_study(tmp_path, """
 [[vary]]
 key = "structure.torsion_stiffness_n_m2"
-range = [0.8e6, 1.2e6, 8]
-""", 'name = "gj8"')
+range = [0.8e6, 1.2e6, 4]
+""", 'name = "gj4"')
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "flutter", "study", str(path), "-o", str(out), "--workers", "2"],
@@ -420,9 +423,9 @@ range = [0.8e6, 1.2e6, 8]
     kept = {p.stem for p in (out / "variants").glob("*.json")}
     assert proc.returncode == 143, err
     assert "a rerun computes only the others" in err
-    assert 1 <= len(kept) < 8
+    assert 1 <= len(kept) < 4
     again = run_study(load_study(path), workers=1, out=out)
-    assert set(again.reused) == kept and len(again.computed) == 8 - len(kept)
+    assert set(again.reused) == kept and len(again.computed) == 4 - len(kept)
     assert set(again.hashes) == kept | set(again.computed)
 
 
