@@ -69,37 +69,52 @@ def test_layers_import_only_downwards(graph):
     assert not bad, "imports against the layers: " + ", ".join(bad)
 
 
-def test_import_flutter_nep_stands_alone():
-    code = ("import sys, flutter.nep; bad = sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('aero', 'structures') or (m.startswith('flutter.') and not m.startswith('flutter.nep'))); print(bad)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "[]"
-
-
-def test_cli_help_and_package_imports_load_no_scipy():
-    """The lazy imports (benchmarks/imports.py measures their time): ``--help`` and importing the
-    package inits load none of scipy, control, mpmath, matplotlib, aero's solvers or structures."""
-    code = ("import runpy, sys\nsys.argv = ['flutter', '--help']\ntry:\n"
+@pytest.fixture(scope="module")
+def fresh_imports():
+    """One fresh interpreter (a launch each before): first ``import flutter.nep`` alone, the modules
+    of aero, structures and flutter it loaded on stderr; then ``flutter --help`` and the package
+    inits, the heavy modules loaded on stderr (both JSON lists, one a line). The second list
+    includes what the first import loaded, as it did in its own process (it imports flutter.nep)."""
+    code = ("import json, runpy, sys\nimport flutter.nep\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('aero', 'structures') or "
+            "(m.startswith('flutter.') and not m.startswith('flutter.nep')))\n"
+            "print(json.dumps(bad), file=sys.stderr)\n"
+            "sys.argv = ['flutter', '--help']\ntry:\n"
             "    runpy.run_module('flutter', run_name='__main__')\nexcept SystemExit:\n    pass\n"
             "import aero, flutter, flutter.app, flutter.casefile, flutter.nep\n"
             "heavy = ('scipy', 'control', 'mpmath', 'matplotlib', 'aero.indicial', 'aero.rational', 'structures')\n"
-            "print(sorted(m for m in sys.modules if m.startswith(heavy)), file=sys.stderr)\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+            "print(json.dumps(sorted(m for m in sys.modules if m.startswith(heavy))), file=sys.stderr)\n")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_import_flutter_nep_stands_alone(fresh_imports):
+    done = fresh_imports
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines()[0] == "[]", done.stderr
+
+
+def test_cli_help_and_package_imports_load_no_scipy(fresh_imports):
+    """The lazy imports (benchmarks/imports.py measures their time): ``--help`` and importing the
+    package inits load none of scipy, control, mpmath, matplotlib, aero's solvers or structures."""
+    done = fresh_imports
     assert "usage: flutter-analysis" in done.stdout, done.stderr
-    assert done.stderr.strip() == "[]"
+    assert done.stderr.strip().splitlines()[1:] == ["[]"], done.stderr
 
 
 def test_old_flat_module_paths_are_gone():
-    """The 0.1 shims (flutter.pipeline, flutter.tracking, aero.rfa, ...) were removed with the rooms."""
-    code = ("import importlib\n"
-            "for name in ('flutter.pipeline', 'flutter.case', 'flutter.nep_contour', 'flutter.tracking',\n"
-            "             'flutter.response_march', 'flutter.plots_rfa', 'aero.rfa'):\n"
-            "    try:\n        importlib.import_module(name)\n        print('found', name)\n"
-            "    except ModuleNotFoundError:\n        print('gone')\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["gone"] * 7
+    """The 0.1 shims (flutter.pipeline, flutter.tracking, aero.rfa, ...) were removed with the rooms
+    (in this interpreter; a subprocess before)."""
+    import importlib
+
+    found = []
+    for name in ("flutter.pipeline", "flutter.case", "flutter.nep_contour", "flutter.tracking",
+                 "flutter.response_march", "flutter.plots_rfa", "aero.rfa"):
+        try:
+            importlib.import_module(name)
+            found.append(name)
+        except ModuleNotFoundError:
+            pass
+    assert found == []
 
 
 def test_public_api_lists_resolve():
