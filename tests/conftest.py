@@ -29,6 +29,35 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 
+#: Session fixtures so costly that every pytest-xdist worker computing its own copy shows in the
+#: suite's time: the tests that use one run on one worker (xdist's "loadgroup" distribution, which
+#: is "load" for every other test). ``bundled_run`` is a whole `run` of the cropped delta.
+GROUPED_FIXTURES = ("bundled_run",)
+
+
+def pytest_configure(config):
+    """``-n auto`` (pyproject) distributes by "load"; "loadgroup" hands out every other test one by
+    one as well and keeps the tests marked ``xdist_group`` on one worker. A worker learns it from
+    its ``workerinput`` (it sends the group names with its collection); without xdist nothing
+    changes."""
+    if getattr(config.option, "dist", "no") == "load":
+        config.option.dist = "loadgroup"
+    if getattr(config, "workerinput", {}).get("flutter_loadgroup"):
+        config.option.loadgroup = True
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    if node.config.getoption("dist", "no") == "loadgroup":
+        node.workerinput["flutter_loadgroup"] = True
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        for name in GROUPED_FIXTURES:
+            if name in getattr(item, "fixturenames", ()):
+                item.add_marker(pytest.mark.xdist_group(name))
+
 
 @pytest.fixture(scope="session")
 def stark_tables():
