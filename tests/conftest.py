@@ -31,7 +31,9 @@ DATA = Path(__file__).resolve().parent / "data"
 
 #: Session fixtures so costly that every pytest-xdist worker computing its own copy shows in the
 #: suite's time: the tests that use one run on one worker (xdist's "loadgroup" distribution, which
-#: is "load" for every other test). ``bundled_run`` is a whole `run` of the cropped delta.
+#: is "load" for every other test). ``bundled_run`` is a whole `run` of the cropped delta. The
+#: tests of a module that share a module- or session-scoped fixture of that module are kept
+#: together the same way (``_module_fixture_group``).
 GROUPED_FIXTURES = ("bundled_run",)
 
 
@@ -52,11 +54,25 @@ def pytest_configure_node(node):
         node.workerinput["flutter_loadgroup"] = True
 
 
+def _module_fixture_group(item):
+    """The module's node id when the test uses a module- or session-scoped fixture defined in its
+    own module (its tests on one worker compute it once, not once per worker), else None."""
+    info = getattr(item, "_fixtureinfo", None)
+    module = item.nodeid.split("::", 1)[0]
+    for defs in (info.name2fixturedefs.values() if info is not None else ()):
+        for fixturedef in defs:
+            if fixturedef.scope in ("module", "session") and fixturedef.baseid == module:
+                return module
+    return None
+
+
 def pytest_collection_modifyitems(items):
     for item in items:
-        for name in GROUPED_FIXTURES:
-            if name in getattr(item, "fixturenames", ()):
-                item.add_marker(pytest.mark.xdist_group(name))
+        names = [name for name in GROUPED_FIXTURES if name in getattr(item, "fixturenames", ())]
+        if not names and (module := _module_fixture_group(item)) is not None:
+            names = [module]
+        for name in names:
+            item.add_marker(pytest.mark.xdist_group(name))
 
 
 @pytest.fixture(scope="session")
