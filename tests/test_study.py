@@ -174,6 +174,23 @@ def test_aero_is_computed_once_for_variants_that_share_it(result, tmp_path):
         assert np.array_equal(model.A(s), fresh.A(s))    # the cached A(p) is the same model
 
 
+@pytest.fixture
+def no_dask_thread_left():
+    """Dask's offload thread (``distributed.utils._offload_executor``, started on first use and
+    kept for the process) would stay in this pytest-xdist worker after the test and make
+    ``flutter.app.parallel.enabled()`` false for every later test there (a fork copies one
+    thread): a fresh executor, which starts its thread only when used, replaces it after the test."""
+    yield
+    from concurrent.futures import ThreadPoolExecutor
+
+    import distributed.utils
+
+    old = distributed.utils._offload_executor
+    distributed.utils._offload_executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="Dask-Offload")
+    old.shutdown(wait=True)
+
+
+@pytest.mark.usefixtures("no_dask_thread_left")
 def test_dask_cluster_gives_the_same_table(result):
     distributed = pytest.importorskip("distributed")
     study = result.study
@@ -377,6 +394,7 @@ high = 1.2e6
     assert np.allclose(marks, expected)
 
 
+@pytest.mark.usefixtures("no_dask_thread_left")
 def test_cli_on_a_dask_scheduler_address(cli_run, result, tmp_path):
     distributed = pytest.importorskip("distributed")
     path, folder, *_ = cli_run
