@@ -30,28 +30,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 
 #: Session fixtures so costly that every pytest-xdist worker computing its own copy shows in the
-#: suite's time: the tests that use one run on one worker (xdist's "loadgroup" distribution, which
-#: is "load" for every other test). ``bundled_run`` is a whole `run` of the cropped delta. The
+#: suite's time: the tests that use one run on one worker (``--dist loadgroup`` in pyproject's
+#: addopts: "load" for every other test). ``bundled_run`` is a whole `run` of the cropped delta. The
 #: tests of a module that share a module- or session-scoped fixture of that module are kept
 #: together the same way (``_module_fixture_group``).
 GROUPED_FIXTURES = ("bundled_run",)
-
-
-def pytest_configure(config):
-    """``-n auto`` (pyproject) distributes by "load"; "loadgroup" hands out every other test one by
-    one as well and keeps the tests marked ``xdist_group`` on one worker. A worker learns it from
-    its ``workerinput`` (it sends the group names with its collection); without xdist nothing
-    changes."""
-    if getattr(config.option, "dist", "no") == "load":
-        config.option.dist = "loadgroup"
-    if getattr(config, "workerinput", {}).get("flutter_loadgroup"):
-        config.option.loadgroup = True
-
-
-@pytest.hookimpl(optionalhook=True)
-def pytest_configure_node(node):
-    if node.config.getoption("dist", "no") == "loadgroup":
-        node.workerinput["flutter_loadgroup"] = True
 
 
 def _module_fixture_group(item):
