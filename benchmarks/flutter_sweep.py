@@ -34,12 +34,13 @@ from flutter.sweep.methods import METHODS
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def best_of(fn, repeat):
+def best_of(fn, repeat, clock=time.perf_counter):
+    """(best, median, last result) of ``repeat`` runs of ``fn`` timed by ``clock`` (seconds)."""
     times, out = [], None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         out = fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return min(times), float(np.median(times)), out
 
 

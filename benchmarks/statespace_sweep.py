@@ -31,7 +31,8 @@ from dataclasses import replace
 import numpy as np
 
 from aero.rational import minimum_state, roger
-from flutter_sweep import six_coordinate_problem  # benchmarks/ is the script's folder
+from flutter_sweep import best_of as _best_of  # benchmarks/ is the script's folder
+from flutter_sweep import six_coordinate_problem
 from flutter.options import FlutterOptions
 from flutter.statespace import rational_model, root_kind
 from flutter.sweep import state_space_sweep
@@ -41,14 +42,9 @@ from flutter.sweep.methods import METHODS
 
 
 def best_of(fn, repeat):
-    """(best, median, last result) of ``repeat`` runs in CPU seconds of this process (``time.process_time``:
-    on the shared machine the wall clock measured the other processes' load)."""
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.process_time()
-        out = fn()
-        times.append(time.process_time() - t)
-    return min(times), float(np.median(times)), out
+    """``flutter_sweep.best_of`` in CPU seconds of this process (``time.process_time``: on the shared
+    machine the wall clock measured the other processes' load)."""
+    return _best_of(fn, repeat, clock=time.process_time)
 
 
 def main(argv=None):
