@@ -13,7 +13,11 @@
    wall and CPU time (user + system of the process and its children) of each, best and median of
    the repeats, and the rows of the speed targets from the best wall times: run/flutter (target
    <= 1.5), run/floor with run's seconds (target: under 5 s on an idle 2-core machine; the floor
-   takes 0.45-0.5 s there) and serial/jobs. Ratios are measured in the same run, so the load of a
+   takes 0.45-0.5 s there) and serial/jobs; and the lower bound of any schedule of run's work on
+   the usable cores against the flutter command: the start of ``run`` (imports, the case, the
+   resource estimate: ``run`` refused by ``--max-hours 1e-9``, which only the work that needs no
+   case, matplotlib's import, could overlap), plus the rest of its serial CPU time divided by the
+   number of cores. Ratios are measured in the same run, so the load of a
    shared machine falls on both sides alike.
 2. ``run`` step by step in this process (flutter.app.report.STEPS, with the run's garbage-collector
    setting, flutter.app.parallel.quiet_collector), the figures and the background parts
@@ -72,14 +76,17 @@ FLOOR = ("import numpy as np, scipy.linalg as la; a = np.random.default_rng(0).s
          "[la.lu_factor(a) for _ in range(2)]; sum(i * i for i in range(2_000_000))")
 
 
-def _command(args, env=None, python_args=("-m", "flutter"), path=ROOT):
-    """(wall s, CPU s) of ``python -m flutter ARGS`` (CPU: user + system of the child and its children)."""
+def _command(args, env=None, python_args=("-m", "flutter"), path=ROOT, status=0):
+    """(wall s, CPU s) of ``python -m flutter ARGS`` (CPU: user + system of the child and its children),
+    which must end with exit status ``status``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run([sys.executable, *python_args, *map(str, args)], check=True, cwd=ROOT,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   env={**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1"),
-                        "PYTHONPATH": str(path), **(env or {})})
+    done = subprocess.run([sys.executable, *python_args, *map(str, args)], check=False, cwd=ROOT,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                          env={**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1"),
+                               "PYTHONPATH": str(path), **(env or {})})
+    if done.returncode != status:
+        raise SystemExit(f"python -m flutter {' '.join(map(str, args))}: exit status {done.returncode}, not {status}")
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -87,6 +94,11 @@ def _command(args, env=None, python_args=("-m", "flutter"), path=ROOT):
 
 def commands(case_path, repeat, against=None):
     kinds = {"floor": ([], None, ("-c", FLOOR), ROOT),
+             # matplotlib's import, the one part of run that needs no case (its start can overlap it)
+             "interpreter": ([], None, ("-c", "pass"), ROOT),
+             "matplotlib": ([], None, ("-c", "import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot"), ROOT),
+             # run's serial start: imports, the case and its resource estimate (refused: exit status 2)
+             "run start": (["run", case_path, "--out", None, "--max-hours", "1e-9"], None, ("-m", "flutter"), ROOT),
              "flutter": (["flutter", case_path], None, ("-m", "flutter"), ROOT),
              "run": (["run", case_path, "--out", None], None, ("-m", "flutter"), ROOT),
              "run jobs": (["run", case_path, "--out", None], {"FLUTTER_ANALYSIS_JOBS": "2"}, ("-m", "flutter"), ROOT),
@@ -99,19 +111,27 @@ def commands(case_path, repeat, against=None):
         for i in range(repeat):
             for name, (args, env, python_args, path) in kinds.items():
                 args = [Path(tmp) / f"out{i}" if a is None else a for a in args]
-                times[name].append(_command(args, env, python_args, path))
+                times[name].append(_command(args, env, python_args, path, status=2 if name == "run start" else 0))
     print(f"commands on {case_path}, {repeat} interleaved repeats (os.cpu_count() = {os.cpu_count()}, "
           f"load average {os.getloadavg()[0]:.1f} at the end):")
-    best = {}
+    best, best_cpu = {}, {}
     for name, rows in times.items():
         walls, cpus = [w for w, _ in rows], [c for _, c in rows]
-        best[name] = min(walls)
+        best[name], best_cpu[name] = min(walls), min(cpus)
         label = f"run jobs of {against}" if name == "run against" else name
         print(f"  {label:<11} wall best {min(walls):6.2f} s, median {statistics.median(walls):6.2f} s;"
               f"  CPU best {min(cpus):6.2f} s, median {statistics.median(cpus):6.2f} s")
     print(f"  ratio run / flutter (best walls) {best['run'] / best['flutter']:.2f}x "
           f"(run with jobs {best['run jobs'] / best['flutter']:.2f}x; target <= 1.5x); "
           f"run serial / run with jobs {best['run serial'] / best['run jobs']:.2f}x")
+    cpus, start = len(os.sched_getaffinity(0)), best["run start"]
+    free = min(start, max(0.0, best_cpu["matplotlib"] - best_cpu["interpreter"]))   # what may run beside the start
+    bound = start + (best_cpu["run serial"] - start - free) / cpus
+    print(f"  lower bound of run on {cpus} cores: its start {start:.2f} s, beside which only the matplotlib import "
+          f"({free:.2f} s) can run, + the rest of its serial CPU ({best_cpu['run serial']:.2f} - {start:.2f} - "
+          f"{free:.2f} s) / {cpus} = {bound:.2f} s = {bound / best['flutter']:.2f}x the flutter command: no schedule "
+          f"of the same work on {cpus} cores beats it; 1.5x needs a serial CPU of at most "
+          f"{start + free + cpus * (1.5 * best['flutter'] - start):.2f} s, with no overhead")
     print(f"  run wall {best['run']:.2f} s = {best['run'] / best['floor']:.2f}x the floor of {best['floor']:.2f} s "
           f"(run with jobs {best['run jobs']:.2f} s = {best['run jobs'] / best['floor']:.2f}x; target under 5 s idle)")
     if against is not None:

@@ -4,7 +4,8 @@ A copy of the page gets a small probe script that records, after the page has lo
 image's natural width, every error event (a resource that failed, a script error), the text of
 the summary table and the positions (getBoundingClientRect) of the summary table and of the
 first figure at a 1280 px wide window, every image's rendered width and smallest legend font
-(``data-legend-px``), the width of the text column and every table's width; `--dump-dom` prints the
+(``data-legend-px``), the width of the text column, every table's width and any word of a table
+cell that is split over two lines; `--dump-dom` prints the
 DOM with the probe's JSON. The
 test skips where no browser is installed, except when the environment variable CI is set (then a
 missing browser is a failure: .ci/run installs it).
@@ -37,6 +38,19 @@ window.addEventListener('load', function () {
     return {w: t.scrollWidth, box: t.getBoundingClientRect().width, head: t.rows[0].textContent.slice(0, 60),
             align: Array.prototype.map.call(t.rows[t.rows.length - 1].cells, function (c) {
               return [c.textContent, getComputedStyle(c).textAlign]; })}; });
+  p.brokenWords = [];   // a word of a table cell split over two lines ("ki|n|d")
+  Array.prototype.forEach.call(document.querySelectorAll('th, td'), function (cell) {
+    var walk = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT), node, m, re = /[^\s\-\u2013]+/g;
+    while ((node = walk.nextNode())) {
+      while ((m = re.exec(node.data))) {
+        var r = document.createRange();
+        r.setStart(node, m.index);
+        r.setEnd(node, m.index + m[0].length);
+        var tops = Array.prototype.map.call(r.getClientRects(), function (b) { return Math.round(b.top); });
+        if (new Set(tops).size > 1) p.brokenWords.push(m[0] + ' in ' + cell.textContent.slice(0, 40));
+      }
+    }
+  });
   var h = document.getElementById('summary'), t = h;
   while (t && t.tagName !== 'TABLE') t = t.nextElementSibling;
   p.table = t ? Array.prototype.map.call(t.rows, function (r) {
@@ -147,6 +161,9 @@ def test_tables_fit_the_column_and_numbers_are_right_aligned(report):
     assert probe["tables"]
     for t in probe["tables"]:
         assert t["w"] <= probe["column"] + 0.5, t
+    # the summary table fits by wrapping between words, not inside them (a header read "ki n d" and
+    # "frequen cy" while cells may break anywhere)
+    assert probe["brokenWords"] == []
     summary = probe["table"]
     head = summary[0]
     assert "eigenvector at the point" in head

@@ -831,7 +831,7 @@ h1{font-size:1.7rem;margin:.5rem 0 .25rem;border-bottom:2px solid #2b5797;paddin
 h2{font-size:1.3rem;margin-top:2.2rem;color:#2b5797;border-bottom:1px solid #d0d7de;padding-bottom:.2rem}
 h3{font-size:1.05rem;margin-top:1.5rem}
 table{border-collapse:collapse;margin:.8rem 0;font-size:.9rem;max-width:100%}
-th,td{border:1px solid #d0d7de;padding:.3rem .5rem;text-align:left;vertical-align:top;overflow-wrap:anywhere}
+th,td{border:1px solid #d0d7de;padding:.3rem .5rem;text-align:left;vertical-align:top;overflow-wrap:break-word}
 td.num{text-align:right;white-space:nowrap;font-variant-numeric:tabular-nums}
 th{background:#f0f3f6;font-weight:600}
 th.num{text-align:right}
