@@ -81,6 +81,9 @@ def _lags(t: Table, n_lags_given, n_lags):
     for v in raw:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or v == float("inf"):
             raise t.error("lags", f"must hold lags > 0 [U/L] (poles -beta), got {v!r}")
+        t.check_range("lags", float(v))
+    if len(set(raw)) != len(raw):   # a repeated lag is a second, identical lag state and root
+        raise t.error("lags", f"must not repeat a lag, got {raw}")
     if n_lags_given and len(raw) != n_lags:
         raise t.error("lags", f"must hold `approximations.n_lags` = {n_lags} values, got {len(raw)}")
     return tuple(float(v) for v in raw), len(raw)

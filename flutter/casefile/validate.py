@@ -78,6 +78,8 @@ PHYSICAL_RANGES = {
     "flutter.k_max": (1e-6, 1e3),
     "approximations.k_min": (1e-6, 1e3),
     "approximations.k_max": (1e-6, 1e3),
+    # lags beta [U/L] (poles -beta) lie among the reduced frequencies of the fit, as k_min, k_max
+    "approximations.lags": (1e-6, 1e3),
     "response.duration_s": (1e-9, 1e5),
     "response.pulse_s": (1e-9, 1e5),
     "response.frequency_hz": (1e-6, 1e6),
@@ -285,6 +287,10 @@ class Table:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise self.error(key, f"must hold finite numbers only, got {_show(v)}")
         return [[float(v) for v in row] for row in value]
+
+    def check_range(self, key, value: float) -> None:
+        """The ``PHYSICAL_RANGES`` entry of ``key`` for a value the caller read with ``raw``."""
+        _check_range(self, key, value)
 
     def raw(self, key, default=_REQUIRED):
         return self._get(key, default)
