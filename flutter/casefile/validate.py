@@ -68,6 +68,9 @@ PHYSICAL_RANGES = {
     "flutter.n_k": (10, 1_000_000_000),
     "flutter.sweep_every": (0, 1_000_000),
     "flutter.maxit": (2, 10_000),
+    # Newton's relative residual: double precision reaches 1e-16 (measured on the bundled cases),
+    # not below: a smaller tol is never met and every root runs all `maxit` steps
+    "flutter.tol": (1e-16, 1e-10),
     "flutter.pk_maxit": (2, 10_000),
     # the search band tops out at band_high x the highest natural frequency: 100 x already lies far
     # above every root the modes give; 1e300 overflows |s| and no contour can be placed
