@@ -250,7 +250,7 @@ def _limited(args, limit_bytes, timeout=60):
 
 
 OVERSIZED = ["grid__elements_over_memory_cap", "grid__aero_counts_over_memory_cap", "grid__steps_over_time_cap", "grid__steps_over_memory_cap",
-             "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap",
+             "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap", "flutter__maxit_over_time_cap",
              "structure__beam_elements_over_memory_cap", "structure__quadrature_over_memory_cap",
              "structure__stations_over_memory_cap", "approximations__n_k_over_cap", "response__n_times_over_cap"]
 

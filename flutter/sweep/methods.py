@@ -16,8 +16,16 @@ from flutter.sweep.classical import k_method, pk_method
 from flutter.sweep.state_space import state_space_sweep
 from flutter.sweep.tracking import nonlinear
 
-__all__ = ["FlutterMethodSpec", "METHODS", "register", "analyze", "solver_for", "method_title", "unused_options",
-           "COMMON_OPTIONS"]
+__all__ = [
+    "COMMON_OPTIONS",
+    "METHODS",
+    "FlutterMethodSpec",
+    "analyze",
+    "method_title",
+    "register",
+    "solver_for",
+    "unused_options",
+]
 
 
 #: Fields of ``FlutterOptions`` that every method takes (the pipeline reads them, not the method).
@@ -34,6 +42,8 @@ K_POINT_BYTES = 300.0            # per reduced frequency and matrix entry of the
 K_POINT_S = 1e-4                 # per reduced frequency [s / n^2]
 K_FIXED_S = 0.2                  # k-method per density: the search set-up and the crossings [s]
 PK_S = 2e-5                      # per speed, branch and p-k iteration [s / n]
+NEWTON_STEP_S = 2e-3             # per speed, branch and Newton step of the sweep beyond the default
+                                 # maxit (measured 1.0-1.3e-3 with an unreachable tol, all steps run)
 STATE_LAGS = 4                   # lag states per coordinate assumed by the state-space estimate
 STATE_SPEED_S = 0.005            # per speed of the state-space sweep: assignment, labels, steps [s]
 STATE_EIG_S = 3e-9               # per speed: the eigendecomposition of the state matrix [s / ns^3]
@@ -44,8 +54,14 @@ def _speed_loop(n, D, V):
 
 
 def _nonlinear_cost(n, D, V, options):
-    return [("contour sweeps", "flutter.n_nodes", str(options.n_nodes), CONTOUR_BYTES * options.n_nodes * n * n,
-             D * V * NODE_S * options.n_nodes * n * n), _speed_loop(n, D, V)]
+    """SPEED_S covers Newton converging within the default ``maxit``; steps a larger ``maxit``
+    allows are counted in full (a root that does not converge takes every one of them)."""
+    parts = [("contour sweeps", "flutter.n_nodes", str(options.n_nodes), CONTOUR_BYTES * options.n_nodes * n * n,
+              D * V * NODE_S * options.n_nodes * n * n), _speed_loop(n, D, V)]
+    extra = options.maxit - FlutterOptions.maxit
+    if extra > 0:
+        parts.append(("Newton steps", "flutter.maxit", str(options.maxit), 0.0, D * V * n * extra * NEWTON_STEP_S))
+    return parts
 
 
 def _k_cost(n, D, V, options):
