@@ -209,6 +209,28 @@ def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monk
     assert os.readlink(tmp_path / "to_device") == "/dev/null"
 
 
+@pytest.mark.parametrize("args, expect", [
+    (["run", "CASE", "--axis", "bad"], r"^flutter-analysis run: argument --axis: invalid choice: 'bad'"),
+    (["flutter", "CASE", "--json", "x.json", "--bogus"], r"^flutter-analysis: unrecognized arguments: --bogus"),
+    (["flutter"], r"^flutter-analysis flutter: the following arguments are required: case"),
+    (["nope"], r"^flutter-analysis: argument command: invalid choice: 'nope'"),
+    (["run", "CASE", "--max-hours", "nan"], r"^flutter-analysis run: argument --max-hours: must be a number > 0"),
+    (["rfa", "CASE", "--json", "x.json", "--speed", "abc"], r"^flutter-analysis rfa: argument --speed: invalid float"),
+], ids=["choice", "unknown_option", "missing_case", "unknown_command", "bad_cap", "bad_float"])
+def test_a_bad_command_line_is_refused_in_one_line(args, expect, tmp_path, capsys, monkeypatch):
+    """argparse printed its usage (four lines and more) before the error: now one line, exit 2."""
+    from flutter.app.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main([str(ROOT / "cases" / "typical_section.toml") if a == "CASE" else a for a in args])
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert exc.value.code == 2 and len(lines) == 1, err
+    assert re.search(expect, lines[0]) and "--help`)" in lines[0], lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_json_dash_writes_to_stdout_only(tmp_path, capsys):
     import json
 

@@ -61,8 +61,16 @@ class Progress:
         self.stream.flush()
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line on stderr, exit status 2 (argparse
+    prints the usage first: four lines and more); the sub-command parsers are of this class too."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {' '.join(message.split())} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="flutter-analysis",
+    parser = OneLineParser(prog="flutter-analysis",
                                      description="Flutter analysis of lifting surfaces in incompressible flow")
     parser.add_argument("--version", action="version", version=f"flutter-analysis {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
