@@ -182,12 +182,17 @@ def _output_cases(tmp_path):
         "json_dangling_link": (["flutter", "--json", "dangling"], r"--json dangling: is a symlink to nothing"),
         "json_and_csv_same": (["flutter", "--json", "x.json", "--csv", "./x.json"], r"--csv ./x.json: names the same output as --json"),
         "json_folder_name": (["flutter", "--json", "new/"], r"--json new/: names a folder"),
+        # matplotlib refused these after the work, with a traceback and the JSON already written
+        "figure_unknown_format": (["modes", "--json", "x.json", "--figure", "m.txt"],
+                                  r"--figure m.txt: must end in a figure format \(.png, .*got '\.txt'"),
+        "figure_no_suffix": (["modes", "--json", "x.json", "--figure", "modes"],
+                             r"--figure modes: must end in a figure format .*got no suffix"),
     }
 
 
 @pytest.mark.parametrize("kind", ["out_is_a_file", "out_under_a_file", "json_is_a_directory", "csv_is_a_directory",
                                   "json_empty", "json_to_a_device", "json_dangling_link", "json_and_csv_same",
-                                  "json_folder_name"])
+                                  "json_folder_name", "figure_unknown_format", "figure_no_suffix"])
 def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monkeypatch):
     args, expect = _output_cases(tmp_path)[kind]
     monkeypatch.chdir(tmp_path)

@@ -68,6 +68,9 @@ def to_jsonable(obj):
 
 #: Command-line destinations of output files and folders: argparse dest -> option.
 FILE_ARGUMENTS = {"json": "--json", "csv": "--csv", "figure": "--figure"}
+#: Figure formats ``--figure`` may name by its suffix: those matplotlib writes with its own
+#: backends and Pillow (``pgf`` needs a TeX installation; no suffix has no format).
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
 DIR_ARGUMENTS = {"out": "--out", "export": "--export"}
 
 
@@ -80,6 +83,8 @@ def check_output_arguments(args) -> None:
         if value is None:
             continue
         check_output_file(value, flag)
+        if dest == "figure":
+            check_figure_format(value, flag)
         key = "-" if str(value) == "-" else os.path.realpath(value)
         if key in seen:
             raise OutputError(f"{flag} {value}: names the same output as {seen[key]}")
@@ -88,6 +93,16 @@ def check_output_arguments(args) -> None:
         value = getattr(args, dest, None)
         if value is not None:
             check_output_dir(value, flag)
+
+
+def check_figure_format(path, argument: str) -> None:
+    """Refuse a figure file whose suffix names no format of ``FIGURE_FORMATS`` (matplotlib failed
+    on it only after the work, once the JSON was written)."""
+    suffix = Path(os.fspath(path)).suffix.lower().lstrip(".")
+    if suffix not in FIGURE_FORMATS:
+        got = f"'.{suffix}'" if suffix else "no suffix"
+        raise OutputError(f"{argument} {os.fspath(path)}: must end in a figure format "
+                          f"({', '.join('.' + f for f in FIGURE_FORMATS)}), got {got}")
 
 
 def check_output_file(path, argument: str) -> None:
