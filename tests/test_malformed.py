@@ -236,6 +236,22 @@ def test_a_bad_command_line_is_refused_in_one_line(args, expect, tmp_path, capsy
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("extra, expect", [
+    (["--speed", "inf"], r"--speed must be in \[0.01, 10000\] .*got inf"),
+    (["--speed", "1e300"], r"--speed must be in \[0.01, 10000\] .*got 1e\+300"),
+    (["--speed", "100", "--density", "1e300"], r"--density must be in \[1e-06, 2000\] .*got 1e\+300"),
+], ids=["speed_inf", "speed_huge", "density_huge"])
+def test_rfa_export_conditions_outside_the_case_ranges_are_refused(extra, expect, tmp_path, capsys):
+    """--speed inf and 1e300 ended in tracebacks after the fits (U must be > 0; an overflow in
+    U^2 K2); --density 1e300 was exported."""
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    args = ["rfa", str(ROOT / "cases" / "typical_section.toml"), "--json", str(out_dir / "x.json"),
+            "--export", str(out_dir / "export"), *extra]
+    code, out, err = run_main(args, capsys)
+    assert_refused(code, out, err, expect, out_dir)
+
+
 def test_json_dash_writes_to_stdout_only(tmp_path, capsys):
     import json
 

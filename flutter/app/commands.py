@@ -213,10 +213,17 @@ def _rfa(args, Progress):
         raise InputError("--speed and --density need --export DIR")
     if args.export is not None and args.speed is None:
         raise InputError("--export needs --speed (the airspeed [m/s] of the exported state space)")
-    for name in ("speed", "density"):
+    from flutter.casefile.validate import PHYSICAL_RANGES
+
+    # the ranges of the case's speeds and densities (docs/limits.md): inf and 1e300 ended in tracebacks
+    for name, field in (("speed", "flight.speeds_m_s"), ("density", "flight.densities_kg_m3")):
         value = getattr(args, name)
+        low, high = PHYSICAL_RANGES[field]
         if value is not None and not value > 0:
             raise InputError(f"--{name} must be > 0, got {value}")
+        if value is not None and not low <= value <= high:
+            raise InputError(f"--{name} must be in [{low:g}, {high:g}] (the range of `{field}`, docs/limits.md), "
+                             f"got {value:g}")
     case = load_case(args.case)
     approx = approximations(case)
     if args.export is not None:
