@@ -187,12 +187,17 @@ def _output_cases(tmp_path):
                                   r"--figure m.txt: must end in a figure format \(.png, .*got '\.txt'"),
         "figure_no_suffix": (["modes", "--json", "x.json", "--figure", "modes"],
                              r"--figure modes: must end in a figure format .*got no suffix"),
+        # a folder that holds no new files although os.access says it is writable (for root): the
+        # writes failed after the work
+        "json_in_proc": (["flutter", "--json", "/proc/x.json"], r"--json /proc/x.json: cannot create a file in /proc"),
+        "out_in_proc": (["run", "--out", "/proc/flutter_out"], r"--out /proc/flutter_out: cannot create a file in /proc"),
     }
 
 
 @pytest.mark.parametrize("kind", ["out_is_a_file", "out_under_a_file", "json_is_a_directory", "csv_is_a_directory",
                                   "json_empty", "json_to_a_device", "json_dangling_link", "json_and_csv_same",
-                                  "json_folder_name", "figure_unknown_format", "figure_no_suffix"])
+                                  "json_folder_name", "figure_unknown_format", "figure_no_suffix", "json_in_proc",
+                                  "out_in_proc"])
 def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monkeypatch):
     args, expect = _output_cases(tmp_path)[kind]
     monkeypatch.chdir(tmp_path)

@@ -152,6 +152,7 @@ def check_output_dir(path, argument: str = "--out") -> None:
             raise OutputError(f"{argument} {text}: is {_kind(folder)}, not a folder")
         if not os.access(folder, os.W_OK | os.X_OK):
             raise OutputError(f"{argument} {text}: no permission to write into this folder")
+        _check_creatable(folder, argument, text)
         _check_unmarked(folder, argument)
         return
     _check_parent(folder.parent, argument, text)
@@ -176,6 +177,19 @@ def _check_parent(parent: Path, argument: str, text: str) -> None:
         raise OutputError(f"{argument} {text}: {ancestor} is {kind}, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise OutputError(f"{argument} {text}: no permission to write into {ancestor}")
+    _check_creatable(ancestor, argument, text)
+
+
+def _check_creatable(folder: Path, argument: str, text: str) -> None:
+    """Create and remove an empty file in ``folder``: ``os.access`` answers yes for root on any
+    folder, and a folder of /proc or /sys (or a full disk) failed only when the results were
+    written, after the work."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".flutter-probe-{os.getpid()}-", dir=folder)
+    except OSError as exc:
+        raise OutputError(f"{argument} {text}: cannot create a file in {folder} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(name)
 
 
 def _kind(path: Path) -> str | None:
