@@ -230,6 +230,7 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     else:
         planform, L = parse_planform(top.table("planform"), file)
     surfaces = tuple(parse_control_surface(t, planform, file) for t in top.tables("control_surfaces", []))
+    _check_surface_names([cs.name for cs in surfaces], file)
     grid = parse_grid(top.table("grid", {}) if top.has("grid") else Table({}, "grid", file))
     modes = tuple(parse_mode(t, surfaces, file) for t in top.tables("modes", []))
     names = [m.name for m in modes]
@@ -265,6 +266,16 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
     return case
 
 
+
+
+def _check_surface_names(names: list, file: str) -> None:
+    """Control-surface names are mode regions beside "wing" (checked before the modes, which
+    otherwise reported `modes[4].region` must be one of 'wing', 'wing')."""
+    if "wing" in names:
+        raise CaseError(file, f"`control_surfaces[{names.index('wing')}].name` must not be 'wing' "
+                              "(the region of the wing itself)")
+    if len(set(names)) != len(names):
+        raise CaseError(file, f"`control_surfaces.name` must not repeat a surface, got {names}")
 
 
 #: Most elements (i_s x j_s) a grid may ask for: the wing matrix alone takes 8 N^2 bytes, 8 TB at
