@@ -38,7 +38,7 @@ import numpy as np
 from aero.grid import Planform
 from aero.modes import PolynomialMode, TabulatedMode
 
-from .modal import ModalModel, StructureError
+from .modal import DEFINITENESS_RTOL, ModalModel, StructureError
 
 #: Gauss points per direction and piece for modes that are not polynomials.
 DEFAULT_POINTS = 16
@@ -235,8 +235,10 @@ class Plate:
     def modal_model(self, modes) -> ModalModel:
         """ModalModel of the given mode shapes (``aero.modes`` objects)."""
         modes = tuple(modes)
+        M = self.mass_matrix(modes)
+        _check_independent(M, modes)
         K = self.stiffness_matrix(modes)
-        return ModalModel(M=self.mass_matrix(modes), K=0.5 * (K + K.T), names=tuple(m.name for m in modes),
+        return ModalModel(M=M, K=0.5 * (K + K.T), names=tuple(m.name for m in modes),
                           shapes=modes, reference_length_m=self.reference_length_m,
                           description=f"Ritz plate, m'' = {self.areal_density_kg_m2} kg/m^2, "
                                       f"D = {self.flexural_rigidity_n_m} N m, nu = {self.poisson_ratio}")
@@ -332,3 +334,18 @@ def _pw(base, power: int):
     if power < 0:
         return np.zeros_like(base)
     return base**power
+
+
+def _check_independent(M: np.ndarray, modes) -> None:
+    """The plate's generalized mass of ``[[modes]]`` must be positive definite: a zero shape, or
+    shapes that repeat or combine to zero on the wing, make it singular. Reported with the modes
+    of that combination (it was reported as `structure.mass_matrix`, a key a plate does not have)."""
+    lam, vec = np.linalg.eigh(0.5 * (M + M.T))
+    scale = np.max(np.abs(lam)) if lam.size else 0.0
+    if scale > 0 and lam[0] > DEFINITENESS_RTOL * scale:
+        return
+    weight = np.abs(vec[:, 0])
+    names = [m.name for m, w in zip(modes, weight) if w > 0.1 * weight.max()]
+    what = f"mode {names[0]!r} is zero" if len(names) == 1 else f"modes {', '.join(map(repr, names))} combine to zero"
+    raise StructureError(f"`modes` must be independent shapes on the wing: {what} there (the plate's generalized "
+                         f"mass matrix has smallest eigenvalue {lam[0]:.3g}, largest {lam[-1]:.3g})")

@@ -148,7 +148,8 @@ def test_negative_support_stiffness_is_rejected():
 
 def test_linearly_dependent_modes_give_a_singular_mass_error():
     modes = (MODES[0], PolynomialMode("plunge_again", ((0, 0, 2.0),)))
-    with pytest.raises(StructureError, match=r"`structure.mass_matrix` must be positive definite"):
+    with pytest.raises(StructureError, match=r"^`modes` must be independent shapes on the wing: modes "
+                                             r"'[a-z_]+', 'plunge_again' combine to zero there"):
         plate().modal_model(modes)
 
 
