@@ -345,6 +345,20 @@ def test_oversized_cases_are_refused_under_a_2_gb_address_space(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_many_densities_are_named_in_the_estimate(tmp_path, capsys):
+    """5000 densities at 100 speeds: over the time cap, and the line names both fields (it said
+    `flight.n_speeds` = 100 alone, which is not what to lower)."""
+    case = tmp_path / "dense.toml"
+    densities = ", ".join(f"{0.5 + 1e-4 * i:.4f}" for i in range(5000))
+    case.write_text(VALID.replace("densities_kg_m3 = [1.225]", f"densities_kg_m3 = [{densities}]")
+                    .replace("n_speeds = 80", "n_speeds = 100"))
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`flight.n_speeds x flight.densities_kg_m3` = 100 x 5000 densities needs about "
+                                   r".* for the speed loop \(cap 1 h\)", out_dir)
+
+
 def test_force_prints_the_estimate_and_memory_exhaustion_is_one_line(tmp_path):
     """With --force the 300 x 300 grid goes on and cannot get its 20 GB wing matrix under a 2 GB
     address space: MemoryError ends with exit status 2 and one line, not a traceback."""

@@ -49,8 +49,16 @@ STATE_SPEED_S = 0.005            # per speed of the state-space sweep: assignmen
 STATE_EIG_S = 3e-9               # per speed: the eigendecomposition of the state matrix [s / ns^3]
 
 
+def _speeds(D, V):
+    """The fields a speed loop's cost grows with: the speeds, and the densities when there are several
+    (100 000 densities were reported as `flight.n_speeds` = 80)."""
+    if D == 1:
+        return "flight.n_speeds", str(V)
+    return "flight.n_speeds x flight.densities_kg_m3", f"{V} x {D} densities"
+
+
 def _speed_loop(n, D, V):
-    return ("speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n), D * V * SPEED_S)
+    return ("speed loop", *_speeds(D, V), D * V * n * (BRANCH_BYTES + 64.0 * n), D * V * SPEED_S)
 
 
 def _nonlinear_cost(n, D, V, options):
@@ -70,13 +78,13 @@ def _k_cost(n, D, V, options):
 
 
 def _pk_cost(n, D, V, options):
-    return [("p-k speed loop", "flight.n_speeds", str(V), D * V * n * (BRANCH_BYTES + 64.0 * n),
+    return [("p-k speed loop", *_speeds(D, V), D * V * n * (BRANCH_BYTES + 64.0 * n),
              D * PK_S * V * n * options.pk_maxit)]
 
 
 def _state_space_cost(n, D, V, options):
     ns = 2 * n + STATE_LAGS * n
-    return [("state-space sweep", "flight.n_speeds", str(V), D * V * ns * (BRANCH_BYTES + 16.0 * ns),
+    return [("state-space sweep", *_speeds(D, V), D * V * ns * (BRANCH_BYTES + 16.0 * ns),
              D * V * (STATE_SPEED_S + STATE_EIG_S * ns**3))]
 
 
