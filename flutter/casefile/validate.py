@@ -108,6 +108,11 @@ PHYSICAL_RANGES = {
         "plunge_stiffness_n_m2", "pitch_stiffness_n", "flexural_rigidity_n_m", "bending_stiffness_n_m2",
         "torsion_stiffness_n_m2", "flap.hinge_stiffness_n", "supports.plunge_stiffness_n_m",
         "supports.pitch_stiffness_n_m_rad", "hinges.rotation_stiffness_n_m_rad", "hinges.translation_stiffness_n_m")},
+    # generalized matrices of `kind = "matrices"`, entry by entry, as the stiffnesses above (1e300 was
+    # taken, its natural frequencies near 1e150 rad/s)
+    **{f"structure.{k}": (-1e15, 1e15) for k in ("mass_matrix", "stiffness_matrix", "damping_matrix")},
+    # mode numbers of a modal file (a NASTRAN mode id is a positive integer)
+    "structure.mode_numbers": (1, 1e9),
 }
 
 #: Largest damping value of [structure.damping] (g or zeta): ten times critical is already a
@@ -289,6 +294,7 @@ class Table:
             for v in row:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise self.error(key, f"must hold finite numbers only, got {_show(v)}")
+                _check_range(self, key, float(v))
         return [[float(v) for v in row] for row in value]
 
     def check_range(self, key, value: float) -> None:
