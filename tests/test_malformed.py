@@ -594,6 +594,21 @@ def test_an_absurd_number_is_refused_at_the_boundary(path, data, leaf):
             assert re.search(rf"`[^`]*\b{re.escape(key)}`", message), (leaf, value, message)  # the field itself
 
 
+def test_fe_nodes_placed_off_the_wing_are_refused(tmp_path, capsys):
+    """`structure.origin_m` 100 m ahead of the FE nodes was taken: every spline extrapolated its
+    shapes onto the wing from 100 L away. Refused while the case is read, naming origin_m."""
+    fe = ROOT / "cases" / "fe_wing"
+    text = (fe / "fe_wing.toml").read_text().replace('file = "fe_wing_modes.csv"',
+                                                     f'file = "{fe / "fe_wing_modes.csv"}"\norigin_m = [100.0, 0.0, 0.0]')
+    case = tmp_path / "far.toml"
+    case.write_text(text)
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("modes", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`structure.origin_m` = \[100.0, 0.0, 0.0\] puts no FE node of .*fe_wing_modes.csv "
+                                   r"on the wing: the nodes lie at x = -100 .. -98 L", out_dir)
+
+
 def test_band_high_is_bounded_in_one_line(tmp_path, capsys):
     """`flutter.band_high = 1e300` ended in a traceback (ContourError); now the case is refused
     before the work with the rule."""

@@ -184,6 +184,18 @@ def parse_structure(t: Table, partial: dict) -> StructureSection:
 
 
 
+def _check_nodes_on_wing(t: Table, modal, origin, L: float, planform) -> None:
+    """Some FE node must lie on the wing (within 0.1 L of it) once placed by ``origin_m``: else
+    every spline extrapolates its shapes onto the wing from afar (an origin 100 m off was taken)."""
+    rel = (np.asarray(modal.node_xyz, float) - np.asarray(origin, float)) / L
+    x, y, pad = rel[:, 0], rel[:, 1], 0.1
+    near = (y >= -pad) & (y <= planform.semispan + pad) & (x >= planform.x_le(np.clip(y, 0, None)) - pad) & (x <= 2.0 + pad)
+    if not np.any(near):
+        raise t.error("origin_m", f"= {list(origin)} puts no FE node of {modal.file} on the wing: the nodes lie at "
+                                  f"x = {x.min():.3g} .. {x.max():.3g} L, y = {y.min():.3g} .. {y.max():.3g} L from the "
+                                  f"root leading edge, the wing at x = 0 .. 2 L, y = 0 .. {planform.semispan:.3g} L")
+
+
 def _check_frequencies(t: Table, model: ModalModel) -> None:
     """A flutter analysis needs a natural frequency above zero (the search band is built on them)."""
     freqs = np.asarray(model.natural_frequencies_hz, float)
@@ -339,6 +351,7 @@ def _fe_modes(t: Table, partial, damping):
     if len(origin) != 3:
         raise t.error("origin_m", f"must be [x, y, z] of the root leading edge [m], got {origin}")
     modal = read_modal_file(path, reference_chord_m=2.0 * L)
+    _check_nodes_on_wing(t, modal, origin, L, partial["planform"])
     numbers = None
     if t.has("mode_numbers"):
         numbers = t.numbers("mode_numbers")
