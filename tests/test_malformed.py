@@ -609,6 +609,18 @@ def test_fe_nodes_placed_off_the_wing_are_refused(tmp_path, capsys):
                                    r"on the wing: the nodes lie at x = -100 .. -98 L", out_dir)
 
 
+def test_a_shift_alone_that_amplifies_rounding_is_refused(tmp_path, capsys):
+    """`response.shift_rad_s` without `mu_rad_s` was applied to the automatic contour unchecked:
+    1e4 rad/s gave NaN responses with exit status 0. It is checked as with a given scale."""
+    case = tmp_path / "shifted.toml"
+    case.write_text(VALID.replace('contour = "hyperbola"', 'contour = "hyperbola"\nshift_rad_s = 1e4'))
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("response", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`response.contour`: the hyperbola with mu = .* and shift = 10000 rad/s crosses "
+                                   r"the real axis .* amplifies rounding by e\^.*; give shift_rad_s <=", out_dir)
+
+
 def test_band_high_is_bounded_in_one_line(tmp_path, capsys):
     """`flutter.band_high = 1e300` ended in a traceback (ContourError); now the case is refused
     before the work with the rule."""

@@ -715,6 +715,9 @@ def _given_contour(shape, window, spec, singular, tol):
                                     shift=spec.get("shift_rad_s"))
     else:
         auto, _ = choose_contour(shape, t0, t1, singular, tol=tol)
+        if "shift_rad_s" in spec:   # a shift alone: checked and the rest chosen for it, as with a scale
+            # (applied unchecked, a shift of 1e4 rad/s gave NaN and 100 an error estimate of 32, exit 0)
+            auto, _ = contour_for_scale(shape, auto.mu, t0, t1, singular, tol=tol, shift=spec["shift_rad_s"])
     g = InversionContour(shape, auto.mu, spec.get("theta_max", auto.theta_max),
                          spec.get("n_nodes", auto.n_nodes), (t0, t1), spec.get("shift_rad_s", auto.shift))
     sing = np.asarray(singular, complex)
