@@ -128,6 +128,27 @@ def _density(t: Table, partial):
     return t.number("density_kg_m3", default, low=0, low_open=True)
 
 
+#: Largest |zeta(theta_max)| of a given contour: its ends at |s| <= 1e6 mu (mu <= 1e8 rad/s) keep
+#: T(s) ~ M s^2 far from overflow; the hyperbola's theta_max = 1000 reached |zeta| = 4e149.
+MAX_ZETA = 1e6
+
+
+def _check_theta_max(t: Table, contour: str, theta_max: float) -> None:
+    """``theta_max`` within the shape's limit and with |zeta(theta_max)| <= ``MAX_ZETA``."""
+    shape = CONTOURS[contour]
+    def ok(th):
+        return th <= shape.theta_limit and abs(shape.zeta(complex(th))) <= MAX_ZETA
+
+    if ok(theta_max):
+        return
+    lo, hi = 0.0, min(theta_max, shape.theta_limit)
+    for _ in range(60):            # the largest admissible theta_max, for the message
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    raise t.error("theta_max", f"must be <= {lo:.4g} for the {contour} contour (its ends within the shape's limit "
+                               f"and |zeta| <= {MAX_ZETA:g}), got {theta_max:g}")
+
+
 def parse_response(t: Table, partial: dict) -> ResponseOptions:
     """Validate ``[response]`` (module docstring) -> ResponseOptions."""
     d = ResponseOptions
@@ -165,6 +186,8 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
         v = t.number(key, None, low=0, low_open=True)
         if v is not None:
             params[key] = v
+    if "theta_max" in params:
+        _check_theta_max(t, contour, params["theta_max"])
     shift = t.number("shift_rad_s", None)
     if shift is not None:
         params["shift_rad_s"] = shift
