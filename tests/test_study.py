@@ -282,6 +282,13 @@ values = [9e6, 1e7]
     ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6]\nrange = [1, 2, 3]', "",
      ["`vary[0].values`", "exactly one"]),
     ("", "", ["`vary` is required"]),
+    # a repeated variant was computed again and counted twice in the summary ("2 of 2 variants flutter")
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6, 9e5, 1000000]', "",
+     ["`vary[0].values` must not repeat a value, got [1000000.0, 900000.0, 1000000]"]),
+    ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nrange = [1e6, 1e6, 3]', "",
+     ["`vary[0].range` start and stop must differ"]),
+    (('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6, 1e6]\n[[vary]]\nkey = "flight.n_speeds"\n'
+      'values = [5, 5]'), 'combine = "zip"', ['`study.combine` = "zip" must not repeat a variant']),
     ('[[vary]]\nkey = "structure.torsion_stiffness_n_m2"\nvalues = [1e6]', "combin = \"zip\"",
      ["`study.combin`", "did you mean `combine`"]),
 ])

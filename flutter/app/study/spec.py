@@ -225,6 +225,8 @@ def _range(t: Table) -> tuple:
         raise t.error("range", f"n (the third entry) must be an integer in [2, {MAX_VARIANTS}], got {n!r}")
     if not all(np.isfinite([start, stop])):
         raise t.error("range", f"start and stop must be finite, got {start!r}, {stop!r}")
+    if start == stop:
+        raise t.error("range", f"start and stop must differ (else every variant is the same case), got {start!r} twice")
     points = np.linspace(start, stop, n)
     if isinstance(start, int) and isinstance(stop, int) and np.all(points == np.round(points)):
         return tuple(int(v) for v in points)   # an integer key (grid.i_s, flight.n_speeds) stays integer
@@ -269,7 +271,36 @@ def _assignments(parameters, combine, samples, seed, file) -> list:
             raise CaseError(file, f"`vary`: the grid has {count} variants; at most {MAX_VARIANTS}")
         rows = list(itertools.product(*(p.values for p in parameters)))
     keys = [p.key for p in parameters]
+    if not parameters[0].random:
+        _check_distinct(rows, parameters, combine, file)
     return [tuple(zip(keys, row)) for row in rows]
+
+
+def _check_distinct(rows, parameters, combine, file) -> None:
+    """No variant twice: a repeated value computed the same case again and counted it twice in the
+    summary ("2 of 2 variants flutter")."""
+    seen = set()
+    for row in rows:
+        mark = _mark(row)
+        if mark in seen:
+            break
+        seen.add(mark)
+    else:
+        return
+    if combine == "zip":
+        raise CaseError(file, f"`vary` with `study.combine` = \"zip\" must not repeat a variant, got "
+                              f"{dict(zip((p.key for p in parameters), row))} twice")
+    i, p = next((i, p) for i, p in enumerate(parameters) if len({_mark(v) for v in p.values}) < len(p.values))
+    raise CaseError(file, f"`vary[{i}].values` must not repeat a value, got {list(p.values)}")
+
+
+def _mark(value) -> str:
+    """A value as compared for repeats: 100 and 100.0 are one value (the case reads both as 100.0)."""
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_mark(v) for v in value) + "]"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return repr(float(value))
+    return repr(value)
 
 
 def _replace(case, key, value, file, where):
