@@ -465,3 +465,20 @@ def test_study_folder_refuses_a_run_folder_and_a_file(tmp_path, capsys):
     assert main(["study", str(path), "-o", str(tmp_path / "file")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a folder" in err[0]
+
+
+def test_the_variants_together_are_checked_against_the_time_cap(tmp_path, capsys):
+    """Each variant passed the estimate alone, so 100 000 variants were taken without a word; the
+    variants to compute, shared by the workers, are checked against the time cap too (here a cap
+    that holds 1.5 variants: each passes, the three together do not)."""
+    from flutter.app import budget
+
+    path = write_study(tmp_path, VARY)
+    one = max(budget.totals(budget.check(c, "flutter"))[1] for c in load_study(path).cases)
+    hours = f"{1.5 * one / 3600:.6g}"
+    out = tmp_path / "out"
+    assert main(["study", str(path), "-o", str(out), "--workers", "1", "--max-hours", hours]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "`vary` = 3 variants to compute need about" in err[0], err
+    assert "on 1 worker process(es)" in err[0] and str(path) in err[0]
+    assert not out.exists()

@@ -85,11 +85,15 @@ def prepare(args) -> None:
     out = Path(args.study_out) if args.study_out else default_out(study)
     check_study_dir(out)
     caps = budget.Caps.from_settings(args.max_memory_gb, args.max_hours)
+    seconds = []
     for case in study.cases:
         if case is not None:
             parts = budget.check(case, "flutter", caps, force=args.force)
+            seconds.append((case, budget.totals(parts)[1]))
     if args.force and any(c is not None for c in study.cases):
         print(f"flutter-analysis: per variant {budget.describe(parts)} (--force)", file=sys.stderr)
+    if args.scheduler is None and not args.force:
+        _check_study_time(args, study, out, seconds, caps)
     client = None
     if args.scheduler is not None:
         if args.workers is not None:
@@ -99,6 +103,27 @@ def prepare(args) -> None:
         except SchedulerError as exc:
             raise InputError(str(exc)) from None
     args.study, args.study_folder, args.client = study, out, client
+
+
+def _check_study_time(args, study, out: Path, seconds, caps) -> None:
+    """The variants still to compute (no record in ``out``/variants), shared by the local workers,
+    against the time cap: each variant was checked alone, so 100 000 variants of 0.8 s were taken
+    (about 11 h on two workers) without a word."""
+    from ..budget import BudgetError, _time
+    from .run import default_workers
+    from .worker import variant_hash
+
+    todo = {}
+    for case, s in seconds:
+        h = variant_hash(case)
+        if h not in todo and not (out / "variants" / f"{h}.json").is_file():
+            todo[h] = s
+    workers = args.workers or default_workers()
+    total = sum(todo.values()) / workers
+    if total > caps.seconds:
+        raise BudgetError(f"{args.case}: `vary` = {len(todo)} variants to compute need about {_time(total)} on "
+                          f"{workers} worker process(es) (cap {_time(caps.seconds)}); fewer variants, more --workers, "
+                          f"raise the cap (--max-hours, FLUTTER_MAX_HOURS) or give --force (docs/limits.md)")
 
 
 def run(args, Progress) -> int:
