@@ -621,6 +621,18 @@ def test_a_shift_alone_that_amplifies_rounding_is_refused(tmp_path, capsys):
                                    r"the real axis .* amplifies rounding by e\^.*; give shift_rad_s <=", out_dir)
 
 
+def test_an_excitation_key_the_input_does_not_read_is_said(tmp_path, capsys):
+    """`response.frequency_hz` with an impulse (and `pulse_s` with a step, `shape` without a
+    control surface) was ignored without a word; the response says so, as `flutter` does."""
+    case = tmp_path / "impulse.toml"
+    case.write_text(VALID.replace('input = "impulse"', 'input = "impulse"\nfrequency_hz = 5.0'))
+    code, _, err = run_main(["response", str(case), "--json", str(tmp_path / "r.json")], capsys)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 0 and len(lines) == 1, err
+    assert lines[0] == (f"flutter-analysis: warning: {case}: `response.frequency_hz` not used by `response.input` = "
+                        "'impulse'; ignored")
+
+
 def test_band_high_is_bounded_in_one_line(tmp_path, capsys):
     """`flutter.band_high = 1e300` ended in a traceback (ContourError); now the case is refused
     before the work with the rule."""

@@ -87,6 +87,20 @@ def response_problem(case, model: str | None = None, indicial_result=None, aero=
     return flutter_problem_at(case, aero).at(U=opts.speed_m_s, rho=opts.density_kg_m3)
 
 
+def warn_unused_response_keys(case, opts) -> None:
+    """The ``[response]`` keys of the excitation its ``input`` does not read (``frequency_hz`` of an
+    impulse, say): an ``UnusedOptionWarning`` naming the file and the input; they were ignored
+    without a word."""
+    import warnings
+
+    from aero.registry import UnusedOptionWarning
+
+    unused = opts.unused_input_keys()
+    if unused:
+        warnings.warn(f"{case.path}: {', '.join(f'`response.{k}`' for k in unused)} not used by `response.input` = "
+                      f"{opts.input!r}; ignored", UnusedOptionWarning, stacklevel=3)
+
+
 def response(case, model: str | None = None, indicial_result=None, method: str | None = None, aero=None):
     """The ``[response]`` of a case -> flutter.response.ResponseResult; a ValueError of the
     analysis becomes a CaseError naming ``response.<field>``."""
@@ -94,6 +108,7 @@ def response(case, model: str | None = None, indicial_result=None, method: str |
 
     problem = response_problem(case, model, indicial_result, aero)
     opts = case.sections["response"]
+    warn_unused_response_keys(case, opts)
     m = opts.method if method is None else method
     try:
         return run_response(problem, opts.excitation(), opts.duration_s, opts.n_times, m, **opts.method_options(m))

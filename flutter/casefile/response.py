@@ -31,7 +31,7 @@ Theodorsen case is rejected here.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from aero.rational import FITS
 from flutter.response import METHODS
@@ -43,6 +43,12 @@ from .flutter import structural_mode_names
 from .validate import MAX_AMPLITUDE, Table
 
 __all__ = ["ResponseOptions", "parse_response", "model_choices"]
+
+
+#: The excitation keys and the inputs that read them (docs/cases.md); given with another input
+#: they are ignored, and the response command says so (as `flutter` does of its unused keys).
+INPUT_KEYS = {"frequency_hz": ("sine",), "pulse_s": ("one_minus_cosine", "control_surface"),
+              "shape": ("control_surface",)}
 
 
 def model_choices(approx=None) -> tuple:
@@ -75,6 +81,8 @@ class ResponseOptions:
     compare: bool = True
     root_band: tuple = (0.05, 6.0)
     root_g_min: float = -2.0
+    #: the keys the case file gave (``unused_input_keys``)
+    given: frozenset = field(default=frozenset(), compare=False, repr=False)
 
     def excitation(self):
         from flutter.response.inputs import Excitation
@@ -93,7 +101,11 @@ class ResponseOptions:
         return METHODS.only_own(method, table)
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items() if k != "given"}
+
+    def unused_input_keys(self) -> list:
+        """The given keys of the excitation that ``input`` does not read (``INPUT_KEYS``), sorted."""
+        return sorted(k for k, kinds in INPUT_KEYS.items() if k in self.given and self.input not in kinds)
 
 
 def _names(t: Table, key, partial):
@@ -206,4 +218,4 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
                            t.boolean("compare", True), band,
                            t.number("root_g_min", d.root_g_min, high=0, high_open=True))
     t.finish()
-    return opts
+    return replace(opts, given=frozenset(k for k in t.data if isinstance(k, str)))
