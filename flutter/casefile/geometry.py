@@ -130,6 +130,20 @@ def _short(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def _check_covers(t: Table, mode, region: str, surfaces) -> None:
+    """A tabulated mode's stations must span its region (the wing: x in [0, 2] L, eta in [0, 1]; a
+    control surface: behind its hinge, between its stations): outside the table the end pieces
+    are extrapolated, and a table over a corner of the wing was taken for the whole wing."""
+    cs = next((c for c in surfaces if c.name == region), None)
+    need = {"x": (0.0, 2.0) if cs is None else (cs.x_hinge, 2.0),
+            "eta": (0.0, 1.0) if cs is None else (cs.eta_inner, cs.eta_outer)}
+    for key, (low, high) in need.items():
+        values = [float(v) for v in t.data[key]]
+        if values[0] > low + 1e-9 or values[-1] < high - 1e-9:
+            raise t.error(key, f"must span the region {region!r} ({key} from {low:g} to {high:g}): outside the table "
+                               f"its end pieces are extrapolated, got {values[0]:g} .. {values[-1]:g}")
+
+
 def parse_mode(t: Table, surfaces, file: str):
     name = t.string("name")
     kind = t.string("type", "polynomial", choices=("polynomial", "tabulated"))
@@ -141,6 +155,7 @@ def parse_mode(t: Table, surfaces, file: str):
         else:
             mode = TabulatedMode(name, t.numbers("x", min_len=2), t.numbers("eta", min_len=2),
                                  t.matrix("values"), region)
+            _check_covers(t, mode, region, surfaces)
     except ModeError as exc:
         raise CaseError(file, str(exc)) from None
     t.finish()

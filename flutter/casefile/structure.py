@@ -208,6 +208,19 @@ def _check_frequencies(t: Table, model: ModalModel) -> None:
                              "(every stiffness is zero); give a stiffness > 0")
 
 
+def _check_curvatures(modes, file) -> None:
+    """The plate's strain energy needs the second derivatives of every shape: a tabulated mode with
+    two stations in x or eta is linear there (degree 1), and scipy's spline raised "Error code
+    returned by pardeu: 10" from the structure (a traceback)."""
+    for i, m in enumerate(modes):
+        for key in ("x", "eta"):
+            n = np.size(getattr(m, key, np.zeros(3)))
+            if n < 3:
+                raise CaseError(file, f"`modes[{i}].{key}` must hold at least 3 stations with `structure.kind` = "
+                                      f"\"plate\" (its strain energy needs the second derivatives of the shape), "
+                                      f"got {n}")
+
+
 def _check_combination(t: Table, kind, aero_model, modes, partial):
     two_d = aero_model in TWO_D_MODELS
     spec = STRUCTURE_KINDS[kind]
@@ -219,6 +232,8 @@ def _check_combination(t: Table, kind, aero_model, modes, partial):
         raise t.error("kind", f"must be {' or '.join(map(repr, flat))} with `aero.model` = {aero_model!r}, got {kind!r}")
     if spec.uses_modes and not modes:
         raise t.error("kind", f"{kind!r} needs the mode shapes as [[modes]]")
+    if kind == "plate":
+        _check_curvatures(modes, partial["file"])
     if not spec.uses_modes and modes:
         raise CaseError(partial["file"], f"`modes` must not be given with `structure.kind` = {kind!r} "
                                          f"(the structure supplies the mode shapes)")
