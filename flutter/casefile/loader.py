@@ -259,13 +259,26 @@ def parse_case(data: dict, file: str = "<case>") -> Case:
         _check_grid_size(grid, file)
         try:
             case.make_grid()
-            if grid.kind == "conforming":
-                case.make_aero_grid()
         except GridError as exc:
             raise CaseError(file, str(exc)) from None
+        if grid.kind == "conforming":
+            try:
+                case.make_aero_grid()
+            except GridError as exc:
+                raise CaseError(file, _aero_fields(str(exc), grid)) from None
     return case
 
 
+
+
+def _aero_fields(message: str, grid) -> str:
+    """A conforming-grid error names `grid.i_s`/`grid.j_s`; the counts it was built with are
+    `grid.aero_i_s`/`grid.aero_j_s` when those are given (`aero_j_s = 1` was reported as
+    "`grid.j_s` = 1 is fewer than ...", with j_s = 20 in the file)."""
+    for count, given in (("i_s", grid.aero_i_s), ("j_s", grid.aero_j_s)):
+        if given is not None:
+            message = message.replace(f"`grid.{count}`", f"`grid.aero_{count}`")
+    return message
 
 
 def _check_surface_names(names: list, file: str) -> None:
