@@ -182,12 +182,22 @@ def _output_cases(tmp_path):
         "json_dangling_link": (["flutter", "--json", "dangling"], r"--json dangling: is a symlink to nothing"),
         "json_and_csv_same": (["flutter", "--json", "x.json", "--csv", "./x.json"], r"--csv ./x.json: names the same output as --json"),
         "json_folder_name": (["flutter", "--json", "new/"], r"--json new/: names a folder"),
+        # matplotlib refused these after the work, with a traceback and the JSON already written
+        "figure_unknown_format": (["modes", "--json", "x.json", "--figure", "m.txt"],
+                                  r"--figure m.txt: must end in a figure format \(.png, .*got '\.txt'"),
+        "figure_no_suffix": (["modes", "--json", "x.json", "--figure", "modes"],
+                             r"--figure modes: must end in a figure format .*got no suffix"),
+        # a folder that holds no new files although os.access says it is writable (for root): the
+        # writes failed after the work
+        "json_in_proc": (["flutter", "--json", "/proc/x.json"], r"--json /proc/x.json: cannot create a file in /proc"),
+        "out_in_proc": (["run", "--out", "/proc/flutter_out"], r"--out /proc/flutter_out: cannot create a file in /proc"),
     }
 
 
 @pytest.mark.parametrize("kind", ["out_is_a_file", "out_under_a_file", "json_is_a_directory", "csv_is_a_directory",
                                   "json_empty", "json_to_a_device", "json_dangling_link", "json_and_csv_same",
-                                  "json_folder_name"])
+                                  "json_folder_name", "figure_unknown_format", "figure_no_suffix", "json_in_proc",
+                                  "out_in_proc"])
 def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monkeypatch):
     args, expect = _output_cases(tmp_path)[kind]
     monkeypatch.chdir(tmp_path)
@@ -207,6 +217,44 @@ def test_bad_output_path_is_refused_before_any_work(kind, tmp_path, capsys, monk
     assert len(lines) == 1 and re.search(expect, lines[0]), err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert os.readlink(tmp_path / "to_device") == "/dev/null"
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["run", "CASE", "--axis", "bad"], r"^flutter-analysis run: argument --axis: invalid choice: 'bad'"),
+    (["flutter", "CASE", "--json", "x.json", "--bogus"], r"^flutter-analysis: unrecognized arguments: --bogus"),
+    (["flutter"], r"^flutter-analysis flutter: the following arguments are required: case"),
+    (["nope"], r"^flutter-analysis: argument command: invalid choice: 'nope'"),
+    (["run", "CASE", "--max-hours", "nan"], r"^flutter-analysis run: argument --max-hours: must be a number > 0"),
+    (["rfa", "CASE", "--json", "x.json", "--speed", "abc"], r"^flutter-analysis rfa: argument --speed: invalid float"),
+], ids=["choice", "unknown_option", "missing_case", "unknown_command", "bad_cap", "bad_float"])
+def test_a_bad_command_line_is_refused_in_one_line(args, expect, tmp_path, capsys, monkeypatch):
+    """argparse printed its usage (four lines and more) before the error: now one line, exit 2."""
+    from flutter.app.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main([str(ROOT / "cases" / "typical_section.toml") if a == "CASE" else a for a in args])
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert exc.value.code == 2 and len(lines) == 1, err
+    assert re.search(expect, lines[0]) and "--help`)" in lines[0], lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("extra, expect", [
+    (["--speed", "inf"], r"--speed must be in \[0.01, 10000\] .*got inf"),
+    (["--speed", "1e300"], r"--speed must be in \[0.01, 10000\] .*got 1e\+300"),
+    (["--speed", "100", "--density", "1e300"], r"--density must be in \[1e-06, 2000\] .*got 1e\+300"),
+], ids=["speed_inf", "speed_huge", "density_huge"])
+def test_rfa_export_conditions_outside_the_case_ranges_are_refused(extra, expect, tmp_path, capsys):
+    """--speed inf and 1e300 ended in tracebacks after the fits (U must be > 0; an overflow in
+    U^2 K2); --density 1e300 was exported."""
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    args = ["rfa", str(ROOT / "cases" / "typical_section.toml"), "--json", str(out_dir / "x.json"),
+            "--export", str(out_dir / "export"), *extra]
+    code, out, err = run_main(args, capsys)
+    assert_refused(code, out, err, expect, out_dir)
 
 
 def test_json_dash_writes_to_stdout_only(tmp_path, capsys):
@@ -250,7 +298,7 @@ def _limited(args, limit_bytes, timeout=60):
 
 
 OVERSIZED = ["grid__elements_over_memory_cap", "grid__aero_counts_over_memory_cap", "grid__steps_over_time_cap", "grid__steps_over_memory_cap",
-             "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap",
+             "flight__n_speeds_over_cap", "flutter__n_nodes_over_cap", "flutter__n_k_over_cap", "flutter__maxit_over_time_cap",
              "structure__beam_elements_over_memory_cap", "structure__quadrature_over_memory_cap",
              "structure__stations_over_memory_cap", "approximations__n_k_over_cap", "response__n_times_over_cap"]
 
@@ -295,6 +343,20 @@ def test_oversized_cases_are_refused_under_a_2_gb_address_space(tmp_path):
         assert code == 2 and len(lines) == 1 and re.search(head["expect"], lines[0]), (name, err)
         assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_many_densities_are_named_in_the_estimate(tmp_path, capsys):
+    """5000 densities at 100 speeds: over the time cap, and the line names both fields (it said
+    `flight.n_speeds` = 100 alone, which is not what to lower)."""
+    case = tmp_path / "dense.toml"
+    densities = ", ".join(f"{0.5 + 1e-4 * i:.4f}" for i in range(5000))
+    case.write_text(VALID.replace("densities_kg_m3 = [1.225]", f"densities_kg_m3 = [{densities}]")
+                    .replace("n_speeds = 80", "n_speeds = 100"))
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("flutter", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`flight.n_speeds x flight.densities_kg_m3` = 100 x 5000 densities needs about "
+                                   r".* for the speed loop \(cap 1 h\)", out_dir)
 
 
 def test_force_prints_the_estimate_and_memory_exhaustion_is_one_line(tmp_path):
@@ -530,6 +592,45 @@ def test_an_absurd_number_is_refused_at_the_boundary(path, data, leaf):
         assert re.search(r" must |is not|lies |leaves |do not fit", message), message         # a rule
         if not (value == 0.0 and key in ZERO_ALLOWED):   # an allowed 0 may break a rule across fields
             assert re.search(rf"`[^`]*\b{re.escape(key)}`", message), (leaf, value, message)  # the field itself
+
+
+def test_fe_nodes_placed_off_the_wing_are_refused(tmp_path, capsys):
+    """`structure.origin_m` 100 m ahead of the FE nodes was taken: every spline extrapolated its
+    shapes onto the wing from 100 L away. Refused while the case is read, naming origin_m."""
+    fe = ROOT / "cases" / "fe_wing"
+    text = (fe / "fe_wing.toml").read_text().replace('file = "fe_wing_modes.csv"',
+                                                     f'file = "{fe / "fe_wing_modes.csv"}"\norigin_m = [100.0, 0.0, 0.0]')
+    case = tmp_path / "far.toml"
+    case.write_text(text)
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("modes", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`structure.origin_m` = \[100.0, 0.0, 0.0\] puts no FE node of .*fe_wing_modes.csv "
+                                   r"on the wing: the nodes lie at x = -100 .. -98 L", out_dir)
+
+
+def test_a_shift_alone_that_amplifies_rounding_is_refused(tmp_path, capsys):
+    """`response.shift_rad_s` without `mu_rad_s` was applied to the automatic contour unchecked:
+    1e4 rad/s gave NaN responses with exit status 0. It is checked as with a given scale."""
+    case = tmp_path / "shifted.toml"
+    case.write_text(VALID.replace('contour = "hyperbola"', 'contour = "hyperbola"\nshift_rad_s = 1e4'))
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args("response", case, out_dir), capsys)
+    assert_refused(code, out, err, r"`response.contour`: the hyperbola with mu = .* and shift = 10000 rad/s crosses "
+                                   r"the real axis .* amplifies rounding by e\^.*; give shift_rad_s <=", out_dir)
+
+
+def test_an_excitation_key_the_input_does_not_read_is_said(tmp_path, capsys):
+    """`response.frequency_hz` with an impulse (and `pulse_s` with a step, `shape` without a
+    control surface) was ignored without a word; the response says so, as `flutter` does."""
+    case = tmp_path / "impulse.toml"
+    case.write_text(VALID.replace('input = "impulse"', 'input = "impulse"\nfrequency_hz = 5.0'))
+    code, _, err = run_main(["response", str(case), "--json", str(tmp_path / "r.json")], capsys)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 0 and len(lines) == 1, err
+    assert lines[0] == (f"flutter-analysis: warning: {case}: `response.frequency_hz` not used by `response.input` = "
+                        "'impulse'; ignored")
 
 
 def test_band_high_is_bounded_in_one_line(tmp_path, capsys):

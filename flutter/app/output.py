@@ -68,6 +68,9 @@ def to_jsonable(obj):
 
 #: Command-line destinations of output files and folders: argparse dest -> option.
 FILE_ARGUMENTS = {"json": "--json", "csv": "--csv", "figure": "--figure"}
+#: Figure formats ``--figure`` may name by its suffix: those matplotlib writes with its own
+#: backends and Pillow (``pgf`` needs a TeX installation; no suffix has no format).
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
 DIR_ARGUMENTS = {"out": "--out", "export": "--export"}
 
 
@@ -80,6 +83,8 @@ def check_output_arguments(args) -> None:
         if value is None:
             continue
         check_output_file(value, flag)
+        if dest == "figure":
+            check_figure_format(value, flag)
         key = "-" if str(value) == "-" else os.path.realpath(value)
         if key in seen:
             raise OutputError(f"{flag} {value}: names the same output as {seen[key]}")
@@ -88,6 +93,16 @@ def check_output_arguments(args) -> None:
         value = getattr(args, dest, None)
         if value is not None:
             check_output_dir(value, flag)
+
+
+def check_figure_format(path, argument: str) -> None:
+    """Refuse a figure file whose suffix names no format of ``FIGURE_FORMATS`` (matplotlib failed
+    on it only after the work, once the JSON was written)."""
+    suffix = Path(os.fspath(path)).suffix.lower().lstrip(".")
+    if suffix not in FIGURE_FORMATS:
+        got = f"'.{suffix}'" if suffix else "no suffix"
+        raise OutputError(f"{argument} {os.fspath(path)}: must end in a figure format "
+                          f"({', '.join('.' + f for f in FIGURE_FORMATS)}), got {got}")
 
 
 def check_output_file(path, argument: str) -> None:
@@ -137,6 +152,7 @@ def check_output_dir(path, argument: str = "--out") -> None:
             raise OutputError(f"{argument} {text}: is {_kind(folder)}, not a folder")
         if not os.access(folder, os.W_OK | os.X_OK):
             raise OutputError(f"{argument} {text}: no permission to write into this folder")
+        _check_creatable(folder, argument, text)
         _check_unmarked(folder, argument)
         return
     _check_parent(folder.parent, argument, text)
@@ -161,6 +177,19 @@ def _check_parent(parent: Path, argument: str, text: str) -> None:
         raise OutputError(f"{argument} {text}: {ancestor} is {kind}, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise OutputError(f"{argument} {text}: no permission to write into {ancestor}")
+    _check_creatable(ancestor, argument, text)
+
+
+def _check_creatable(folder: Path, argument: str, text: str) -> None:
+    """Create and remove an empty file in ``folder``: ``os.access`` answers yes for root on any
+    folder, and a folder of /proc or /sys (or a full disk) failed only when the results were
+    written, after the work."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".flutter-probe-{os.getpid()}-", dir=folder)
+    except OSError as exc:
+        raise OutputError(f"{argument} {text}: cannot create a file in {folder} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(name)
 
 
 def _kind(path: Path) -> str | None:

@@ -184,6 +184,18 @@ def parse_structure(t: Table, partial: dict) -> StructureSection:
 
 
 
+def _check_nodes_on_wing(t: Table, modal, origin, L: float, planform) -> None:
+    """Some FE node must lie on the wing (within 0.1 L of it) once placed by ``origin_m``: else
+    every spline extrapolates its shapes onto the wing from afar (an origin 100 m off was taken)."""
+    rel = (np.asarray(modal.node_xyz, float) - np.asarray(origin, float)) / L
+    x, y, pad = rel[:, 0], rel[:, 1], 0.1
+    near = (y >= -pad) & (y <= planform.semispan + pad) & (x >= planform.x_le(np.clip(y, 0, None)) - pad) & (x <= 2.0 + pad)
+    if not np.any(near):
+        raise t.error("origin_m", f"= {list(origin)} puts no FE node of {modal.file} on the wing: the nodes lie at "
+                                  f"x = {x.min():.3g} .. {x.max():.3g} L, y = {y.min():.3g} .. {y.max():.3g} L from the "
+                                  f"root leading edge, the wing at x = 0 .. 2 L, y = 0 .. {planform.semispan:.3g} L")
+
+
 def _check_frequencies(t: Table, model: ModalModel) -> None:
     """A flutter analysis needs a natural frequency above zero (the search band is built on them)."""
     freqs = np.asarray(model.natural_frequencies_hz, float)
@@ -194,6 +206,19 @@ def _check_frequencies(t: Table, model: ModalModel) -> None:
             field = "pitch_frequency_rad_s"
         raise t.error(field, "leaves the structure without a nonzero natural frequency "
                              "(every stiffness is zero); give a stiffness > 0")
+
+
+def _check_curvatures(modes, file) -> None:
+    """The plate's strain energy needs the second derivatives of every shape: a tabulated mode with
+    two stations in x or eta is linear there (degree 1), and scipy's spline raised "Error code
+    returned by pardeu: 10" from the structure (a traceback)."""
+    for i, m in enumerate(modes):
+        for key in ("x", "eta"):
+            n = np.size(getattr(m, key, np.zeros(3)))
+            if n < 3:
+                raise CaseError(file, f"`modes[{i}].{key}` must hold at least 3 stations with `structure.kind` = "
+                                      f"\"plate\" (its strain energy needs the second derivatives of the shape), "
+                                      f"got {n}")
 
 
 def _check_combination(t: Table, kind, aero_model, modes, partial):
@@ -207,6 +232,8 @@ def _check_combination(t: Table, kind, aero_model, modes, partial):
         raise t.error("kind", f"must be {' or '.join(map(repr, flat))} with `aero.model` = {aero_model!r}, got {kind!r}")
     if spec.uses_modes and not modes:
         raise t.error("kind", f"{kind!r} needs the mode shapes as [[modes]]")
+    if kind == "plate":
+        _check_curvatures(modes, partial["file"])
     if not spec.uses_modes and modes:
         raise CaseError(partial["file"], f"`modes` must not be given with `structure.kind` = {kind!r} "
                                          f"(the structure supplies the mode shapes)")
@@ -289,6 +316,10 @@ def _plate(t: Table, partial, damping) -> Plate:
                                   rotation_stiffness_n_m_rad=h.number("rotation_stiffness_n_m_rad", low=0),
                                   translation_stiffness_n_m=h.number("translation_stiffness_n_m", 0.0, low=0)))
         h.finish()
+    surfaces_hinged = [h.surface for h in hinges]
+    if len(set(surfaces_hinged)) != len(surfaces_hinged):   # two springs on one flap: a copied table
+        raise t.error("hinges", f"must not repeat a surface (one hinge spring per control surface: give the total "
+                                f"stiffness), got {surfaces_hinged}")
     q = t.integer("quadrature_points", None, low=1)
     return Plate(planform=partial["planform"], reference_length_m=partial["reference_length_m"],
                  areal_density_kg_m2=t.number("areal_density_kg_m2", low=0, low_open=True),
@@ -335,6 +366,7 @@ def _fe_modes(t: Table, partial, damping):
     if len(origin) != 3:
         raise t.error("origin_m", f"must be [x, y, z] of the root leading edge [m], got {origin}")
     modal = read_modal_file(path, reference_chord_m=2.0 * L)
+    _check_nodes_on_wing(t, modal, origin, L, partial["planform"])
     numbers = None
     if t.has("mode_numbers"):
         numbers = t.numbers("mode_numbers")

@@ -68,6 +68,9 @@ PHYSICAL_RANGES = {
     "flutter.n_k": (10, 1_000_000_000),
     "flutter.sweep_every": (0, 1_000_000),
     "flutter.maxit": (2, 10_000),
+    # Newton's relative residual: double precision reaches 1e-16 (measured on the bundled cases),
+    # not below: a smaller tol is never met and every root runs all `maxit` steps
+    "flutter.tol": (1e-16, 1e-10),
     "flutter.pk_maxit": (2, 10_000),
     # the search band tops out at band_high x the highest natural frequency: 100 x already lies far
     # above every root the modes give; 1e300 overflows |s| and no contour can be placed
@@ -78,6 +81,8 @@ PHYSICAL_RANGES = {
     "flutter.k_max": (1e-6, 1e3),
     "approximations.k_min": (1e-6, 1e3),
     "approximations.k_max": (1e-6, 1e3),
+    # lags beta [U/L] (poles -beta) lie among the reduced frequencies of the fit, as k_min, k_max
+    "approximations.lags": (1e-6, 1e3),
     "response.duration_s": (1e-9, 1e5),
     "response.pulse_s": (1e-9, 1e5),
     "response.frequency_hz": (1e-6, 1e6),
@@ -103,6 +108,11 @@ PHYSICAL_RANGES = {
         "plunge_stiffness_n_m2", "pitch_stiffness_n", "flexural_rigidity_n_m", "bending_stiffness_n_m2",
         "torsion_stiffness_n_m2", "flap.hinge_stiffness_n", "supports.plunge_stiffness_n_m",
         "supports.pitch_stiffness_n_m_rad", "hinges.rotation_stiffness_n_m_rad", "hinges.translation_stiffness_n_m")},
+    # generalized matrices of `kind = "matrices"`, entry by entry, as the stiffnesses above (1e300 was
+    # taken, its natural frequencies near 1e150 rad/s)
+    **{f"structure.{k}": (-1e15, 1e15) for k in ("mass_matrix", "stiffness_matrix", "damping_matrix")},
+    # mode numbers of a modal file (a NASTRAN mode id is a positive integer)
+    "structure.mode_numbers": (1, 1e9),
 }
 
 #: Largest damping value of [structure.damping] (g or zeta): ten times critical is already a
@@ -284,7 +294,12 @@ class Table:
             for v in row:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise self.error(key, f"must hold finite numbers only, got {_show(v)}")
+                _check_range(self, key, float(v))
         return [[float(v) for v in row] for row in value]
+
+    def check_range(self, key, value: float) -> None:
+        """The ``PHYSICAL_RANGES`` entry of ``key`` for a value the caller read with ``raw``."""
+        _check_range(self, key, value)
 
     def raw(self, key, default=_REQUIRED):
         return self._get(key, default)
