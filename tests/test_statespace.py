@@ -441,6 +441,8 @@ def test_comparison_of_models_tables_and_root_locus_figure(section):
     np.testing.assert_allclose(phi_line.get_xdata(), speeds)
     np.testing.assert_allclose(phi_line.get_ydata(), comp.distances("phi")["mode 2"]["distance"])
     assert not [ln for ln in a1.lines if ln.get_label().startswith("theodorsen")]   # the reference itself
+    widths = {ln.get_label().split(":")[0]: ln.get_linewidth() for ln in a1.lines if ": mode" in ln.get_label()}
+    assert widths["phi"] > widths["jones"]   # drawn first and wider: models whose distances coincide stay visible
     # panel 2: the s-plane where they differ, the lag roots drawn above the cut (a band beneath them)
     crosses = [ln for ln in a2.lines if ln.get_marker() == "x"]
     assert len(crosses) == 1 and np.all(np.asarray(crosses[0].get_ydata()) == 0)  # real lag roots

@@ -36,6 +36,8 @@ def plot_root_loci(comparison, ax=None, density_kg_m3=None, lag=True):
     of the rational models), the branch cut of phi and Theodorsen drawn as a thin grey band beneath
     the roots (``draws_branch_cut``). With ``ax``, or without a reference, one s-plane panel.
 
+    In the distance panel each model's lines are narrower than those of the model drawn before it, so
+    that models whose distances coincide (fits of the same data) show as nested bands, not one line.
     Structural branches are lines (the reference model thick grey; state-space solutions solid,
     nonlinear-solver ones dashed), a dot at the first speed and an arrow at the last; aerodynamic-lag
     roots small crosses at every speed, drawn above the cut; flutter points circles on the imaginary axis.
@@ -66,13 +68,13 @@ def _distances(ax, comparison, rho):
     names = sorted({b.name for m in comparison.models for b in m.structural() if b.density_kg_m3 == rho},
                    key=lambda n: (len(n), n))
     style = {n: _BRANCH_STYLES[i % len(_BRANCH_STYLES)] for i, n in enumerate(names)}
-    for m in comparison.models:
-        if m.label == comparison.reference:
-            continue
+    others = [m for m in comparison.models if m.label != comparison.reference]
+    for i, m in enumerate(others):
+        width = 1.3 + 1.0 * (len(others) - 1 - i)   # the first drawn widest: models that coincide stay visible
         for name, d in comparison.distances(m.label, rho).items():
             dist = np.where(d["distance"] > 0, d["distance"], np.nan)
             if np.any(np.isfinite(dist)):
-                ax.plot(d["speeds"], dist, ls=style[name], color=colors[m.label], lw=1.3, label=f"{m.label}: {name}")
+                ax.plot(d["speeds"], dist, ls=style[name], color=colors[m.label], lw=width, label=f"{m.label}: {name}")
     ax.axhline(DIFFER, color="0.5", lw=0.8, ls=":", label=f"{DIFFER:g} (zoomed below)")
     ax.set_yscale("log")
     ax.set_xlabel("airspeed U [m/s]")
