@@ -1,11 +1,13 @@
 """SIGINT/SIGTERM handling (flutter.app.signals): raised at once in our code, deferred to a safe
 point inside an import or a finalizer (where raising would break an extension module's
-initialization or be dropped)."""
+initialization or be dropped), delivered again when C code dropped its exception."""
 import importlib
 import os
 import signal
 import sys
 import threading
+import types
+import weakref
 
 import pytest
 
@@ -118,3 +120,35 @@ def test_a_second_signal_in_a_finalizer_ends_the_process_at_once(handlers, monke
     assert exits == [code]
     assert capfd.readouterr().err.strip() == line
     assert not signals._pending
+
+
+def test_a_signal_whose_exception_a_weakref_callback_drops_is_delivered_again(handlers, capfd):
+    """Python drops an exception raised inside a weakref callback (it reports it through
+    ``sys.unraisablehook`` and goes on): the handler's KeyboardInterrupt raised there was lost,
+    with a traceback on stderr, and the run went on to its end. The hook records it again; the
+    next redelivery raises it where the program is, here in a wait that nothing else ends."""
+    class Thing:
+        pass
+
+    def callback(ref):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):   # the handler runs here, inside the callback
+            pass
+
+    thing = Thing()
+    ref = weakref.ref(thing, callback)
+    with pytest.raises(KeyboardInterrupt):
+        del thing                      # the callback runs: its KeyboardInterrupt is dropped
+        threading.Event().wait(60)     # only the redelivery ends this wait early
+    assert ref() is None and not signals._pending
+    assert "Exception ignored" not in capfd.readouterr().err
+    signals.check()   # nothing left pending
+
+
+def test_other_dropped_exceptions_still_reach_the_hook_found_at_install(handlers, monkeypatch):
+    seen = []
+    monkeypatch.setattr(signals, "_hooks", [seen.append])
+    dropped = types.SimpleNamespace(exc_type=ValueError, exc_value=ValueError("x"), exc_traceback=None,
+                                    err_msg=None, object=None)
+    signals._unraisable(dropped)
+    assert seen == [dropped] and not signals._pending

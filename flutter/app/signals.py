@@ -11,6 +11,13 @@ points (every progress report, before the results are moved into place, when a c
 raises it there if it comes first. Without the repeated delivery a signal received in an import
 waited for the next progress report, which a long step gives only after seconds.
 
+Python also drops an exception raised in a function that C code calls and whose errors it cannot
+pass on (a weakref callback during a garbage collection, say, as matplotlib's callback registries
+have): it reports it through ``sys.unraisablehook`` ("Exception ignored in ...", several lines)
+and goes on. ``install`` hooks that too: the signal's own exception dropped there is recorded
+again, without the report, and delivered again as a deferred one, so that it still ends the run
+(a signal lost that way left a run going to its end).
+
 A second signal while the first is still deferred stops the program at once, as a second Ctrl-C
 does in pytest and IPython (an import that hangs, e.g. matplotlib building its font cache on a
 fresh machine, must not hold the user): inside an import it is raised there (the import fails,
@@ -22,9 +29,11 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
+from dataclasses import dataclass
 
-__all__ = ["Terminated", "install", "restore", "check"]
+__all__ = ["Previous", "Terminated", "check", "install", "restore"]
 
 
 class Terminated(BaseException):
@@ -116,16 +125,52 @@ def check() -> None:
         raise _exception(signum)
 
 
+#: The signal whose exception each class is (``_unraisable``).
+_SIGNALS = {KeyboardInterrupt: signal.SIGINT, Terminated: signal.SIGTERM}
+
+
+def _unraisable(unraisable) -> None:
+    """``sys.unraisablehook`` while installed: a signal's exception that C code dropped (a weakref
+    callback, a finalizer) is recorded again and delivered again (``_schedule_redelivery``) instead
+    of being reported; anything else goes to the hook found at ``install``."""
+    signum = _SIGNALS.get(unraisable.exc_type)
+    if signum is None:
+        hook = next((h for h in reversed(_hooks) if h is not _unraisable), sys.__unraisablehook__)
+        hook(unraisable)
+        return
+    if not _pending:
+        _pending.append(signum)
+    _schedule_redelivery()
+
+
+_hooks: list = []   # the unraisable hooks found by each active install
+
+
+@dataclass(frozen=True)
+class Previous:
+    """What ``install`` replaced: the signal handlers and ``sys.unraisablehook``."""
+
+    handlers: dict
+    unraisablehook: object
+
+
 def install():
-    """Install the handlers for SIGINT and SIGTERM (main thread only); returns the previous
-    handlers for ``restore``, or None off the main thread."""
+    """Install the handlers for SIGINT and SIGTERM and the unraisable hook (main thread only);
+    returns what they replaced for ``restore``, or None off the main thread."""
     if threading.current_thread() is not threading.main_thread():
         return None
     _pending.clear()
-    return {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    handlers = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = Previous(handlers, sys.unraisablehook)
+    _hooks.append(sys.unraisablehook)
+    sys.unraisablehook = _unraisable
+    return previous
 
 
 def restore(previous) -> None:
     if previous:
-        for s, h in previous.items():
+        for s, h in previous.handlers.items():
             signal.signal(s, h)
+        sys.unraisablehook = previous.unraisablehook
+        if _hooks:
+            _hooks.pop()
