@@ -39,11 +39,11 @@ def test_a_signal_during_an_import_is_deferred_until_the_import_is_done(handlers
     twice = threading.Event()
     original = signals._redeliver
 
-    def counted():
+    def counted(*args):
         redelivered.append(True)
         if len(redelivered) == 2:
             twice.set()
-        original()
+        original(*args)
 
     monkeypatch.setattr(signals, "_redeliver", counted)
     import builtins
@@ -152,3 +152,37 @@ def test_other_dropped_exceptions_still_reach_the_hook_found_at_install(handlers
                                     err_msg=None, object=None)
     signals._unraisable(dropped)
     assert seen == [dropped] and not signals._pending
+
+
+def test_a_redelivery_left_from_an_earlier_install_does_not_swallow_the_next_signal():
+    """A redelivery that lands after ``restore`` leaves its mark set; the next ``install`` took its
+    first signal for that redelivery and dropped it (a test of the dropped-exception rule failed so
+    under load, after a test whose deferred signal was raised while its redelivery was on the way)."""
+    signals._redelivery.set()   # an earlier install's redelivery, arrived after its restore
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(10_000):   # the handler runs at the next bytecode boundary
+                pass
+    finally:
+        signals.restore(previous)
+    assert not signals._redelivery.is_set() and not signals._pending
+
+
+def test_a_late_redelivery_of_an_earlier_install_is_not_sent():
+    """A timer scheduled under one install that fires under the next (late on a loaded machine)
+    sent its signal into it: the dropped-exception test then lost its own signal to it."""
+    previous = signals.install()
+    stale = signals._generation[0]
+    signals.restore(previous)
+    previous = signals.install()
+    try:
+        signals._pending.append(signal.SIGTERM)   # this install's own deferred signal
+        signals._redeliver(stale)                   # the earlier install's timer, late
+        for _ in range(10_000):                     # a delivery would raise Terminated here
+            pass
+        assert not signals._redelivery.is_set() and signals._pending == [signal.SIGTERM]
+    finally:
+        signals._pending.clear()
+        signals.restore(previous)

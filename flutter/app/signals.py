@@ -53,10 +53,12 @@ def _exception(signum):
 
 
 def _unsafe(frame) -> bool:
-    """True inside an import (importlib's frozen bootstrap) or a finalizer (``__del__``)."""
+    """True inside an import (importlib's frozen bootstrap), a finalizer (``__del__``) or the
+    unraisable hook (``_unraisable``: what it raises is dropped too)."""
     while frame is not None:
         code = frame.f_code
-        if code.co_filename.startswith("<frozen importlib") or code.co_name == "__del__":
+        if code.co_filename.startswith("<frozen importlib") or code.co_name == "__del__" \
+                or code is _unraisable.__code__:
             return True
         frame = frame.f_back
     return False
@@ -82,15 +84,21 @@ def _exit_now(signum) -> None:
     os._exit(code)
 
 
+#: One number per ``install`` and ``restore``: a redelivery scheduled under an earlier one is not
+#: sent (a late timer of one install delivered its signal into the next).
+_generation = [0]
+
+
 def _schedule_redelivery() -> None:
-    timer = threading.Timer(RETRY_S, _redeliver)
+    timer = threading.Timer(RETRY_S, _redeliver, args=(_generation[0],))
     timer.daemon = True
     timer.start()
 
 
-def _redeliver() -> None:
-    """Deliver the deferred signal to the main thread again (timer thread), unless it was raised."""
-    if _pending:
+def _redeliver(generation=None) -> None:
+    """Deliver the deferred signal to the main thread again (timer thread), unless it was raised
+    or the handlers it was deferred under are gone (``generation``)."""
+    if _pending and generation == _generation[0]:
         _redelivery.set()
         signal.pthread_kill(threading.main_thread().ident, _pending[0])
 
@@ -160,6 +168,8 @@ def install():
     if threading.current_thread() is not threading.main_thread():
         return None
     _pending.clear()
+    _redelivery.clear()   # a redelivery of an earlier install that landed after its restore: stale
+    _generation[0] += 1
     handlers = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
     previous = Previous(handlers, sys.unraisablehook)
     _hooks.append(sys.unraisablehook)
@@ -168,9 +178,13 @@ def install():
 
 
 def restore(previous) -> None:
+    """Put back what ``install`` replaced; nothing is left deferred or marked as redelivered."""
     if previous:
         for s, h in previous.handlers.items():
             signal.signal(s, h)
         sys.unraisablehook = previous.unraisablehook
         if _hooks:
             _hooks.pop()
+        _pending.clear()
+        _redelivery.clear()
+        _generation[0] += 1
