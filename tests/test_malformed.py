@@ -594,31 +594,33 @@ def test_an_absurd_number_is_refused_at_the_boundary(path, data, leaf):
             assert re.search(rf"`[^`]*\b{re.escape(key)}`", message), (leaf, value, message)  # the field itself
 
 
+def _assert_variant_refused(tmp_path, capsys, text: str, command: str, pattern: str) -> None:
+    """``command`` on a case file of ``text``: refused with one line matching ``pattern``, nothing written."""
+    case = tmp_path / "variant.toml"
+    case.write_text(text)
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    code, out, err = run_main(cli_args(command, case, out_dir), capsys)
+    assert_refused(code, out, err, pattern, out_dir)
+
+
 def test_fe_nodes_placed_off_the_wing_are_refused(tmp_path, capsys):
     """`structure.origin_m` 100 m ahead of the FE nodes was taken: every spline extrapolated its
     shapes onto the wing from 100 L away. Refused while the case is read, naming origin_m."""
     fe = ROOT / "cases" / "fe_wing"
     text = (fe / "fe_wing.toml").read_text().replace('file = "fe_wing_modes.csv"',
                                                      f'file = "{fe / "fe_wing_modes.csv"}"\norigin_m = [100.0, 0.0, 0.0]')
-    case = tmp_path / "far.toml"
-    case.write_text(text)
-    out_dir = tmp_path / "outputs"
-    out_dir.mkdir()
-    code, out, err = run_main(cli_args("modes", case, out_dir), capsys)
-    assert_refused(code, out, err, r"`structure.origin_m` = \[100.0, 0.0, 0.0\] puts no FE node of .*fe_wing_modes.csv "
-                                   r"on the wing: the nodes lie at x = -100 .. -98 L", out_dir)
+    _assert_variant_refused(tmp_path, capsys, text, "modes",
+                            r"`structure.origin_m` = \[100.0, 0.0, 0.0\] puts no FE node of .*fe_wing_modes.csv "
+                            r"on the wing: the nodes lie at x = -100 .. -98 L")
 
 
 def test_a_shift_alone_that_amplifies_rounding_is_refused(tmp_path, capsys):
     """`response.shift_rad_s` without `mu_rad_s` was applied to the automatic contour unchecked:
     1e4 rad/s gave NaN responses with exit status 0. It is checked as with a given scale."""
-    case = tmp_path / "shifted.toml"
-    case.write_text(VALID.replace('contour = "hyperbola"', 'contour = "hyperbola"\nshift_rad_s = 1e4'))
-    out_dir = tmp_path / "outputs"
-    out_dir.mkdir()
-    code, out, err = run_main(cli_args("response", case, out_dir), capsys)
-    assert_refused(code, out, err, r"`response.contour`: the hyperbola with mu = .* and shift = 10000 rad/s crosses "
-                                   r"the real axis .* amplifies rounding by e\^.*; give shift_rad_s <=", out_dir)
+    _assert_variant_refused(tmp_path, capsys, VALID.replace('contour = "hyperbola"', 'contour = "hyperbola"\nshift_rad_s = 1e4'),
+                            "response", r"`response.contour`: the hyperbola with mu = .* and shift = 10000 rad/s crosses "
+                                        r"the real axis .* amplifies rounding by e\^.*; give shift_rad_s <=")
 
 
 def test_an_excitation_key_the_input_does_not_read_is_said(tmp_path, capsys):
