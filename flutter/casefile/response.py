@@ -122,6 +122,25 @@ def _names(t: Table, key, partial):
     return tuple(names)
 
 
+def _check_flap(t: Table, name: str, partial) -> None:
+    """The coordinate of a control_surface input moves a control surface: a mode of
+    ``[[modes]]`` whose region is a control surface, or the typical section's ``flap``. (A mode of
+    the wing, plunge say, was taken and prescribed as if it were the flap.) The modes of an FE
+    model carry no region: there any coordinate is taken."""
+    modes = {m.name: m for m in (partial.get("modes") or ())}
+    if name in modes:
+        if getattr(modes[name], "region", "wing") == "wing":
+            raise t.error("coordinate", f"of a control_surface input must be a mode of a control surface (its "
+                                        f"`region`), got {name!r}, a mode of the wing")
+        return
+    structure = partial.get("sections", {}).get("structure")
+    section = getattr(structure, "model", None)
+    if hasattr(section, "flap") and name != "flap":
+        why = "'flap'" if section.flap is not None else "'flap', and the section has none (`[structure.flap]`)"
+        raise t.error("coordinate", f"of a control_surface input must be the section's flap coordinate {why}, "
+                                    f"got {name!r}")
+
+
 def _amplitudes(t: Table, n):
     raw = t.raw("amplitude", 1.0)
     vals = [raw] * n if isinstance(raw, (int, float)) and not isinstance(raw, bool) else raw
@@ -170,6 +189,8 @@ def parse_response(t: Table, partial: dict) -> ResponseOptions:
     coords = _names(t, "coordinate", partial)
     if kind == "control_surface" and len(coords) != 1:
         raise t.error("coordinate", f"of a control_surface input must be one flap coordinate, got {list(coords)}")
+    if kind == "control_surface":
+        _check_flap(t, coords[0], partial)
     amps = _amplitudes(t, len(coords))
     duration = t.number("duration_s", low=0, low_open=True)
     n_times = t.integer("n_times", d.n_times, low=2, high=1_000_000)
