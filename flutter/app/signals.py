@@ -31,9 +31,8 @@ import os
 import signal
 import sys
 import threading
-from dataclasses import dataclass
 
-__all__ = ["Previous", "Terminated", "check", "install", "restore"]
+__all__ = ["Terminated", "check", "install", "restore"]
 
 
 class Terminated(BaseException):
@@ -151,40 +150,29 @@ def _unraisable(unraisable) -> None:
     _schedule_redelivery()
 
 
-_hooks: list = []   # the unraisable hooks found by each active install
-
-
-@dataclass(frozen=True)
-class Previous:
-    """What ``install`` replaced: the signal handlers and ``sys.unraisablehook``."""
-
-    handlers: dict
-    unraisablehook: object
+_hooks: list = []   # the unraisable hook each active install replaced (``restore`` puts it back)
 
 
 def install():
     """Install the handlers for SIGINT and SIGTERM and the unraisable hook (main thread only);
-    returns what they replaced for ``restore``, or None off the main thread."""
+    returns the previous handlers for ``restore``, or None off the main thread."""
     if threading.current_thread() is not threading.main_thread():
         return None
     _pending.clear()
     _redelivery.clear()   # a redelivery of an earlier install that landed after its restore: stale
     _generation[0] += 1
-    handlers = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    previous = Previous(handlers, sys.unraisablehook)
     _hooks.append(sys.unraisablehook)
     sys.unraisablehook = _unraisable
-    return previous
+    return {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
 
 
 def restore(previous) -> None:
     """Put back what ``install`` replaced; nothing is left deferred or marked as redelivered."""
     if previous:
-        for s, h in previous.handlers.items():
+        for s, h in previous.items():
             signal.signal(s, h)
-        sys.unraisablehook = previous.unraisablehook
         if _hooks:
-            _hooks.pop()
+            sys.unraisablehook = _hooks.pop()
         _pending.clear()
         _redelivery.clear()
         _generation[0] += 1
