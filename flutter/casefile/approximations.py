@@ -66,8 +66,7 @@ def _methods(t: Table):
     unknown = [m for m in raw if m not in FITS]
     if unknown:
         raise t.error("methods", f"names unknown method {unknown[0]!r}; valid: {valid}")
-    if len(set(raw)) != len(raw):
-        raise t.error("methods", f"must not repeat a method, got {raw}")
+    t.check_distinct("methods", raw, "a method")
     return tuple(raw)
 
 
@@ -82,8 +81,7 @@ def _lags(t: Table, n_lags_given, n_lags):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or v == float("inf"):
             raise t.error("lags", f"must hold lags > 0 [U/L] (poles -beta), got {v!r}")
         t.check_range("lags", float(v))
-    if len(set(raw)) != len(raw):   # a repeated lag is a second, identical lag state and root
-        raise t.error("lags", f"must not repeat a lag, got {raw}")
+    t.check_distinct("lags", raw, "a lag")   # a repeated lag is a second, identical lag state and root
     if n_lags_given and len(raw) != n_lags:
         raise t.error("lags", f"must hold `approximations.n_lags` = {n_lags} values, got {len(raw)}")
     return tuple(float(v) for v in raw), len(raw)

@@ -146,21 +146,15 @@ def _densities(t: Table):
         z = t.numbers("altitudes_m", low=-5000.0)
         if max(z) > MAX_ALTITUDE_M:
             raise t.error("altitudes_m", f"must be <= {MAX_ALTITUDE_M:g} m (1976 standard atmosphere), got {max(z)}")
-        _distinct(t, "altitudes_m", z, "an altitude")
+        t.check_distinct("altitudes_m", z, "an altitude")   # the same analysis twice, its branches listed twice
         dT = t.number("temperature_offset_k", 0.0)
         return tuple(float(r) for r in density_kg_m3(z, dT)), tuple(z), dT
     if t.has("temperature_offset_k") and t.number("temperature_offset_k") != 0.0:   # its own rules first
         raise t.error("temperature_offset_k", "must come with `flight.altitudes_m` (it is an ISA deviation of the "
                                               "altitudes), not with `densities_kg_m3`")
     densities = t.numbers("densities_kg_m3", low=0, low_open=True)
-    _distinct(t, "densities_kg_m3", densities, "a density")
+    t.check_distinct("densities_kg_m3", densities, "a density")
     return tuple(densities), None, 0.0
-
-
-def _distinct(t: Table, key: str, values: list, what: str) -> None:
-    """A repeated flight condition is the same analysis twice (its branches listed twice): refused."""
-    if len(set(values)) != len(values):
-        raise t.error(key, f"must not repeat {what}, got {values}")
 
 
 def _mach(t: Table, partial: dict, altitudes):

@@ -97,8 +97,7 @@ def _modes(t: Table, partial):
     raw = t.raw("modes")
     if not isinstance(raw, list) or not raw or not all(isinstance(m, str) and m for m in raw):
         raise t.error("modes", f"must be a non-empty list of mode names, got {raw!r}")
-    if len(set(raw)) != len(raw):
-        raise t.error("modes", f"must not repeat a mode, got {raw}")
+    t.check_distinct("modes", raw, "a mode")
     known = structural_mode_names(partial)
     if known is not None:
         unknown = [m for m in raw if m not in known]

@@ -316,10 +316,9 @@ def _plate(t: Table, partial, damping) -> Plate:
                                   rotation_stiffness_n_m_rad=h.number("rotation_stiffness_n_m_rad", low=0),
                                   translation_stiffness_n_m=h.number("translation_stiffness_n_m", 0.0, low=0)))
         h.finish()
-    surfaces_hinged = [h.surface for h in hinges]
-    if len(set(surfaces_hinged)) != len(surfaces_hinged):   # two springs on one flap: a copied table
-        raise t.error("hinges", f"must not repeat a surface (one hinge spring per control surface: give the total "
-                                f"stiffness), got {surfaces_hinged}")
+    # two springs on one flap: a copied table
+    t.check_distinct("hinges", [h.surface for h in hinges], "a surface",
+                     " (one hinge spring per control surface: give the total stiffness)")
     q = t.integer("quadrature_points", None, low=1)
     return Plate(planform=partial["planform"], reference_length_m=partial["reference_length_m"],
                  areal_density_kg_m2=t.number("areal_density_kg_m2", low=0, low_open=True),

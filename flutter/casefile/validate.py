@@ -301,6 +301,11 @@ class Table:
         """The ``PHYSICAL_RANGES`` entry of ``key`` for a value the caller read with ``raw``."""
         _check_range(self, key, value)
 
+    def check_distinct(self, key, values, what: str, note: str = "") -> None:
+        """``values`` (read from ``key``) hold no entry twice, else "must not repeat <what><note>, got [...]"."""
+        if len(set(values)) != len(values):
+            raise self.error(key, f"must not repeat {what}{note}, got {list(values)}")
+
     def raw(self, key, default=_REQUIRED):
         return self._get(key, default)
 
